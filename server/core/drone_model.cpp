@@ -1,0 +1,113 @@
+#include "drone_model.hpp"
+
+#include <Eigen/Dense>
+#include <cmath>
+
+namespace mppi::core {
+namespace {
+
+bool positiveFinite(float v) { return std::isfinite(v) && v > 0.0f; }
+
+DroneParameters thesisSimDrone() {  // Table 5.1
+  DroneParameters p;
+  p.name = "thesis-sim";
+  p.mass_kg = 0.85f;
+  p.arm_length_m = 0.15f;
+  p.torque_constant_m = 0.05f;
+  p.inertia_kg_m2 = {0.001f, 0.001f, 0.0017f};
+  p.rotor_thrust_min_n = 0.0f;
+  p.rotor_thrust_max_n = 6.88f;
+  p.body_rate_xy_max_rad_s = 15.0f;
+  p.body_rate_z_max_rad_s = 0.3f;
+  return p;
+}
+
+DroneParameters mrsX500Drone() {  // Table 5.6; throttle curve from the MRS simulator's x500
+  DroneParameters p;
+  p.name = "mrs-x500";
+  p.mass_kg = 2.0f;
+  p.arm_length_m = 0.25f;
+  p.torque_constant_m = 0.07f;
+  p.inertia_kg_m2 = {0.033f, 0.033f, 0.063f};
+  p.rotor_thrust_min_n = 0.371f;
+  p.rotor_thrust_max_n = 16.48f;
+  p.body_rate_xy_max_rad_s = 3.0f;
+  p.body_rate_z_max_rad_s = 0.1f;
+  p.throttle = {0.28980f, -0.17647f};
+  return p;
+}
+
+}  // namespace
+
+std::string validateDroneParameters(const DroneParameters& p) {
+  if (!positiveFinite(p.mass_kg)) return "mass_kg must be finite and > 0";
+  if (!positiveFinite(p.arm_length_m)) return "arm_length_m must be finite and > 0";
+  if (!positiveFinite(p.torque_constant_m)) return "torque_constant_m must be finite and > 0";
+  if (!positiveFinite(p.inertia_kg_m2.x) || !positiveFinite(p.inertia_kg_m2.y) ||
+      !positiveFinite(p.inertia_kg_m2.z))
+    return "inertia_kg_m2 must have three finite entries > 0";
+  if (!std::isfinite(p.rotor_thrust_min_n) || p.rotor_thrust_min_n < 0.0f)
+    return "rotor_thrust_min_n must be finite and >= 0";
+  if (!std::isfinite(p.rotor_thrust_max_n) || p.rotor_thrust_max_n <= p.rotor_thrust_min_n)
+    return "rotor_thrust_max_n must be finite and > rotor_thrust_min_n";
+  if (!positiveFinite(p.body_rate_xy_max_rad_s)) return "body_rate_xy_max_rad_s must be finite and > 0";
+  if (!positiveFinite(p.body_rate_z_max_rad_s)) return "body_rate_z_max_rad_s must be finite and > 0";
+  if (!positiveFinite(p.gravity_m_s2)) return "gravity_m_s2 must be finite and > 0";
+  if (4.0f * p.rotor_thrust_max_n <= p.mass_kg * p.gravity_m_s2)
+    return "rotor_thrust_max_n too small: 4 rotors cannot lift mass_kg";
+  return {};
+}
+
+DroneModel makeDroneModel(const DroneParameters& p) {
+  DroneModel m;
+  m.mass = p.mass_kg;
+  m.inv_mass = 1.0f / p.mass_kg;
+  m.inertia = p.inertia_kg_m2;
+  m.inv_inertia = {1.0f / p.inertia_kg_m2.x, 1.0f / p.inertia_kg_m2.y, 1.0f / p.inertia_kg_m2.z};
+  m.gravity = p.gravity_m_s2;
+  // Eq. 2.12 (rotor order and signs as in the thesis; x configuration).
+  const double a = p.arm_length_m / std::sqrt(2.0);
+  const double c = p.torque_constant_m;
+  Eigen::Matrix4d gamma;
+  gamma << 1, 1, 1, 1,  //
+      -a, a, a, -a,     //
+      -a, a, -a, a,     //
+      -c, -c, c, c;
+  const Eigen::Matrix4d inv = gamma.inverse();
+  for (int r = 0; r < 4; ++r) {
+    for (int col = 0; col < 4; ++col) {
+      m.allocation[r][col] = static_cast<float>(gamma(r, col));
+      m.inv_allocation[r][col] = static_cast<float>(inv(r, col));
+    }
+  }
+  m.rotor_min = p.rotor_thrust_min_n;
+  m.rotor_max = p.rotor_thrust_max_n;
+  m.thrust_min = 4.0f * p.rotor_thrust_min_n;
+  m.thrust_max = 4.0f * p.rotor_thrust_max_n;
+  m.rate_xy_max = p.body_rate_xy_max_rad_s;
+  m.rate_z_max = p.body_rate_z_max_rad_s;
+  m.hover_thrust = p.mass_kg * p.gravity_m_s2;
+  return m;
+}
+
+const std::vector<DroneParameters>& dronePresets() {
+  static const std::vector<DroneParameters> presets{thesisSimDrone(), mrsX500Drone()};
+  return presets;
+}
+
+std::optional<DroneParameters> findDronePreset(const std::string& name) {
+  for (const auto& p : dronePresets()) {
+    if (p.name == name) return p;
+  }
+  return std::nullopt;
+}
+
+float thrustToThrottle(const DroneParameters& p, float collective_thrust_n) {
+  const float t = std::fmax(collective_thrust_n, 0.0f);
+  const float throttle = p.throttle.sqrt_gain > 0.0f
+                             ? p.throttle.sqrt_gain * std::sqrt(t / 4.0f) + p.throttle.offset
+                             : t / (4.0f * p.rotor_thrust_max_n);
+  return std::fmin(std::fmax(throttle, 0.0f), 1.0f);
+}
+
+}  // namespace mppi::core

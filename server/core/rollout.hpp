@@ -1,0 +1,72 @@
+#pragma once
+// One MPPI rollout (Alg. 2 lines 6-11): perturb the nominal sequence, clamp, simulate through the
+// rotor limits and RK4, and sum every cost term. The CPU backend calls it per rollout on its
+// threads, the CUDA backend per GPU thread; both read the same RolloutProblem.
+#include <cstdint>
+
+#include "dynamics.hpp"
+#include "input_cost.hpp"
+#include "noise.hpp"
+#include "obstacle_cost.hpp"
+#include "tracking_cost.hpp"
+#include "waypoint_cost.hpp"
+
+namespace mppi::core {
+
+struct CostWeights {
+  InputCostWeights input;
+  TrackingWeights tracking;
+  WaypointReward waypoint;
+  ObstacleCostParams obstacle;
+};
+
+/// Everything one iteration's rollouts read. Pointers are host or device memory depending on
+/// the backend; the problem itself is plain data.
+struct RolloutProblem {
+  DroneModel model;
+  CostWeights weights;
+  State initial_state;            ///< x-hat
+  Control previous_control;       ///< last command sent, for the first input-change term
+  const Control* nominal = nullptr;    ///< u_nom, horizon entries
+  const State* reference = nullptr;    ///< x_ref at t + (j+1) dt, horizon entries
+  const Vec3* waypoints = nullptr;     ///< remaining waypoints in order, next first
+  int waypoint_count = 0;
+  const Cylinder* obstacles = nullptr;
+  int obstacle_count = 0;
+  int horizon = 0;                ///< N
+  float dt = 0.01f;               ///< Delta t
+  Control noise_std;              ///< sqrt(diag Sigma)
+  std::uint64_t noise_key = 0;    ///< noiseKey(seed, iteration)
+};
+
+/// At most this many upcoming waypoints can earn the Eq. 4.8 reward within one rollout.
+constexpr int kRewardedWaypoints = 2;
+
+/// Simulates rollout k (k = 0 is the noise-free nominal, so the update never loses the current
+/// plan) and returns its cost S_k. When `controls` is not null it receives the clamped inputs
+/// actually applied, whose offsets from the nominal are the disturbances of Eq. 2.9.
+MPPI_HD float rollout(const RolloutProblem& p, std::uint32_t k, Control* controls) {
+  State x = p.initial_state;
+  Control u_prev = p.previous_control;
+  float cost = 0.0f;
+  int target = 0;  // next waypoint this rollout has not reached yet
+  const int rewarded = p.waypoint_count < kRewardedWaypoints ? p.waypoint_count : kRewardedWaypoints;
+  for (int j = 0; j < p.horizon; ++j) {
+    Control u = p.nominal[j];
+    if (k != 0) u = u + sampleControlNoise(p.noise_key, k, static_cast<std::uint32_t>(j), p.noise_std);
+    u = clampToLimits(p.model, u);
+    if (controls != nullptr) controls[j] = u;
+    cost += inputCost(p.weights.input, u, u_prev, p.model.hover_thrust);  // Eq. 4.2
+    u_prev = u;
+    x = step(p.model, x, u, p.dt);
+    cost += trackingCost(p.weights.tracking, x, p.reference[j]);  // Eq. 4.3-4.4
+    cost += obstacleCost(p.weights.obstacle, p.obstacles, p.obstacle_count, x.position);  // Eq. 5.1
+    if (target < rewarded && inWaypointNeighbourhood(p.weights.waypoint, x.position, p.waypoints[target])) {
+      cost -= p.weights.waypoint.reward;  // Eq. 4.8, once per waypoint, in order
+      ++target;
+    }
+  }
+  return cost;
+}
+
+}  // namespace mppi::core

@@ -1,0 +1,38 @@
+#pragma once
+// The drone state x = (p, q, v, omega) and the MPPI command u = (F_t, omega_d) (Eq. 2.13).
+// SI units, world frame ENU (z up), body frame FLU.
+#include "vec_math.hpp"
+
+namespace mppi::core {
+
+constexpr int kStateDim = 13;    ///< p(3) q(4) v(3) omega(3)
+constexpr int kControlDim = 4;   ///< F_t, omega_d(3)
+constexpr int kRotorCount = 4;
+
+struct State {
+  Vec3 position;      ///< p [m], world
+  Quat orientation;   ///< q, world-from-body, unit
+  Vec3 velocity;      ///< v [m/s], world
+  Vec3 body_rate;     ///< omega [rad/s], body
+};
+
+/// Eq. 2.13: collective thrust [N] and desired body rates [rad/s].
+struct Control {
+  float thrust = 0.0f;
+  Vec3 body_rate;
+};
+
+MPPI_HD Control operator+(Control a, Control b) {
+  return {a.thrust + b.thrust, a.body_rate + b.body_rate};
+}
+MPPI_HD Control operator-(Control a, Control b) {
+  return {a.thrust - b.thrust, a.body_rate - b.body_rate};
+}
+MPPI_HD Control operator*(float s, Control a) { return {s * a.thrust, s * a.body_rate}; }
+
+/// Access a control's channels by index (0 thrust, 1..3 rates) for loops over dimensions.
+MPPI_HD float& channel(Control& u, int i) {
+  return i == 0 ? u.thrust : i == 1 ? u.body_rate.x : i == 2 ? u.body_rate.y : u.body_rate.z;
+}
+
+}  // namespace mppi::core

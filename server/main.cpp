@@ -1,0 +1,136 @@
+// mppi-server: the MPPI drone control service (gRPC), with health, reflection and /metrics.
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <prometheus/exposer.h>
+
+#include <CLI/CLI.hpp>
+#include <csignal>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+#include "service/backend_registry.hpp"
+#include "service/control_service.hpp"
+#include "service/log.hpp"
+
+namespace {
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using mppi::service::logLine;
+  CLI::App app{"mppi-server: MPPI control of quadrotors through 3D waypoints over gRPC"};
+  std::string listen = "127.0.0.1:50051";
+  std::string backend = "auto";
+  std::string metrics_address = "127.0.0.1:9464";
+  std::string tls_cert, tls_key;
+  int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  mppi::MppiSettings defaults;
+  bool print_settings = false;
+  app.add_option("--listen", listen, "gRPC listen address (host:port)")->capture_default_str();
+  app.add_option("--backend", backend, "rollout backend: auto, cpu")->capture_default_str()
+      ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
+  app.add_option("--rollouts", defaults.rollouts, "default rollouts K for sessions that leave it unset")
+      ->capture_default_str()->check(CLI::Range(1, mppi::SettingsLimits::kMaxRollouts));
+  app.add_option("--horizon", defaults.horizon, "default horizon N for sessions that leave it unset")
+      ->capture_default_str()->check(CLI::Range(1, mppi::SettingsLimits::kMaxHorizon));
+  app.add_option("--threads", threads, "CPU rollout threads (all cores by default)")
+      ->capture_default_str()->check(CLI::Range(1, 1024));
+  app.add_option("--metrics", metrics_address, "Prometheus /metrics address, empty to disable")->capture_default_str();
+  app.add_option("--tls-cert", tls_cert, "PEM certificate chain: serve TLS instead of plaintext");
+  app.add_option("--tls-key", tls_key, "PEM private key for --tls-cert");
+  app.add_flag("--print-settings-table", print_settings, "print the controller defaults as a markdown table and exit");
+  app.set_version_flag("--version", "mppi-server 0.1.0");
+  CLI11_PARSE(app, argc, argv);
+
+  if (print_settings) {
+    std::cout << mppi::settingsMarkdownTable(mppi::MppiSettings{});
+    return 0;
+  }
+  if (tls_cert.empty() != tls_key.empty()) {
+    std::cerr << "mppi-server: --tls-cert and --tls-key go together\n";
+    return 2;
+  }
+
+  // Blocked before any thread starts, so only the stopper thread sees them. Stop cleanly on SIGINT/SIGTERM: open sessions get a short grace period.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  mppi::ThreadPool rollout_pool(threads);
+  // Session solves run here, never on gRPC's threads; one per core is enough since each solve
+  // itself fans out over the rollout pool.
+  mppi::ThreadPool executor(threads + 1);
+  mppi::service::BackendRegistry backends(rollout_pool, backend);
+  if (backend == "cuda") {
+    std::cerr << "mppi-server: --backend cuda: this build has no usable CUDA backend (available: cpu)\n";
+    return 2;
+  }
+  if (backend == "auto") logLine("backend auto: using cpu (no CUDA backend in this build)");
+
+  mppi::service::ServiceMetrics metrics("0.1.0");
+  std::unique_ptr<prometheus::Exposer> exposer;
+  if (!metrics_address.empty()) {
+    try {
+      exposer = std::make_unique<prometheus::Exposer>(metrics_address);
+      exposer->RegisterCollectable(metrics.registry());
+    } catch (const std::exception& e) {
+      std::cerr << "mppi-server: cannot serve metrics on " << metrics_address << ": " << e.what() << "\n";
+      return 1;
+    }
+  }
+
+  mppi::service::ServiceOptions options;
+  options.defaults = defaults;
+  mppi::service::ControlService service(options, backends, executor, metrics);
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  std::shared_ptr<grpc::ServerCredentials> creds = grpc::InsecureServerCredentials();
+  if (!tls_cert.empty()) {
+    try {
+      grpc::SslServerCredentialsOptions ssl;
+      ssl.pem_key_cert_pairs.push_back({readFile(tls_key), readFile(tls_cert)});
+      creds = grpc::SslServerCredentials(ssl);
+    } catch (const std::exception& e) {
+      std::cerr << "mppi-server: " << e.what() << "\n";
+      return 1;
+    }
+  }
+  grpc::ServerBuilder builder;
+  int bound_port = 0;
+  builder.AddListeningPort(listen, creds, &bound_port);
+  builder.RegisterService(&service);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (!server || bound_port == 0) {
+    std::cerr << "mppi-server: cannot listen on " << listen << "\n";
+    return 1;
+  }
+
+  std::thread stopper([&] {
+    int sig = 0;
+    sigwait(&signals, &sig);
+    logLine("signal " + std::to_string(sig) + ": shutting down");
+    server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  });
+
+  logLine("mppi-server listening on " + listen + " (port " + std::to_string(bound_port) + ")" +
+          (tls_cert.empty() ? " plaintext" : " TLS") + ", backend " + backends.defaultBackend() + ", " +
+          std::to_string(threads) + " threads" + (exposer ? ", metrics on http://" + metrics_address + "/metrics" : ""));
+  server->Wait();
+  stopper.join();
+  return 0;
+}

@@ -1,0 +1,79 @@
+#include "linear_waypoint_reference.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace mppi {
+
+using core::Vec3;
+
+LinearWaypointReference::LinearWaypointReference(Vec3 start, const std::vector<Vec3>& waypoints,
+                                                 float speed_m_s, float max_lead_m)
+    : speed_(speed_m_s), max_lead_(max_lead_m) {
+  points_.push_back(start);
+  points_.insert(points_.end(), waypoints.begin(), waypoints.end());
+  cumulative_.push_back(0.0f);
+  for (size_t i = 1; i < points_.size(); ++i)
+    cumulative_.push_back(cumulative_.back() + core::norm(points_[i] - points_[i - 1]));
+}
+
+int LinearWaypointReference::segmentAt(float s) const {
+  // Segment i runs from points_[i] to points_[i + 1]; zero-length segments are skipped naturally.
+  const auto it = std::upper_bound(cumulative_.begin(), cumulative_.end(), s);
+  const int idx = static_cast<int>(it - cumulative_.begin()) - 1;
+  return std::clamp(idx, 0, std::max(0, static_cast<int>(points_.size()) - 2));
+}
+
+Vec3 LinearWaypointReference::pointAt(float s) const {
+  if (points_.size() < 2) return points_.front();
+  s = std::clamp(s, 0.0f, length());
+  const int i = segmentAt(s);
+  const float seg = cumulative_[i + 1] - cumulative_[i];
+  const float t = seg > 0.0f ? (s - cumulative_[i]) / seg : 0.0f;
+  return points_[i] + t * (points_[i + 1] - points_[i]);
+}
+
+float LinearWaypointReference::project(Vec3 p) const {
+  if (points_.size() < 2) return 0.0f;
+  // Only the segments around the reference are searched, so a track that crosses itself does not
+  // make the reference jump to a later lap.
+  const int current = segmentAt(s_);
+  const int last = static_cast<int>(points_.size()) - 2;
+  float best_s = s_;
+  float best_d = INFINITY;
+  for (int i = std::max(0, current - 1); i <= std::min(last, current + 1); ++i) {
+    const Vec3 a = points_[i];
+    const Vec3 ab = points_[i + 1] - a;
+    const float len2 = core::squaredNorm(ab);
+    const float t = len2 > 0.0f ? std::clamp(core::dot(p - a, ab) / len2, 0.0f, 1.0f) : 0.0f;
+    const float d = core::squaredNorm(p - (a + t * ab));
+    if (d < best_d) {
+      best_d = d;
+      best_s = cumulative_[i] + t * std::sqrt(len2);
+    }
+  }
+  return best_s;
+}
+
+void LinearWaypointReference::advance(const core::State& measured, float dt) {
+  const float leash = project(measured.position) + max_lead_;
+  const float next = std::min(s_ + speed_ * dt, leash);
+  s_ = std::clamp(next, s_, length());  // never moves backwards
+}
+
+void LinearWaypointReference::sample(float step, int count, core::State* out) const {
+  for (int j = 0; j < count; ++j) {
+    const float s = std::min(s_ + speed_ * step * static_cast<float>(j + 1), length());
+    core::State ref;
+    ref.position = pointAt(s);
+    if (s < length() && points_.size() >= 2) {
+      const int i = segmentAt(s);
+      const Vec3 d = points_[i + 1] - points_[i];
+      const float len = core::norm(d);
+      if (len > 0.0f) ref.velocity = (speed_ / len) * d;
+    }
+    out[j] = ref;  // level attitude and zero rates: the default State
+  }
+}
+
+}  // namespace mppi

@@ -1,0 +1,34 @@
+#pragma once
+// Thesis 5.3: the reference moves along the polyline start -> w_1 -> ... -> w_M at a constant
+// speed, level attitude, zero body rates, and stops at the last waypoint. Unlike the thesis it
+// is tied to the drone: it never leads the drone's projection on the path by more than
+// `max_lead_m`, so a drone that falls behind is pulled along the path instead of across it.
+#include <vector>
+
+#include "reference_trajectory.hpp"
+
+namespace mppi {
+
+class LinearWaypointReference final : public ReferenceTrajectory {
+ public:
+  LinearWaypointReference(core::Vec3 start, const std::vector<core::Vec3>& waypoints, float speed_m_s,
+                          float max_lead_m);
+  void advance(const core::State& measured, float dt) override;
+  void sample(float step, int count, core::State* out) const override;
+  float progress() const override { return s_; }
+  float length() const { return cumulative_.back(); }
+  /// The point and unit direction of the path at arc length s (clamped to the path).
+  core::Vec3 pointAt(float s) const;
+
+ private:
+  int segmentAt(float s) const;
+  float project(core::Vec3 p) const;  ///< arc length of the closest path point near s_
+
+  std::vector<core::Vec3> points_;   ///< start followed by the waypoints
+  std::vector<float> cumulative_;    ///< arc length at each point
+  float speed_;
+  float max_lead_;
+  float s_ = 0.0f;
+};
+
+}  // namespace mppi

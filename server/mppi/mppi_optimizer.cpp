@@ -1,0 +1,47 @@
+#include "mppi_optimizer.hpp"
+
+#include <cmath>
+
+namespace mppi {
+
+MppiOptimizer::MppiOptimizer(const core::DroneModel& model, const MppiSettings& settings,
+                             RolloutBackend& backend)
+    : model_(model), settings_(settings), backend_(backend) {
+  const core::Control& v = settings.noise_variance;
+  noise_std_ = {std::sqrt(v.thrust), {std::sqrt(v.body_rate.x), std::sqrt(v.body_rate.y), std::sqrt(v.body_rate.z)}};
+  // Alg. 2 lines 1-2: start from hover (zero rates, thrust m g).
+  nominal_.assign(static_cast<size_t>(settings.horizon), core::hoverControl(model));
+  previous_ = core::hoverControl(model);
+}
+
+MppiOptimizer::Output MppiOptimizer::iterate(const core::State& measured, const core::State* reference,
+                                             const std::vector<core::Vec3>& waypoints, int first_waypoint,
+                                             const std::vector<core::Cylinder>& obstacles) {
+  core::RolloutProblem p;
+  p.model = model_;
+  p.weights = settings_.costs;
+  p.initial_state = measured;
+  p.previous_control = previous_;
+  p.nominal = nominal_.data();
+  p.reference = reference;
+  const int remaining = static_cast<int>(waypoints.size()) - first_waypoint;
+  p.waypoints = remaining > 0 ? waypoints.data() + first_waypoint : nullptr;
+  p.waypoint_count = remaining > 0 ? remaining : 0;
+  p.obstacles = obstacles.empty() ? nullptr : obstacles.data();
+  p.obstacle_count = static_cast<int>(obstacles.size());
+  p.horizon = settings_.horizon;
+  p.dt = settings_.step_s;
+  p.noise_std = noise_std_;
+  p.noise_key = core::noiseKey(settings_.seed, iteration_);
+
+  Output out;
+  out.stats = backend_.improve(p, settings_.rollouts, settings_.lambda, nominal_.data());
+  out.command = nominal_.front();
+  previous_ = out.command;
+  ++iteration_;
+  // Alg. 2 lines 15-17: shift one step; the new tail repeats the last control.
+  for (size_t j = 0; j + 1 < nominal_.size(); ++j) nominal_[j] = nominal_[j + 1];
+  return out;
+}
+
+}  // namespace mppi

@@ -1,0 +1,44 @@
+#include "waypoint_controller.hpp"
+
+#include <algorithm>
+#include <utility>
+
+#include "linear_waypoint_reference.hpp"
+
+namespace mppi {
+
+WaypointController::WaypointController(const core::DroneModel& model, const MppiSettings& settings,
+                                       ControlTask task, std::unique_ptr<RolloutBackend> backend)
+    : task_(std::move(task)),
+      backend_(std::move(backend)),
+      optimizer_(model, settings, *backend_),
+      progress_(task_.waypoints, settings.costs.waypoint.radius_m),
+      reference_samples_(static_cast<size_t>(settings.horizon)) {}
+
+ControlStep WaypointController::update(const core::State& measured, double stamp_s) {
+  const MppiSettings& s = optimizer_.settings();
+  progress_.update(measured.position);
+  if (!reference_) {
+    reference_ = std::make_unique<LinearWaypointReference>(measured.position, task_.waypoints,
+                                                           s.reference_speed_m_s, s.reference_max_lead_m);
+  } else {
+    const double elapsed = stamp_s - last_stamp_s_;
+    // Stamps that go backwards or jump (a paused client) must not teleport the reference.
+    const float dt = elapsed > 0.0 && elapsed < 0.1 ? static_cast<float>(elapsed) : s.step_s;
+    reference_->advance(measured, dt);
+  }
+  last_stamp_s_ = stamp_s;
+  reference_->sample(s.step_s, s.horizon, reference_samples_.data());
+
+  ControlStep step;
+  const auto out = optimizer_.iterate(measured, reference_samples_.data(), task_.waypoints,
+                                      progress_.next(), task_.obstacles);
+  step.command = out.command;
+  step.stats = out.stats;
+  step.next_waypoint = progress_.next();
+  step.waypoints_passed = progress_.passed();
+  step.track_complete = progress_.complete();
+  return step;
+}
+
+}  // namespace mppi

@@ -1,0 +1,49 @@
+#pragma once
+// One drone's controller: MPPI plus the task it flies (waypoints, obstacles), the reference it
+// tracks and the waypoint progress. The service holds one per control session.
+#include <memory>
+#include <vector>
+
+#include "mppi_optimizer.hpp"
+#include "reference_trajectory.hpp"
+#include "waypoint_progress.hpp"
+
+namespace mppi {
+
+struct ControlTask {
+  std::vector<core::Vec3> waypoints;
+  std::vector<core::Cylinder> obstacles;
+};
+
+struct ControlStep {
+  core::Control command;
+  bool track_complete = false;
+  int next_waypoint = 0;      ///< index into the task's waypoints
+  int waypoints_passed = 0;
+  IterationStats stats;
+};
+
+class WaypointController {
+ public:
+  WaypointController(const core::DroneModel& model, const MppiSettings& settings, ControlTask task,
+                     std::unique_ptr<RolloutBackend> backend);
+
+  /// One control step for a measured state taken at `stamp_s` (seconds on any clock; a
+  /// non-increasing or missing stamp advances the reference by one prediction step).
+  ControlStep update(const core::State& measured, double stamp_s);
+
+  const MppiOptimizer& optimizer() const { return optimizer_; }
+  const RolloutBackend& backend() const { return *backend_; }
+  const std::vector<core::State>& reference() const { return reference_samples_; }
+
+ private:
+  ControlTask task_;
+  std::unique_ptr<RolloutBackend> backend_;
+  MppiOptimizer optimizer_;
+  WaypointProgress progress_;
+  std::unique_ptr<ReferenceTrajectory> reference_;  ///< made at the first state (path start)
+  std::vector<core::State> reference_samples_;
+  double last_stamp_s_ = 0.0;
+};
+
+}  // namespace mppi

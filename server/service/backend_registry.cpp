@@ -1,0 +1,31 @@
+#include "backend_registry.hpp"
+
+#include <algorithm>
+#include <utility>
+
+#include "mppi/cpu_rollout_backend.hpp"
+
+namespace mppi::service {
+
+BackendRegistry::BackendRegistry(ThreadPool& rollout_pool, std::string preferred)
+    : pool_(rollout_pool), preferred_(std::move(preferred)) {}
+
+std::vector<std::string> BackendRegistry::available() const { return {"cpu"}; }
+
+std::string BackendRegistry::defaultBackend() const {
+  if (preferred_ == "auto" || preferred_.empty()) return available().front();
+  return preferred_;
+}
+
+std::string BackendRegistry::resolve(const std::string& requested) const {
+  const std::string name = requested.empty() || requested == "auto" ? defaultBackend() : requested;
+  const auto names = available();
+  return std::find(names.begin(), names.end(), name) != names.end() ? name : std::string{};
+}
+
+std::unique_ptr<RolloutBackend> BackendRegistry::create(const std::string& resolved_name) const {
+  if (resolved_name == "cpu") return std::make_unique<CpuRolloutBackend>(pool_);
+  return nullptr;
+}
+
+}  // namespace mppi::service

@@ -1,0 +1,47 @@
+#pragma once
+// The mppi.v1.ControlService on gRPC's callback API: one reactor per control session, unary
+// GetCapabilities. Sessions solve on a shared executor so gRPC's own threads never block.
+#include <atomic>
+#include <string>
+
+#include "backend_registry.hpp"
+#include "mppi/mppi_settings.hpp"
+#include "mppi/thread_pool.hpp"
+#include "mppi/v1/control.grpc.pb.h"
+#include "proto_conversion.hpp"
+#include "service_metrics.hpp"
+
+namespace mppi::service {
+
+struct ServiceOptions {
+  MppiSettings defaults;  ///< settings for every field a session leaves unset
+  RequestLimits limits;
+  std::string version = "0.1.0";
+};
+
+class ControlService final : public v1::ControlService::CallbackService {
+ public:
+  ControlService(ServiceOptions options, BackendRegistry& backends, ThreadPool& executor,
+                 ServiceMetrics& metrics);
+
+  grpc::ServerBidiReactor<v1::ControlRequest, v1::ControlResponse>* Control(
+      grpc::CallbackServerContext* context) override;
+  grpc::ServerUnaryReactor* GetCapabilities(grpc::CallbackServerContext* context,
+                                            const v1::GetCapabilitiesRequest* request,
+                                            v1::GetCapabilitiesResponse* response) override;
+
+  const ServiceOptions& options() const { return options_; }
+  BackendRegistry& backends() { return backends_; }
+  ThreadPool& executor() { return executor_; }
+  ServiceMetrics& metrics() { return metrics_; }
+  std::string nextSessionId();
+
+ private:
+  ServiceOptions options_;
+  BackendRegistry& backends_;
+  ThreadPool& executor_;
+  ServiceMetrics& metrics_;
+  std::atomic<unsigned long long> session_counter_{0};
+};
+
+}  // namespace mppi::service

@@ -1,0 +1,166 @@
+#include "control_session.hpp"
+
+#include <utility>
+
+#include "log.hpp"
+
+namespace mppi::service {
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string codeName(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
+    case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
+    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
+    default: return std::to_string(static_cast<int>(code));
+  }
+}
+
+}  // namespace
+
+ControlSession::ControlSession(ControlService& service, grpc::CallbackServerContext* context)
+    : service_(service), context_(context), id_(service.nextSessionId()), peer_(context->peer()) {
+  StartRead(&request_);
+}
+
+void ControlSession::OnReadDone(bool ok) {
+  if (!ok) {  // the client closed its side: a normal end of session
+    finish(grpc::Status::OK);
+    return;
+  }
+  switch (request_.request_case()) {
+    case v1::ControlRequest::kConfig:
+      handleConfig(request_.config());
+      break;
+    case v1::ControlRequest::kState:
+      handleState(request_.state());
+      break;
+    default:
+      reject({grpc::StatusCode::INVALID_ARGUMENT, "request: set either config or state"});
+  }
+}
+
+void ControlSession::handleConfig(const v1::SessionConfig& config) {
+  if (controller_) {
+    reject({grpc::StatusCode::FAILED_PRECONDITION, "config: the session is already configured"});
+    return;
+  }
+  ParsedSession parsed;
+  grpc::Status st = parseSessionConfig(config, service_.options().defaults, service_.options().limits, &parsed);
+  if (!st.ok()) {
+    reject(st);
+    return;
+  }
+  backend_name_ = service_.backends().resolve(parsed.backend);
+  if (backend_name_.empty()) {
+    reject({grpc::StatusCode::INVALID_ARGUMENT, "config.backend: '" + parsed.backend + "' is not available on this server"});
+    return;
+  }
+  drone_ = parsed.drone;
+  controller_ = std::make_unique<WaypointController>(core::makeDroneModel(parsed.drone), parsed.settings,
+                                                     std::move(parsed.task), service_.backends().create(backend_name_));
+  service_.metrics().sessionStarted();
+  logLine("session " + id_ + " start peer=" + peer_ + " client=" + config.client_name() + " drone=" + drone_.name +
+          " backend=" + backend_name_ + " K=" + std::to_string(parsed.settings.rollouts) +
+          " N=" + std::to_string(parsed.settings.horizon) + " waypoints=" + std::to_string(config.waypoints_m_size()));
+  response_.Clear();
+  auto* accepted = response_.mutable_accepted();
+  accepted->set_session_id(id_);
+  accepted->set_backend(backend_name_);
+  toProto(drone_, accepted->mutable_model());
+  toProto(controller_->optimizer().settings(), accepted->mutable_settings());
+  writing_command_ = false;
+  StartWrite(&response_);
+}
+
+void ControlSession::handleState(const v1::DroneState& state) {
+  if (!controller_) {
+    reject({grpc::StatusCode::FAILED_PRECONDITION, "state: the first message of a session must be a config"});
+    return;
+  }
+  core::State x;
+  const grpc::Status st = parseDroneState(state, service_.options().limits, &x);
+  if (!st.ok()) {
+    reject(st);
+    return;
+  }
+  state_received_ = std::chrono::steady_clock::now();
+  const std::uint64_t sequence = state.sequence();
+  const std::int64_t stamp_ns = state.stamp_ns();
+  // Solve off gRPC's threads; the reactor stays alive because no Finish() happens meanwhile.
+  service_.executor().post([this, x, sequence, stamp_ns] { solve(x, sequence, stamp_ns); });
+}
+
+void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64_t stamp_ns) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const ControlStep step = controller_->update(state, static_cast<double>(stamp_ns) * 1e-9);
+  const double solve_s = secondsSince(t0);
+  const MppiSettings& s = controller_->optimizer().settings();
+
+  service_.metrics().observeSolve(backend_name_, solve_s);
+  if (solve_s > s.step_s) {
+    service_.metrics().countDeadlineMiss();
+    ++deadline_misses_;
+  }
+  const char* status_name = step.track_complete ? "track_complete" : "ok";
+  service_.metrics().countCommand(status_name);
+
+  response_.Clear();
+  auto* cmd = response_.mutable_command();
+  cmd->set_sequence(sequence);
+  cmd->set_status(step.track_complete ? v1::COMMAND_STATUS_TRACK_COMPLETE : v1::COMMAND_STATUS_OK);
+  cmd->set_collective_thrust_n(step.command.thrust);
+  auto* w = cmd->mutable_body_rate_rad_s();
+  w->set_x(step.command.body_rate.x);
+  w->set_y(step.command.body_rate.y);
+  w->set_z(step.command.body_rate.z);
+  cmd->set_throttle(core::thrustToThrottle(drone_, step.command.thrust));
+  cmd->set_solve_duration_s(solve_s);
+  // The plan stays meaningful for a few steps; beyond that the client must fail safe.
+  cmd->set_valid_for_s(std::min(5, s.horizon) * static_cast<double>(s.step_s));
+  cmd->set_next_waypoint(static_cast<std::uint32_t>(step.next_waypoint));
+  cmd->set_waypoints_passed(static_cast<std::uint32_t>(step.waypoints_passed));
+  cmd->set_min_cost(step.stats.weights.min_cost);
+  cmd->set_effective_samples(step.stats.weights.effective_samples);
+  writing_command_ = true;
+  ++commands_;
+  StartWrite(&response_);
+}
+
+void ControlSession::OnWriteDone(bool ok) {
+  if (!ok) {  // the client went away mid-session
+    finish({grpc::StatusCode::CANCELLED, "write failed: client gone"});
+    return;
+  }
+  if (writing_command_) service_.metrics().observeControlLatency(secondsSince(state_received_));
+  StartRead(&request_);
+}
+
+void ControlSession::reject(const grpc::Status& status) {
+  service_.metrics().countRejected(codeName(status.error_code()));
+  logLine("session " + id_ + " rejected peer=" + peer_ + " code=" + codeName(status.error_code()) + ": " +
+          status.error_message());
+  finish(status);
+}
+
+void ControlSession::finish(const grpc::Status& status) {
+  if (finished_) return;
+  finished_ = true;
+  Finish(status);
+}
+
+void ControlSession::OnDone() {
+  if (controller_) {
+    service_.metrics().sessionEnded();
+    logLine("session " + id_ + " end commands=" + std::to_string(commands_) +
+            " deadline_misses=" + std::to_string(deadline_misses_));
+  }
+  delete this;
+}
+
+}  // namespace mppi::service

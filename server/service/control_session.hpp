@@ -1,0 +1,45 @@
+#pragma once
+// One control session as a bidirectional-stream reactor. Lockstep: one read or one write is in
+// flight at a time; a state is solved on the service's executor, then its command is written,
+// then the next message is read. The stream's end (or an error status) ends the session.
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include "control_service.hpp"
+
+namespace mppi::service {
+
+class ControlSession final : public grpc::ServerBidiReactor<v1::ControlRequest, v1::ControlResponse> {
+ public:
+  ControlSession(ControlService& service, grpc::CallbackServerContext* context);
+
+  void OnReadDone(bool ok) override;
+  void OnWriteDone(bool ok) override;
+  void OnDone() override;
+  void OnCancel() override {}
+
+ private:
+  void handleConfig(const v1::SessionConfig& config);
+  void handleState(const v1::DroneState& state);
+  void solve(core::State state, std::uint64_t sequence, std::int64_t stamp_ns);
+  void reject(const grpc::Status& status);
+  void finish(const grpc::Status& status);
+
+  ControlService& service_;
+  grpc::CallbackServerContext* context_;
+  std::string id_;
+  std::string peer_;
+  v1::ControlRequest request_;
+  v1::ControlResponse response_;
+  std::unique_ptr<WaypointController> controller_;
+  core::DroneParameters drone_;
+  std::string backend_name_;
+  std::chrono::steady_clock::time_point state_received_;
+  bool writing_command_ = false;
+  std::uint64_t commands_ = 0;
+  std::uint64_t deadline_misses_ = 0;
+  bool finished_ = false;
+};
+
+}  // namespace mppi::service

@@ -1,0 +1,62 @@
+#include "service_metrics.hpp"
+
+namespace mppi::service {
+namespace {
+
+// 20 us .. ~40 ms: spans a GPU iteration up to a badly overloaded CPU one.
+prometheus::Histogram::BucketBoundaries latencyBuckets() {
+  return {20e-6, 50e-6, 100e-6, 200e-6, 500e-6, 1e-3, 2e-3, 3e-3, 5e-3, 7.5e-3, 10e-3, 20e-3, 40e-3};
+}
+
+}  // namespace
+
+ServiceMetrics::ServiceMetrics(const std::string& version)
+    : registry_(std::make_shared<prometheus::Registry>()),
+      solve_duration_(prometheus::BuildHistogram()
+                          .Name("mppi_solve_duration_seconds")
+                          .Help("Time spent in one MPPI iteration, per backend")
+                          .Register(*registry_)),
+      control_latency_(prometheus::BuildHistogram()
+                           .Name("mppi_control_latency_seconds")
+                           .Help("Server-side time from a state arriving to its command being written")
+                           .Register(*registry_)
+                           .Add({}, latencyBuckets())),
+      commands_(prometheus::BuildCounter()
+                    .Name("mppi_commands_total")
+                    .Help("Commands sent, by status")
+                    .Register(*registry_)),
+      deadline_misses_(prometheus::BuildCounter()
+                           .Name("mppi_deadline_misses_total")
+                           .Help("Iterations that took longer than the control period")
+                           .Register(*registry_)
+                           .Add({})),
+      rejected_(prometheus::BuildCounter()
+                    .Name("mppi_rejected_requests_total")
+                    .Help("Requests rejected at the boundary, by gRPC status code")
+                    .Register(*registry_)),
+      active_sessions_(prometheus::BuildGauge()
+                           .Name("mppi_active_sessions")
+                           .Help("Control sessions currently open")
+                           .Register(*registry_)
+                           .Add({})) {
+  prometheus::BuildGauge()
+      .Name("mppi_build_info")
+      .Help("Build information; the value is always 1")
+      .Register(*registry_)
+      .Add({{"version", version}})
+      .Set(1.0);
+}
+
+void ServiceMetrics::observeSolve(const std::string& backend, double seconds) {
+  solve_duration_.Add({{"backend", backend}}, latencyBuckets()).Observe(seconds);
+}
+
+void ServiceMetrics::observeControlLatency(double seconds) { control_latency_.Observe(seconds); }
+
+void ServiceMetrics::countCommand(const std::string& status) { commands_.Add({{"status", status}}).Increment(); }
+
+void ServiceMetrics::countDeadlineMiss() { deadline_misses_.Increment(); }
+
+void ServiceMetrics::countRejected(const std::string& code) { rejected_.Add({{"code", code}}).Increment(); }
+
+}  // namespace mppi::service

@@ -1,0 +1,39 @@
+#pragma once
+// Prometheus metrics of the control service (base units, `_seconds`, `_total`). The registry is
+// exposed on /metrics by mppi-server; tests read it directly.
+#include <prometheus/counter.h>
+#include <prometheus/family.h>
+#include <prometheus/gauge.h>
+#include <prometheus/histogram.h>
+#include <prometheus/registry.h>
+
+#include <memory>
+#include <string>
+
+namespace mppi::service {
+
+class ServiceMetrics {
+ public:
+  explicit ServiceMetrics(const std::string& version);
+
+  std::shared_ptr<prometheus::Registry> registry() const { return registry_; }
+
+  void observeSolve(const std::string& backend, double seconds);
+  void observeControlLatency(double seconds);
+  void countCommand(const std::string& status);
+  void countDeadlineMiss();
+  void countRejected(const std::string& code);
+  void sessionStarted() { active_sessions_.Increment(); }
+  void sessionEnded() { active_sessions_.Decrement(); }
+
+ private:
+  std::shared_ptr<prometheus::Registry> registry_;
+  prometheus::Family<prometheus::Histogram>& solve_duration_;
+  prometheus::Histogram& control_latency_;
+  prometheus::Family<prometheus::Counter>& commands_;
+  prometheus::Counter& deadline_misses_;
+  prometheus::Family<prometheus::Counter>& rejected_;
+  prometheus::Gauge& active_sessions_;
+};
+
+}  // namespace mppi::service
