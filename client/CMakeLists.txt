@@ -1,1 +1,4 @@
-# filled in below
+add_library(mppi_client STATIC control_client.cpp)
+add_library(mppi::client ALIAS mppi_client)
+target_include_directories(mppi_client PUBLIC ${PROJECT_SOURCE_DIR}/client)
+target_link_libraries(mppi_client PUBLIC mppi::proto gRPC::grpc++ Threads::Threads PRIVATE mppi_warnings)

@@ -4,10 +4,12 @@
 
 namespace mppi::core {
 
-/// Diagonal R and R_Delta of Eq. 4.2 (thesis Table 5.2 defaults).
+/// Diagonal R and R_Delta of Eq. 4.2. Defaults are a tenth of thesis Table 5.2: with white
+/// noise of the thesis's Sigma, the input cost of the noise itself outweighed the tracking gain
+/// a short horizon can show, and the drone hovered next to its reference (see docs/tuning.md).
 struct InputCostWeights {
-  Control r{0.01f, {0.2f, 0.2f, 0.2f}};
-  Control r_delta{0.01f, {0.2f, 0.2f, 0.2f}};
+  Control r{0.001f, {0.02f, 0.02f, 0.02f}};
+  Control r_delta{0.001f, {0.02f, 0.02f, 0.02f}};
 };
 
 /// ||u||_R^2 + ||u - u_prev||_RDelta^2. The thrust is weighed as its offset from hover: the

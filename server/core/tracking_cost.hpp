@@ -5,11 +5,12 @@
 
 namespace mppi::core {
 
-/// c_p, c_q, c_v, c_omega of Eq. 4.4 (thesis Table 5.2 defaults for the reference term).
+/// c_p, c_q, c_v, c_omega of Eq. 4.4 (thesis Table 5.2, except c_v: 2 instead of 0.1, the
+/// damping that keeps a linear-reference flight from overshooting; see docs/tuning.md).
 struct TrackingWeights {
   float position = 100.0f;
   float orientation = 0.01f;
-  float velocity = 0.1f;
+  float velocity = 2.0f;
   float body_rate = 0.01f;
 };
 

@@ -1,7 +1,6 @@
 add_library(mppi_optimizer STATIC
   mppi_settings.cpp
   linear_waypoint_reference.cpp
-  waypoint_progress.cpp
   thread_pool.cpp
   cpu_rollout_backend.cpp
   mppi_optimizer.cpp

@@ -15,6 +15,12 @@ LinearWaypointReference::LinearWaypointReference(Vec3 start, const std::vector<V
   cumulative_.push_back(0.0f);
   for (size_t i = 1; i < points_.size(); ++i)
     cumulative_.push_back(cumulative_.back() + core::norm(points_[i] - points_[i - 1]));
+  hold_s_ = length();
+}
+
+void LinearWaypointReference::holdAtWaypoint(int index) {
+  // points_[0] is the start, so waypoint i is points_[i + 1].
+  hold_s_ = index + 1 < static_cast<int>(cumulative_.size()) ? cumulative_[index + 1] : length();
 }
 
 int LinearWaypointReference::segmentAt(float s) const {
@@ -57,16 +63,18 @@ float LinearWaypointReference::project(Vec3 p) const {
 
 void LinearWaypointReference::advance(const core::State& measured, float dt) {
   const float leash = project(measured.position) + max_lead_;
-  const float next = std::min(s_ + speed_ * dt, leash);
+  const float next = std::min({s_ + speed_ * dt, leash, hold_s_});
   s_ = std::clamp(next, s_, length());  // never moves backwards
+  sample_allowance_ = std::max(0.0f, max_lead_ - core::norm(measured.position - pointAt(hold_s_)));
 }
 
 void LinearWaypointReference::sample(float step, int count, core::State* out) const {
+  const float cap = std::min(length(), hold_s_ + sample_allowance_);
   for (int j = 0; j < count; ++j) {
-    const float s = std::min(s_ + speed_ * step * static_cast<float>(j + 1), length());
+    const float s = std::min(s_ + speed_ * step * static_cast<float>(j + 1), cap);
     core::State ref;
     ref.position = pointAt(s);
-    if (s < length() && points_.size() >= 2) {
+    if (s < cap && points_.size() >= 2) {
       const int i = segmentAt(s);
       const Vec3 d = points_[i + 1] - points_[i];
       const float len = core::norm(d);

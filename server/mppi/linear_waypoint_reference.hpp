@@ -2,7 +2,9 @@
 // Thesis 5.3: the reference moves along the polyline start -> w_1 -> ... -> w_M at a constant
 // speed, level attitude, zero body rates, and stops at the last waypoint. Unlike the thesis it
 // is tied to the drone: it never leads the drone's projection on the path by more than
-// `max_lead_m`, so a drone that falls behind is pulled along the path instead of across it.
+// `max_lead_m`, so a drone that falls behind is pulled along the path instead of across it, and
+// it waits at a waypoint the drone has not passed yet, so a missed waypoint is flown again
+// instead of lost (the thesis's reference ran on, and missed waypoints stayed missed).
 #include <vector>
 
 #include "reference_trajectory.hpp"
@@ -13,6 +15,7 @@ class LinearWaypointReference final : public ReferenceTrajectory {
  public:
   LinearWaypointReference(core::Vec3 start, const std::vector<core::Vec3>& waypoints, float speed_m_s,
                           float max_lead_m);
+  void holdAtWaypoint(int index) override;
   void advance(const core::State& measured, float dt) override;
   void sample(float step, int count, core::State* out) const override;
   float progress() const override { return s_; }
@@ -29,6 +32,11 @@ class LinearWaypointReference final : public ReferenceTrajectory {
   float speed_;
   float max_lead_;
   float s_ = 0.0f;
+  float hold_s_ = 0.0f;  ///< arc length of the waypoint the reference waits at
+  /// How far past the held waypoint the predicted samples may run: max_lead minus the drone's
+  /// distance to it. A far drone sees a reference that stops at the waypoint (no velocity pulling
+  /// elsewhere), a close one a reference that runs on through it.
+  float sample_allowance_ = 0.0f;
 };
 
 }  // namespace mppi

@@ -39,9 +39,30 @@ MppiOptimizer::Output MppiOptimizer::iterate(const core::State& measured, const 
   out.command = nominal_.front();
   previous_ = out.command;
   ++iteration_;
-  // Alg. 2 lines 15-17: shift one step; the new tail repeats the last control.
-  for (size_t j = 0; j + 1 < nominal_.size(); ++j) nominal_[j] = nominal_[j + 1];
+  shiftNominal(settings_.control_period_s / settings_.step_s);
   return out;
+}
+
+void MppiOptimizer::shiftNominal(float steps) {
+  // Alg. 2 lines 15-17 for a shift of one step; fractional shifts interpolate linearly between
+  // neighbouring controls (thesis 5.3). The tail repeats the last control.
+  const int n = static_cast<int>(nominal_.size());
+  if (steps == 1.0f) {
+    for (int j = 0; j + 1 < n; ++j) nominal_[j] = nominal_[j + 1];
+    return;
+  }
+  shifted_.resize(nominal_.size());
+  for (int j = 0; j < n; ++j) {
+    const float src = static_cast<float>(j) + steps;
+    const int i = static_cast<int>(src);
+    if (i >= n - 1) {
+      shifted_[j] = nominal_[n - 1];
+      continue;
+    }
+    const float f = src - static_cast<float>(i);
+    shifted_[j] = (1.0f - f) * nominal_[i] + f * nominal_[i + 1];
+  }
+  nominal_.swap(shifted_);
 }
 
 }  // namespace mppi

@@ -30,11 +30,14 @@ class MppiOptimizer {
   const core::DroneModel& model() const { return model_; }
 
  private:
+  void shiftNominal(float steps);
+
   core::DroneModel model_;
   MppiSettings settings_;
   RolloutBackend& backend_;
   core::Control noise_std_;
   std::vector<core::Control> nominal_;  ///< u_nom, N entries
+  std::vector<core::Control> shifted_;  ///< scratch for fractional shifts
   core::Control previous_;              ///< last emitted command
   std::uint64_t iteration_ = 0;
 };

@@ -24,6 +24,15 @@ std::string fmt(const core::Control& c) {
 
 }  // namespace
 
+MppiSettings thesisTable52Settings() {
+  MppiSettings s;
+  s.horizon = 20;
+  s.costs.input.r = {0.01f, {0.2f, 0.2f, 0.2f}};
+  s.costs.input.r_delta = {0.01f, {0.2f, 0.2f, 0.2f}};
+  s.costs.tracking.velocity = 0.1f;
+  return s;
+}
+
 std::string validateSettings(const MppiSettings& s) {
   if (s.rollouts < 1 || s.rollouts > SettingsLimits::kMaxRollouts)
     return "settings.rollouts must be in [1, " + std::to_string(SettingsLimits::kMaxRollouts) + "]";
@@ -31,6 +40,9 @@ std::string validateSettings(const MppiSettings& s) {
     return "settings.horizon_steps must be in [1, " + std::to_string(SettingsLimits::kMaxHorizon) + "]";
   if (!std::isfinite(s.step_s) || s.step_s < SettingsLimits::kMinStep || s.step_s > SettingsLimits::kMaxStep)
     return "settings.step_s must be in [0.001, 0.1]";
+  if (!std::isfinite(s.control_period_s) || s.control_period_s < SettingsLimits::kMinStep ||
+      s.control_period_s > s.step_s * static_cast<float>(s.horizon))
+    return "settings.control_period_s must be in [0.001, horizon_steps * step_s]";
   if (!std::isfinite(s.lambda) || s.lambda <= 0.0f) return "settings.lambda must be finite and > 0";
   if (!finiteNonNegative(s.noise_variance)) return "settings.noise_variance must be finite and >= 0";
   const auto& c = s.costs;
@@ -57,14 +69,15 @@ std::vector<SettingDescription> describeSettings(const MppiSettings& s) {
       {"rollouts", "K", fmt(s.rollouts), "rollouts per iteration"},
       {"horizon_steps", "N", fmt(s.horizon), "prediction steps"},
       {"step_s", "Δt", fmt(s.step_s), "prediction step [s]"},
+      {"control_period_s", "", fmt(s.control_period_s), "time between iterations [s]; the nominal shifts by this much"},
       {"lambda", "λ", fmt(s.lambda), "softmax temperature (Eq. 2.7)"},
       {"noise_variance", "Σ", "diag" + fmt(s.noise_variance), "noise covariance of (F_t, ω_x, ω_y, ω_z)"},
       {"input_weight", "R", "diag" + fmt(c.input.r), "input weight (Eq. 4.2; thrust as offset from hover)"},
       {"input_change_weight", "R_Δ", "diag" + fmt(c.input.r_delta), "input-change weight (Eq. 4.2)"},
-      {"tracking.position", "c_p^ref", fmt(c.tracking.position), "reference position weight (Eq. 4.4)"},
-      {"tracking.orientation", "c_q^ref", fmt(c.tracking.orientation), "reference attitude weight (Eq. 4.4, 4.7)"},
-      {"tracking.velocity", "c_v^ref", fmt(c.tracking.velocity), "reference velocity weight (Eq. 4.4)"},
-      {"tracking.body_rate", "c_ω^ref", fmt(c.tracking.body_rate), "reference body-rate weight (Eq. 4.4)"},
+      {"tracking_position_weight", "c_p^ref", fmt(c.tracking.position), "reference position weight (Eq. 4.4)"},
+      {"tracking_orientation_weight", "c_q^ref", fmt(c.tracking.orientation), "reference attitude weight (Eq. 4.4, 4.7)"},
+      {"tracking_velocity_weight", "c_v^ref", fmt(c.tracking.velocity), "reference velocity weight (Eq. 4.4)"},
+      {"tracking_body_rate_weight", "c_ω^ref", fmt(c.tracking.body_rate), "reference body-rate weight (Eq. 4.4)"},
       {"waypoint_reward", "c_w", fmt(c.waypoint.reward), "reward for entering a waypoint neighbourhood (Eq. 4.8)"},
       {"waypoint_radius_m", "d_w", fmt(c.waypoint.radius_m), "waypoint neighbourhood radius [m]"},
       {"collision_cost", "c_obs", fmt(c.obstacle.collision_cost), "cost per state in an obstacle (Eq. 5.1)"},

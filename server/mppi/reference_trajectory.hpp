@@ -9,6 +9,9 @@ namespace mppi {
 class ReferenceTrajectory {
  public:
   virtual ~ReferenceTrajectory() = default;
+  /// The reference may not move past waypoint `index` (0-based) until the drone has passed it;
+  /// its predicted samples still run on beyond it, so the drone is pulled through, not stopped.
+  virtual void holdAtWaypoint(int index) = 0;
   /// Moves the reference on by one control period, given the latest measured state.
   virtual void advance(const core::State& measured, float dt) = 0;
   /// Writes `count` reference states for the times t + (j + 1) * step, j = 0..count-1.

@@ -25,6 +25,7 @@ ControlStep WaypointController::update(const core::State& measured, double stamp
     const double elapsed = stamp_s - last_stamp_s_;
     // Stamps that go backwards or jump (a paused client) must not teleport the reference.
     const float dt = elapsed > 0.0 && elapsed < 0.1 ? static_cast<float>(elapsed) : s.step_s;
+    reference_->holdAtWaypoint(progress_.next());
     reference_->advance(measured, dt);
   }
   last_stamp_s_ = stamp_s;

@@ -6,7 +6,7 @@
 
 #include "mppi_optimizer.hpp"
 #include "reference_trajectory.hpp"
-#include "waypoint_progress.hpp"
+#include "core/waypoint_progress.hpp"
 
 namespace mppi {
 
@@ -40,7 +40,7 @@ class WaypointController {
   ControlTask task_;
   std::unique_ptr<RolloutBackend> backend_;
   MppiOptimizer optimizer_;
-  WaypointProgress progress_;
+  core::WaypointProgress progress_;
   std::unique_ptr<ReferenceTrajectory> reference_;  ///< made at the first state (path start)
   std::vector<core::State> reference_samples_;
   double last_stamp_s_ = 0.0;

@@ -1,0 +1,99 @@
+#include "control_client.hpp"
+
+namespace mppi::client {
+
+std::shared_ptr<grpc::Channel> connect(const std::string& address) {
+  grpc::ChannelArguments args;
+  // Control traffic is latency critical and tiny: never batch writes.
+  args.SetInt(GRPC_ARG_MINIMAL_STACK, 0);
+  return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
+}
+
+grpc::Status getCapabilities(grpc::Channel& channel, v1::GetCapabilitiesResponse* out,
+                             std::chrono::milliseconds timeout) {
+  auto stub = v1::ControlService::NewStub(std::shared_ptr<grpc::Channel>(&channel, [](grpc::Channel*) {}));
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + timeout);
+  return stub->GetCapabilities(&ctx, v1::GetCapabilitiesRequest{}, out);
+}
+
+std::unique_ptr<ControlStream> ControlStream::open(const std::shared_ptr<grpc::Channel>& channel,
+                                                   const v1::SessionConfig& config, v1::SessionAccepted* accepted,
+                                                   grpc::Status* status, std::chrono::milliseconds timeout) {
+  if (!channel->WaitForConnected(std::chrono::system_clock::now() + timeout)) {
+    *status = {grpc::StatusCode::UNAVAILABLE, "server not reachable"};
+    return nullptr;
+  }
+  std::unique_ptr<ControlStream> s(new ControlStream());
+  auto stub = v1::ControlService::NewStub(channel);
+  s->stream_ = stub->Control(&s->context_);
+  v1::ControlRequest request;
+  *request.mutable_config() = config;
+  s->stream_->Write(request);  // a failed write shows up as the status read below
+  v1::ControlResponse response;
+  if (!s->stream_->Read(&response) || !response.has_accepted()) {
+    s->stream_->WritesDone();
+    *status = s->stream_->Finish();
+    if (status->ok()) *status = {grpc::StatusCode::INTERNAL, "session ended without SessionAccepted"};
+    s->closed_ = true;
+    return nullptr;
+  }
+  if (accepted != nullptr) *accepted = response.accepted();
+  *status = grpc::Status::OK;
+  s->reader_ = std::thread([p = s.get()] { p->readLoop(); });
+  return s;
+}
+
+void ControlStream::readLoop() {
+  v1::ControlResponse response;
+  while (stream_->Read(&response)) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    inbox_.push_back(std::move(response));
+    arrived_.notify_one();
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  ended_ = true;
+  arrived_.notify_all();
+}
+
+bool ControlStream::send(const v1::DroneState& state) {
+  v1::ControlRequest request;
+  *request.mutable_state() = state;
+  return stream_->Write(request);
+}
+
+std::optional<v1::Command> ControlStream::receive(std::chrono::microseconds timeout) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    if (!arrived_.wait_until(lock, deadline, [this] { return !inbox_.empty() || ended_; })) return std::nullopt;
+    if (inbox_.empty()) return std::nullopt;  // ended
+    v1::ControlResponse r = std::move(inbox_.front());
+    inbox_.pop_front();
+    if (r.has_command()) return r.command();
+  }
+}
+
+bool ControlStream::ended() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return ended_;
+}
+
+grpc::Status ControlStream::close() {
+  if (closed_) return final_status_;
+  closed_ = true;
+  stream_->WritesDone();
+  if (reader_.joinable()) reader_.join();
+  final_status_ = stream_->Finish();
+  return final_status_;
+}
+
+ControlStream::~ControlStream() {
+  if (!closed_) {
+    context_.TryCancel();
+    if (reader_.joinable()) reader_.join();
+    stream_->Finish();
+  }
+}
+
+}  // namespace mppi::client

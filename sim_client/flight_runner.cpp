@@ -1,0 +1,179 @@
+#include "flight_runner.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <thread>
+
+#include "core/waypoint_progress.hpp"
+#include "failsafe.hpp"
+#include "ideal_simulator.hpp"
+
+namespace mppi::sim {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+core::DroneParameters fromProto(const v1::DroneModel& m) {
+  core::DroneParameters p;
+  p.name = m.name();
+  p.mass_kg = static_cast<float>(m.mass_kg());
+  p.arm_length_m = static_cast<float>(m.arm_length_m());
+  p.torque_constant_m = static_cast<float>(m.torque_constant_m());
+  p.inertia_kg_m2 = {static_cast<float>(m.inertia_kg_m2().x()), static_cast<float>(m.inertia_kg_m2().y()),
+                     static_cast<float>(m.inertia_kg_m2().z())};
+  p.rotor_thrust_min_n = static_cast<float>(m.rotor_thrust_min_n());
+  p.rotor_thrust_max_n = static_cast<float>(m.rotor_thrust_max_n());
+  p.body_rate_xy_max_rad_s = static_cast<float>(m.body_rate_xy_max_rad_s());
+  p.body_rate_z_max_rad_s = static_cast<float>(m.body_rate_z_max_rad_s());
+  p.gravity_m_s2 = static_cast<float>(m.gravity_m_s2());
+  return p;
+}
+
+void setVec(core::Vec3 v, v1::Vector3* out) {
+  out->set_x(v.x);
+  out->set_y(v.y);
+  out->set_z(v.z);
+}
+
+void fillState(const core::State& x, std::uint64_t seq, double t, v1::DroneState* out) {
+  out->set_sequence(seq);
+  out->set_stamp_ns(static_cast<std::int64_t>(std::llround(t * 1e9)));
+  setVec(x.position, out->mutable_position_m());
+  auto* q = out->mutable_orientation();
+  q->set_w(x.orientation.w);
+  q->set_x(x.orientation.x);
+  q->set_y(x.orientation.y);
+  q->set_z(x.orientation.z);
+  setVec(x.velocity, out->mutable_velocity_m_s());
+  setVec(x.body_rate, out->mutable_body_rate_rad_s());
+}
+
+double pathLength(const Track& t) {
+  double len = 0.0;
+  core::Vec3 last = t.start;
+  for (const auto& w : t.waypoints) {
+    len += core::norm(w - last);
+    last = w;
+  }
+  return len;
+}
+
+bool finiteState(const core::State& x) {
+  return std::isfinite(x.position.x + x.position.y + x.position.z + x.velocity.x + x.velocity.y + x.velocity.z) &&
+         core::norm(x.position) < 1e4f;
+}
+
+}  // namespace
+
+bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const Track& track, const FlightOptions& options,
+              std::uint64_t seed, FlightResult* result, std::string* error) {
+  v1::SessionConfig config;
+  config.set_preset(options.preset);
+  config.set_backend(options.backend);
+  config.set_client_name(options.client_name);
+  *config.mutable_settings() = options.settings;
+  config.mutable_settings()->set_seed(seed);
+  for (const auto& w : track.waypoints) setVec(w, config.add_waypoints_m());
+  for (const auto& o : options.obstacles) *config.add_obstacles() = o;
+
+  v1::SessionAccepted accepted;
+  grpc::Status status;
+  auto stream = client::ControlStream::open(channel, config, &accepted, &status);
+  if (!stream) {
+    *error = "session rejected: " + status.error_message() + " (code " + std::to_string(status.error_code()) + ")";
+    return false;
+  }
+  const core::DroneParameters params = fromProto(accepted.model());
+  const core::DroneModel model = core::makeDroneModel(params);
+  const float radius = static_cast<float>(accepted.settings().waypoint_radius_m());
+  const double speed = accepted.settings().reference_speed_m_s();
+  const double max_time = options.max_time_s > 0.0 ? options.max_time_s : 2.0 * pathLength(track) / speed + 10.0;
+  const float dt = options.control_period_s;
+
+  core::State initial;
+  initial.position = track.start;
+  IdealSimulator sim(model, initial);
+  core::WaypointProgress progress(track.waypoints, radius);
+  FlightRecorder recorder;
+  recorder.addSample(sim.state().position, sim.state().velocity, 0.0);
+
+  std::ofstream csv;
+  if (!options.csv_path.empty()) {
+    csv.open(options.csv_path);
+    if (!csv) {
+      *error = "cannot write " + options.csv_path;
+      stream->close();
+      return false;
+    }
+    csv << "t_s,sequence,px,py,pz,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,thrust_cmd_n,wx_cmd,wy_cmd,wz_cmd,"
+           "rotor1_n,rotor2_n,rotor3_n,rotor4_n,round_trip_us,solve_us,failsafe,next_waypoint\n";
+  }
+
+  *result = FlightResult{};
+  result->track = track.name;
+  result->seed = seed;
+  result->waypoints_total = static_cast<int>(track.waypoints.size());
+  const long max_steps = static_cast<long>(std::ceil(max_time / dt));
+  const auto wall_start = Clock::now();
+  double t = 0.0;
+  bool finished = false;
+  for (long step = 0; step < max_steps && !finished; ++step) {
+    v1::DroneState msg;
+    fillState(sim.state(), static_cast<std::uint64_t>(step), t, &msg);
+    const auto sent = Clock::now();
+    if (!stream->send(msg)) break;
+    std::optional<v1::Command> cmd;
+    for (;;) {  // discard answers to older states that arrived late
+      const auto left = options.command_timeout - std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - sent);
+      if (left.count() <= 0) break;
+      cmd = stream->receive(left);
+      if (!cmd || cmd->sequence() == static_cast<std::uint64_t>(step)) break;
+      cmd.reset();
+    }
+    const double rtt = std::chrono::duration<double>(Clock::now() - sent).count();
+    core::Control u;
+    bool failsafe = !cmd || rtt > cmd->valid_for_s();
+    if (!failsafe) {
+      u = {static_cast<float>(cmd->collective_thrust_n()),
+           {static_cast<float>(cmd->body_rate_rad_s().x()), static_cast<float>(cmd->body_rate_rad_s().y()),
+            static_cast<float>(cmd->body_rate_rad_s().z())}};
+      result->round_trip_s.push_back(rtt);
+      result->solve_s.push_back(cmd->solve_duration_s());
+      result->beyond_solve_s.push_back(rtt - cmd->solve_duration_s());
+    } else {
+      u = failsafeHover(model, sim.state());
+      ++result->failsafe_steps;
+      if (stream->ended()) break;
+    }
+    sim.step(u, dt);
+    t += dt;
+    recorder.addSample(sim.state().position, sim.state().velocity, dt);
+    progress.update(sim.state().position);
+    if (csv.is_open()) {
+      const auto& x = sim.state();
+      const auto& in = sim.lastInput();
+      csv << t << ',' << step << ',' << x.position.x << ',' << x.position.y << ',' << x.position.z << ','
+          << x.orientation.w << ',' << x.orientation.x << ',' << x.orientation.y << ',' << x.orientation.z << ','
+          << x.velocity.x << ',' << x.velocity.y << ',' << x.velocity.z << ',' << x.body_rate.x << ','
+          << x.body_rate.y << ',' << x.body_rate.z << ',' << u.thrust << ',' << u.body_rate.x << ','
+          << u.body_rate.y << ',' << u.body_rate.z << ',' << in.rotor[0] << ',' << in.rotor[1] << ','
+          << in.rotor[2] << ',' << in.rotor[3] << ',' << (failsafe ? 0.0 : rtt * 1e6) << ','
+          << (cmd ? cmd->solve_duration_s() * 1e6 : 0.0) << ',' << (failsafe ? 1 : 0) << ',' << progress.next()
+          << '\n';
+    }
+    if (progress.complete() || !finiteState(sim.state())) finished = true;
+    if (options.realtime) std::this_thread::sleep_until(wall_start + std::chrono::duration<double>(t));
+  }
+  result->waypoints_passed = progress.passed();
+  result->success = progress.passed() == result->waypoints_total;
+  result->time_s = t;
+  recorder.finish(result);
+  const grpc::Status end = stream->close();
+  if (!end.ok() && end.error_code() != grpc::StatusCode::CANCELLED) {
+    *error = "session ended with " + end.error_message();
+    return false;
+  }
+  return true;
+}
+
+}  // namespace mppi::sim

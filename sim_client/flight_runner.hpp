@@ -1,0 +1,31 @@
+#pragma once
+// Flies one track against the server in lockstep: send the state, receive the command that
+// answers it, integrate one control period, repeat. Stale or missing commands -> failsafe hover.
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include "control_client.hpp"
+#include "flight_stats.hpp"
+#include "track.hpp"
+
+namespace mppi::sim {
+
+struct FlightOptions {
+  std::string preset = "thesis-sim";
+  std::string backend;                     ///< "" lets the server choose
+  v1::ControllerSettings settings;         ///< overrides; the seed is set per run
+  std::vector<v1::CylinderObstacle> obstacles;
+  float control_period_s = 0.01f;          ///< 100 Hz
+  double max_time_s = 0.0;                 ///< 0: 2x the path at reference speed + 10 s
+  std::chrono::microseconds command_timeout{200000};  ///< wall-clock wait for a command
+  bool realtime = false;                   ///< pace the loop at the control period
+  std::string csv_path;                    ///< per-step log, empty for none
+  std::string client_name = "mppi-sim";
+};
+
+/// Returns false with `error` set when the session could not run (server down, rejected config).
+bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const Track& track, const FlightOptions& options,
+              std::uint64_t seed, FlightResult* result, std::string* error);
+
+}  // namespace mppi::sim

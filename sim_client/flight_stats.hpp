@@ -1,0 +1,55 @@
+#pragma once
+// Per-flight and per-experiment statistics: the columns of thesis Table 5.3 plus latency.
+#include <string>
+#include <vector>
+
+#include "core/vec_math.hpp"
+
+namespace mppi::sim {
+
+struct FlightResult {
+  std::string track;
+  std::uint64_t seed = 0;
+  int waypoints_total = 0;
+  int waypoints_passed = 0;
+  bool success = false;          ///< every waypoint passed, in order
+  double distance_m = 0.0;
+  double time_s = 0.0;           ///< until the last waypoint (or the end of the flight)
+  double speed_mean_m_s = 0.0;
+  double speed_std_m_s = 0.0;
+  double speed_max_m_s = 0.0;
+  int failsafe_steps = 0;        ///< steps flown on the failsafe (stale commands)
+  std::vector<double> round_trip_s;     ///< send -> command received, per step
+  std::vector<double> beyond_solve_s;   ///< round trip minus the server's solve time
+  std::vector<double> solve_s;
+};
+
+/// Accumulates one flight sample by sample.
+class FlightRecorder {
+ public:
+  void addSample(core::Vec3 position, core::Vec3 velocity, double dt);
+  void finish(FlightResult* out) const;
+
+ private:
+  bool has_last_ = false;
+  core::Vec3 last_;
+  double distance_ = 0.0;
+  double speed_sum_ = 0.0;
+  double speed_sq_sum_ = 0.0;
+  double speed_max_ = 0.0;
+  long samples_ = 0;
+};
+
+struct MeanStd {
+  double mean = 0.0;
+  double std = 0.0;
+};
+MeanStd meanStd(const std::vector<double>& v);
+double percentile(std::vector<double> v, double p);
+
+/// Prints the Table 5.3 columns for a set of runs on one track ("mean ± std").
+std::string summaryRow(const std::string& track, const std::vector<FlightResult>& runs);
+std::string summaryHeader();
+std::string latencyLine(const std::vector<FlightResult>& runs);
+
+}  // namespace mppi::sim

@@ -1,0 +1,100 @@
+// mppi-sim: the ideal simulator flying generated or file tracks through mppi-server, with the
+// thesis Table 5.3 statistics, latency figures and CSV logs.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "flight_runner.hpp"
+
+int main(int argc, char** argv) {
+  using namespace mppi;
+  CLI::App app{"mppi-sim: fly a simulated drone through 3D waypoints, controlled by mppi-server"};
+  std::string server = "127.0.0.1:50051";
+  std::vector<std::string> track_files;
+  sim::TrackGeneratorParams gen;
+  std::uint64_t track_seed = 1;
+  int tracks = 1;
+  int runs = 1;
+  std::uint64_t first_noise_seed = 1;
+  std::string csv_dir, save_track;
+  double command_timeout_ms = 200.0;
+  bool require_success = false;
+  sim::FlightOptions options;
+  int rollouts = 0, horizon = 0;
+  double reference_speed = 0.0, waypoint_radius = 0.0;
+
+  app.add_option("--server", server, "mppi-server address")->capture_default_str();
+  app.add_option("--track", track_files, "track JSON file(s) {\"start\": [x,y,z], \"waypoints\": [[x,y,z],...]}")
+      ->check(CLI::ExistingFile);
+  app.add_option("--waypoints", gen.waypoints, "generated track: number of waypoints")->capture_default_str()
+      ->check(CLI::Range(1, 10000));
+  app.add_option("--r-min", gen.r_min_m, "generated track: min distance between waypoints [m]")->capture_default_str();
+  app.add_option("--r-max", gen.r_max_m, "generated track: max distance between waypoints [m]")->capture_default_str();
+  app.add_option("--track-seed", track_seed, "generated track: seed of the first track")->capture_default_str();
+  app.add_option("--tracks", tracks, "generated tracks to fly (seeds track-seed, track-seed+1, ...)")
+      ->capture_default_str()->check(CLI::Range(1, 100000));
+  app.add_option("--runs", runs, "flights per track, each with a different noise seed")->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--noise-seed", first_noise_seed, "noise seed of the first run")->capture_default_str();
+  app.add_option("--preset", options.preset, "drone preset")->capture_default_str();
+  app.add_option("--backend", options.backend, "server backend for these sessions (empty: server default)");
+  app.add_option("--rollouts", rollouts, "override K");
+  app.add_option("--horizon", horizon, "override N");
+  app.add_option("--reference-speed", reference_speed, "override the reference speed [m/s]");
+  app.add_option("--waypoint-radius", waypoint_radius, "override d_w [m] (also the pass distance)");
+  app.add_option("--max-time", options.max_time_s, "flight time limit [s] (0: from the path length)");
+  app.add_option("--command-timeout-ms", command_timeout_ms, "wall-clock wait for a command before the failsafe")
+      ->capture_default_str();
+  app.add_flag("--realtime", options.realtime, "pace the loop at 100 Hz instead of as fast as the server answers");
+  app.add_option("--csv-dir", csv_dir, "write one CSV log per flight into this folder");
+  app.add_option("--save-track", save_track, "write the (first) track as JSON");
+  app.add_flag("--require-success", require_success, "exit 1 unless every run passes every waypoint");
+  CLI11_PARSE(app, argc, argv);
+
+  if (rollouts > 0) options.settings.set_rollouts(rollouts);
+  if (horizon > 0) options.settings.set_horizon_steps(horizon);
+  if (reference_speed > 0.0) options.settings.set_reference_speed_m_s(reference_speed);
+  if (waypoint_radius > 0.0) options.settings.set_waypoint_radius_m(waypoint_radius);
+  options.command_timeout = std::chrono::microseconds(static_cast<long>(command_timeout_ms * 1000.0));
+
+  std::vector<sim::Track> all;
+  try {
+    for (const auto& f : track_files) all.push_back(sim::loadTrack(f));
+    if (track_files.empty())
+      for (int i = 0; i < tracks; ++i) all.push_back(sim::generateTrack(gen, track_seed + static_cast<std::uint64_t>(i)));
+    if (!save_track.empty()) sim::saveTrack(all.front(), save_track);
+    if (!csv_dir.empty()) std::filesystem::create_directories(csv_dir);
+  } catch (const std::exception& e) {
+    std::cerr << "mppi-sim: " << e.what() << "\n";
+    return 2;
+  }
+
+  auto channel = client::connect(server);
+  std::string table = sim::summaryHeader();
+  std::vector<sim::FlightResult> everything;
+  bool all_ok = true;
+  for (const auto& track : all) {
+    std::vector<sim::FlightResult> results;
+    for (int r = 0; r < runs; ++r) {
+      const std::uint64_t seed = first_noise_seed + static_cast<std::uint64_t>(r);
+      if (!csv_dir.empty()) options.csv_path = csv_dir + "/" + track.name + "-run" + std::to_string(seed) + ".csv";
+      sim::FlightResult res;
+      std::string error;
+      if (!sim::flyTrack(channel, track, options, seed, &res, &error)) {
+        std::cerr << "mppi-sim: " << track.name << " run " << seed << ": " << error << "\n";
+        return 1;
+      }
+      std::fprintf(stderr, "%s run %llu: %d/%d waypoints, %.2f m in %.2f s, speed %.2f (max %.2f) m/s%s\n",
+                   track.name.c_str(), static_cast<unsigned long long>(seed), res.waypoints_passed,
+                   res.waypoints_total, res.distance_m, res.time_s, res.speed_mean_m_s, res.speed_max_m_s,
+                   res.failsafe_steps ? (" failsafe steps " + std::to_string(res.failsafe_steps)).c_str() : "");
+      all_ok = all_ok && res.success;
+      results.push_back(res);
+      everything.push_back(std::move(res));
+    }
+    table += sim::summaryRow(track.name, results);
+  }
+  std::cout << table << sim::latencyLine(everything) << "\n";
+  return require_success && !all_ok ? 1 : 0;
+}
