@@ -1,0 +1,124 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include "core/dynamics.hpp"
+#include "mppi/cpu_rollout_backend.hpp"
+#include "mppi/mppi_optimizer.hpp"
+#include "mppi/waypoint_controller.hpp"
+#include "test_factories.hpp"
+
+namespace mppi {
+namespace {
+
+core::State flyTo(core::Vec3 target, const MppiSettings& settings, ThreadPool& pool, int steps) {
+  const auto model = test::thesisModel();
+  WaypointController controller(model, settings, ControlTask{{target}, {}}, std::make_unique<CpuRolloutBackend>(pool));
+  core::State x = test::stateAt({0.0f, 0.0f, 5.0f});
+  for (int i = 0; i < steps; ++i) x = core::step(model, x, controller.update(x, i * 0.01).command, 0.01f);
+  return x;
+}
+
+TEST(MppiOptimizer, BringsTheDroneFromRestToHoverAtAPoint2mAway) {
+  ThreadPool pool(2);
+  const core::Vec3 target{2.0f, 0.0f, 5.0f};
+  const core::State x = flyTo(target, MppiSettings{}, pool, 500);  // 5 s
+  EXPECT_LT(core::norm(x.position - target), 0.15f);
+  EXPECT_LT(core::norm(x.velocity), 0.3f);
+  EXPECT_GT(core::bodyZAxis(x.orientation).z, 0.98f);  // level
+}
+
+TEST(MppiOptimizer, SameSeedSameFlightWhateverTheThreadCount) {
+  ThreadPool one(1), two(2);
+  MppiSettings s;
+  s.rollouts = 128;
+  const core::State a = flyTo({1.0f, 1.0f, 5.0f}, s, one, 60);
+  const core::State b = flyTo({1.0f, 1.0f, 5.0f}, s, two, 60);
+  EXPECT_EQ(a.position.x, b.position.x);
+  EXPECT_EQ(a.position.y, b.position.y);
+  EXPECT_EQ(a.velocity.z, b.velocity.z);
+  s.seed = 2;
+  const core::State c = flyTo({1.0f, 1.0f, 5.0f}, s, two, 60);
+  EXPECT_NE(a.position.x, c.position.x);
+}
+
+TEST(MppiOptimizer, UpdatedNominalStaysWithinLimits) {
+  ThreadPool pool(2);
+  const auto model = test::thesisModel();
+  MppiSettings s;
+  s.noise_variance = {400.0f, {400.0f, 400.0f, 400.0f}};  // noise far beyond every limit
+  s.lambda = 1e3f;                                          // average many rollouts
+  CpuRolloutBackend backend(pool);
+  MppiOptimizer opt(model, s, backend);
+  std::vector<core::State> ref(static_cast<size_t>(s.horizon), test::stateAt({3.0f, 0.0f, 0.0f}));
+  for (int it = 0; it < 5; ++it) {
+    opt.iterate(test::stateAt({}), ref.data(), {}, 0, {});
+    for (const auto& u : opt.nominal()) {
+      EXPECT_GE(u.thrust, model.thrust_min);
+      EXPECT_LE(u.thrust, model.thrust_max);
+      EXPECT_LE(std::abs(u.body_rate.x), model.rate_xy_max);
+      EXPECT_LE(std::abs(u.body_rate.z), model.rate_z_max);
+    }
+  }
+}
+
+TEST(MppiOptimizer, FractionalShiftInterpolatesTheNominal) {
+  // control period half the prediction step: after an iteration the sequence moves half a step.
+  ThreadPool pool(1);
+  const auto model = test::thesisModel();
+  MppiSettings s;
+  s.rollouts = 1;  // only the noise-free nominal: the update keeps the sequence
+  s.horizon = 4;
+  s.step_s = 0.02f;
+  s.control_period_s = 0.01f;
+  CpuRolloutBackend backend(pool);
+  MppiOptimizer opt(model, s, backend);
+  std::vector<core::State> ref(4);
+  opt.iterate(test::stateAt({}), ref.data(), {}, 0, {});
+  for (const auto& u : opt.nominal()) EXPECT_NEAR(u.thrust, model.hover_thrust, 1e-5f);
+}
+
+TEST(CpuRolloutBackend, NominalRolloutHasNoNoiseAndCostsMatchADirectRollout) {
+  ThreadPool pool(2);
+  const auto model = test::thesisModel();
+  MppiSettings s;
+  s.rollouts = 64;
+  CpuRolloutBackend backend(pool);
+  std::vector<core::Control> nominal(static_cast<size_t>(s.horizon), core::hoverControl(model));
+  std::vector<core::State> ref(static_cast<size_t>(s.horizon), test::stateAt({1.0f, 0.0f, 0.0f}));
+  core::RolloutProblem p;
+  p.model = model;
+  p.weights = s.costs;
+  p.initial_state = test::stateAt({});
+  p.previous_control = core::hoverControl(model);
+  p.nominal = nominal.data();
+  p.reference = ref.data();
+  p.horizon = s.horizon;
+  p.dt = s.step_s;
+  p.noise_std = {2.0f, {1.0f, 1.0f, 1.0f}};
+  p.noise_key = core::noiseKey(3, 0);
+  std::vector<core::Control> out(nominal.size());
+  backend.improve(p, s.rollouts, s.lambda, out.data());
+  // Rollout 0 hovers in place: its cost is the tracking cost of standing 1 m off the reference.
+  EXPECT_NEAR(backend.lastCosts()[0], static_cast<float>(s.horizon) * s.costs.tracking.position, 1e-2f);
+  for (int k : {1, 17, 63}) EXPECT_FLOAT_EQ(backend.lastCosts()[k], core::rollout(p, static_cast<std::uint32_t>(k), nullptr));
+}
+
+TEST(ThreadPool, ParallelForCoversEveryIndexOnceFromConcurrentCallers) {
+  ThreadPool pool(3);
+  std::vector<std::atomic<int>> hits(1000);
+  auto work = [&] {
+    pool.parallelFor(1000, 7, [&](int b, int e) {
+      for (int i = b; i < e; ++i) hits[i].fetch_add(1);
+    });
+  };
+  std::thread t1(work), t2(work);
+  work();
+  t1.join();
+  t2.join();
+  for (const auto& h : hits) EXPECT_EQ(h.load(), 3);
+}
+
+}  // namespace
+}  // namespace mppi

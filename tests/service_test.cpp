@@ -1,0 +1,236 @@
+// The control service on loopback: flights through the real client, bad input, several sessions.
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
+#include <limits>
+#include <map>
+#include <memory>
+#include <thread>
+
+#include "control_client.hpp"
+#include "flight_runner.hpp"
+#include "service/backend_registry.hpp"
+#include "service/control_service.hpp"
+
+namespace mppi {
+namespace {
+
+class ControlServiceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    service_ = std::make_unique<service::ControlService>(service::ServiceOptions{}, backends_, executor_, metrics_);
+    grpc::ServerBuilder builder;
+    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port_);
+    builder.RegisterService(service_.get());
+    server_ = builder.BuildAndStart();
+    ASSERT_TRUE(server_);
+    ASSERT_GT(port_, 0);
+    channel_ = client::connect("127.0.0.1:" + std::to_string(port_));
+  }
+  void TearDown() override { server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1)); }
+
+  /// Sends the messages on one stream, closes it and returns the final status.
+  grpc::Status exchange(const std::vector<v1::ControlRequest>& messages, int* commands = nullptr) {
+    auto stub = v1::ControlService::NewStub(channel_);
+    grpc::ClientContext ctx;
+    auto stream = stub->Control(&ctx);
+    v1::ControlResponse r;
+    int received = 0;
+    for (const auto& m : messages) {
+      if (!stream->Write(m)) break;
+      if (!stream->Read(&r)) break;
+      if (r.has_command()) ++received;
+    }
+    stream->WritesDone();
+    while (stream->Read(&r)) {
+    }
+    if (commands != nullptr) *commands = received;
+    return stream->Finish();
+  }
+
+  static v1::ControlRequest config() {
+    v1::ControlRequest req;
+    auto* c = req.mutable_config();
+    c->set_preset("thesis-sim");
+    c->mutable_settings()->set_rollouts(64);
+    auto* w = c->add_waypoints_m();
+    w->set_x(1.0);
+    w->set_z(2.0);
+    return req;
+  }
+  static v1::ControlRequest state() {
+    v1::ControlRequest req;
+    auto* s = req.mutable_state();
+    s->mutable_position_m()->set_z(2.0);
+    s->mutable_orientation()->set_w(1.0);
+    s->mutable_velocity_m_s();
+    s->mutable_body_rate_rad_s();
+    return req;
+  }
+
+  ThreadPool rollout_pool_{2};
+  ThreadPool executor_{3};
+  service::BackendRegistry backends_{rollout_pool_, "auto"};
+  service::ServiceMetrics metrics_{"test"};
+  std::unique_ptr<service::ControlService> service_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+  std::shared_ptr<grpc::Channel> channel_;
+};
+
+TEST_F(ControlServiceTest, FliesAFiveWaypointTrackPassingEveryWaypoint) {
+  sim::TrackGeneratorParams gen;
+  gen.waypoints = 5;
+  const sim::Track track = sim::generateTrack(gen, 11);
+  sim::FlightResult result;
+  std::string error;
+  ASSERT_TRUE(sim::flyTrack(channel_, track, sim::FlightOptions{}, 1, &result, &error)) << error;
+  EXPECT_TRUE(result.success) << result.waypoints_passed << "/" << result.waypoints_total;
+  EXPECT_EQ(result.failsafe_steps, 0);
+  EXPECT_GT(result.distance_m, 10.0);
+}
+
+TEST_F(ControlServiceTest, SeveralSessionsAtOnceAllFinish) {
+  sim::TrackGeneratorParams gen;
+  gen.waypoints = 3;
+  std::vector<std::thread> flights;
+  std::vector<sim::FlightResult> results(3);
+  std::vector<std::string> errors(3);
+  std::vector<int> ok(3, 0);
+  for (int i = 0; i < 3; ++i)
+    flights.emplace_back([&, i] {
+      sim::FlightOptions options;
+      options.settings.set_rollouts(256 + 128 * i);  // sessions differ in K
+      ok[i] = sim::flyTrack(channel_, sim::generateTrack(gen, 20 + i), options, 1, &results[i], &errors[i]);
+    });
+  for (auto& t : flights) t.join();
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_TRUE(ok[i]) << errors[i];
+    EXPECT_TRUE(results[i].success) << "session " << i;
+  }
+}
+
+TEST_F(ControlServiceTest, CommandsEchoTheSequenceAndCarryAValidityHorizon) {
+  grpc::Status open_status;
+  auto stream = client::ControlStream::open(channel_, config().config(), nullptr, &open_status);
+  ASSERT_TRUE(stream) << open_status.error_message();
+  for (std::uint64_t seq : {7u, 8u, 42u}) {
+    v1::DroneState s = state().state();
+    s.set_sequence(seq);
+    s.set_stamp_ns(static_cast<std::int64_t>(seq) * 10000000);
+    ASSERT_TRUE(stream->send(s));
+    const auto cmd = stream->receive(std::chrono::seconds(5));
+    ASSERT_TRUE(cmd);
+    EXPECT_EQ(cmd->sequence(), seq);
+    EXPECT_EQ(cmd->status(), v1::COMMAND_STATUS_OK);
+    EXPECT_GT(cmd->valid_for_s(), 0.0);
+    EXPECT_GT(cmd->solve_duration_s(), 0.0);
+    EXPECT_GT(cmd->collective_thrust_n(), 0.0);
+  }
+  EXPECT_TRUE(stream->close().ok());
+}
+
+TEST_F(ControlServiceTest, CapabilitiesListPresetsBackendsAndDefaults) {
+  v1::GetCapabilitiesResponse caps;
+  ASSERT_TRUE(client::getCapabilities(*channel_, &caps).ok());
+  ASSERT_EQ(caps.presets_size(), 2);
+  EXPECT_EQ(caps.presets(0).name(), "thesis-sim");
+  EXPECT_EQ(caps.presets(1).name(), "mrs-x500");
+  EXPECT_EQ(caps.default_backend(), "cpu");
+  EXPECT_EQ(caps.default_settings().rollouts(), MppiSettings{}.rollouts);
+  EXPECT_EQ(caps.max_rollouts(), SettingsLimits::kMaxRollouts);
+}
+
+// ---- bad input: every status code the boundary gives -------------------------------------------
+
+void expectStatus(const grpc::Status& st, grpc::StatusCode code, const std::string& field) {
+  EXPECT_EQ(st.error_code(), code) << st.error_message();
+  EXPECT_NE(st.error_message().find(field), std::string::npos) << st.error_message();
+}
+
+TEST_F(ControlServiceTest, StateBeforeConfigIsFailedPrecondition) {
+  expectStatus(exchange({state()}), grpc::StatusCode::FAILED_PRECONDITION, "config");
+}
+
+TEST_F(ControlServiceTest, SecondConfigIsFailedPrecondition) {
+  expectStatus(exchange({config(), config()}), grpc::StatusCode::FAILED_PRECONDITION, "already configured");
+}
+
+TEST_F(ControlServiceTest, EmptyWaypointsAreInvalid) {
+  auto c = config();
+  c.mutable_config()->clear_waypoints_m();
+  expectStatus(exchange({c}), grpc::StatusCode::INVALID_ARGUMENT, "config.waypoints_m");
+}
+
+TEST_F(ControlServiceTest, NonFiniteWaypointIsInvalid) {
+  auto c = config();
+  c.mutable_config()->add_waypoints_m()->set_y(std::numeric_limits<double>::quiet_NaN());
+  expectStatus(exchange({c}), grpc::StatusCode::INVALID_ARGUMENT, "config.waypoints_m[1]");
+}
+
+TEST_F(ControlServiceTest, OutOfRangeSettingsAreInvalid) {
+  auto c = config();
+  c.mutable_config()->mutable_settings()->set_rollouts(0);
+  expectStatus(exchange({c}), grpc::StatusCode::INVALID_ARGUMENT, "settings.rollouts");
+  c = config();
+  c.mutable_config()->mutable_settings()->set_horizon_steps(100000);
+  expectStatus(exchange({c}), grpc::StatusCode::INVALID_ARGUMENT, "settings.horizon_steps");
+  c = config();
+  c.mutable_config()->mutable_settings()->set_lambda(std::numeric_limits<double>::infinity());
+  expectStatus(exchange({c}), grpc::StatusCode::INVALID_ARGUMENT, "settings.lambda");
+}
+
+TEST_F(ControlServiceTest, UnknownPresetBadModelAndUnknownBackendAreInvalid) {
+  auto c = config();
+  c.mutable_config()->set_preset("no-such-drone");
+  expectStatus(exchange({c}), grpc::StatusCode::INVALID_ARGUMENT, "config.preset");
+  c = config();
+  c.mutable_config()->mutable_model()->set_mass_kg(1.0);  // arm length etc. missing
+  expectStatus(exchange({c}), grpc::StatusCode::INVALID_ARGUMENT, "config.model.arm_length_m");
+  c = config();
+  c.mutable_config()->set_backend("tpu");
+  expectStatus(exchange({c}), grpc::StatusCode::INVALID_ARGUMENT, "config.backend");
+}
+
+TEST_F(ControlServiceTest, BadObstacleIsInvalid) {
+  auto c = config();
+  c.mutable_config()->add_obstacles()->set_radius_m(-1.0);
+  expectStatus(exchange({c}), grpc::StatusCode::INVALID_ARGUMENT, "config.obstacles[0].radius_m");
+}
+
+TEST_F(ControlServiceTest, NonUnitQuaternionIsInvalid) {
+  auto s = state();
+  s.mutable_state()->mutable_orientation()->set_x(0.5);
+  int commands = 0;
+  expectStatus(exchange({config(), state(), s}, &commands), grpc::StatusCode::INVALID_ARGUMENT, "state.orientation");
+  EXPECT_EQ(commands, 1);  // the good state before it was answered
+}
+
+TEST_F(ControlServiceTest, NonFiniteOrMissingStateFieldsAreInvalid) {
+  auto s = state();
+  s.mutable_state()->mutable_velocity_m_s()->set_x(std::numeric_limits<double>::infinity());
+  expectStatus(exchange({config(), s}), grpc::StatusCode::INVALID_ARGUMENT, "state.velocity_m_s");
+  s = state();
+  s.mutable_state()->clear_position_m();
+  expectStatus(exchange({config(), s}), grpc::StatusCode::INVALID_ARGUMENT, "position_m");
+}
+
+TEST_F(ControlServiceTest, EmptyRequestIsInvalid) {
+  expectStatus(exchange({v1::ControlRequest{}}), grpc::StatusCode::INVALID_ARGUMENT, "request");
+}
+
+TEST_F(ControlServiceTest, MetricsCountCommandsAndRejections) {
+  exchange({config(), state(), state()});
+  exchange({state()});
+  std::map<std::string, double> totals;
+  for (const auto& family : metrics_.registry()->Collect())
+    for (const auto& m : family.metric) totals[family.name] += m.counter.value + m.gauge.value + static_cast<double>(m.histogram.sample_count);
+  EXPECT_EQ(totals["mppi_commands_total"], 2.0);
+  EXPECT_EQ(totals["mppi_rejected_requests_total"], 1.0);
+  EXPECT_EQ(totals["mppi_solve_duration_seconds"], 2.0);
+  EXPECT_EQ(totals["mppi_active_sessions"], 0.0);
+  EXPECT_EQ(totals["mppi_build_info"], 1.0);
+}
+
+}  // namespace
+}  // namespace mppi
