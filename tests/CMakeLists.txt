@@ -17,3 +17,7 @@ target_compile_definitions(mppi_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_
 
 mppi_test(service_tests service_test.cpp)
 target_link_libraries(service_tests PRIVATE mppi::service mppi::sim)
+
+add_test(NAME flight_integration
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/flight_integration.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-sim>)
+set_tests_properties(flight_integration PROPERTIES TIMEOUT 300 LABELS integration)

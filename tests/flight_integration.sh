@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# End to end through the real executables: start mppi-server on loopback, fly a 5-waypoint
+# generated track with mppi-sim (every waypoint must be passed), scrape /metrics, stop the
+# server with SIGTERM and check that it exits cleanly.
+#   usage: flight_integration.sh SERVER_EXE SIM_EXE
+set -euo pipefail
+server_exe=$1 sim_exe=$2
+work=$(mktemp -d)
+trap 'kill $pid 2>/dev/null || true; rm -rf "$work"' EXIT
+for attempt in 1 2 3 4 5; do
+  port=$((20000 + RANDOM % 20000)); mport=$((port + 1))
+  "$server_exe" --listen 127.0.0.1:$port --metrics 127.0.0.1:$mport --threads 2 >"$work/server.log" 2>&1 &
+  pid=$!
+  for _ in $(seq 50); do grep -q listening "$work/server.log" && break; kill -0 $pid 2>/dev/null || break; sleep 0.1; done
+  grep -q listening "$work/server.log" && break
+  wait $pid 2>/dev/null || true
+done
+grep -q listening "$work/server.log" || { cat "$work/server.log"; exit 1; }
+"$sim_exe" --server 127.0.0.1:$port --waypoints 5 --track-seed 3 --require-success --csv-dir "$work/csv" \
+  --save-track "$work/track.json"
+test -s "$work/csv/generated-3-run1.csv"
+# the saved track flies again from its file
+"$sim_exe" --server 127.0.0.1:$port --track "$work/track.json" --require-success >/dev/null
+metrics=$(curl -sf http://127.0.0.1:$mport/metrics)
+for name in mppi_solve_duration_seconds_bucket mppi_commands_total mppi_active_sessions mppi_build_info \
+            mppi_control_latency_seconds_count mppi_deadline_misses_total; do
+  grep -q "^$name" <<<"$metrics" || { echo "missing metric $name"; exit 1; }
+done
+kill -TERM $pid
+wait $pid
+grep -q "shutting down" "$work/server.log"
+echo "flight integration: ok"
