@@ -4,3 +4,14 @@ target_link_libraries(mppi_iteration_bench PRIVATE mppi::optimizer benchmark::be
 
 add_executable(grpc_roundtrip_bench grpc_roundtrip_bench.cpp)
 target_link_libraries(grpc_roundtrip_bench PRIVATE mppi::service mppi::sim CLI11::CLI11 mppi_warnings)
+
+if(MPPI_HAVE_CUDA)
+  add_library(mppi_cuda_floor STATIC cuda_floor.cu)
+  set_target_properties(mppi_cuda_floor PROPERTIES CUDA_ARCHITECTURES "${CMAKE_CUDA_ARCHITECTURES}")
+  target_link_libraries(mppi_cuda_floor PUBLIC mppi::core CUDA::cudart_static)
+  add_executable(cuda_iteration_bench cuda_iteration_bench.cpp)
+  target_link_libraries(cuda_iteration_bench PRIVATE mppi::optimizer mppi_cuda_floor CLI11::CLI11 mppi_warnings)
+
+  add_executable(fleet_bench fleet_bench.cpp)
+  target_link_libraries(fleet_bench PRIVATE mppi::service mppi::sim CLI11::CLI11 mppi_warnings)
+endif()

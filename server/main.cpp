@@ -36,10 +36,11 @@ int main(int argc, char** argv) {
   std::string metrics_address = "127.0.0.1:9464";
   std::string tls_cert, tls_key;
   int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  int executor_threads = 256;
   mppi::MppiSettings defaults;
   bool print_settings = false;
   app.add_option("--listen", listen, "gRPC listen address (host:port)")->capture_default_str();
-  app.add_option("--backend", backend, "rollout backend: auto, cpu")->capture_default_str()
+  app.add_option("--backend", backend, "rollout backend: auto (cuda when a usable GPU is present, else cpu), cpu, cuda")->capture_default_str()
       ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
   app.add_option("--rollouts", defaults.rollouts, "default rollouts K for sessions that leave it unset")
       ->capture_default_str()->check(CLI::Range(1, mppi::SettingsLimits::kMaxRollouts));
@@ -47,6 +48,9 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(CLI::Range(1, mppi::SettingsLimits::kMaxHorizon));
   app.add_option("--threads", threads, "CPU rollout threads (all cores by default)")
       ->capture_default_str()->check(CLI::Range(1, 1024));
+  app.add_option("--executor-threads", executor_threads,
+                 "session solve threads: the most sessions that solve (or wait in a GPU batch) at once")
+      ->capture_default_str()->check(CLI::Range(1, 65536));
   app.add_option("--metrics", metrics_address, "Prometheus /metrics address, empty to disable")->capture_default_str();
   app.add_option("--tls-cert", tls_cert, "PEM certificate chain: serve TLS instead of plaintext");
   app.add_option("--tls-key", tls_key, "PEM private key for --tls-cert");
@@ -70,18 +74,22 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
+  mppi::service::ServiceMetrics metrics("0.1.0");
   mppi::ThreadPool rollout_pool(threads);
-  // Session solves run here, never on gRPC's threads; one per core is enough since each solve
-  // itself fans out over the rollout pool.
-  mppi::ThreadPool executor(threads + 1);
-  mppi::service::BackendRegistry backends(rollout_pool, backend);
-  if (backend == "cuda") {
-    std::cerr << "mppi-server: --backend cuda: this build has no usable CUDA backend (available: cpu)\n";
+  // Session solves run here, never on gRPC's threads. A GPU session waits in its batch, so
+  // there must be a thread per session that may be in flight at once.
+  mppi::ThreadPool executor(executor_threads);
+  mppi::service::BackendRegistry backends(rollout_pool, backend, [&metrics](const mppi::BatchTiming& t) {
+    metrics.observeGpuBatch(t.drones, t.gpu_s);
+  });
+  if (backend == "cuda" && !backends.hasCuda()) {
+    std::cerr << "mppi-server: --backend cuda: " << backends.deviceDescription() << "\n";
     return 2;
   }
-  if (backend == "auto") logLine("backend auto: using cpu (no CUDA backend in this build)");
+  if (backend == "auto")
+    logLine(backends.hasCuda() ? "backend auto: using cuda on " + backends.deviceDescription()
+                               : "backend auto: using cpu (" + backends.deviceDescription() + ")");
 
-  mppi::service::ServiceMetrics metrics("0.1.0");
   std::unique_ptr<prometheus::Exposer> exposer;
   if (!metrics_address.empty()) {
     try {

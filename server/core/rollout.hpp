@@ -42,6 +42,15 @@ struct RolloutProblem {
 /// At most this many upcoming waypoints can earn the Eq. 4.8 reward within one rollout.
 constexpr int kRewardedWaypoints = 2;
 
+/// The input rollout k applies at step j: the nominal plus its noise (none for k = 0), clamped.
+/// The update of Eq. 2.9 averages exactly these, so backends that regenerate the noise instead
+/// of storing it call this twice with the same result.
+MPPI_HD Control perturbedControl(const RolloutProblem& p, std::uint32_t k, int j) {
+  Control u = p.nominal[j];
+  if (k != 0) u = u + sampleControlNoise(p.noise_key, k, static_cast<std::uint32_t>(j), p.noise_std);
+  return clampToLimits(p.model, u);
+}
+
 /// Simulates rollout k (k = 0 is the noise-free nominal, so the update never loses the current
 /// plan) and returns its cost S_k. When `controls` is not null it receives the clamped inputs
 /// actually applied, whose offsets from the nominal are the disturbances of Eq. 2.9.
@@ -52,9 +61,7 @@ MPPI_HD float rollout(const RolloutProblem& p, std::uint32_t k, Control* control
   int target = 0;  // next waypoint this rollout has not reached yet
   const int rewarded = p.waypoint_count < kRewardedWaypoints ? p.waypoint_count : kRewardedWaypoints;
   for (int j = 0; j < p.horizon; ++j) {
-    Control u = p.nominal[j];
-    if (k != 0) u = u + sampleControlNoise(p.noise_key, k, static_cast<std::uint32_t>(j), p.noise_std);
-    u = clampToLimits(p.model, u);
+    const Control u = perturbedControl(p, k, j);
     if (controls != nullptr) controls[j] = u;
     cost += inputCost(p.weights.input, u, u_prev, p.model.hover_thrust);  // Eq. 4.2
     u_prev = u;

@@ -4,7 +4,23 @@ add_library(mppi_optimizer STATIC
   thread_pool.cpp
   cpu_rollout_backend.cpp
   mppi_optimizer.cpp
-  waypoint_controller.cpp)
+  waypoint_controller.cpp
+  gpu_batcher.cpp
+  cuda_rollout_backend.cpp)
 add_library(mppi::optimizer ALIAS mppi_optimizer)
 target_include_directories(mppi_optimizer PUBLIC ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(mppi_optimizer PUBLIC mppi::core Threads::Threads PRIVATE mppi_warnings mppi_cpu_arch)
+
+# The CUDA runner: the .cu file where nvcc exists (CI compiles it too), else a stub that
+# reports no device, so every other target builds the same way in both cases.
+if(MPPI_HAVE_CUDA)
+  add_library(mppi_cuda STATIC cuda_batch_runner.cu)
+  set_target_properties(mppi_cuda PROPERTIES CUDA_ARCHITECTURES "${CMAKE_CUDA_ARCHITECTURES}")
+  target_compile_options(mppi_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -Xptxas=-warn-spills>)
+  target_link_libraries(mppi_cuda PUBLIC CUDA::cudart_static)
+else()
+  add_library(mppi_cuda STATIC cuda_unavailable.cpp)
+endif()
+add_library(mppi::cuda ALIAS mppi_cuda)
+target_include_directories(mppi_cuda PUBLIC ${PROJECT_SOURCE_DIR}/server)
+target_link_libraries(mppi_optimizer PUBLIC mppi_cuda)

@@ -4,13 +4,23 @@
 #include <utility>
 
 #include "mppi/cpu_rollout_backend.hpp"
+#include "mppi/cuda_rollout_backend.hpp"
 
 namespace mppi::service {
 
-BackendRegistry::BackendRegistry(ThreadPool& rollout_pool, std::string preferred)
-    : pool_(rollout_pool), preferred_(std::move(preferred)) {}
+BackendRegistry::BackendRegistry(ThreadPool& rollout_pool, std::string preferred,
+                                 GpuBatcher::BatchObserver gpu_observer)
+    : pool_(rollout_pool), preferred_(std::move(preferred)) {
+  if (preferred_ == "cpu") return;
+  const CudaDeviceInfo info = probeCudaDevice();
+  device_ = info.description;
+  if (info.available) batcher_ = std::make_unique<GpuBatcher>(std::make_unique<CudaBatchRunner>(), std::move(gpu_observer));
+}
 
-std::vector<std::string> BackendRegistry::available() const { return {"cpu"}; }
+std::vector<std::string> BackendRegistry::available() const {
+  if (batcher_) return {"cuda", "cpu"};
+  return {"cpu"};
+}
 
 std::string BackendRegistry::defaultBackend() const {
   if (preferred_ == "auto" || preferred_.empty()) return available().front();
@@ -23,8 +33,13 @@ std::string BackendRegistry::resolve(const std::string& requested) const {
   return std::find(names.begin(), names.end(), name) != names.end() ? name : std::string{};
 }
 
-std::unique_ptr<RolloutBackend> BackendRegistry::create(const std::string& resolved_name) const {
+std::unique_ptr<RolloutBackend> BackendRegistry::create(const std::string& resolved_name,
+                                                        const SessionShape& shape) const {
   if (resolved_name == "cpu") return std::make_unique<CpuRolloutBackend>(pool_);
+  if (resolved_name == "cuda" && batcher_) {
+    batcher_->reserveSession(shape.rollouts, shape.horizon, shape.waypoints, shape.obstacles);
+    return std::make_unique<CudaRolloutBackend>(*batcher_);
+  }
   return nullptr;
 }
 

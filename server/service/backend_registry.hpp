@@ -4,27 +4,41 @@
 #include <string>
 #include <vector>
 
+#include "mppi/gpu_batcher.hpp"
 #include "mppi/rollout_backend.hpp"
 #include "mppi/thread_pool.hpp"
 
 namespace mppi::service {
 
+/// Session sizes the GPU memory is reserved for when a session starts.
+struct SessionShape {
+  int rollouts = 0;
+  int horizon = 0;
+  int waypoints = 0;
+  int obstacles = 0;
+};
+
 class BackendRegistry {
  public:
-  /// `preferred` is "auto" or a backend name; validated by the caller (see resolve()).
-  BackendRegistry(ThreadPool& rollout_pool, std::string preferred);
+  /// `preferred` is "auto", "cpu" or "cuda". With "auto" or "cuda" the GPU is probed and, when
+  /// usable, one GpuBatcher is started for all sessions; `gpu_observer` sees every batch.
+  BackendRegistry(ThreadPool& rollout_pool, std::string preferred, GpuBatcher::BatchObserver gpu_observer = {});
 
-  std::vector<std::string> available() const;
+  std::vector<std::string> available() const;  ///< usable here, preferred first
   std::string defaultBackend() const;
-  std::string deviceDescription() const { return {}; }
+  bool hasCuda() const { return batcher_ != nullptr; }
+  /// The accelerator in use, or why there is none.
+  std::string deviceDescription() const { return device_; }
   /// Resolves "auto"/"" to the default; returns empty when the name is not available here.
   std::string resolve(const std::string& requested) const;
-  std::unique_ptr<RolloutBackend> create(const std::string& resolved_name) const;
+  std::unique_ptr<RolloutBackend> create(const std::string& resolved_name, const SessionShape& shape) const;
   int cpuThreads() const { return pool_.threads(); }
 
  private:
   ThreadPool& pool_;
   std::string preferred_;
+  std::string device_;
+  std::unique_ptr<GpuBatcher> batcher_;
 };
 
 }  // namespace mppi::service

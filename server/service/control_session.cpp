@@ -62,8 +62,10 @@ void ControlSession::handleConfig(const v1::SessionConfig& config) {
     return;
   }
   drone_ = parsed.drone;
+  const SessionShape shape{parsed.settings.rollouts, parsed.settings.horizon,
+                           static_cast<int>(parsed.task.waypoints.size()), static_cast<int>(parsed.task.obstacles.size())};
   controller_ = std::make_unique<WaypointController>(core::makeDroneModel(parsed.drone), parsed.settings,
-                                                     std::move(parsed.task), service_.backends().create(backend_name_));
+                                                     std::move(parsed.task), service_.backends().create(backend_name_, shape));
   service_.metrics().sessionStarted();
   logLine("session " + id_ + " start peer=" + peer_ + " client=" + config.client_name() + " drone=" + drone_.name +
           " backend=" + backend_name_ + " K=" + std::to_string(parsed.settings.rollouts) +
@@ -98,7 +100,15 @@ void ControlSession::handleState(const v1::DroneState& state) {
 
 void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64_t stamp_ns) {
   const auto t0 = std::chrono::steady_clock::now();
-  const ControlStep step = controller_->update(state, static_cast<double>(stamp_ns) * 1e-9);
+  ControlStep step;
+  try {
+    step = controller_->update(state, static_cast<double>(stamp_ns) * 1e-9);
+  } catch (const std::exception& e) {  // a backend failure (CUDA error) ends this session only
+    logLine("session " + id_ + " backend " + backend_name_ + " failed: " + e.what());
+    service_.metrics().countRejected("INTERNAL");
+    finish({grpc::StatusCode::INTERNAL, std::string("backend failure: ") + e.what()});
+    return;
+  }
   const double solve_s = secondsSince(t0);
   const MppiSettings& s = controller_->optimizer().settings();
 

@@ -38,7 +38,17 @@ ServiceMetrics::ServiceMetrics(const std::string& version)
                            .Name("mppi_active_sessions")
                            .Help("Control sessions currently open")
                            .Register(*registry_)
-                           .Add({})) {
+                           .Add({})),
+      gpu_batch_duration_(prometheus::BuildHistogram()
+                              .Name("mppi_gpu_batch_duration_seconds")
+                              .Help("Device time of one batched GPU launch (all drones of the batch)")
+                              .Register(*registry_)
+                              .Add({}, latencyBuckets())),
+      gpu_batch_size_(prometheus::BuildHistogram()
+                          .Name("mppi_gpu_batch_drones")
+                          .Help("Drones per batched GPU launch")
+                          .Register(*registry_)
+                          .Add({}, prometheus::Histogram::BucketBoundaries{1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024, 2048})) {
   prometheus::BuildGauge()
       .Name("mppi_build_info")
       .Help("Build information; the value is always 1")
@@ -49,6 +59,11 @@ ServiceMetrics::ServiceMetrics(const std::string& version)
 
 void ServiceMetrics::observeSolve(const std::string& backend, double seconds) {
   solve_duration_.Add({{"backend", backend}}, latencyBuckets()).Observe(seconds);
+}
+
+void ServiceMetrics::observeGpuBatch(int drones, double gpu_seconds) {
+  gpu_batch_duration_.Observe(gpu_seconds);
+  gpu_batch_size_.Observe(drones);
 }
 
 void ServiceMetrics::observeControlLatency(double seconds) { control_latency_.Observe(seconds); }

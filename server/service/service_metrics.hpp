@@ -23,6 +23,7 @@ class ServiceMetrics {
   void countCommand(const std::string& status);
   void countDeadlineMiss();
   void countRejected(const std::string& code);
+  void observeGpuBatch(int drones, double gpu_seconds);
   void sessionStarted() { active_sessions_.Increment(); }
   void sessionEnded() { active_sessions_.Decrement(); }
 
@@ -34,6 +35,8 @@ class ServiceMetrics {
   prometheus::Counter& deadline_misses_;
   prometheus::Family<prometheus::Counter>& rejected_;
   prometheus::Gauge& active_sessions_;
+  prometheus::Histogram& gpu_batch_duration_;
+  prometheus::Histogram& gpu_batch_size_;
 };
 
 }  // namespace mppi::service

@@ -1,0 +1,100 @@
+// One MPPI iteration on the CUDA backend, measured on the host from state in to new nominal out
+// (the thesis's Figure 5.2 sweep as a table), with the floor it is compared against.
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <vector>
+
+#include "cuda_floor.hpp"
+#include "mppi/cuda_rollout_backend.hpp"
+#include "mppi/linear_waypoint_reference.hpp"
+#include "mppi/mppi_optimizer.hpp"
+
+namespace {
+
+using namespace mppi;
+
+struct Timing {
+  double median_us, p99_us;
+};
+
+Timing timeIteration(GpuBatcher& batcher, int rollouts, int horizon, int iterations) {
+  const auto model = core::makeDroneModel(*core::findDronePreset("thesis-sim"));
+  MppiSettings s;
+  s.rollouts = rollouts;
+  s.horizon = horizon;
+  batcher.reserveSession(rollouts, horizon, 3, 4);
+  CudaRolloutBackend backend(batcher);
+  MppiOptimizer opt(model, s, backend);
+  const std::vector<core::Vec3> waypoints{{0.8f, 0.2f, 5.0f}, {3.0f, 2.0f, 6.0f}, {6.0f, 0.0f, 5.0f}};
+  std::vector<core::Cylinder> obstacles;
+  for (int i = 0; i < 4; ++i) obstacles.push_back({1.5f * static_cast<float>(i), 3.0f, 0.4f, 0.0f, 10.0f});
+  LinearWaypointReference ref({0.0f, 0.0f, 5.0f}, waypoints, 6.0f, 1.5f);
+  std::vector<core::State> samples(static_cast<size_t>(horizon));
+  core::State x;
+  x.position = {0.0f, 0.0f, 5.0f};
+  x.velocity = {2.0f, 0.5f, 0.0f};
+  std::vector<double> host;
+  for (int i = 0; i < iterations + 100; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    ref.advance(x, s.control_period_s);
+    ref.sample(s.step_s, horizon, samples.data());
+    opt.iterate(x, samples.data(), waypoints, 0, obstacles);
+    const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    if (i >= 100) host.push_back(us);
+  }
+  std::sort(host.begin(), host.end());
+  return {host[host.size() / 2], host[host.size() * 99 / 100]};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"cuda_iteration_bench: one MPPI iteration on the GPU, state in -> nominal out, K x N sweep"};
+  int iterations = 2000;
+  std::vector<int> ks{128, 256, 512, 1024, 4096, 16384, 65536}, ns{10, 20, 40};
+  app.add_option("--iterations", iterations, "timed iterations per cell")->capture_default_str();
+  app.add_option("--rollouts", ks, "K values");
+  app.add_option("--horizons", ns, "N values");
+  CLI11_PARSE(app, argc, argv);
+
+  const CudaDeviceInfo info = probeCudaDevice();
+  if (!info.available) {
+    std::fprintf(stderr, "cuda_iteration_bench: %s\n", info.description.c_str());
+    return 1;
+  }
+  double last_gpu_us = 0.0;
+  GpuBatcher batcher(std::make_unique<CudaBatchRunner>(),
+                     [&](const BatchTiming& t) { last_gpu_us = t.gpu_s * 1e6; });
+  std::printf("device: %s\n\n", info.description.c_str());
+  std::printf("| K \\ N |");
+  for (int n : ns) std::printf(" N=%d median [us] | N=%d p99 [us] |", n, n);
+  std::printf("\n| --- |");
+  for (size_t i = 0; i < ns.size(); ++i) std::printf(" --- | --- |");
+  std::printf("\n");
+  for (int k : ks) {
+    std::printf("| %d |", k);
+    for (int n : ns) {
+      const Timing t = timeIteration(batcher, k, n, k >= 16384 ? iterations / 4 : iterations);
+      std::printf(" %.1f | %.1f |", t.median_us, t.p99_us);
+      std::fflush(stdout);
+    }
+    std::printf("\n");
+  }
+
+  // The floor of the K=512, N=20 cell and how far the measurement is from it.
+  const auto model = core::makeDroneModel(*core::findDronePreset("thesis-sim"));
+  const int n = 20;
+  const int bytes = static_cast<int>(sizeof(core::RolloutProblem) + n * (sizeof(core::Control) + sizeof(core::State)));
+  const bench::CudaFloor f = bench::measureCudaFloor(model, n, bytes);
+  const Timing t = timeIteration(batcher, 512, n, iterations);
+  const double floor_us = f.launch_sync_us + f.chain_us;
+  std::printf("\nK=512 N=20: measured median %.1f us (p99 %.1f us); device time of the batch %.1f us\n", t.median_us,
+              t.p99_us, last_gpu_us);
+  std::printf("floor: launch+sync of an empty kernel %.1f us + sequential RK4 chain of one rollout (N=%d, one warp) "
+              "%.1f us = %.1f us; %d bytes each way take %.1f us with a sync\n",
+              f.launch_sync_us, n, f.chain_us, floor_us, bytes, f.copies_us);
+  std::printf("measured / floor = %.2f\n", t.median_us / floor_us);
+  return 0;
+}

@@ -1,0 +1,168 @@
+// A fleet of drones on one server: D clients, each a thread with its own control stream, step
+// at 100 Hz (random phase) in lockstep with an ideal simulator; prints median / p99 of the
+// end-to-end step (state sent -> command received, gRPC on loopback) per fleet size, and the
+// batch sizes the GPU saw.
+#include <grpcpp/grpcpp.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <cstdio>
+#include <mutex>
+#include <random>
+#include <thread>
+
+#include "control_client.hpp"
+#include "flight_stats.hpp"
+#include "ideal_simulator.hpp"
+#include "service/backend_registry.hpp"
+#include "service/control_service.hpp"
+
+namespace {
+
+using namespace mppi;
+using Clock = std::chrono::steady_clock;
+
+struct FleetResult {
+  std::vector<double> latency_s;
+  long late = 0;  ///< steps whose command took longer than the control period
+};
+
+void flyDrone(const std::shared_ptr<grpc::Channel>& channel, int index, int rollouts, int horizon, double seconds,
+              Clock::time_point start, FleetResult* out, std::mutex* mutex, std::atomic<int>* failures) {
+  v1::SessionConfig config;
+  config.set_preset("thesis-sim");
+  config.set_client_name("fleet-" + std::to_string(index));
+  config.mutable_settings()->set_rollouts(rollouts);
+  config.mutable_settings()->set_horizon_steps(horizon);
+  config.mutable_settings()->set_seed(static_cast<std::uint64_t>(index) + 1);
+  auto* w = config.add_waypoints_m();
+  w->set_x(2.0 * (index % 32));
+  w->set_y(2.0 * (index / 32));
+  w->set_z(5.0);
+  v1::SessionAccepted accepted;
+  grpc::Status status;
+  auto stream = client::ControlStream::open(channel, config, &accepted, &status, std::chrono::milliseconds(30000));
+  if (!stream) {
+    failures->fetch_add(1);
+    return;
+  }
+  const auto model = core::makeDroneModel(*core::findDronePreset("thesis-sim"));
+  core::State x0;
+  x0.position = {2.0f * static_cast<float>(index % 32), 2.0f * static_cast<float>(index / 32), 5.0f};
+  sim::IdealSimulator drone(model, x0);
+  std::mt19937 rng(static_cast<unsigned>(index));
+  const auto period = std::chrono::microseconds(10000);
+  auto next = start + std::chrono::microseconds(std::uniform_int_distribution<int>(0, 9999)(rng));
+  const long steps = static_cast<long>(seconds * 100.0);
+  std::vector<double> mine;
+  long late = 0;
+  for (long i = 0; i < steps; ++i) {
+    std::this_thread::sleep_until(next);
+    next += period;
+    v1::DroneState s;
+    const auto& x = drone.state();
+    s.set_sequence(static_cast<std::uint64_t>(i));
+    s.set_stamp_ns(i * 10000000);
+    s.mutable_position_m()->set_x(x.position.x);
+    s.mutable_position_m()->set_y(x.position.y);
+    s.mutable_position_m()->set_z(x.position.z);
+    s.mutable_orientation()->set_w(x.orientation.w);
+    s.mutable_orientation()->set_x(x.orientation.x);
+    s.mutable_orientation()->set_y(x.orientation.y);
+    s.mutable_orientation()->set_z(x.orientation.z);
+    s.mutable_velocity_m_s()->set_x(x.velocity.x);
+    s.mutable_velocity_m_s()->set_y(x.velocity.y);
+    s.mutable_velocity_m_s()->set_z(x.velocity.z);
+    s.mutable_body_rate_rad_s()->set_x(x.body_rate.x);
+    s.mutable_body_rate_rad_s()->set_y(x.body_rate.y);
+    s.mutable_body_rate_rad_s()->set_z(x.body_rate.z);
+    const auto t0 = Clock::now();
+    if (!stream->send(s)) break;
+    const auto cmd = stream->receive(std::chrono::seconds(2));
+    const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
+    if (!cmd) {
+      failures->fetch_add(1);
+      break;
+    }
+    drone.step({static_cast<float>(cmd->collective_thrust_n()),
+                {static_cast<float>(cmd->body_rate_rad_s().x()), static_cast<float>(cmd->body_rate_rad_s().y()),
+                 static_cast<float>(cmd->body_rate_rad_s().z())}},
+               0.01f);
+    if (i >= 50) {  // the first half second warms up connections and caches
+      mine.push_back(dt);
+      if (dt > 0.01) ++late;
+    }
+    if (Clock::now() > next) next = Clock::now();  // fell behind: do not burst to catch up
+  }
+  stream->close();
+  std::lock_guard<std::mutex> lock(*mutex);
+  out->latency_s.insert(out->latency_s.end(), mine.begin(), mine.end());
+  out->late += late;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"fleet_bench: end-to-end step latency of D drones at 100 Hz on one server"};
+  std::vector<int> fleets{1, 8, 32, 64, 128, 256, 1024};
+  int rollouts = 512, horizon = 20, threads = static_cast<int>(std::thread::hardware_concurrency());
+  double seconds = 3.0;
+  std::string backend = "cuda";
+  app.add_option("--drones", fleets, "fleet sizes");
+  app.add_option("--rollouts", rollouts, "K per drone")->capture_default_str();
+  app.add_option("--horizon", horizon, "N per drone")->capture_default_str();
+  app.add_option("--seconds", seconds, "flight time per fleet")->capture_default_str();
+  app.add_option("--backend", backend, "cuda or cpu")->capture_default_str();
+  app.add_option("--threads", threads, "CPU rollout threads")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  std::atomic<long> batches{0}, batched_drones{0};
+  std::atomic<double> gpu_time{0.0};
+  ThreadPool pool(threads);
+  service::BackendRegistry backends(pool, backend, [&](const BatchTiming& t) {
+    batches.fetch_add(1);
+    batched_drones.fetch_add(t.drones);
+    gpu_time.store(gpu_time.load() + t.gpu_s);
+  });
+  if (backends.resolve(backend).empty()) {
+    std::fprintf(stderr, "fleet_bench: backend %s unavailable: %s\n", backend.c_str(), backends.deviceDescription().c_str());
+    return 1;
+  }
+  std::printf("backend %s, device: %s, K=%d N=%d, %.1f s per fleet\n\n", backend.c_str(),
+              backends.deviceDescription().c_str(), rollouts, horizon, seconds);
+  std::printf("| drones | steps | median [us] | p99 [us] | max [us] | late (>10 ms) | mean batch | GPU time per batch [us] |\n");
+  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- |\n");
+  for (int d : fleets) {
+    ThreadPool executor(d + 8);
+    service::ServiceMetrics metrics("bench");
+    service::ServiceOptions options;
+    service::ControlService service(options, backends, executor, metrics);
+    int port = 0;
+    grpc::ServerBuilder builder;
+    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
+    builder.RegisterService(&service);
+    auto server = builder.BuildAndStart();
+    auto channel = client::connect("127.0.0.1:" + std::to_string(port));
+    FleetResult result;
+    std::mutex mutex;
+    std::atomic<int> failures{0};
+    batches = 0;
+    batched_drones = 0;
+    gpu_time = 0.0;
+    const auto start = Clock::now() + std::chrono::milliseconds(200 + 2 * d);  // all sessions open first
+    std::vector<std::thread> drones;
+    for (int i = 0; i < d; ++i)
+      drones.emplace_back(flyDrone, channel, i, rollouts, horizon, seconds, start, &result, &mutex, &failures);
+    for (auto& t : drones) t.join();
+    server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1));
+    const long b = batches.load();
+    std::printf("| %d | %zu | %.0f | %.0f | %.0f | %ld | %.1f | %.0f |%s\n", d, result.latency_s.size(),
+                1e6 * sim::percentile(result.latency_s, 50), 1e6 * sim::percentile(result.latency_s, 99),
+                1e6 * sim::percentile(result.latency_s, 100), result.late,
+                b ? static_cast<double>(batched_drones.load()) / static_cast<double>(b) : 0.0,
+                b ? 1e6 * gpu_time.load() / static_cast<double>(b) : 0.0,
+                failures.load() ? (" " + std::to_string(failures.load()) + " drones failed").c_str() : "");
+    std::fflush(stdout);
+  }
+  return 0;
+}

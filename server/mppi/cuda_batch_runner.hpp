@@ -1,0 +1,62 @@
+#pragma once
+// MPPI iterations of many drones in one GPU launch. This header has no CUDA types, so the rest
+// of the server includes it in every build; without CUDA the runner reports no device.
+//
+// One run(): one host-to-device copy of every problem (nominal, reference, waypoints,
+// obstacles), one fused rollout+cost kernel over (drones x rollouts), one kernel that reduces
+// the weights and the update (Eq. 2.7-2.9) per drone with the noise regenerated from its
+// counter (never stored), one device-to-host copy of the new nominals, one host sync.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rollout_backend.hpp"
+
+namespace mppi {
+
+struct CudaDeviceInfo {
+  bool available = false;
+  std::string description;  ///< "NVIDIA H100 80GB HBM3 (sm_90, 132 SMs)" or why there is none
+  int multiprocessors = 0;
+};
+
+/// Looks for a usable CUDA device (device 0). Never throws.
+CudaDeviceInfo probeCudaDevice();
+
+/// One drone's share of a batch.
+struct BatchItem {
+  const core::RolloutProblem* problem = nullptr;  ///< host pointers
+  int rollouts = 0;
+  float lambda = 1.0f;
+  core::Control* updated_nominal = nullptr;  ///< problem->horizon entries, written by run()
+  IterationStats* stats = nullptr;
+  float* costs = nullptr;                    ///< optional: receives the K rollout costs
+};
+
+struct BatchTiming {
+  double gpu_s = 0.0;  ///< device time of the batch (copies and kernels, CUDA events)
+  int drones = 0;
+};
+
+class CudaBatchRunner {
+ public:
+  /// Throws std::runtime_error when no usable device is present.
+  CudaBatchRunner();
+  ~CudaBatchRunner();
+  CudaBatchRunner(const CudaBatchRunner&) = delete;
+  CudaBatchRunner& operator=(const CudaBatchRunner&) = delete;
+
+  /// Sizes device and pinned memory for this much work, so that run() never allocates while
+  /// it stays within it (called when sessions start).
+  void reserve(int drones, long rollouts, long horizon_steps, long waypoints, long obstacles);
+  /// Runs the batch; throws std::runtime_error on a CUDA error.
+  void run(BatchItem* items, int count);
+  BatchTiming lastTiming() const;
+  const CudaDeviceInfo& device() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace mppi

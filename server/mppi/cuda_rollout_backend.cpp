@@ -1,0 +1,22 @@
+#include "cuda_rollout_backend.hpp"
+
+namespace mppi {
+
+IterationStats CudaRolloutBackend::improve(const core::RolloutProblem& problem, int rollouts, float lambda,
+                                           core::Control* updated_nominal) {
+  IterationStats stats;
+  BatchItem item;
+  item.problem = &problem;
+  item.rollouts = rollouts;
+  item.lambda = lambda;
+  item.updated_nominal = updated_nominal;
+  item.stats = &stats;
+  if (keep_costs_) {
+    costs_.resize(static_cast<size_t>(rollouts));
+    item.costs = costs_.data();
+  }
+  batcher_.submit(item);
+  return stats;
+}
+
+}  // namespace mppi

@@ -1,0 +1,26 @@
+// The CUDA runner in a build without nvcc: no device, and constructing one says so.
+#include <stdexcept>
+
+#include "cuda_batch_runner.hpp"
+
+namespace mppi {
+
+struct CudaBatchRunner::Impl {};
+
+CudaDeviceInfo probeCudaDevice() {
+  CudaDeviceInfo info;
+  info.description = "this build has no CUDA backend (nvcc was not found at configure time)";
+  return info;
+}
+
+CudaBatchRunner::CudaBatchRunner() { throw std::runtime_error(probeCudaDevice().description); }
+CudaBatchRunner::~CudaBatchRunner() = default;
+void CudaBatchRunner::reserve(int, long, long, long, long) {}
+void CudaBatchRunner::run(BatchItem*, int) { throw std::runtime_error(probeCudaDevice().description); }
+BatchTiming CudaBatchRunner::lastTiming() const { return {}; }
+const CudaDeviceInfo& CudaBatchRunner::device() const {
+  static const CudaDeviceInfo none = probeCudaDevice();
+  return none;
+}
+
+}  // namespace mppi

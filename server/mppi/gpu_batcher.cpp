@@ -1,0 +1,60 @@
+#include "gpu_batcher.hpp"
+
+#include <utility>
+
+namespace mppi {
+
+GpuBatcher::GpuBatcher(std::unique_ptr<CudaBatchRunner> runner, BatchObserver observer)
+    : runner_(std::move(runner)), observer_(std::move(observer)) {}
+
+void GpuBatcher::reserveSession(int rollouts, int horizon, int waypoints, int obstacles) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  ++drones_;
+  rollouts_ += rollouts;
+  steps_ += horizon;
+  waypoints_ += waypoints;
+  obstacles_ += obstacles;
+  // Size for every session started so far (all may share one batch); the runner is only touched
+  // while no batch runs.
+  changed_.wait(lock, [this] { return !running_; });
+  runner_->reserve(drones_, rollouts_, steps_, waypoints_, obstacles_);
+}
+
+void GpuBatcher::submit(const BatchItem& item) {
+  Pending self;
+  self.item = item;
+  std::unique_lock<std::mutex> lock(mutex_);
+  queue_.push_back(&self);
+  std::vector<Pending*> batch;
+  std::vector<BatchItem> items;
+  while (!self.done) {
+    if (running_) {
+      changed_.wait(lock);
+      continue;
+    }
+    running_ = true;  // lead one batch: everything queued now
+    batch.swap(queue_);
+    queue_.clear();
+    lock.unlock();
+    items.clear();
+    for (auto* p : batch) items.push_back(p->item);
+    std::exception_ptr error;
+    try {
+      runner_->run(items.data(), static_cast<int>(items.size()));
+      if (observer_) observer_(runner_->lastTiming());
+    } catch (...) {
+      error = std::current_exception();
+    }
+    lock.lock();
+    for (auto* p : batch) {
+      p->error = error;
+      p->done = true;
+    }
+    batch.clear();
+    running_ = false;
+    changed_.notify_all();  // the finished wake and return; one of the queued leads next
+  }
+  if (self.error) std::rethrow_exception(self.error);
+}
+
+}  // namespace mppi

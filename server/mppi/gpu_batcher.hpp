@@ -1,0 +1,48 @@
+#pragma once
+// Gathers the iterations of every session that has a fresh state and runs them in one GPU
+// launch. No dispatcher thread: the first session to arrive while the GPU is idle leads the
+// batch (it takes everything queued, runs it, wakes the others), so a lone drone pays no thread
+// hand-off, and sessions that arrive meanwhile form the next batch. A session waits only for
+// the batch it joined: one that sends no state (a slow or dead client) holds nobody up.
+#include <condition_variable>
+#include <exception>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "cuda_batch_runner.hpp"
+
+namespace mppi {
+
+class GpuBatcher {
+ public:
+  /// Called after every batch with its size and device time (metrics).
+  using BatchObserver = std::function<void(const BatchTiming&)>;
+
+  explicit GpuBatcher(std::unique_ptr<CudaBatchRunner> runner, BatchObserver observer = {});
+
+  /// Runs `item` in a batch and returns when its result is written; rethrows errors.
+  void submit(const BatchItem& item);
+  /// Sizes device memory for one more session of this size (at session start, not per step).
+  void reserveSession(int rollouts, int horizon, int waypoints, int obstacles);
+  const CudaDeviceInfo& device() const { return runner_->device(); }
+
+ private:
+  struct Pending {
+    BatchItem item;
+    bool done = false;
+    std::exception_ptr error;
+  };
+
+  std::unique_ptr<CudaBatchRunner> runner_;
+  BatchObserver observer_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::vector<Pending*> queue_;
+  bool running_ = false;  ///< a leader is using the runner
+  int drones_ = 0;
+  long rollouts_ = 0, steps_ = 0, waypoints_ = 0, obstacles_ = 0;
+};
+
+}  // namespace mppi

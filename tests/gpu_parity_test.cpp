@@ -1,0 +1,173 @@
+// CPU vs CUDA backend parity, batching, and a flight on the GPU. Every test skips with a message
+// when no usable CUDA device is present (CI has none); run them on a GPU machine.
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "flight_runner.hpp"
+#include "mppi/cpu_rollout_backend.hpp"
+#include "mppi/cuda_batch_runner.hpp"
+#include "service/backend_registry.hpp"
+#include "service/control_service.hpp"
+#include "test_factories.hpp"
+
+namespace mppi {
+namespace {
+
+#define SKIP_WITHOUT_GPU()                                                    \
+  do {                                                                        \
+    const CudaDeviceInfo info = probeCudaDevice();                            \
+    if (!info.available) GTEST_SKIP() << "no GPU: " << info.description;      \
+  } while (0)
+
+/// A random but flyable problem: its own arrays, so the RolloutProblem's pointers stay valid.
+struct RandomProblem {
+  std::vector<core::Control> nominal;
+  std::vector<core::State> reference;
+  std::vector<core::Vec3> waypoints;
+  std::vector<core::Cylinder> obstacles;
+  core::RolloutProblem problem;
+
+  RandomProblem(std::mt19937& rng, int horizon, const core::DroneModel& model) {
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    problem.model = model;
+    problem.horizon = horizon;
+    problem.dt = 0.01f;
+    problem.noise_std = {2.0f, {1.87f, 1.87f, 1.22f}};
+    problem.noise_key = core::noiseKey(rng(), rng());
+    core::State x;
+    x.position = {3.0f * u(rng), 3.0f * u(rng), 5.0f + u(rng)};
+    x.orientation = core::normalized(core::Quat{1.0f, 0.2f * u(rng), 0.2f * u(rng), 0.3f * u(rng)});
+    x.velocity = {3.0f * u(rng), 3.0f * u(rng), u(rng)};
+    x.body_rate = {u(rng), u(rng), 0.2f * u(rng)};
+    problem.initial_state = x;
+    problem.previous_control = {model.hover_thrust + 2.0f * u(rng), {u(rng), u(rng), 0.1f * u(rng)}};
+    for (int j = 0; j < horizon; ++j) {
+      nominal.push_back(core::clampToLimits(model, {model.hover_thrust + 4.0f * u(rng), {3.0f * u(rng), 3.0f * u(rng), 0.3f * u(rng)}}));
+      core::State r;
+      r.position = x.position + core::Vec3{0.05f * static_cast<float>(j), 0.5f * u(rng), 0.0f};
+      r.velocity = {5.0f, 0.0f, 0.0f};
+      reference.push_back(r);
+    }
+    waypoints = {x.position + core::Vec3{0.4f, 0.0f, 0.0f}, x.position + core::Vec3{1.0f, 0.3f, 0.0f}};
+    obstacles = {{x.position.x + 0.8f, x.position.y + 0.6f, 0.5f, 0.0f, 20.0f}};
+    problem.nominal = nominal.data();
+    problem.reference = reference.data();
+    problem.waypoints = waypoints.data();
+    problem.waypoint_count = static_cast<int>(waypoints.size());
+    problem.obstacles = obstacles.data();
+    problem.obstacle_count = static_cast<int>(obstacles.size());
+  }
+};
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+/// |a - b| relative to the cost's magnitude (at least 1, as costs pass through zero).
+float relativeError(float a, float b) { return std::abs(a - b) / std::max(1.0f, std::abs(b)); }
+
+TEST(GpuParity, RolloutCostsAndUpdatedNominalMatchTheCpuBackend) {
+  SKIP_WITHOUT_GPU();
+  std::random_device seed_source;
+  const unsigned seed = seed_source();  // fresh inputs every run; printed for reproduction
+  std::mt19937 rng(seed);
+  const auto model = test::thesisModel();
+  ThreadPool pool(4);
+  CpuRolloutBackend cpu(pool);
+  CudaBatchRunner gpu;
+  for (const auto& [rollouts, horizon] : {std::pair{512, 20}, std::pair{1000, 33}, std::pair{4096, 40}}) {
+    for (float lambda : {1e-5f, 100.0f}) {
+      RandomProblem rp(rng, horizon, model);
+      std::vector<core::Control> cpu_nominal(horizon), gpu_nominal(horizon, core::Control{kNaN, {kNaN, kNaN, kNaN}});
+      std::vector<float> gpu_costs(rollouts, kNaN);
+      cpu.improve(rp.problem, rollouts, lambda, cpu_nominal.data());
+      IterationStats stats;
+      stats.weights.min_cost = kNaN;
+      BatchItem item{&rp.problem, rollouts, lambda, gpu_nominal.data(), &stats, gpu_costs.data()};
+      gpu.run(&item, 1);
+      float worst = 0.0f;
+      for (int k = 0; k < rollouts; ++k) worst = std::max(worst, relativeError(gpu_costs[k], cpu.lastCosts()[k]));
+      EXPECT_LT(worst, 1e-4f) << "K=" << rollouts << " N=" << horizon << " seed " << seed;
+      EXPECT_TRUE(std::isfinite(stats.weights.min_cost));
+      // With lambda -> 0 the update is the best rollout's inputs; both must pick the same one
+      // unless two costs tie within the float error.
+      const auto& c = cpu.lastCosts();
+      std::vector<float> sorted(c.begin(), c.end());
+      std::sort(sorted.begin(), sorted.end());
+      const bool clear_best = sorted[1] - sorted[0] > 1e-3f * std::max(1.0f, std::abs(sorted[0]));
+      if (lambda > 1.0f || clear_best) {
+        for (int j = 0; j < horizon; ++j) {
+          const core::Control a = gpu_nominal[j], b = cpu_nominal[j];
+          EXPECT_NEAR(a.thrust, b.thrust, 1e-3f * (1.0f + std::abs(b.thrust))) << "j=" << j << " seed " << seed;
+          EXPECT_NEAR(a.body_rate.x, b.body_rate.x, 1e-3f * (1.0f + std::abs(b.body_rate.x))) << "j=" << j;
+          EXPECT_NEAR(a.body_rate.y, b.body_rate.y, 1e-3f * (1.0f + std::abs(b.body_rate.y))) << "j=" << j;
+          EXPECT_NEAR(a.body_rate.z, b.body_rate.z, 1e-3f * (1.0f + std::abs(b.body_rate.z))) << "j=" << j;
+        }
+      }
+    }
+  }
+}
+
+TEST(GpuParity, BatchedSessionsWithDifferentKAndNGetWhatTheyGetAlone) {
+  SKIP_WITHOUT_GPU();
+  std::mt19937 rng(std::random_device{}());
+  CudaBatchRunner gpu;
+  const std::vector<std::pair<int, int>> shapes{{128, 10}, {512, 20}, {2048, 40}, {300, 17}};
+  std::vector<RandomProblem> problems;
+  for (size_t i = 0; i < shapes.size(); ++i)
+    problems.emplace_back(rng, shapes[i].second, i % 2 ? test::x500Model() : test::thesisModel());
+  std::vector<std::vector<core::Control>> alone(shapes.size()), together(shapes.size());
+  std::vector<std::vector<float>> alone_costs(shapes.size()), together_costs(shapes.size());
+  std::vector<IterationStats> stats(shapes.size());
+  std::vector<BatchItem> batch;
+  for (size_t i = 0; i < shapes.size(); ++i) {
+    const auto [k, n] = shapes[i];
+    alone[i].assign(n, core::Control{kNaN, {}});
+    together[i].assign(n, core::Control{kNaN, {}});
+    alone_costs[i].assign(k, kNaN);
+    together_costs[i].assign(k, kNaN);
+    BatchItem single{&problems[i].problem, k, 1e-3f, alone[i].data(), &stats[i], alone_costs[i].data()};
+    gpu.run(&single, 1);
+    batch.push_back({&problems[i].problem, k, 1e-3f, together[i].data(), &stats[i], together_costs[i].data()});
+  }
+  gpu.run(batch.data(), static_cast<int>(batch.size()));
+  for (size_t i = 0; i < shapes.size(); ++i) {
+    EXPECT_EQ(alone_costs[i], together_costs[i]) << "session " << i;  // bitwise: same kernels, same inputs
+    for (int j = 0; j < shapes[i].second; ++j) {
+      EXPECT_EQ(alone[i][j].thrust, together[i][j].thrust) << "session " << i << " j " << j;
+      EXPECT_EQ(alone[i][j].body_rate.y, together[i][j].body_rate.y);
+    }
+  }
+}
+
+TEST(GpuFlight, TheServerFliesTheIntegrationTrackOnTheGpu) {
+  SKIP_WITHOUT_GPU();
+  ThreadPool pool(4), executor(8);
+  service::BackendRegistry backends(pool, "auto");
+  ASSERT_TRUE(backends.hasCuda());
+  ASSERT_EQ(backends.defaultBackend(), "cuda");
+  service::ServiceMetrics metrics("test");
+  service::ControlService service(service::ServiceOptions{}, backends, executor, metrics);
+  int port = 0;
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
+  builder.RegisterService(&service);
+  auto server = builder.BuildAndStart();
+  auto channel = client::connect("127.0.0.1:" + std::to_string(port));
+  sim::TrackGeneratorParams gen;
+  gen.waypoints = 5;
+  sim::FlightOptions options;
+  options.backend = "cuda";
+  sim::FlightResult result;
+  std::string error;
+  ASSERT_TRUE(sim::flyTrack(channel, sim::generateTrack(gen, 11), options, 1, &result, &error)) << error;
+  EXPECT_TRUE(result.success) << result.waypoints_passed << "/" << result.waypoints_total;
+  EXPECT_EQ(result.failsafe_steps, 0);
+  server->Shutdown();
+}
+
+}  // namespace
+}  // namespace mppi
