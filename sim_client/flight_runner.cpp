@@ -105,6 +105,7 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const Track& track,
       stream->close();
       return false;
     }
+    csv.precision(9);  // floats round-trip exactly, so mppi-replay can reproduce the commands
     csv << "t_s,sequence,px,py,pz,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,thrust_cmd_n,wx_cmd,wy_cmd,wz_cmd,"
            "rotor1_n,rotor2_n,rotor3_n,rotor4_n,round_trip_us,solve_us,failsafe,next_waypoint\n";
   }
@@ -145,14 +146,16 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const Track& track,
       ++result->failsafe_steps;
       if (stream->ended()) break;
     }
+    const core::State sent_state = sim.state();  // the row logs the state this command answered
+    const double t_sent = t;
     sim.step(u, dt);
     t += dt;
     recorder.addSample(sim.state().position, sim.state().velocity, dt);
     progress.update(sim.state().position);
     if (csv.is_open()) {
-      const auto& x = sim.state();
+      const auto& x = sent_state;
       const auto& in = sim.lastInput();
-      csv << t << ',' << step << ',' << x.position.x << ',' << x.position.y << ',' << x.position.z << ','
+      csv << t_sent << ',' << step << ',' << x.position.x << ',' << x.position.y << ',' << x.position.z << ','
           << x.orientation.w << ',' << x.orientation.x << ',' << x.orientation.y << ',' << x.orientation.z << ','
           << x.velocity.x << ',' << x.velocity.y << ',' << x.velocity.z << ',' << x.body_rate.x << ','
           << x.body_rate.y << ',' << x.body_rate.z << ',' << u.thrust << ',' << u.body_rate.x << ','

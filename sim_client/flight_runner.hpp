@@ -20,7 +20,7 @@ struct FlightOptions {
   double max_time_s = 0.0;                 ///< 0: 2x the path at reference speed + 10 s
   std::chrono::microseconds command_timeout{200000};  ///< wall-clock wait for a command
   bool realtime = false;                   ///< pace the loop at the control period
-  std::string csv_path;                    ///< per-step log, empty for none
+  std::string csv_path;                    ///< per-step log (state sent, command received), empty for none
   std::string client_name = "mppi-sim";
 };
 

@@ -37,15 +37,6 @@ MeanStd meanStd(const std::vector<double>& v) {
   return r;
 }
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = p / 100.0 * static_cast<double>(v.size() - 1);
-  const size_t i = static_cast<size_t>(pos);
-  const double f = pos - static_cast<double>(i);
-  return i + 1 < v.size() ? v[i] * (1.0 - f) + v[i + 1] * f : v[i];
-}
-
 std::string summaryHeader() {
   return "| track | runs | successful [%] | waypoints passed | distance [m] | time [s] | speed [m/s] | max speed [m/s] |\n"
          "| --- | --- | --- | --- | --- | --- | --- | --- |\n";

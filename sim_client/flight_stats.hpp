@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "core/vec_math.hpp"
+#include "latency_stats.hpp"
 
 namespace mppi::sim {
 
@@ -45,7 +46,7 @@ struct MeanStd {
   double std = 0.0;
 };
 MeanStd meanStd(const std::vector<double>& v);
-double percentile(std::vector<double> v, double p);
+using client::percentile;
 
 /// Prints the Table 5.3 columns for a set of runs on one track ("mean ± std").
 std::string summaryRow(const std::string& track, const std::vector<FlightResult>& runs);

@@ -63,8 +63,8 @@ int main(int argc, char** argv) {
     for (const auto& f : track_files) all.push_back(sim::loadTrack(f));
     if (track_files.empty())
       for (int i = 0; i < tracks; ++i) all.push_back(sim::generateTrack(gen, track_seed + static_cast<std::uint64_t>(i)));
-    if (!save_track.empty()) sim::saveTrack(all.front(), save_track);
     if (!csv_dir.empty()) std::filesystem::create_directories(csv_dir);
+    if (!save_track.empty()) sim::saveTrack(all.front(), save_track);
   } catch (const std::exception& e) {
     std::cerr << "mppi-sim: " << e.what() << "\n";
     return 2;

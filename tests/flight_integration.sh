@@ -19,6 +19,12 @@ grep -q listening "$work/server.log" || { cat "$work/server.log"; exit 1; }
 "$sim_exe" --server 127.0.0.1:$port --waypoints 5 --track-seed 3 --require-success --csv-dir "$work/csv" \
   --save-track "$work/track.json"
 test -s "$work/csv/generated-3-run1.csv"
+# replaying the recorded states gives back the recorded commands (deterministic for a seed)
+replay=$("$(dirname "$sim_exe")/../client/mppi-replay" --server 127.0.0.1:$port --log "$work/csv/generated-3-run1.csv" --track "$work/track.json")
+echo "$replay"
+# (identical floats; the log's 9 printed digits leave < 1e-6 N of decimal rounding)
+drift=$(sed -E 's/.*thrust max ([^ ]+) N.*/\1/' <<<"$replay")
+awk -v d="$drift" 'BEGIN { exit !(d < 1e-5) }' || { echo "replay drifted from the recording: $drift N"; exit 1; }
 # the saved track flies again from its file
 "$sim_exe" --server 127.0.0.1:$port --track "$work/track.json" --require-success >/dev/null
 metrics=$(curl -sf http://127.0.0.1:$mport/metrics)
