@@ -8,8 +8,7 @@
 
 #include "cuda_floor.hpp"
 #include "mppi/cuda_rollout_backend.hpp"
-#include "mppi/linear_waypoint_reference.hpp"
-#include "mppi/mppi_optimizer.hpp"
+#include "iteration_scenario.hpp"
 
 namespace {
 
@@ -24,23 +23,13 @@ Timing timeIteration(GpuBatcher& batcher, int rollouts, int horizon, int iterati
   MppiSettings s;
   s.rollouts = rollouts;
   s.horizon = horizon;
-  batcher.reserveSession(rollouts, horizon, 3, 4);
-  CudaRolloutBackend backend(batcher);
+  CudaRolloutBackend backend(batcher, {rollouts, horizon, 3, 4});
   MppiOptimizer opt(model, s, backend);
-  const std::vector<core::Vec3> waypoints{{0.8f, 0.2f, 5.0f}, {3.0f, 2.0f, 6.0f}, {6.0f, 0.0f, 5.0f}};
-  std::vector<core::Cylinder> obstacles;
-  for (int i = 0; i < 4; ++i) obstacles.push_back({1.5f * static_cast<float>(i), 3.0f, 0.4f, 0.0f, 10.0f});
-  LinearWaypointReference ref({0.0f, 0.0f, 5.0f}, waypoints, 6.0f, 1.5f);
-  std::vector<core::State> samples(static_cast<size_t>(horizon));
-  core::State x;
-  x.position = {0.0f, 0.0f, 5.0f};
-  x.velocity = {2.0f, 0.5f, 0.0f};
+  bench::IterationScenario scenario(horizon);
   std::vector<double> host;
   for (int i = 0; i < iterations + 100; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
-    ref.advance(x, s.control_period_s);
-    ref.sample(s.step_s, horizon, samples.data());
-    opt.iterate(x, samples.data(), waypoints, 0, obstacles);
+    scenario.step(opt);
     const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
     if (i >= 100) host.push_back(us);
   }

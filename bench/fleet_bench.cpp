@@ -16,6 +16,7 @@
 #include "ideal_simulator.hpp"
 #include "service/backend_registry.hpp"
 #include "service/control_service.hpp"
+#include "service/loopback_server.hpp"
 
 namespace {
 
@@ -137,12 +138,8 @@ int main(int argc, char** argv) {
     service::ServiceMetrics metrics("bench");
     service::ServiceOptions options;
     service::ControlService service(options, backends, executor, metrics);
-    int port = 0;
-    grpc::ServerBuilder builder;
-    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
-    builder.RegisterService(&service);
-    auto server = builder.BuildAndStart();
-    auto channel = client::connect("127.0.0.1:" + std::to_string(port));
+    service::LoopbackServer server(&service);
+    auto channel = client::connect(server.address());
     FleetResult result;
     std::mutex mutex;
     std::atomic<int> failures{0};
@@ -154,7 +151,6 @@ int main(int argc, char** argv) {
     for (int i = 0; i < d; ++i)
       drones.emplace_back(flyDrone, channel, i, rollouts, horizon, seconds, start, &result, &mutex, &failures);
     for (auto& t : drones) t.join();
-    server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1));
     const long b = batches.load();
     std::printf("| %d | %zu | %.0f | %.0f | %.0f | %ld | %.1f | %.0f |%s\n", d, result.latency_s.size(),
                 1e6 * sim::percentile(result.latency_s, 50), 1e6 * sim::percentile(result.latency_s, 99),

@@ -12,6 +12,7 @@
 #include "flight_stats.hpp"
 #include "service/backend_registry.hpp"
 #include "service/control_service.hpp"
+#include "service/loopback_server.hpp"
 
 int main(int argc, char** argv) {
   using namespace mppi;
@@ -29,14 +30,10 @@ int main(int argc, char** argv) {
   service::BackendRegistry backends(rollout_pool, "auto");
   service::ServiceMetrics metrics("bench");
   service::ControlService service(service::ServiceOptions{}, backends, executor, metrics);
-  std::unique_ptr<grpc::Server> in_process_server;
+  std::unique_ptr<service::LoopbackServer> in_process_server;
   if (server.empty()) {
-    int port = 0;
-    grpc::ServerBuilder builder;
-    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
-    builder.RegisterService(&service);
-    in_process_server = builder.BuildAndStart();
-    server = "127.0.0.1:" + std::to_string(port);
+    in_process_server = std::make_unique<service::LoopbackServer>(&service);
+    server = in_process_server->address();
   }
 
   v1::SessionConfig config;
@@ -84,6 +81,5 @@ int main(int argc, char** argv) {
   row("round trip", rtt);
   row("solve (server)", solve);
   row("beyond the solve", beyond);
-  if (in_process_server) in_process_server->Shutdown();
   return 0;
 }

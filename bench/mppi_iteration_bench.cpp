@@ -7,8 +7,7 @@
 #include <vector>
 
 #include "mppi/cpu_rollout_backend.hpp"
-#include "mppi/linear_waypoint_reference.hpp"
-#include "mppi/mppi_optimizer.hpp"
+#include "iteration_scenario.hpp"
 
 namespace {
 
@@ -25,21 +24,8 @@ void BM_MppiIteration(benchmark::State& st) {
   ThreadPool pool(threads);
   CpuRolloutBackend backend(pool);
   MppiOptimizer opt(model, s, backend);
-  // A realistic task: waypoints ahead (the reward is live) and four obstacles (Eq. 5.1 evaluated).
-  const std::vector<core::Vec3> waypoints{{0.8f, 0.2f, 5.0f}, {3.0f, 2.0f, 6.0f}, {6.0f, 0.0f, 5.0f}};
-  std::vector<core::Cylinder> obstacles;
-  for (int i = 0; i < 4; ++i) obstacles.push_back({1.5f * static_cast<float>(i), 3.0f, 0.4f, 0.0f, 10.0f});
-  LinearWaypointReference ref({0.0f, 0.0f, 5.0f}, waypoints, 6.0f, 1.5f);
-  std::vector<core::State> samples(static_cast<size_t>(horizon));
-  core::State x;
-  x.position = {0.0f, 0.0f, 5.0f};
-  x.velocity = {2.0f, 0.5f, 0.0f};
-  for (auto _ : st) {
-    ref.advance(x, s.control_period_s);
-    ref.sample(s.step_s, horizon, samples.data());
-    auto out = opt.iterate(x, samples.data(), waypoints, 0, obstacles);
-    benchmark::DoNotOptimize(out);
-  }
+  bench::IterationScenario scenario(horizon);
+  for (auto _ : st) benchmark::DoNotOptimize(scenario.step(opt));
   st.counters["threads"] = threads;
   st.counters["rollout_steps_per_s"] =
       benchmark::Counter(static_cast<double>(rollouts) * horizon, benchmark::Counter::kIsRate | benchmark::Counter::kIsIterationInvariant);

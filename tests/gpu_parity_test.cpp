@@ -13,6 +13,7 @@
 #include "mppi/cuda_batch_runner.hpp"
 #include "service/backend_registry.hpp"
 #include "service/control_service.hpp"
+#include "service/loopback_server.hpp"
 #include "test_factories.hpp"
 
 namespace mppi {
@@ -151,12 +152,8 @@ TEST(GpuFlight, TheServerFliesTheIntegrationTrackOnTheGpu) {
   ASSERT_EQ(backends.defaultBackend(), "cuda");
   service::ServiceMetrics metrics("test");
   service::ControlService service(service::ServiceOptions{}, backends, executor, metrics);
-  int port = 0;
-  grpc::ServerBuilder builder;
-  builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
-  builder.RegisterService(&service);
-  auto server = builder.BuildAndStart();
-  auto channel = client::connect("127.0.0.1:" + std::to_string(port));
+  service::LoopbackServer server(&service);
+  auto channel = client::connect(server.address());
   sim::TrackGeneratorParams gen;
   gen.waypoints = 5;
   sim::FlightOptions options;
@@ -166,7 +163,6 @@ TEST(GpuFlight, TheServerFliesTheIntegrationTrackOnTheGpu) {
   ASSERT_TRUE(sim::flyTrack(channel, sim::generateTrack(gen, 11), options, 1, &result, &error)) << error;
   EXPECT_TRUE(result.success) << result.waypoints_passed << "/" << result.waypoints_total;
   EXPECT_EQ(result.failsafe_steps, 0);
-  server->Shutdown();
 }
 
 }  // namespace

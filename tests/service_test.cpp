@@ -11,6 +11,7 @@
 #include "flight_runner.hpp"
 #include "service/backend_registry.hpp"
 #include "service/control_service.hpp"
+#include "service/loopback_server.hpp"
 
 namespace mppi {
 namespace {
@@ -19,15 +20,9 @@ class ControlServiceTest : public ::testing::Test {
  protected:
   void SetUp() override {
     service_ = std::make_unique<service::ControlService>(service::ServiceOptions{}, backends_, executor_, metrics_);
-    grpc::ServerBuilder builder;
-    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port_);
-    builder.RegisterService(service_.get());
-    server_ = builder.BuildAndStart();
-    ASSERT_TRUE(server_);
-    ASSERT_GT(port_, 0);
-    channel_ = client::connect("127.0.0.1:" + std::to_string(port_));
+    server_ = std::make_unique<service::LoopbackServer>(service_.get());
+    channel_ = client::connect(server_->address());
   }
-  void TearDown() override { server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1)); }
 
   /// Sends the messages on one stream, closes it and returns the final status.
   grpc::Status exchange(const std::vector<v1::ControlRequest>& messages, int* commands = nullptr) {
@@ -73,8 +68,7 @@ class ControlServiceTest : public ::testing::Test {
   service::BackendRegistry backends_{rollout_pool_, "auto"};
   service::ServiceMetrics metrics_{"test"};
   std::unique_ptr<service::ControlService> service_;
-  std::unique_ptr<grpc::Server> server_;
-  int port_ = 0;
+  std::unique_ptr<service::LoopbackServer> server_;
   std::shared_ptr<grpc::Channel> channel_;
 };
 

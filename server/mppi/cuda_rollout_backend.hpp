@@ -10,7 +10,13 @@ namespace mppi {
 
 class CudaRolloutBackend final : public RolloutBackend {
  public:
-  explicit CudaRolloutBackend(GpuBatcher& batcher) : batcher_(batcher) {}
+  /// Reserves device memory for a session of this shape for the backend's lifetime.
+  CudaRolloutBackend(GpuBatcher& batcher, const SessionShape& shape) : batcher_(batcher), shape_(shape) {
+    batcher_.reserveSession(shape_);
+  }
+  ~CudaRolloutBackend() override { batcher_.releaseSession(shape_); }
+  CudaRolloutBackend(const CudaRolloutBackend&) = delete;
+  CudaRolloutBackend& operator=(const CudaRolloutBackend&) = delete;
   std::string name() const override { return "cuda"; }
   IterationStats improve(const core::RolloutProblem& problem, int rollouts, float lambda,
                          core::Control* updated_nominal) override;
@@ -20,6 +26,7 @@ class CudaRolloutBackend final : public RolloutBackend {
 
  private:
   GpuBatcher& batcher_;
+  SessionShape shape_;
   bool keep_costs_ = false;
   std::vector<float> costs_;
 };

@@ -7,13 +7,22 @@ namespace mppi {
 GpuBatcher::GpuBatcher(std::unique_ptr<CudaBatchRunner> runner, BatchObserver observer)
     : runner_(std::move(runner)), observer_(std::move(observer)) {}
 
-void GpuBatcher::reserveSession(int rollouts, int horizon, int waypoints, int obstacles) {
+void GpuBatcher::releaseSession(const SessionShape& shape) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  --drones_;
+  rollouts_ -= shape.rollouts;
+  steps_ -= shape.horizon;
+  waypoints_ -= shape.waypoints;
+  obstacles_ -= shape.obstacles;
+}
+
+void GpuBatcher::reserveSession(const SessionShape& shape) {
   std::unique_lock<std::mutex> lock(mutex_);
   ++drones_;
-  rollouts_ += rollouts;
-  steps_ += horizon;
-  waypoints_ += waypoints;
-  obstacles_ += obstacles;
+  rollouts_ += shape.rollouts;
+  steps_ += shape.horizon;
+  waypoints_ += shape.waypoints;
+  obstacles_ += shape.obstacles;
   // Size for every session started so far (all may share one batch); the runner is only touched
   // while no batch runs.
   changed_.wait(lock, [this] { return !running_; });

@@ -15,6 +15,14 @@
 
 namespace mppi {
 
+/// What one session needs on the device; memory is sized for all open sessions together.
+struct SessionShape {
+  int rollouts = 0;
+  int horizon = 0;
+  int waypoints = 0;
+  int obstacles = 0;
+};
+
 class GpuBatcher {
  public:
   /// Called after every batch with its size and device time (metrics).
@@ -24,8 +32,10 @@ class GpuBatcher {
 
   /// Runs `item` in a batch and returns when its result is written; rethrows errors.
   void submit(const BatchItem& item);
-  /// Sizes device memory for one more session of this size (at session start, not per step).
-  void reserveSession(int rollouts, int horizon, int waypoints, int obstacles);
+  /// Sizes device memory for one more session (at session start, never per step); memory is
+  /// kept at its high-water mark, releaseSession() only lowers the totals.
+  void reserveSession(const SessionShape& shape);
+  void releaseSession(const SessionShape& shape);
   const CudaDeviceInfo& device() const { return runner_->device(); }
 
  private:

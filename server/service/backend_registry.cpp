@@ -37,8 +37,7 @@ std::unique_ptr<RolloutBackend> BackendRegistry::create(const std::string& resol
                                                         const SessionShape& shape) const {
   if (resolved_name == "cpu") return std::make_unique<CpuRolloutBackend>(pool_);
   if (resolved_name == "cuda" && batcher_) {
-    batcher_->reserveSession(shape.rollouts, shape.horizon, shape.waypoints, shape.obstacles);
-    return std::make_unique<CudaRolloutBackend>(*batcher_);
+    return std::make_unique<CudaRolloutBackend>(*batcher_, shape);
   }
   return nullptr;
 }

@@ -10,13 +10,7 @@
 
 namespace mppi::service {
 
-/// Session sizes the GPU memory is reserved for when a session starts.
-struct SessionShape {
-  int rollouts = 0;
-  int horizon = 0;
-  int waypoints = 0;
-  int obstacles = 0;
-};
+using mppi::SessionShape;
 
 class BackendRegistry {
  public:
