@@ -25,3 +25,6 @@ set_tests_properties(flight_integration PROPERTIES TIMEOUT 300 LABELS integratio
 # GPU tests build everywhere and skip themselves without a device.
 mppi_test(gpu_tests gpu_parity_test.cpp)
 target_link_libraries(gpu_tests PRIVATE mppi::service mppi::sim)
+
+mppi_test(db_tests db_test.cpp)
+target_link_libraries(db_tests PRIVATE mppi::db)

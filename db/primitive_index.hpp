@@ -1,0 +1,101 @@
+#pragma once
+// The read-only in-memory index a server queries (Alg. 5-6). A snapshot is immutable; the live
+// index watches the file (PRAGMA data_version) and swaps in a fresh snapshot after a curator's
+// change, so a query never waits for SQLite or for a writer.
+#include <atomic>
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <unordered_map>
+#include <vector>
+
+#include "bin_index.hpp"
+#include "primitive.hpp"
+
+namespace SQLite {
+class Database;
+}
+
+namespace mppi::db {
+
+enum class QuerySource {
+  kBin,                  ///< a primitive through the bin of w2 - w1
+  kNeighbourBin,         ///< the bin was empty; found in one of its 8 neighbours
+  kLinearInterpolation,  ///< nothing fitted: straight lines w1 -> w2 -> w3 (Alg. 6 line 20)
+};
+const char* toString(QuerySource s);
+
+struct QueryResult {
+  QuerySource source = QuerySource::kLinearInterpolation;
+  std::int64_t primitive_id = 0;  ///< 0 for linear interpolation
+  float rotation_rad = 0.0f;      ///< the yaw applied to the stored primitive
+  float w3_distance_m = 0.0f;     ///< how close the transformed primitive passes w3
+  int w2_index = 0;               ///< sample nearest to w2 (j2)
+  int w3_index = 0;               ///< sample nearest to w3 after it (j3)
+  float time_step_s = 0.0f;
+  std::vector<core::State> states;  ///< in the world frame, starting at w1
+  std::vector<core::Control> controls;
+  std::vector<RotorThrusts> rotor_thrusts;
+};
+
+class PrimitiveIndex {
+ public:
+  /// Reads every model and primitive (one read transaction, a consistent snapshot).
+  static std::shared_ptr<const PrimitiveIndex> load(SQLite::Database& db);
+
+  bool hasModel(const std::string& model) const { return models_.count(model) != 0; }
+  size_t primitives(const std::string& model) const;
+  /// Alg. 6 for the triplet; `fallback_speed_m_s` paces the linear interpolation. Throws
+  /// std::out_of_range for an unknown model.
+  QueryResult query(const std::string& model, core::Vec3 w1, core::Vec3 w2, core::Vec3 w3,
+                    float fallback_speed_m_s = 4.0f) const;
+  std::int64_t dataVersion() const { return data_version_; }
+
+ private:
+  struct Entry {
+    int primitive;  ///< index into primitives
+    int state;
+  };
+  struct ModelIndex {
+    BinParams bins;
+    float time_step_s = 0.01f;
+    std::vector<Primitive> primitives;
+    std::unordered_map<std::int64_t, std::vector<Entry>> cells;  ///< key(bin_xy, bin_z)
+  };
+  static std::int64_t key(BinKey b) { return (static_cast<std::int64_t>(b.xy) << 32) ^ static_cast<std::uint32_t>(b.z); }
+
+  std::unordered_map<std::string, ModelIndex> models_;
+  std::int64_t data_version_ = 0;
+};
+
+/// A PrimitiveIndex that follows the file: a background thread polls PRAGMA data_version on its
+/// own read-only connection and reloads when another connection committed.
+class LivePrimitiveIndex {
+ public:
+  LivePrimitiveIndex(const std::string& path, std::chrono::milliseconds poll = std::chrono::milliseconds(200));
+  ~LivePrimitiveIndex();
+  LivePrimitiveIndex(const LivePrimitiveIndex&) = delete;
+  LivePrimitiveIndex& operator=(const LivePrimitiveIndex&) = delete;
+
+  std::shared_ptr<const PrimitiveIndex> snapshot() const { return std::atomic_load(&current_); }
+  std::uint64_t reloads() const { return reloads_.load(); }
+  /// Checks the file now and reloads when it changed (tests; the poller does this itself).
+  void refresh();
+
+ private:
+  void pollLoop(std::chrono::milliseconds poll);
+
+  std::unique_ptr<SQLite::Database> db_;
+  std::shared_ptr<const PrimitiveIndex> current_;
+  std::mutex refresh_mutex_;
+  std::int64_t seen_version_ = -1;
+  std::atomic<std::uint64_t> reloads_{0};
+  std::mutex stop_mutex_;
+  std::condition_variable stop_cv_;
+  bool stopping_ = false;
+  std::thread poller_;
+};
+
+}  // namespace mppi::db

@@ -1,0 +1,122 @@
+#include "schema.hpp"
+
+#include <SQLiteCpp/Transaction.h>
+
+#include <filesystem>
+#include <stdexcept>
+
+namespace mppi::db {
+namespace {
+
+// Migration 1: the whole first schema. States and inputs are float32 BLOBs (little-endian,
+// 13 / 4 / 4 floats per sample): one primitive is one row read in one step, ~10 KB instead of
+// ~150 rows of 21 columns, and SQL still sees every state through the bin table, which is
+// what curators query. Summary columns (duration, length, speeds) make the common filters plain SQL.
+const char* const kMigration1 = R"sql(
+CREATE TABLE drone_model (
+  id INTEGER PRIMARY KEY,
+  name TEXT NOT NULL UNIQUE,
+  mass_kg REAL NOT NULL,
+  arm_length_m REAL NOT NULL,
+  torque_constant_m REAL NOT NULL,
+  inertia_x_kg_m2 REAL NOT NULL,
+  inertia_y_kg_m2 REAL NOT NULL,
+  inertia_z_kg_m2 REAL NOT NULL,
+  rotor_thrust_min_n REAL NOT NULL,
+  rotor_thrust_max_n REAL NOT NULL,
+  body_rate_xy_max_rad_s REAL NOT NULL,
+  body_rate_z_max_rad_s REAL NOT NULL,
+  gravity_m_s2 REAL NOT NULL,
+  alpha_xy_m REAL NOT NULL CHECK (alpha_xy_m > 0),   -- radial bin resolution (Alg. 4)
+  alpha_z_m REAL NOT NULL CHECK (alpha_z_m > 0),     -- vertical bin resolution
+  bin_z_min_m REAL NOT NULL,                         -- height where bin_z = 0 starts
+  range_xy_max_m REAL NOT NULL DEFAULT 0,            -- data range of the stored states
+  range_z_min_m REAL NOT NULL DEFAULT 0,
+  range_z_max_m REAL NOT NULL DEFAULT 0
+) STRICT;
+
+CREATE TABLE primitive (
+  id INTEGER PRIMARY KEY,
+  model_id INTEGER NOT NULL REFERENCES drone_model(id) ON DELETE CASCADE,
+  w1_x REAL NOT NULL, w1_y REAL NOT NULL, w1_z REAL NOT NULL,  -- track waypoints, primitive frame
+  w2_x REAL NOT NULL, w2_y REAL NOT NULL, w2_z REAL NOT NULL,
+  w3_x REAL NOT NULL, w3_y REAL NOT NULL, w3_z REAL NOT NULL,
+  duration_s REAL NOT NULL,
+  time_step_s REAL NOT NULL CHECK (time_step_s > 0),
+  state_count INTEGER NOT NULL CHECK (state_count >= 2),
+  length_m REAL NOT NULL,
+  max_speed_m_s REAL NOT NULL,
+  states BLOB NOT NULL CHECK (length(states) = state_count * 52),
+  rotor_thrusts BLOB NOT NULL CHECK (length(rotor_thrusts) = state_count * 16),
+  controls BLOB NOT NULL CHECK (length(controls) = state_count * 16),
+  solver TEXT NOT NULL DEFAULT '',
+  tolerance_m REAL NOT NULL DEFAULT 0,
+  seed INTEGER NOT NULL DEFAULT 0,
+  compute_time_s REAL NOT NULL DEFAULT 0,
+  created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
+) STRICT;
+CREATE INDEX primitive_by_model ON primitive(model_id, duration_s);
+
+-- Alg. 4: every state of every primitive in its (bin_xy, bin_z) cell.
+CREATE TABLE primitive_bin (
+  model_id INTEGER NOT NULL REFERENCES drone_model(id) ON DELETE CASCADE,
+  bin_xy INTEGER NOT NULL,
+  bin_z INTEGER NOT NULL,
+  primitive_id INTEGER NOT NULL REFERENCES primitive(id) ON DELETE CASCADE,
+  state_index INTEGER NOT NULL,
+  PRIMARY KEY (model_id, bin_xy, bin_z, primitive_id, state_index)
+) STRICT, WITHOUT ROWID;
+CREATE INDEX primitive_bin_by_primitive ON primitive_bin(primitive_id);
+
+CREATE VIEW primitive_summary AS
+SELECT p.id, m.name AS model, p.duration_s, p.length_m, p.state_count,
+       round(p.length_m / p.duration_s, 3) AS mean_speed_m_s, p.max_speed_m_s,
+       round(sqrt(p.w2_x * p.w2_x + p.w2_y * p.w2_y + p.w2_z * p.w2_z), 3) AS w2_distance_m,
+       (SELECT count(DISTINCT b.bin_xy || ',' || b.bin_z) FROM primitive_bin b WHERE b.primitive_id = p.id) AS bins,
+       p.solver, p.seed, p.compute_time_s, p.created_at
+FROM primitive p JOIN drone_model m ON m.id = p.model_id;
+)sql";
+
+}  // namespace
+
+void migrate(SQLite::Database& db) {
+  const int version = db.execAndGet("PRAGMA user_version").getInt();
+  if (version > kSchemaVersion)
+    throw std::runtime_error("primitive database has schema version " + std::to_string(version) +
+                             ", newer than this build understands (" + std::to_string(kSchemaVersion) + ")");
+  if (version == kSchemaVersion) return;
+  SQLite::Transaction tx(db);
+  if (version < 1) db.exec(kMigration1);
+  db.exec("PRAGMA user_version = " + std::to_string(kSchemaVersion));
+  db.exec("PRAGMA application_id = " + std::to_string(kApplicationId));
+  tx.commit();
+}
+
+SQLite::Database openPrimitiveDatabase(const std::string& path, OpenMode mode) {
+  const bool exists = std::filesystem::exists(path);
+  if (!exists && mode != OpenMode::kCreate) throw std::runtime_error(path + ": no such primitive database (create it with `mppi-db init`)");
+  const int flags = mode == OpenMode::kReadOnly ? SQLite::OPEN_READONLY
+                    : mode == OpenMode::kCreate ? SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE
+                                                : SQLite::OPEN_READWRITE;
+  try {
+    SQLite::Database db(path, flags, kBusyTimeoutMs);
+    db.exec("PRAGMA foreign_keys = ON");
+    // Reading the header is where a corrupt or non-SQLite file fails.
+    const int app = db.execAndGet("PRAGMA application_id").getInt();
+    const int tables = db.execAndGet("SELECT count(*) FROM sqlite_schema WHERE type = 'table'").getInt();
+    if (app != kApplicationId && (app != 0 || tables > 0))
+      throw std::runtime_error(path + ": not an mppi primitive database (application_id " + std::to_string(app) + ")");
+    if (mode != OpenMode::kReadOnly) {
+      db.exec("PRAGMA journal_mode = WAL");
+      migrate(db);
+    } else if (db.execAndGet("PRAGMA user_version").getInt() != kSchemaVersion) {
+      throw std::runtime_error(path + ": schema version " + std::to_string(db.execAndGet("PRAGMA user_version").getInt()) +
+                               " (expected " + std::to_string(kSchemaVersion) + "; open it read-write to migrate)");
+    }
+    return db;
+  } catch (const SQLite::Exception& e) {
+    throw std::runtime_error(path + ": cannot open as a primitive database: " + e.what());
+  }
+}
+
+}  // namespace mppi::db

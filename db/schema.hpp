@@ -1,0 +1,24 @@
+#pragma once
+// The primitive database's schema and its migrations. Version in PRAGMA user_version, the file
+// marked as ours with PRAGMA application_id so that a foreign SQLite file is refused rather than
+// altered. Every connection: foreign keys on, WAL, a busy timeout.
+#include <SQLiteCpp/Database.h>
+
+#include <string>
+
+namespace mppi::db {
+
+constexpr int kSchemaVersion = 1;
+constexpr int kApplicationId = 0x4D505031;  // "MPP1"
+constexpr int kBusyTimeoutMs = 5000;
+
+enum class OpenMode { kReadOnly, kReadWrite, kCreate };
+
+/// Opens (and for kCreate/kReadWrite migrates) a primitive database. Throws std::runtime_error
+/// with a clear message for a missing, corrupt, foreign or too new file.
+SQLite::Database openPrimitiveDatabase(const std::string& path, OpenMode mode);
+
+/// Applies every migration from the file's version up to kSchemaVersion in one transaction.
+void migrate(SQLite::Database& db);
+
+}  // namespace mppi::db

@@ -1,0 +1,300 @@
+// The primitive database: schema, import/export, Alg. 4 bins, Alg. 5-6 queries, live refresh.
+#include <SQLiteCpp/Database.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "primitive_index.hpp"
+#include "primitive_json.hpp"
+#include "primitive_store.hpp"
+#include "synthetic_primitives.hpp"
+#include "test_factories.hpp"
+
+namespace mppi {
+namespace {
+
+namespace fs = std::filesystem;
+
+class DbTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("mppi-db-test-" + std::to_string(::getpid()) + "-" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    path_ = (dir_ / "primitives.db").string();
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::unique_ptr<db::PrimitiveStore> freshStore() {
+    auto store = std::make_unique<db::PrimitiveStore>(path_, db::OpenMode::kCreate);
+    store->putModel(*core::findDronePreset("thesis-sim"), db::BinParams{});
+    return store;
+  }
+  std::vector<db::RawPrimitive> synthetic(int count, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::vector<db::RawPrimitive> out;
+    for (int i = 0; i < count; ++i) out.push_back(test::syntheticPrimitive(test::randomTrack(rng), test::thesisModel(), "thesis-sim"));
+    return out;
+  }
+
+  fs::path dir_;
+  std::string path_;
+};
+
+TEST_F(DbTest, SchemaIsVersionedStrictAndUsesWalAndForeignKeys) {
+  auto store = freshStore();
+  auto& db = store->database();
+  EXPECT_EQ(db.execAndGet("PRAGMA user_version").getInt(), db::kSchemaVersion);
+  EXPECT_EQ(db.execAndGet("PRAGMA journal_mode").getString(), "wal");
+  EXPECT_EQ(db.execAndGet("PRAGMA foreign_keys").getInt(), 1);
+  EXPECT_THROW(db.exec("INSERT INTO primitive_bin VALUES ('x', 0, 0, 1, 0)"), SQLite::Exception);  // STRICT
+  EXPECT_EQ(db.execAndGet("SELECT count(*) FROM sqlite_schema WHERE name = 'primitive_summary'").getInt(), 1);
+}
+
+TEST_F(DbTest, ImportExportRoundTripKeepsEverySample) {
+  auto store = freshStore();
+  const auto ids = store->importAll(synthetic(5, 1), 0.01f);
+  ASSERT_EQ(ids.size(), 5u);
+  std::vector<db::Primitive> stored;
+  for (auto id : ids) stored.push_back(*store->get(id));
+  const std::string file = (dir_ / "export.json").string();
+  db::writePrimitivesJson(stored, file);
+
+  db::PrimitiveStore other((dir_ / "other.db").string(), db::OpenMode::kCreate);
+  other.putModel(*core::findDronePreset("thesis-sim"), db::BinParams{});
+  const auto again = other.importAll(db::readPrimitivesJson(file), 0.01f);
+  for (size_t i = 0; i < ids.size(); ++i) {
+    const auto a = stored[i], b = *other.get(again[i]);
+    ASSERT_EQ(a.states.size(), b.states.size());
+    for (size_t j = 0; j < a.states.size(); ++j) {
+      EXPECT_NEAR(a.states[j].position.x, b.states[j].position.x, 1e-5f);
+      EXPECT_NEAR(a.states[j].orientation.z, b.states[j].orientation.z, 1e-5f);
+      EXPECT_NEAR(a.controls[j].thrust, b.controls[j].thrust, 1e-5f);
+      EXPECT_NEAR(a.rotor_thrusts[j][2], b.rotor_thrusts[j][2], 1e-5f);
+    }
+    EXPECT_EQ(a.provenance.solver, b.provenance.solver);
+  }
+}
+
+TEST_F(DbTest, ImportResamplesMovesToOriginAndCompletesInputs) {
+  auto store = freshStore();
+  auto raws = synthetic(1, 2);  // sampled every 20 ms
+  const auto id = store->importPrimitive(raws[0], 0.01f);
+  const auto p = *store->get(id);
+  EXPECT_FLOAT_EQ(p.time_step_s, 0.01f);
+  EXPECT_NEAR(core::norm(p.states.front().position), 0.0f, 1e-6f);  // Alg. 3 line 5
+  EXPECT_NEAR(static_cast<float>(p.states.size() - 1) * 0.01f, 2.0f * static_cast<float>(raws[0].primitive.states.size() - 1) * 0.01f, 0.011f);
+  const auto m = test::thesisModel();
+  for (size_t j = 0; j < p.states.size(); ++j) {
+    EXPECT_NEAR(std::sqrt(core::dot(p.states[j].orientation, p.states[j].orientation)), 1.0f, 1e-5f);  // slerp keeps unit
+    for (float t : p.rotor_thrusts[j]) {
+      EXPECT_GE(t, m.rotor_min);
+      EXPECT_LE(t, m.rotor_max);
+    }
+  }
+}
+
+TEST_F(DbTest, EveryStateIsInTheBinOfAlg4) {
+  auto store = freshStore();
+  store->importAll(synthetic(10, 3), 0.01f);
+  const db::BinParams bins;
+  SQLite::Statement q(store->database(),
+                      "SELECT b.primitive_id, b.state_index, b.bin_xy, b.bin_z FROM primitive_bin b ORDER BY 1, 2");
+  std::int64_t last_id = -1;
+  db::Primitive p;
+  long rows = 0;
+  while (q.executeStep()) {
+    const auto id = q.getColumn(0).getInt64();
+    if (id != last_id) p = *store->get(last_id = id);
+    const auto& s = p.states[q.getColumn(1).getInt()].position;
+    const float d_xy = std::sqrt(s.x * s.x + s.y * s.y);
+    EXPECT_EQ(q.getColumn(2).getInt(), static_cast<int>(std::floor(d_xy / bins.alpha_xy_m)));
+    EXPECT_EQ(q.getColumn(3).getInt(), static_cast<int>(std::floor((s.z - bins.z_min_m) / bins.alpha_z_m)));
+    ++rows;
+  }
+  EXPECT_EQ(rows, store->stats("thesis-sim").states);
+  EXPECT_TRUE(store->check().empty());
+}
+
+/// A hand-built primitive: straight along +x to (4, 0, 0), then along +y to (4, 3, 0).
+db::RawPrimitive lShaped() {
+  db::RawPrimitive raw;
+  auto& p = raw.primitive;
+  p.model = "thesis-sim";
+  p.waypoints = {core::Vec3{}, core::Vec3{4, 0, 0}, core::Vec3{4, 3, 0}};
+  p.time_step_s = 0.01f;
+  for (int i = 0; i <= 70; ++i) {
+    core::State s;
+    s.position = i <= 40 ? core::Vec3{0.1f * static_cast<float>(i), 0, 0} : core::Vec3{4, 0.1f * static_cast<float>(i - 40), 0};
+    s.velocity = i < 40 ? core::Vec3{10, 0, 0} : core::Vec3{0, 10, 0};
+    p.states.push_back(s);
+    p.controls.push_back({8.34f, {}});
+  }
+  return raw;
+}
+
+TEST_F(DbTest, QueryFindsTheHandBuiltPrimitiveAndItsTransformPassesW2AndNearW3) {
+  auto store = freshStore();
+  const auto id = store->importPrimitive(lShaped(), 0.01f);
+  store->importAll(synthetic(20, 4), 0.01f);  // distractors
+  auto index = db::PrimitiveIndex::load(store->database());
+  // The same shape, turned by 90 degrees and placed at (10, 10, 5).
+  const core::Vec3 w1{10, 10, 5}, w2{10, 14, 5}, w3{7, 14, 5};
+  const auto r = index->query("thesis-sim", w1, w2, w3);
+  EXPECT_EQ(r.source, db::QuerySource::kBin);
+  EXPECT_EQ(r.primitive_id, id);
+  EXPECT_NEAR(core::norm(r.states.front().position - w1), 0.0f, 1e-4f);
+  EXPECT_LT(core::norm(r.states[r.w2_index].position - w2), 0.1f);
+  EXPECT_LT(r.w3_distance_m, 0.11f);
+  EXPECT_LT(core::norm(r.states[r.w3_index].position - w3), 0.11f);
+  EXPECT_GT(r.w3_index, r.w2_index);
+  // Velocities turned with the positions: the first leg now flies along +y.
+  EXPECT_NEAR(r.states[5].velocity.y, 10.0f, 1e-3f);
+}
+
+TEST_F(DbTest, RotatingTheTripletAboutZRotatesTheSamePrimitive) {
+  auto store = freshStore();
+  store->importAll(synthetic(200, 5), 0.01f);
+  auto index = db::PrimitiveIndex::load(store->database());
+  std::mt19937 rng(6);
+  int compared = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const auto pts = test::randomTrack(rng);
+    const core::Vec3 w1 = pts[1], w2 = pts[2], w3 = pts[3];
+    const auto a = index->query("thesis-sim", w1, w2, w3);
+    if (a.source == db::QuerySource::kLinearInterpolation) continue;
+    const float yaw = 1.1f;
+    const core::Quat q = core::yawQuat(yaw);
+    const auto b = index->query("thesis-sim", w1, w1 + core::rotate(q, w2 - w1), w1 + core::rotate(q, w3 - w1));
+    ASSERT_EQ(a.primitive_id, b.primitive_id) << "trial " << trial;
+    for (size_t j = 0; j < a.states.size(); j += 10) {
+      const core::Vec3 expected = w1 + core::rotate(q, a.states[j].position - w1);
+      EXPECT_LT(core::norm(b.states[j].position - expected), 1e-3f);
+    }
+    ++compared;
+  }
+  EXPECT_GT(compared, 5);
+}
+
+TEST_F(DbTest, EmptyBinFallsBackToNeighboursThenToLinearInterpolation) {
+  auto store = freshStore();
+  store->importPrimitive(lShaped(), 0.01f);
+  auto index = db::PrimitiveIndex::load(store->database());
+  // The primitive lies in the plane z = 0 (bin_z 40); a w2 0.6 m higher lands in bin_z 41,
+  // which is empty, with the primitive's states one bin below it.
+  const core::Vec3 w1{0, 0, 0};
+  const auto up = index->query("thesis-sim", w1, {4.0f, 0.0f, 0.6f}, {4.0f, 3.0f, 0.6f});
+  EXPECT_EQ(up.source, db::QuerySource::kNeighbourBin);
+  EXPECT_NE(up.primitive_id, 0);
+  const auto far = index->query("thesis-sim", w1, {0.0f, 0.0f, 9.0f}, {0.0f, 3.0f, 9.0f});
+  EXPECT_EQ(far.source, db::QuerySource::kLinearInterpolation);
+  EXPECT_EQ(far.primitive_id, 0);
+  EXPECT_NEAR(far.states.back().position.y, 3.0f, 1e-5f);
+  EXPECT_THROW(index->query("no-such-model", w1, w1, w1), std::out_of_range);
+}
+
+TEST_F(DbTest, DeletingAPrimitiveCascadesToItsBins) {
+  auto store = freshStore();
+  const auto ids = store->importAll(synthetic(3, 7), 0.01f);
+  auto& db = store->database();
+  EXPECT_GT(db.execAndGet("SELECT count(*) FROM primitive_bin WHERE primitive_id = " + std::to_string(ids[1])).getInt(), 0);
+  db.exec("DELETE FROM primitive WHERE id = " + std::to_string(ids[1]));  // as a curator would, in plain SQL
+  EXPECT_EQ(db.execAndGet("SELECT count(*) FROM primitive_bin WHERE primitive_id = " + std::to_string(ids[1])).getInt(), 0);
+  EXPECT_GT(db.execAndGet("SELECT count(*) FROM primitive_bin WHERE primitive_id = " + std::to_string(ids[0])).getInt(), 0);
+  db.exec("DELETE FROM drone_model WHERE name = 'thesis-sim'");
+  EXPECT_EQ(db.execAndGet("SELECT count(*) FROM primitive").getInt(), 0);
+  EXPECT_EQ(db.execAndGet("SELECT count(*) FROM primitive_bin").getInt(), 0);
+}
+
+TEST_F(DbTest, AFailedImportLeavesNothingBehind) {
+  auto store = freshStore();
+  auto raws = synthetic(3, 8);
+  raws[2].primitive.states[4].velocity.x = NAN;
+  EXPECT_THROW(store->importAll(raws, 0.01f), std::invalid_argument);
+  EXPECT_EQ(store->stats("thesis-sim").primitives, 0);
+  raws[2].primitive.model = "unknown-drone";
+  raws[2].primitive.states[4].velocity.x = 0.0f;
+  EXPECT_THROW(store->importAll(raws, 0.01f), std::runtime_error);
+  EXPECT_EQ(store->stats("thesis-sim").primitives, 0);
+}
+
+TEST_F(DbTest, CorruptForeignAndNewerFilesAreRefusedClearly) {
+  const std::string garbage = (dir_ / "garbage.db").string();
+  std::ofstream(garbage) << std::string(8192, 'x');
+  try {
+    db::PrimitiveStore s(garbage, db::OpenMode::kReadWrite);
+    FAIL() << "opened a corrupt file";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot open as a primitive database"), std::string::npos) << e.what();
+  }
+  const std::string foreign = (dir_ / "foreign.db").string();
+  {
+    SQLite::Database f(foreign, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    f.exec("CREATE TABLE invoices (id INTEGER PRIMARY KEY)");
+  }
+  try {
+    db::PrimitiveStore s(foreign, db::OpenMode::kReadWrite);
+    FAIL() << "opened a foreign file";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("not an mppi primitive database"), std::string::npos) << e.what();
+  }
+  { freshStore()->database().exec("PRAGMA user_version = 99"); }
+  try {
+    db::PrimitiveStore s(path_, db::OpenMode::kReadWrite);
+    FAIL() << "opened a newer schema";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("newer"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(db::PrimitiveStore((dir_ / "missing.db").string(), db::OpenMode::kReadOnly), std::runtime_error);
+}
+
+TEST_F(DbTest, LiveIndexKeepsAnsweringWhileAnotherProcessCurates) {
+  {
+    auto store = freshStore();
+    store->importAll(synthetic(100, 9), 0.01f);
+  }
+  const pid_t child = ::fork();  // before any thread exists in this test
+  ASSERT_GE(child, 0);
+  if (child == 0) {  // the curator: delete and insert in a loop for ~1.5 s
+    int rc = 0;
+    try {
+      db::PrimitiveStore curator(path_, db::OpenMode::kReadWrite);
+      std::mt19937 rng(10);
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(1500);
+      while (std::chrono::steady_clock::now() < deadline) {
+        auto ids = curator.ids("thesis-sim");
+        curator.remove(ids[rng() % ids.size()]);
+        curator.importPrimitive(test::syntheticPrimitive(test::randomTrack(rng), test::thesisModel(), "thesis-sim"), 0.01f);
+      }
+    } catch (...) {
+      rc = 1;
+    }
+    ::_exit(rc);
+  }
+  db::LivePrimitiveIndex live(path_, std::chrono::milliseconds(20));
+  std::mt19937 rng(11);
+  long queries = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(1700);
+  while (std::chrono::steady_clock::now() < deadline) {
+    const auto pts = test::randomTrack(rng);
+    const auto r = live.snapshot()->query("thesis-sim", pts[1], pts[2], pts[3]);
+    ASSERT_FALSE(r.states.empty());
+    ++queries;
+  }
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "the curator process failed";
+  EXPECT_GT(queries, 100);
+  EXPECT_GT(live.reloads(), 2u);  // the server saw the curator's changes without a restart
+  live.refresh();
+  EXPECT_EQ(live.snapshot()->primitives("thesis-sim"), 100u);
+}
+
+}  // namespace
+}  // namespace mppi
