@@ -3,3 +3,6 @@ add_library(mppi_db STATIC resampling.cpp schema.cpp primitive_store.cpp primiti
 add_library(mppi::db ALIAS mppi_db)
 target_include_directories(mppi_db PUBLIC ${PROJECT_SOURCE_DIR}/db ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(mppi_db PUBLIC mppi::core SQLiteCpp SQLite::SQLite3 PRIVATE nlohmann_json::nlohmann_json mppi_warnings)
+
+add_executable(mppi-db mppi_db_main.cpp)
+target_link_libraries(mppi-db PRIVATE mppi::db CLI11::CLI11 mppi_warnings)

@@ -1,5 +1,5 @@
 # One proto library target, linked by the server and every client.
-set(MPPI_PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/mppi/v1/control.proto)
+set(MPPI_PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/mppi/v1/control.proto ${CMAKE_CURRENT_SOURCE_DIR}/mppi/v1/primitives.proto)
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR})
 set(gen_srcs)
 foreach(proto ${MPPI_PROTOS})

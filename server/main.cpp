@@ -15,6 +15,7 @@
 #include "service/backend_registry.hpp"
 #include "service/control_service.hpp"
 #include "service/log.hpp"
+#include "service/primitive_service.hpp"
 
 namespace {
 
@@ -39,6 +40,7 @@ int main(int argc, char** argv) {
   int executor_threads = 256;
   mppi::MppiSettings defaults;
   bool print_settings = false;
+  std::string primitive_db;
   app.add_option("--listen", listen, "gRPC listen address (host:port)")->capture_default_str();
   app.add_option("--backend", backend, "rollout backend: auto (cuda when a usable GPU is present, else cpu), cpu, cuda")->capture_default_str()
       ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
@@ -52,6 +54,8 @@ int main(int argc, char** argv) {
                  "session solve threads: the most sessions that solve (or wait in a GPU batch) at once")
       ->capture_default_str()->check(CLI::Range(1, 65536));
   app.add_option("--metrics", metrics_address, "Prometheus /metrics address, empty to disable")->capture_default_str();
+  app.add_option("--primitive-db", primitive_db, "serve mppi.v1.PrimitiveService from this primitive database (mppi-db)")
+      ->check(CLI::ExistingFile);
   app.add_option("--tls-cert", tls_cert, "PEM certificate chain: serve TLS instead of plaintext");
   app.add_option("--tls-key", tls_key, "PEM private key for --tls-cert");
   app.add_flag("--print-settings-table", print_settings, "print the controller defaults as a markdown table and exit");
@@ -105,6 +109,16 @@ int main(int argc, char** argv) {
   options.defaults = defaults;
   mppi::service::ControlService service(options, backends, executor, metrics);
 
+  std::unique_ptr<mppi::service::PrimitiveService> primitives;
+  if (!primitive_db.empty()) {
+    try {
+      primitives = std::make_unique<mppi::service::PrimitiveService>(primitive_db, &metrics);
+    } catch (const std::exception& e) {
+      std::cerr << "mppi-server: --primitive-db: " << e.what() << "\n";
+      return 1;
+    }
+  }
+
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   std::shared_ptr<grpc::ServerCredentials> creds = grpc::InsecureServerCredentials();
@@ -122,6 +136,7 @@ int main(int argc, char** argv) {
   int bound_port = 0;
   builder.AddListeningPort(listen, creds, &bound_port);
   builder.RegisterService(&service);
+  if (primitives) builder.RegisterService(primitives.get());
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (!server || bound_port == 0) {
     std::cerr << "mppi-server: cannot listen on " << listen << "\n";
@@ -137,7 +152,8 @@ int main(int argc, char** argv) {
 
   logLine("mppi-server listening on " + listen + " (port " + std::to_string(bound_port) + ")" +
           (tls_cert.empty() ? " plaintext" : " TLS") + ", backend " + backends.defaultBackend() + ", " +
-          std::to_string(threads) + " threads" + (exposer ? ", metrics on http://" + metrics_address + "/metrics" : ""));
+          std::to_string(threads) + " threads" + (exposer ? ", metrics on http://" + metrics_address + "/metrics" : "") +
+          (primitives ? ", primitives from " + primitive_db : ""));
   server->Wait();
   stopper.join();
   return 0;

@@ -48,7 +48,12 @@ ServiceMetrics::ServiceMetrics(const std::string& version)
                           .Name("mppi_gpu_batch_drones")
                           .Help("Drones per batched GPU launch")
                           .Register(*registry_)
-                          .Add({}, prometheus::Histogram::BucketBoundaries{1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024, 2048})) {
+                          .Add({}, prometheus::Histogram::BucketBoundaries{1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024, 2048})),
+      primitive_query_(prometheus::BuildHistogram()
+                           .Name("mppi_primitive_query_duration_seconds")
+                           .Help("Time to answer one primitive query (Alg. 6) from the in-memory index")
+                           .Register(*registry_)
+                           .Add({}, prometheus::Histogram::BucketBoundaries{5e-6, 1e-5, 2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 5e-3})) {
   prometheus::BuildGauge()
       .Name("mppi_build_info")
       .Help("Build information; the value is always 1")

@@ -24,6 +24,7 @@ class ServiceMetrics {
   void countDeadlineMiss();
   void countRejected(const std::string& code);
   void observeGpuBatch(int drones, double gpu_seconds);
+  void observePrimitiveQuery(double seconds) { primitive_query_.Observe(seconds); }
   void sessionStarted() { active_sessions_.Increment(); }
   void sessionEnded() { active_sessions_.Decrement(); }
 
@@ -37,6 +38,7 @@ class ServiceMetrics {
   prometheus::Gauge& active_sessions_;
   prometheus::Histogram& gpu_batch_duration_;
   prometheus::Histogram& gpu_batch_size_;
+  prometheus::Histogram& primitive_query_;
 };
 
 }  // namespace mppi::service

@@ -1,0 +1,149 @@
+// mppi-db: create, fill, inspect and check the primitive database.
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+#include "primitive_index.hpp"
+#include "primitive_json.hpp"
+#include "primitive_store.hpp"
+
+namespace {
+
+using namespace mppi;
+
+/// A one-line progress bar on stderr with rate and ETA, redrawn at most every 100 ms.
+class Progress {
+ public:
+  explicit Progress(std::string what) : what_(std::move(what)), start_(std::chrono::steady_clock::now()) {}
+  void operator()(size_t done, size_t total) {
+    const auto now = std::chrono::steady_clock::now();
+    if (done != total && now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    const double s = std::chrono::duration<double>(now - start_).count();
+    const double rate = s > 0.0 ? static_cast<double>(done) / s : 0.0;
+    const int width = 30, filled = total ? static_cast<int>(width * done / total) : width;
+    std::fprintf(stderr, "\r%s [%s%s] %zu/%zu %.0f/s ETA %.0f s ", what_.c_str(), std::string(filled, '#').c_str(),
+                 std::string(width - filled, '.').c_str(), done, total, rate,
+                 rate > 0.0 ? static_cast<double>(total - done) / rate : 0.0);
+    if (done == total) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  std::string what_;
+  std::chrono::steady_clock::time_point start_, last_;
+};
+
+core::Vec3 parseVec(const std::vector<double>& v) {
+  return {static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"mppi-db: the motion-primitive database (SQLite) of the MPPI server"};
+  app.require_subcommand(1);
+  std::string path = "primitives.db";
+  app.add_option("--db", path, "database file")->capture_default_str();
+
+  auto* init = app.add_subcommand("init", "create the database (or migrate it) and add drone models");
+  std::vector<std::string> init_models{"thesis-sim", "mrs-x500"};
+  db::BinParams bins;
+  init->add_option("--model", init_models, "drone presets to add")->capture_default_str();
+  init->add_option("--alpha-xy", bins.alpha_xy_m, "radial bin resolution [m]")->capture_default_str();
+  init->add_option("--alpha-z", bins.alpha_z_m, "vertical bin resolution [m]")->capture_default_str();
+  init->add_option("--z-min", bins.z_min_m, "height where bin_z 0 starts [m]")->capture_default_str();
+
+  auto* import = app.add_subcommand("import", "import primitives from JSON (see db/primitive_json.hpp for the format)");
+  std::string input;
+  float step = 0.01f;
+  import->add_option("file", input, "JSON file")->required()->check(CLI::ExistingFile);
+  import->add_option("--time-step", step, "resample to this time step [s]")->capture_default_str();
+
+  auto* exporter = app.add_subcommand("export", "write primitives as JSON (the import format)");
+  std::string output, model_name;
+  exporter->add_option("file", output, "output JSON file")->required();
+  exporter->add_option("--model", model_name, "only this drone model");
+
+  auto* reindex = app.add_subcommand("reindex", "recompute the bins of a model (e.g. after changing its resolutions)");
+  std::string reindex_model = "thesis-sim";
+  reindex->add_option("--model", reindex_model, "drone model")->capture_default_str();
+
+  auto* query = app.add_subcommand("query", "Alg. 6: the primitive for a waypoint triplet");
+  std::vector<double> w1, w2, w3;
+  std::string query_model = "thesis-sim";
+  query->add_option("--w1", w1, "x y z")->required()->expected(3);
+  query->add_option("--w2", w2, "x y z")->required()->expected(3);
+  query->add_option("--w3", w3, "x y z")->required()->expected(3);
+  query->add_option("--model", query_model, "drone model")->capture_default_str();
+
+  auto* stats = app.add_subcommand("stats", "counts, bins filled and data range per model");
+  auto* check = app.add_subcommand("check", "integrity: SQLite, foreign keys, bins of every state");
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    if (init->parsed()) {
+      db::PrimitiveStore store(path, db::OpenMode::kCreate);
+      for (const auto& name : init_models) {
+        const auto preset = core::findDronePreset(name);
+        if (!preset) throw std::runtime_error("unknown drone preset '" + name + "'");
+        store.putModel(*preset, bins);
+      }
+      std::printf("%s: schema version %d, models:", path.c_str(), db::kSchemaVersion);
+      for (const auto& m : store.models()) std::printf(" %s", m.drone.name.c_str());
+      std::printf("\n");
+    } else if (import->parsed()) {
+      auto raws = db::readPrimitivesJson(input);
+      db::PrimitiveStore store(path, db::OpenMode::kReadWrite);
+      Progress progress("import");
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto ids = store.importAll(std::move(raws), step, std::ref(progress));
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::printf("imported %zu primitives in %.2f s (%.0f/s)\n", ids.size(), s, static_cast<double>(ids.size()) / s);
+    } else if (exporter->parsed()) {
+      db::PrimitiveStore store(path, db::OpenMode::kReadOnly);
+      std::vector<db::Primitive> all;
+      for (const auto& m : store.models()) {
+        if (!model_name.empty() && m.drone.name != model_name) continue;
+        for (auto id : store.ids(m.drone.name)) all.push_back(*store.get(id));
+      }
+      db::writePrimitivesJson(all, output);
+      std::printf("exported %zu primitives to %s\n", all.size(), output.c_str());
+    } else if (reindex->parsed()) {
+      db::PrimitiveStore store(path, db::OpenMode::kReadWrite);
+      Progress progress("reindex");
+      store.reindex(reindex_model, std::ref(progress));
+      const auto st = store.stats(reindex_model);
+      std::printf("reindexed %lld primitives: %lld bin rows in %lld bins\n", static_cast<long long>(st.primitives),
+                  static_cast<long long>(st.bin_rows), static_cast<long long>(st.bins_filled));
+    } else if (query->parsed()) {
+      SQLite::Database database = db::openPrimitiveDatabase(path, db::OpenMode::kReadOnly);
+      const auto index = db::PrimitiveIndex::load(database);
+      const auto r = index->query(query_model, parseVec(w1), parseVec(w2), parseVec(w3));
+      std::printf("source %s, primitive %lld, yaw %.3f rad, %zu states at %.3f s, passes w2 at state %d, w3 within %.3f m at state %d\n",
+                  db::toString(r.source), static_cast<long long>(r.primitive_id), r.rotation_rad, r.states.size(),
+                  r.time_step_s, r.w2_index, r.w3_distance_m, r.w3_index);
+    } else if (stats->parsed()) {
+      db::PrimitiveStore store(path, db::OpenMode::kReadOnly);
+      std::printf("| model | primitives | states | bins filled | bin rows | alpha_xy [m] | alpha_z [m] | range xy [m] | range z [m] |\n");
+      std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+      for (const auto& m : store.models()) {
+        const auto s = store.stats(m.drone.name);
+        std::printf("| %s | %lld | %lld | %lld | %lld | %.2f | %.2f | %.2f | %.2f .. %.2f |\n", s.model.c_str(),
+                    static_cast<long long>(s.primitives), static_cast<long long>(s.states),
+                    static_cast<long long>(s.bins_filled), static_cast<long long>(s.bin_rows), s.bins.alpha_xy_m,
+                    s.bins.alpha_z_m, s.range_xy_max_m, s.range_z_min_m, s.range_z_max_m);
+      }
+    } else if (check->parsed()) {
+      db::PrimitiveStore store(path, db::OpenMode::kReadOnly);
+      const auto problems = store.check();
+      for (const auto& p : problems) std::printf("%s\n", p.c_str());
+      std::printf("%s: %s\n", path.c_str(), problems.empty() ? "ok" : (std::to_string(problems.size()) + " problems").c_str());
+      return problems.empty() ? 0 : 1;
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "mppi-db: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

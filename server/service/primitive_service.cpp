@@ -1,0 +1,166 @@
+#include "primitive_service.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "log.hpp"
+
+namespace mppi::service {
+namespace {
+
+bool finite(const v1::Vector3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
+core::Vec3 toVec3(const v1::Vector3& v) {
+  return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())};
+}
+
+void fillTrajectory(std::int64_t id, const std::string& model, float step, const std::vector<core::State>& states,
+                    const std::vector<core::Control>& controls, const std::vector<db::RotorThrusts>& rotors,
+                    v1::PrimitiveTrajectory* out) {
+  out->set_primitive_id(id);
+  out->set_model(model);
+  out->set_time_step_s(step);
+  out->set_sample_count(static_cast<std::uint32_t>(states.size()));
+  const float* s = reinterpret_cast<const float*>(states.data());
+  out->mutable_states()->Add(s, s + 13 * states.size());
+  const float* c = reinterpret_cast<const float*>(controls.data());
+  out->mutable_controls()->Add(c, c + 4 * controls.size());
+  for (const auto& r : rotors) out->mutable_rotor_thrusts_n()->Add(r.begin(), r.end());
+}
+
+v1::PrimitiveSource toProto(db::QuerySource s) {
+  switch (s) {
+    case db::QuerySource::kBin: return v1::PRIMITIVE_SOURCE_BIN;
+    case db::QuerySource::kNeighbourBin: return v1::PRIMITIVE_SOURCE_NEIGHBOUR_BIN;
+    default: return v1::PRIMITIVE_SOURCE_LINEAR_INTERPOLATION;
+  }
+}
+
+}  // namespace
+
+PrimitiveService::PrimitiveService(const std::string& path, ServiceMetrics* metrics)
+    : index_(path), store_(path, db::OpenMode::kReadOnly), metrics_(metrics) {}
+
+grpc::ServerUnaryReactor* PrimitiveService::finish(grpc::CallbackServerContext* ctx, const grpc::Status& status) {
+  if (!status.ok()) {
+    if (metrics_) metrics_->countRejected(status.error_code() == grpc::StatusCode::NOT_FOUND ? "NOT_FOUND" : "INVALID_ARGUMENT");
+    logLine("primitive request rejected peer=" + ctx->peer() + ": " + status.error_message());
+  }
+  auto* reactor = ctx->DefaultReactor();
+  reactor->Finish(status);
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* PrimitiveService::QueryPrimitive(grpc::CallbackServerContext* ctx,
+                                                           const v1::QueryPrimitiveRequest* req,
+                                                           v1::QueryPrimitiveResponse* resp) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!req->has_w1_m() || !req->has_w2_m() || !req->has_w3_m())
+    return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m and w3_m are required"});
+  if (!finite(req->w1_m()) || !finite(req->w2_m()) || !finite(req->w3_m()))
+    return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m must be finite"});
+  const double speed = req->fallback_speed_m_s() == 0.0 ? 4.0 : req->fallback_speed_m_s();
+  if (!std::isfinite(speed) || speed <= 0.0 || speed > 50.0)
+    return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "fallback_speed_m_s must be in (0, 50]"});
+  const auto index = index_.snapshot();
+  if (!index->hasModel(req->model()))
+    return finish(ctx, {grpc::StatusCode::NOT_FOUND, "model: no primitives for drone model '" + req->model() + "'"});
+  const db::QueryResult r = index->query(req->model(), toVec3(req->w1_m()), toVec3(req->w2_m()), toVec3(req->w3_m()),
+                                         static_cast<float>(speed));
+  resp->set_source(toProto(r.source));
+  resp->set_rotation_rad(r.rotation_rad);
+  resp->set_w3_distance_m(r.w3_distance_m);
+  resp->set_w2_index(static_cast<std::uint32_t>(r.w2_index));
+  resp->set_w3_index(static_cast<std::uint32_t>(r.w3_index));
+  fillTrajectory(r.primitive_id, req->model(), r.time_step_s, r.states, r.controls, r.rotor_thrusts, resp->mutable_trajectory());
+  if (metrics_) metrics_->observePrimitiveQuery(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  return finish(ctx, grpc::Status::OK);
+}
+
+grpc::ServerUnaryReactor* PrimitiveService::GetPrimitive(grpc::CallbackServerContext* ctx,
+                                                         const v1::GetPrimitiveRequest* req, v1::GetPrimitiveResponse* resp) {
+  std::optional<db::Primitive> p;
+  {
+    std::lock_guard<std::mutex> lock(store_mutex_);
+    p = store_.get(req->primitive_id());
+  }
+  if (!p) return finish(ctx, {grpc::StatusCode::NOT_FOUND, "primitive_id " + std::to_string(req->primitive_id()) + " not found"});
+  fillTrajectory(p->id, p->model, p->time_step_s, p->states, p->controls, p->rotor_thrusts, resp->mutable_trajectory());
+  for (const auto& w : p->waypoints) {
+    auto* v = resp->add_waypoints_m();
+    v->set_x(w.x);
+    v->set_y(w.y);
+    v->set_z(w.z);
+  }
+  resp->set_solver(p->provenance.solver);
+  resp->set_tolerance_m(p->provenance.tolerance_m);
+  resp->set_seed(p->provenance.seed);
+  resp->set_compute_time_s(p->provenance.compute_time_s);
+  return finish(ctx, grpc::Status::OK);
+}
+
+grpc::ServerUnaryReactor* PrimitiveService::ListPrimitives(grpc::CallbackServerContext* ctx,
+                                                           const v1::ListPrimitivesRequest* req,
+                                                           v1::ListPrimitivesResponse* resp) {
+  db::ListFilter f;
+  f.model = req->model();
+  f.limit = req->page_size() == 0 ? 100 : req->page_size();
+  if (f.limit < 1 || f.limit > 1000) return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "page_size must be in [1, 1000]"});
+  for (double v : {req->min_duration_s(), req->max_duration_s(), req->min_length_m(), req->max_length_m()})
+    if (!std::isfinite(v) || v < 0.0) return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "duration and length filters must be finite and >= 0"});
+  f.min_duration_s = static_cast<float>(req->min_duration_s());
+  if (req->max_duration_s() > 0.0) f.max_duration_s = static_cast<float>(req->max_duration_s());
+  f.min_length_m = static_cast<float>(req->min_length_m());
+  if (req->max_length_m() > 0.0) f.max_length_m = static_cast<float>(req->max_length_m());
+  if (!req->page_token().empty()) {
+    try {
+      size_t used = 0;
+      f.after_id = std::stoll(req->page_token(), &used);
+      if (used != req->page_token().size()) throw std::invalid_argument("trailing characters");
+    } catch (const std::exception&) {
+      return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "page_token is not one this server issued"});
+    }
+  }
+  std::vector<db::PrimitiveSummary> rows;
+  {
+    std::lock_guard<std::mutex> lock(store_mutex_);
+    rows = store_.list(f);
+  }
+  for (const auto& r : rows) {
+    auto* s = resp->add_primitives();
+    s->set_primitive_id(r.id);
+    s->set_model(r.model);
+    s->set_duration_s(r.duration_s);
+    s->set_length_m(r.length_m);
+    s->set_sample_count(static_cast<std::uint32_t>(r.state_count));
+  }
+  if (static_cast<int>(rows.size()) == f.limit) resp->set_next_page_token(std::to_string(rows.back().id));
+  return finish(ctx, grpc::Status::OK);
+}
+
+grpc::ServerUnaryReactor* PrimitiveService::GetPrimitiveStats(grpc::CallbackServerContext* ctx,
+                                                              const v1::GetPrimitiveStatsRequest* req,
+                                                              v1::GetPrimitiveStatsResponse* resp) {
+  std::lock_guard<std::mutex> lock(store_mutex_);
+  bool found = req->model().empty();
+  for (const auto& m : store_.models()) {
+    if (!req->model().empty() && m.drone.name != req->model()) continue;
+    found = true;
+    const auto s = store_.stats(m.drone.name);
+    auto* out = resp->add_models();
+    out->set_model(s.model);
+    out->set_primitives(s.primitives);
+    out->set_samples(s.states);
+    out->set_bins_filled(s.bins_filled);
+    out->set_bin_rows(s.bin_rows);
+    out->set_alpha_xy_m(s.bins.alpha_xy_m);
+    out->set_alpha_z_m(s.bins.alpha_z_m);
+    out->set_range_xy_max_m(s.range_xy_max_m);
+    out->set_range_z_min_m(s.range_z_min_m);
+    out->set_range_z_max_m(s.range_z_max_m);
+  }
+  resp->set_index_data_version(index_.snapshot()->dataVersion());
+  if (!found) return finish(ctx, {grpc::StatusCode::NOT_FOUND, "model '" + req->model() + "' not found"});
+  return finish(ctx, grpc::Status::OK);
+}
+
+}  // namespace mppi::service

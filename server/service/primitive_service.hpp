@@ -1,0 +1,43 @@
+#pragma once
+// mppi.v1.PrimitiveService: Query answers from the live in-memory index (never waits for a
+// curator); Get, List and Stats read the file through one read-only connection.
+#include <SQLiteCpp/Database.h>
+
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "mppi/v1/primitives.grpc.pb.h"
+#include "primitive_index.hpp"
+#include "primitive_store.hpp"
+#include "service_metrics.hpp"
+
+namespace mppi::service {
+
+class PrimitiveService final : public v1::PrimitiveService::CallbackService {
+ public:
+  /// Opens `path` read-only; throws std::runtime_error when it is not a primitive database.
+  PrimitiveService(const std::string& path, ServiceMetrics* metrics);
+
+  grpc::ServerUnaryReactor* QueryPrimitive(grpc::CallbackServerContext* ctx, const v1::QueryPrimitiveRequest* request,
+                                           v1::QueryPrimitiveResponse* response) override;
+  grpc::ServerUnaryReactor* GetPrimitive(grpc::CallbackServerContext* ctx, const v1::GetPrimitiveRequest* request,
+                                         v1::GetPrimitiveResponse* response) override;
+  grpc::ServerUnaryReactor* ListPrimitives(grpc::CallbackServerContext* ctx, const v1::ListPrimitivesRequest* request,
+                                           v1::ListPrimitivesResponse* response) override;
+  grpc::ServerUnaryReactor* GetPrimitiveStats(grpc::CallbackServerContext* ctx,
+                                              const v1::GetPrimitiveStatsRequest* request,
+                                              v1::GetPrimitiveStatsResponse* response) override;
+
+  db::LivePrimitiveIndex& index() { return index_; }
+
+ private:
+  grpc::ServerUnaryReactor* finish(grpc::CallbackServerContext* ctx, const grpc::Status& status);
+
+  db::LivePrimitiveIndex index_;
+  std::mutex store_mutex_;
+  db::PrimitiveStore store_;
+  ServiceMetrics* metrics_;
+};
+
+}  // namespace mppi::service
