@@ -15,3 +15,7 @@ if(MPPI_HAVE_CUDA)
   add_executable(fleet_bench fleet_bench.cpp)
   target_link_libraries(fleet_bench PRIVATE mppi::service mppi::sim CLI11::CLI11 mppi_warnings)
 endif()
+
+add_executable(db_bench db_bench.cpp)
+target_include_directories(db_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(db_bench PRIVATE mppi::service mppi::client CLI11::CLI11 mppi_warnings)

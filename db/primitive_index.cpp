@@ -18,14 +18,6 @@ core::Vec3 rotateZ(core::Vec3 v, float angle) {
   return {c * v.x - s * v.y, s * v.x + c * v.y, v.z};
 }
 
-/// Distance in the (horizontal radius, height) half-plane: the distance after the best yaw, the
-/// invariant of the cylindrical bins (Alg. 5 "closest in R^3" taken up to the rotation Alg. 6 applies).
-float cylindricalDistance(core::Vec3 a, core::Vec3 b) {
-  const float dr = std::hypot(a.x, a.y) - std::hypot(b.x, b.y);
-  const float dz = a.z - b.z;
-  return std::sqrt(dr * dr + dz * dz);
-}
-
 QueryResult linearInterpolation(core::Vec3 w1, core::Vec3 w2, core::Vec3 w3, float speed, float step) {
   QueryResult r;
   r.source = QuerySource::kLinearInterpolation;
@@ -91,9 +83,23 @@ std::shared_ptr<const PrimitiveIndex> PrimitiveIndex::load(SQLite::Database& db)
     m.time_step_s = p.time_step_s;
     const int pi = static_cast<int>(m.primitives.size());
     // The cells are rebuilt from the states with the model's resolutions (Alg. 4), the same
-    // rule that fills the primitive_bin table.
-    for (int j = 0; j < static_cast<int>(p.states.size()); ++j)
-      m.cells[key(binOf(m.bins, p.states[j].position))].push_back({pi, j});
+    // rule that fills the primitive_bin table, as runs of consecutive states.
+    Positions pos;
+    std::int64_t run_key = 0;
+    for (int j = 0; j < static_cast<int>(p.states.size()); ++j) {
+      const core::Vec3 x = p.states[j].position;
+      pos.x.push_back(x.x);
+      pos.y.push_back(x.y);
+      pos.z.push_back(x.z);
+      const std::int64_t k = key(binOf(m.bins, x));
+      auto& runs = m.cells[k];
+      if (j > 0 && k == run_key && !runs.empty() && runs.back().primitive == pi && runs.back().last == j - 1)
+        runs.back().last = j;
+      else
+        runs.push_back({pi, j, j});
+      run_key = k;
+    }
+    m.positions.push_back(std::move(pos));
     m.primitives.push_back(std::move(p));
   }
   tx.commit();
@@ -113,53 +119,71 @@ QueryResult PrimitiveIndex::query(const std::string& model, core::Vec3 w1, core:
   const core::Vec3 w2t = w2 - w1;  // Alg. 6 line 1
   const BinKey center = binOf(m.bins, w2t);
 
-  // Alg. 5: per primitive in the cell, its state nearest to w2t (up to yaw).
-  std::vector<Entry> unique;
-  std::vector<float> unique_distance;
-  std::unordered_map<int, size_t> slot;  // primitive -> its place in `unique`
-  auto gather = [&](BinKey b) {
+  // Alg. 5: the candidates are the runs of states in the cell, each entered at its state
+  // nearest to w2t (up to yaw); a primitive with two runs is simply tried twice.
+  const float w2_r = std::sqrt(w2t.x * w2t.x + w2t.y * w2t.y);
+  float best = INFINITY, best_delta = 0.0f;
+  int best_p = -1, best_j2 = 0, best_j3 = 0;
+  auto tryCell = [&](BinKey b) {
     const auto cell = m.cells.find(key(b));
-    if (cell == m.cells.end()) return;
-    for (const Entry& e : cell->second) {
-      const float d = cylindricalDistance(m.primitives[e.primitive].states[e.state].position, w2t);
-      const auto [found, inserted] = slot.emplace(e.primitive, unique.size());
-      if (inserted) {
-        unique.push_back(e);
-        unique_distance.push_back(d);
-      } else if (d < unique_distance[found->second]) {
-        unique[found->second].state = e.state;
-        unique_distance[found->second] = d;
+    if (cell == m.cells.end()) return false;
+    for (const Run& run : cell->second) {
+      const Positions& pos = m.positions[run.primitive];
+      int j2 = run.first;
+      float d2 = INFINITY;
+      for (int j = run.first; j <= run.last; ++j) {
+        const float dr = std::sqrt(pos.x[j] * pos.x[j] + pos.y[j] * pos.y[j]) - w2_r;
+        const float dz = pos.z[j] - w2t.z;
+        if (dr * dr + dz * dz < d2) {
+          d2 = dr * dr + dz * dz;
+          j2 = j;
+        }
+      }
+      // Alg. 6 lines 9-12: the yaw delta that puts this state on w2's bearing, and w3 in the
+      // primitive's frame; cos and sin of delta come from the two bearings without trigonometry.
+      const float sx = pos.x[j2], sy = pos.y[j2];
+      const float norm = std::sqrt((sx * sx + sy * sy) * (w2_r * w2_r));
+      const float c = norm > 0.0f ? (sx * w2t.x + sy * w2t.y) / norm : 1.0f;
+      const float sn = norm > 0.0f ? (sy * w2t.x - sx * w2t.y) / norm : 0.0f;
+      const core::Vec3 w13 = w3 - w1;
+      const core::Vec3 w3t{c * w13.x - sn * w13.y, sn * w13.x + c * w13.y, w13.z};
+      // Lines 12-14: the closest state after j2 only (a w3 reached before w2 does not count).
+      // Two passes: a vectorized minimum, then the index only for the rare improvement.
+      const int n = static_cast<int>(pos.x.size());
+      const float* xs = pos.x.data();
+      const float* ys = pos.y.data();
+      const float* zs = pos.z.data();
+      float local = INFINITY;
+#pragma omp simd reduction(min : local)
+      for (int j = j2 + 1; j < n; ++j) {
+        const float dx = xs[j] - w3t.x, dy = ys[j] - w3t.y, dz = zs[j] - w3t.z;
+        local = std::min(local, dx * dx + dy * dy + dz * dz);
+      }
+      if (local < best) {
+        const float delta = std::atan2(sn, c);
+        int j3 = j2 + 1;
+        for (int j = j2 + 1; j < n; ++j) {
+          const float dx = xs[j] - w3t.x, dy = ys[j] - w3t.y, dz = zs[j] - w3t.z;
+          if (dx * dx + dy * dy + dz * dz == local) {
+            j3 = j;
+            break;
+          }
+        }
+        best = local;
+        best_delta = delta;
+        best_p = run.primitive;
+        best_j2 = j2;
+        best_j3 = j3;
       }
     }
+    return !cell->second.empty();
   };
   QuerySource source = QuerySource::kBin;
-  gather(center);
-  if (unique.empty()) {  // the thesis fell back at once; the neighbours usually hold a close fit
+  if (!tryCell(center)) {  // the thesis fell back at once; the neighbours usually hold a close fit
     source = QuerySource::kNeighbourBin;
     for (int dxy = -1; dxy <= 1; ++dxy)
       for (int dz = -1; dz <= 1; ++dz)
-        if (dxy != 0 || dz != 0) gather({center.xy + dxy, center.z + dz});
-  }
-
-  // Alg. 6 lines 6-19: rotate each candidate so it passes w2, keep the one closest to w3 after.
-  const float phi_w = std::atan2(w2t.y, w2t.x);
-  float best = INFINITY, best_delta = 0.0f;
-  int best_p = -1, best_j2 = 0, best_j3 = 0;
-  for (const Entry& e : unique) {
-    const Primitive& p = m.primitives[e.primitive];
-    const core::Vec3 s = p.states[e.state].position;
-    const float delta = std::atan2(s.y, s.x) - phi_w;
-    const core::Vec3 w3t = rotateZ(w3 - w1, delta);
-    for (int j = e.state + 1; j < static_cast<int>(p.states.size()); ++j) {  // only after w2 (lines 13-14)
-      const float d = core::squaredNorm(p.states[j].position - w3t);
-      if (d < best) {
-        best = d;
-        best_delta = delta;
-        best_p = e.primitive;
-        best_j2 = e.state;
-        best_j3 = j;
-      }
-    }
+        if (dxy != 0 || dz != 0) tryCell({center.xy + dxy, center.z + dz});
   }
   if (best_p < 0) return linearInterpolation(w1, w2, w3, fallback_speed_m_s, m.time_step_s);
 

@@ -54,15 +54,23 @@ class PrimitiveIndex {
   std::int64_t dataVersion() const { return data_version_; }
 
  private:
-  struct Entry {
+  /// A run of consecutive states of one primitive inside one cell (a primitive that crosses a
+  /// cell twice has two runs).
+  struct Run {
     int primitive;  ///< index into primitives
-    int state;
+    int first;
+    int last;
+  };
+  /// Positions as separate x, y, z arrays, so the closest-state scans vectorize.
+  struct Positions {
+    std::vector<float> x, y, z;
   };
   struct ModelIndex {
     BinParams bins;
     float time_step_s = 0.01f;
     std::vector<Primitive> primitives;
-    std::unordered_map<std::int64_t, std::vector<Entry>> cells;  ///< key(bin_xy, bin_z)
+    std::vector<Positions> positions;
+    std::unordered_map<std::int64_t, std::vector<Run>> cells;  ///< key(bin_xy, bin_z)
   };
   static std::int64_t key(BinKey b) { return (static_cast<std::int64_t>(b.xy) << 32) ^ static_cast<std::uint32_t>(b.z); }
 

@@ -28,3 +28,7 @@ target_link_libraries(gpu_tests PRIVATE mppi::service mppi::sim)
 
 mppi_test(db_tests db_test.cpp)
 target_link_libraries(db_tests PRIVATE mppi::db)
+target_include_directories(db_tests PRIVATE ${PROJECT_SOURCE_DIR}/db)
+
+mppi_test(primitive_service_tests primitive_service_test.cpp)
+target_link_libraries(primitive_service_tests PRIVATE mppi::service mppi::client)

@@ -1,0 +1,166 @@
+// mppi.v1.PrimitiveService on loopback: answers, paging, and the status codes of bad input.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <limits>
+#include <random>
+
+#include "control_client.hpp"
+#include "mppi/v1/primitives.grpc.pb.h"
+#include "service/loopback_server.hpp"
+#include "service/primitive_service.hpp"
+#include "synthetic_primitives.hpp"
+#include "test_factories.hpp"
+
+namespace mppi {
+namespace {
+
+namespace fs = std::filesystem;
+
+class PrimitiveServiceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    path_ = (fs::temp_directory_path() / ("mppi-prim-svc-" + std::to_string(::getpid()) + ".db")).string();
+    fs::remove(path_);
+    {
+      db::PrimitiveStore store(path_, db::OpenMode::kCreate);
+      store.putModel(*core::findDronePreset("thesis-sim"), db::BinParams{});
+      std::mt19937 rng(1);
+      std::vector<db::RawPrimitive> raws;
+      for (int i = 0; i < 30; ++i) raws.push_back(test::syntheticPrimitive(test::randomTrack(rng), test::thesisModel(), "thesis-sim"));
+      ids_ = store.importAll(std::move(raws), 0.01f);
+    }
+    service_ = std::make_unique<service::PrimitiveService>(path_, &metrics_);
+    server_ = std::make_unique<service::LoopbackServer>(service_.get());
+    stub_ = v1::PrimitiveService::NewStub(client::connect(server_->address()));
+  }
+  void TearDown() override {
+    server_.reset();
+    service_.reset();
+    fs::remove(path_);
+    fs::remove(path_ + "-wal");
+    fs::remove(path_ + "-shm");
+  }
+  static void set(v1::Vector3* v, double x, double y, double z) {
+    v->set_x(x);
+    v->set_y(y);
+    v->set_z(z);
+  }
+
+  std::string path_;
+  std::vector<std::int64_t> ids_;
+  service::ServiceMetrics metrics_{"test"};
+  std::unique_ptr<service::PrimitiveService> service_;
+  std::unique_ptr<service::LoopbackServer> server_;
+  std::unique_ptr<v1::PrimitiveService::Stub> stub_;
+};
+
+TEST_F(PrimitiveServiceTest, QueryReturnsATrajectoryStartingAtW1) {
+  db::PrimitiveStore store(path_, db::OpenMode::kReadOnly);
+  const auto p = *store.get(ids_[3]);
+  v1::QueryPrimitiveRequest req;
+  req.set_model("thesis-sim");
+  // The primitive's own waypoints, shifted: it must come back (or one at least as close).
+  set(req.mutable_w1_m(), 5.0, 5.0, 5.0);
+  set(req.mutable_w2_m(), 5.0 + p.waypoints[1].x - p.waypoints[0].x, 5.0 + p.waypoints[1].y - p.waypoints[0].y,
+      5.0 + p.waypoints[1].z - p.waypoints[0].z);
+  set(req.mutable_w3_m(), 5.0 + p.waypoints[2].x - p.waypoints[0].x, 5.0 + p.waypoints[2].y - p.waypoints[0].y,
+      5.0 + p.waypoints[2].z - p.waypoints[0].z);
+  grpc::ClientContext ctx;
+  v1::QueryPrimitiveResponse resp;
+  ASSERT_TRUE(stub_->QueryPrimitive(&ctx, req, &resp).ok());
+  EXPECT_NE(resp.source(), v1::PRIMITIVE_SOURCE_LINEAR_INTERPOLATION);
+  const auto& t = resp.trajectory();
+  ASSERT_EQ(t.states_size(), static_cast<int>(13 * t.sample_count()));
+  ASSERT_EQ(t.controls_size(), static_cast<int>(4 * t.sample_count()));
+  EXPECT_NEAR(t.states(0), 5.0f, 1e-4f);
+  EXPECT_NEAR(t.states(2), 5.0f, 1e-4f);
+  EXPECT_LT(resp.w3_distance_m(), 0.5);
+}
+
+TEST_F(PrimitiveServiceTest, GetListAndStats) {
+  {
+    grpc::ClientContext ctx;
+    v1::GetPrimitiveRequest req;
+    req.set_primitive_id(ids_[0]);
+    v1::GetPrimitiveResponse resp;
+    ASSERT_TRUE(stub_->GetPrimitive(&ctx, req, &resp).ok());
+    EXPECT_EQ(resp.trajectory().primitive_id(), ids_[0]);
+    EXPECT_EQ(resp.waypoints_m_size(), 3);
+    EXPECT_EQ(resp.solver(), "synthetic-catmull-rom");
+  }
+  std::vector<std::int64_t> seen;
+  std::string token;
+  do {  // pages of 7 cover all 30 once
+    grpc::ClientContext ctx;
+    v1::ListPrimitivesRequest req;
+    req.set_model("thesis-sim");
+    req.set_page_size(7);
+    req.set_page_token(token);
+    v1::ListPrimitivesResponse resp;
+    ASSERT_TRUE(stub_->ListPrimitives(&ctx, req, &resp).ok());
+    for (const auto& p : resp.primitives()) seen.push_back(p.primitive_id());
+    token = resp.next_page_token();
+  } while (!token.empty());
+  EXPECT_EQ(seen, ids_);
+  grpc::ClientContext ctx;
+  v1::GetPrimitiveStatsResponse stats;
+  ASSERT_TRUE(stub_->GetPrimitiveStats(&ctx, v1::GetPrimitiveStatsRequest{}, &stats).ok());
+  ASSERT_GE(stats.models_size(), 1);
+  EXPECT_EQ(stats.models(0).primitives(), 30);
+  EXPECT_GT(stats.models(0).bins_filled(), 10);
+}
+
+TEST_F(PrimitiveServiceTest, BadInputGetsInvalidArgumentOrNotFound) {
+  auto query = [&](const std::string& model, double x) {
+    v1::QueryPrimitiveRequest req;
+    req.set_model(model);
+    set(req.mutable_w1_m(), 0, 0, 0);
+    set(req.mutable_w2_m(), x, 0, 0);
+    set(req.mutable_w3_m(), 4, 3, 0);
+    grpc::ClientContext ctx;
+    v1::QueryPrimitiveResponse resp;
+    return stub_->QueryPrimitive(&ctx, req, &resp).error_code();
+  };
+  EXPECT_EQ(query("thesis-sim", std::numeric_limits<double>::quiet_NaN()), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(query("no-such-drone", 4.0), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(query("thesis-sim", 4.0), grpc::StatusCode::OK);
+  {
+    grpc::ClientContext ctx;
+    v1::QueryPrimitiveRequest req;  // no waypoints at all
+    req.set_model("thesis-sim");
+    v1::QueryPrimitiveResponse resp;
+    EXPECT_EQ(stub_->QueryPrimitive(&ctx, req, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  }
+  {
+    grpc::ClientContext ctx;
+    v1::GetPrimitiveRequest req;
+    req.set_primitive_id(999999);
+    v1::GetPrimitiveResponse resp;
+    EXPECT_EQ(stub_->GetPrimitive(&ctx, req, &resp).error_code(), grpc::StatusCode::NOT_FOUND);
+  }
+  for (const auto& [size, token] : {std::pair{5000, std::string{}}, std::pair{10, std::string{"abc"}}}) {
+    grpc::ClientContext ctx;
+    v1::ListPrimitivesRequest req;
+    req.set_page_size(size);
+    req.set_page_token(token);
+    v1::ListPrimitivesResponse resp;
+    EXPECT_EQ(stub_->ListPrimitives(&ctx, req, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  }
+}
+
+TEST_F(PrimitiveServiceTest, ARunningServerSeesACuratorsDeleteWithoutARestart) {
+  const auto before = service_->index().snapshot()->primitives("thesis-sim");
+  {
+    SQLite::Database curator(path_, SQLite::OPEN_READWRITE);
+    curator.exec("PRAGMA foreign_keys = ON");
+    curator.exec("DELETE FROM primitive WHERE id IN (SELECT id FROM primitive ORDER BY duration_s DESC LIMIT 5)");
+  }
+  for (int i = 0; i < 50 && service_->index().snapshot()->primitives("thesis-sim") == before; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(service_->index().snapshot()->primitives("thesis-sim"), before - 5);
+}
+
+}  // namespace
+}  // namespace mppi
