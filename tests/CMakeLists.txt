@@ -32,3 +32,11 @@ target_include_directories(db_tests PRIVATE ${PROJECT_SOURCE_DIR}/db)
 
 mppi_test(primitive_service_tests primitive_service_test.cpp)
 target_link_libraries(primitive_service_tests PRIVATE mppi::service mppi::client)
+
+add_executable(make_synthetic_primitives make_synthetic_primitives.cpp)
+target_include_directories(make_synthetic_primitives PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/db)
+target_link_libraries(make_synthetic_primitives PRIVATE mppi::db CLI11::CLI11 nlohmann_json::nlohmann_json mppi_warnings)
+add_test(NAME db_integration
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/db_integration.sh $<TARGET_FILE:mppi-db> $<TARGET_FILE:make_synthetic_primitives>
+          $<TARGET_FILE:mppi-server>)
+set_tests_properties(db_integration PROPERTIES TIMEOUT 300 LABELS integration)

@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# The primitive database through its tools: mppi-db init/import/stats/query/check/export/reindex,
+# the README's SQL curation in the sqlite3 shell (deletes cascade to bins), bad files refused,
+# and a curator deleting while mppi-server --primitive-db holds the file open.
+#   usage: db_integration.sh MPPI_DB MAKE_SYNTHETIC MPPI_SERVER
+set -euo pipefail
+mppi_db=$1 make_synthetic=$2 server_exe=$3
+work=$(mktemp -d)
+trap 'kill $pid 2>/dev/null || true; rm -rf "$work"' EXIT
+pid=
+db="$work/p.db"
+"$make_synthetic" --count 200 "$work/in.json"
+"$mppi_db" --db "$db" init
+"$mppi_db" --db "$db" import "$work/in.json" 2>"$work/progress.txt"
+grep -q "import \[" "$work/progress.txt"                   # a progress bar was drawn
+"$mppi_db" --db "$db" stats | grep -q "| thesis-sim | 200 |"
+"$mppi_db" --db "$db" query --w1 0 0 5 --w2 4 0 5 --w3 4 3 6 | grep -q "^source "
+"$mppi_db" --db "$db" check | grep -q ": ok"
+"$mppi_db" --db "$db" export "$work/out.json"
+"$mppi_db" --db "$db" reindex --model thesis-sim | grep -q "reindexed 200 primitives"
+
+# README curation: delete the ten slowest; their bins go with them.
+before=$(sqlite3 "$db" "SELECT count(*) FROM primitive_bin")
+sqlite3 "$db" "PRAGMA foreign_keys = ON; DELETE FROM primitive WHERE id IN (SELECT id FROM primitive_summary ORDER BY mean_speed_m_s LIMIT 10);"
+test "$(sqlite3 "$db" "SELECT count(*) FROM primitive")" = 190
+after=$(sqlite3 "$db" "SELECT count(*) FROM primitive_bin")
+test "$after" -lt "$before"
+test "$(sqlite3 "$db" "SELECT count(*) FROM primitive_bin WHERE primitive_id NOT IN (SELECT id FROM primitive)")" = 0
+sqlite3 "$db" "WITH RECURSIVE xy(b) AS (SELECT 0 UNION ALL SELECT b + 1 FROM xy WHERE b < 23), z(b) AS (SELECT 30 UNION ALL SELECT b + 1 FROM z WHERE b < 49) SELECT count(*) FROM xy, z WHERE NOT EXISTS (SELECT 1 FROM primitive_bin p JOIN drone_model m ON m.id = p.model_id WHERE m.name = 'thesis-sim' AND p.bin_xy = xy.b AND p.bin_z = z.b);" >/dev/null
+"$mppi_db" --db "$db" check | grep -q ": ok"
+
+# Bad files get a clear message and a non-zero exit, and nothing is created.
+echo "not a database" > "$work/bad.db"
+if "$mppi_db" --db "$work/bad.db" stats 2>"$work/err.txt"; then exit 1; fi
+grep -q "cannot open as a primitive database" "$work/err.txt"
+if "$mppi_db" --db "$work/missing.db" stats 2>/dev/null; then exit 1; fi
+test ! -e "$work/missing.db"
+echo '{"format": "mppi-primitives", "version": 1, "primitives": [{"model": "thesis-sim"}]}' > "$work/broken.json"
+if "$mppi_db" --db "$db" import "$work/broken.json" 2>"$work/err.txt"; then exit 1; fi
+grep -q "primitives\[0\]" "$work/err.txt"
+
+# Curators can write while a server holds the file open (that the server then sees the change
+# is checked in primitive_service_tests).
+port=$((20000 + RANDOM % 20000))
+"$server_exe" --listen 127.0.0.1:$port --metrics "" --primitive-db "$db" >"$work/server.log" 2>&1 &
+pid=$!
+for _ in $(seq 50); do grep -q listening "$work/server.log" && break; sleep 0.1; done
+grep -q "primitives from" "$work/server.log"
+sqlite3 "$db" "PRAGMA foreign_keys = ON; DELETE FROM primitive WHERE id IN (SELECT id FROM primitive LIMIT 40);"
+test "$(sqlite3 "$db" "SELECT count(*) FROM primitive")" = 150
+kill -TERM $pid; wait $pid
+echo "db integration: ok"
