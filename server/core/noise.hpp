@@ -31,9 +31,17 @@ MPPI_HD void boxMuller(std::uint64_t bits, float& a, float& b) {
   const float u1 = unitUniform(static_cast<std::uint32_t>(bits));
   const float u2 = unitUniform(static_cast<std::uint32_t>(bits >> 32));
   const float r = sqrtf(-2.0f * logf(u1));
+#if defined(__CUDA_ARCH__)
+  // sin/cos of 2 pi u2 as sincospi(2 u2): no range reduction on the rollout's critical path.
+  sincospif(2.0f * u2, &b, &a);
+#else
   const float theta = 6.2831853071795865f * u2;
   a = r * cosf(theta);
   b = r * sinf(theta);
+  return;
+#endif
+  a *= r;
+  b *= r;
 }
 
 /// Zero-mean noise for one control of rollout k at step j, scaled per channel by std_dev

@@ -38,8 +38,10 @@ struct DeviceStats {
 
 constexpr int kRolloutBlock = 32;  // one warp a block: K = 512 spreads over 16 SMs, not 2
 constexpr int kUpdateBlock = 256;
-constexpr int kUpdateWarps = kUpdateBlock / 32;
 constexpr int kMaxCompact = 1024;  // non-zero weights kept in shared memory for the update
+// Up to this K the last rollout block of a drone also does its update (one launch, one warp);
+// beyond it a second kernel with 256 threads a drone is faster.
+constexpr int kFusedMaxRollouts = 4096;
 
 size_t align16(size_t n) { return (n + 15) & ~size_t{15}; }
 
@@ -51,8 +53,22 @@ __device__ void loadProblem(const DeviceTask& task, core::RolloutProblem* shared
   for (int i = threadIdx.x; i < static_cast<int>(sizeof(core::RolloutProblem) / sizeof(int)); i += blockDim.x) dst[i] = src[i];
 }
 
-__global__ void __launch_bounds__(kRolloutBlock) rolloutKernel(const DeviceTask* tasks, float* costs) {
+__device__ __forceinline__ float warpSum(float v) {
+  for (int o = 16; o > 0; o >>= 1) v += __shfl_xor_sync(0xffffffffu, v, o);
+  return v;
+}
+
+/// Rollouts and costs; with `fused`, the last block of each drone to finish (a per-drone
+/// counter) also runs that drone's update, which saves the second launch for small K.
+template <int kThreads>
+__device__ void updateDrone(const DeviceTask& task, const core::RolloutProblem* p, const float* costs, float* weights,
+                            core::Control* out, DeviceStats* stats);
+
+__global__ void __launch_bounds__(kRolloutBlock) rolloutKernel(const DeviceTask* tasks, float* costs, bool fused,
+                                                               unsigned* finished_blocks, float* weights,
+                                                               core::Control* out, DeviceStats* stats) {
   __shared__ __align__(16) unsigned char raw[sizeof(core::RolloutProblem)];
+  __shared__ bool last_block;
   auto* p = reinterpret_cast<core::RolloutProblem*>(raw);
   const DeviceTask& task = tasks[blockIdx.y];
   const int k = blockIdx.x * kRolloutBlock + threadIdx.x;
@@ -60,27 +76,33 @@ __global__ void __launch_bounds__(kRolloutBlock) rolloutKernel(const DeviceTask*
   loadProblem(task, p);
   __syncthreads();
   if (k < task.rollouts) costs[task.cost_offset + k] = core::rollout(*p, static_cast<std::uint32_t>(k), nullptr);
+  if (!fused) return;
+  __threadfence();  // this block's costs are visible before it counts itself done
+  __syncthreads();
+  if (threadIdx.x == 0) {
+    const unsigned blocks = (task.rollouts + kRolloutBlock - 1) / kRolloutBlock;
+    last_block = atomicAdd(&finished_blocks[blockIdx.y], 1u) == blocks - 1;
+    if (last_block) finished_blocks[blockIdx.y] = 0;  // ready for the next batch
+  }
+  __syncthreads();
+  if (!last_block) return;
+  __threadfence();
+  updateDrone<kRolloutBlock>(task, p, costs, weights, out, stats + blockIdx.y);
 }
 
-__device__ float warpSum(float v) {
-  for (int o = 16; o > 0; o >>= 1) v += __shfl_xor_sync(0xffffffffu, v, o);
-  return v;
-}
 
 /// Per drone: min and argmin of the costs, weights (Eq. 2.7), and the weighted average of the
-/// clamped inputs with the noise regenerated from its counter (Eq. 2.9).
-__global__ void __launch_bounds__(kUpdateBlock) updateKernel(const DeviceTask* tasks, const float* costs,
-                                                             float* weights, core::Control* out, DeviceStats* stats) {
-  __shared__ __align__(16) unsigned char raw[sizeof(core::RolloutProblem)];
-  __shared__ float red_cost[kUpdateWarps];
-  __shared__ int red_arg[kUpdateWarps];
-  __shared__ float red_sum[kUpdateWarps], red_sq[kUpdateWarps];
+/// clamped inputs with the noise regenerated from its counter (Eq. 2.9), by kThreads threads.
+template <int kThreads>
+__device__ void updateDrone(const DeviceTask& task, const core::RolloutProblem* p, const float* costs, float* weights,
+                            core::Control* out, DeviceStats* stats) {
+  constexpr int kWarps = kThreads / 32;
+  __shared__ float red_cost[kWarps];
+  __shared__ int red_arg[kWarps];
+  __shared__ float red_sum[kWarps], red_sq[kWarps];
   __shared__ int compact_count;
   __shared__ int compact_k[kMaxCompact];
   __shared__ float compact_w[kMaxCompact];
-  auto* p = reinterpret_cast<core::RolloutProblem*>(raw);
-  const DeviceTask& task = tasks[blockIdx.x];
-  loadProblem(task, p);
   const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
   const float* c = costs + task.cost_offset;
   float* w = weights + task.cost_offset;
@@ -90,7 +112,7 @@ __global__ void __launch_bounds__(kUpdateBlock) updateKernel(const DeviceTask* t
   // 1. rho = min cost (ties to the lower index, as on the CPU)
   float best = INFINITY;
   int arg = 0x7fffffff;
-  for (int k = threadIdx.x; k < K; k += kUpdateBlock) {
+  for (int k = threadIdx.x; k < K; k += kThreads) {
     const float v = c[k];
     if (v < best) {
       best = v;
@@ -112,7 +134,7 @@ __global__ void __launch_bounds__(kUpdateBlock) updateKernel(const DeviceTask* t
   __syncthreads();
   best = red_cost[0];
   arg = red_arg[0];
-  for (int i = 1; i < kUpdateWarps; ++i)
+  for (int i = 1; i < kWarps; ++i)
     if (red_cost[i] < best || (red_cost[i] == best && red_arg[i] < arg)) {
       best = red_cost[i];
       arg = red_arg[i];
@@ -120,7 +142,7 @@ __global__ void __launch_bounds__(kUpdateBlock) updateKernel(const DeviceTask* t
 
   // 2. unnormalized weights, eta and sum of squares; non-zero weights compacted for step 3
   float sum = 0.0f, sq = 0.0f;
-  for (int k = threadIdx.x; k < K; k += kUpdateBlock) {
+  for (int k = threadIdx.x; k < K; k += kThreads) {
     const float v = c[k];
     const float wk = isfinite(v) ? core::unnormalizedWeight(v, best, task.lambda) : 0.0f;
     w[k] = wk;
@@ -142,7 +164,7 @@ __global__ void __launch_bounds__(kUpdateBlock) updateKernel(const DeviceTask* t
   }
   __syncthreads();
   float eta = 0.0f, eta_sq = 0.0f;
-  for (int i = 0; i < kUpdateWarps; ++i) {
+  for (int i = 0; i < kWarps; ++i) {
     eta += red_sum[i];
     eta_sq += red_sq[i];
   }
@@ -153,7 +175,7 @@ __global__ void __launch_bounds__(kUpdateBlock) updateKernel(const DeviceTask* t
   // 3. one warp per step j: u_nom_j = sum_k w_k u_kj / eta
   const float inv_eta = 1.0f / eta;
   core::Control* u_out = out + task.output_offset;
-  for (int j = warp; j < p->horizon; j += kUpdateWarps) {
+  for (int j = warp; j < p->horizon; j += kWarps) {
     core::Control acc{0.0f, {}};
     for (int e = lane; e < entries; e += 32) {
       const int k = use_compact ? compact_k[e] : e;
@@ -167,14 +189,24 @@ __global__ void __launch_bounds__(kUpdateBlock) updateKernel(const DeviceTask* t
     if (lane == 0) u_out[j] = inv_eta * acc;
   }
   if (threadIdx.x == 0) {
-    DeviceStats s{};
-    s.min_cost = best;
-    s.normalizer = eta;
-    s.effective_samples = eta * eta / eta_sq;
-    s.nominal_cost = c[0];
-    s.best_rollout = arg;
-    stats[blockIdx.x] = s;
+    DeviceStats st{};
+    st.min_cost = best;
+    st.normalizer = eta;
+    st.effective_samples = eta * eta / eta_sq;
+    st.nominal_cost = c[0];
+    st.best_rollout = arg;
+    *stats = st;
   }
+}
+
+__global__ void __launch_bounds__(kUpdateBlock) updateKernel(const DeviceTask* tasks, const float* costs,
+                                                             float* weights, core::Control* out, DeviceStats* stats) {
+  __shared__ __align__(16) unsigned char raw[sizeof(core::RolloutProblem)];
+  auto* p = reinterpret_cast<core::RolloutProblem*>(raw);
+  const DeviceTask& task = tasks[blockIdx.x];
+  loadProblem(task, p);
+  __syncthreads();
+  updateDrone<kUpdateBlock>(task, p, costs, weights, out, stats + blockIdx.x);
 }
 
 /// Grows a device buffer (and its pinned host mirror) only when the request exceeds it.
@@ -231,6 +263,7 @@ struct CudaBatchRunner::Impl {
   Buffer costs;    ///< device only
   Buffer weights;  ///< device only
   Buffer cost_copy;  ///< pinned host copy of the costs, when asked for
+  Buffer finished_blocks;  ///< per-drone block counters of the fused kernel, zero between batches
   BatchTiming timing;
 };
 
@@ -264,6 +297,11 @@ void CudaBatchRunner::reserve(int drones, long rollouts, long horizon_steps, lon
   impl_->output.ensure(sizeof(core::Control) * horizon_steps + sizeof(DeviceStats) * drones + 16, true);
   impl_->costs.ensure(sizeof(float) * rollouts, false);
   impl_->weights.ensure(sizeof(float) * rollouts, false);
+  const size_t counters = sizeof(unsigned) * static_cast<size_t>(drones);
+  if (counters > impl_->finished_blocks.capacity) {
+    impl_->finished_blocks.ensure(counters, false);
+    check(cudaMemset(impl_->finished_blocks.device, 0, impl_->finished_blocks.capacity), "cudaMemset");
+  }
 }
 
 void CudaBatchRunner::run(BatchItem* items, int count) {
@@ -322,13 +360,17 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   check(cudaEventRecord(m.start, m.stream), "cudaEventRecord");
   check(cudaMemcpyAsync(dev_in, host_in, offset, cudaMemcpyHostToDevice, m.stream), "copy to device");
   const dim3 grid((max_k + kRolloutBlock - 1) / kRolloutBlock, count);
-  rolloutKernel<<<grid, kRolloutBlock, 0, m.stream>>>(reinterpret_cast<const DeviceTask*>(dev_in),
-                                                        static_cast<float*>(m.costs.device));
+  const bool fused = max_k <= kFusedMaxRollouts;
+  rolloutKernel<<<grid, kRolloutBlock, 0, m.stream>>>(
+      reinterpret_cast<const DeviceTask*>(dev_in), static_cast<float*>(m.costs.device), fused,
+      static_cast<unsigned*>(m.finished_blocks.device), static_cast<float*>(m.weights.device), dev_out_controls, dev_stats);
   check(cudaGetLastError(), "rollout kernel launch");
-  updateKernel<<<count, kUpdateBlock, 0, m.stream>>>(reinterpret_cast<const DeviceTask*>(dev_in),
-                                                     static_cast<const float*>(m.costs.device),
-                                                     static_cast<float*>(m.weights.device), dev_out_controls, dev_stats);
-  check(cudaGetLastError(), "update kernel launch");
+  if (!fused) {
+    updateKernel<<<count, kUpdateBlock, 0, m.stream>>>(reinterpret_cast<const DeviceTask*>(dev_in),
+                                                       static_cast<const float*>(m.costs.device),
+                                                       static_cast<float*>(m.weights.device), dev_out_controls, dev_stats);
+    check(cudaGetLastError(), "update kernel launch");
+  }
   check(cudaMemcpyAsync(m.output.host, m.output.device, out_bytes, cudaMemcpyDeviceToHost, m.stream), "copy to host");
   if (want_costs)
     check(cudaMemcpyAsync(m.cost_copy.host, m.costs.device, sizeof(float) * total_k, cudaMemcpyDeviceToHost, m.stream),
