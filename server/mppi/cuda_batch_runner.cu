@@ -39,11 +39,15 @@ struct DeviceStats {
 constexpr int kRolloutBlock = 32;  // one warp a block: K = 512 spreads over 16 SMs, not 2
 constexpr int kUpdateBlock = 256;
 constexpr int kMaxCompact = 1024;  // non-zero weights kept in shared memory for the update
-// Up to this K the last rollout block of a drone also does its update (one launch, one warp);
-// beyond it a second kernel with 256 threads a drone is faster.
-constexpr int kFusedMaxRollouts = 4096;
 
 size_t align16(size_t n) { return (n + 15) & ~size_t{15}; }
+
+/// Copies `bytes` (a multiple of 4) from global to shared memory, one word per thread.
+__device__ void copyWords(const void* src, void* dst, size_t bytes) {
+  const int* s = static_cast<const int*>(src);
+  int* d = static_cast<int*>(dst);
+  for (int i = threadIdx.x; i < static_cast<int>(bytes / sizeof(int)); i += blockDim.x) d[i] = s[i];
+}
 
 /// Copies the task's problem into shared memory (one word per thread); every thread then reads
 /// the model and weights from there instead of global memory.
@@ -58,38 +62,45 @@ __device__ __forceinline__ float warpSum(float v) {
   return v;
 }
 
-/// Rollouts and costs; with `fused`, the last block of each drone to finish (a per-drone
-/// counter) also runs that drone's update, which saves the second launch for small K.
-template <int kThreads>
-__device__ void updateDrone(const DeviceTask& task, const core::RolloutProblem* p, const float* costs, float* weights,
-                            core::Control* out, DeviceStats* stats);
-
-__global__ void __launch_bounds__(kRolloutBlock) rolloutKernel(const DeviceTask* tasks, float* costs, bool fused,
-                                                               unsigned* finished_blocks, float* weights,
-                                                               core::Control* out, DeviceStats* stats) {
+/// Rollouts and costs, one thread per rollout. The block first stages everything the rollouts
+/// read every step (the problem, the nominal sequence, the reference, the rewarded waypoints and
+/// the obstacles) in shared memory, so the sequential RK4 chain never waits on global memory.
+__global__ void __launch_bounds__(kRolloutBlock) rolloutKernel(const DeviceTask* tasks, float* costs) {
   __shared__ __align__(16) unsigned char raw[sizeof(core::RolloutProblem)];
-  __shared__ bool last_block;
+  extern __shared__ __align__(16) unsigned char staged[];
   auto* p = reinterpret_cast<core::RolloutProblem*>(raw);
   const DeviceTask& task = tasks[blockIdx.y];
   const int k = blockIdx.x * kRolloutBlock + threadIdx.x;
   if (blockIdx.x * kRolloutBlock >= task.rollouts) return;  // whole block beyond this drone's K
   loadProblem(task, p);
-  __syncthreads();
-  if (k < task.rollouts) costs[task.cost_offset + k] = core::rollout(*p, static_cast<std::uint32_t>(k), nullptr);
-  if (!fused) return;
-  __threadfence();  // this block's costs are visible before it counts itself done
+  const core::RolloutProblem& g = task.problem;
+  const int n = g.horizon;
+  const int w = g.waypoint_count < core::kRewardedWaypoints ? g.waypoint_count : core::kRewardedWaypoints;
+  auto* nominal = reinterpret_cast<core::Control*>(staged);
+  auto* reference = reinterpret_cast<core::State*>(nominal + n);
+  auto* waypoints = reinterpret_cast<core::Vec3*>(reference + n);
+  auto* obstacles = reinterpret_cast<core::Cylinder*>(waypoints + w);
+  copyWords(g.nominal, nominal, sizeof(core::Control) * n);
+  copyWords(g.reference, reference, sizeof(core::State) * n);
+  copyWords(g.waypoints, waypoints, sizeof(core::Vec3) * w);
+  copyWords(g.obstacles, obstacles, sizeof(core::Cylinder) * g.obstacle_count);
   __syncthreads();
   if (threadIdx.x == 0) {
-    const unsigned blocks = (task.rollouts + kRolloutBlock - 1) / kRolloutBlock;
-    last_block = atomicAdd(&finished_blocks[blockIdx.y], 1u) == blocks - 1;
-    if (last_block) finished_blocks[blockIdx.y] = 0;  // ready for the next batch
+    p->nominal = nominal;
+    p->reference = reference;
+    p->waypoints = waypoints;
+    p->obstacles = obstacles;
   }
   __syncthreads();
-  if (!last_block) return;
-  __threadfence();
-  updateDrone<kRolloutBlock>(task, p, costs, weights, out, stats + blockIdx.y);
+  if (k < task.rollouts) costs[task.cost_offset + k] = core::rollout(*p, static_cast<std::uint32_t>(k), nullptr);
 }
 
+/// Shared memory the rollout kernel stages for one drone.
+size_t stagedBytes(const core::RolloutProblem& p) {
+  const int w = p.waypoint_count < core::kRewardedWaypoints ? p.waypoint_count : core::kRewardedWaypoints;
+  return sizeof(core::Control) * p.horizon + sizeof(core::State) * p.horizon + sizeof(core::Vec3) * w +
+         sizeof(core::Cylinder) * p.obstacle_count;
+}
 
 /// Per drone: min and argmin of the costs, weights (Eq. 2.7), and the weighted average of the
 /// clamped inputs with the noise regenerated from its counter (Eq. 2.9), by kThreads threads.
@@ -263,7 +274,6 @@ struct CudaBatchRunner::Impl {
   Buffer costs;    ///< device only
   Buffer weights;  ///< device only
   Buffer cost_copy;  ///< pinned host copy of the costs, when asked for
-  Buffer finished_blocks;  ///< per-drone block counters of the fused kernel, zero between batches
   BatchTiming timing;
 };
 
@@ -297,11 +307,6 @@ void CudaBatchRunner::reserve(int drones, long rollouts, long horizon_steps, lon
   impl_->output.ensure(sizeof(core::Control) * horizon_steps + sizeof(DeviceStats) * drones + 16, true);
   impl_->costs.ensure(sizeof(float) * rollouts, false);
   impl_->weights.ensure(sizeof(float) * rollouts, false);
-  const size_t counters = sizeof(unsigned) * static_cast<size_t>(drones);
-  if (counters > impl_->finished_blocks.capacity) {
-    impl_->finished_blocks.ensure(counters, false);
-    check(cudaMemset(impl_->finished_blocks.device, 0, impl_->finished_blocks.capacity), "cudaMemset");
-  }
 }
 
 void CudaBatchRunner::run(BatchItem* items, int count) {
@@ -360,17 +365,16 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   check(cudaEventRecord(m.start, m.stream), "cudaEventRecord");
   check(cudaMemcpyAsync(dev_in, host_in, offset, cudaMemcpyHostToDevice, m.stream), "copy to device");
   const dim3 grid((max_k + kRolloutBlock - 1) / kRolloutBlock, count);
-  const bool fused = max_k <= kFusedMaxRollouts;
-  rolloutKernel<<<grid, kRolloutBlock, 0, m.stream>>>(
-      reinterpret_cast<const DeviceTask*>(dev_in), static_cast<float*>(m.costs.device), fused,
-      static_cast<unsigned*>(m.finished_blocks.device), static_cast<float*>(m.weights.device), dev_out_controls, dev_stats);
+  size_t staged = 0;
+  for (int i = 0; i < count; ++i) staged = std::max(staged, stagedBytes(*items[i].problem));
+  if (staged > 48 * 1024) throw std::runtime_error("CUDA batch: a problem needs more than 48 KB of shared memory");
+  rolloutKernel<<<grid, kRolloutBlock, staged, m.stream>>>(reinterpret_cast<const DeviceTask*>(dev_in),
+                                                           static_cast<float*>(m.costs.device));
   check(cudaGetLastError(), "rollout kernel launch");
-  if (!fused) {
-    updateKernel<<<count, kUpdateBlock, 0, m.stream>>>(reinterpret_cast<const DeviceTask*>(dev_in),
-                                                       static_cast<const float*>(m.costs.device),
-                                                       static_cast<float*>(m.weights.device), dev_out_controls, dev_stats);
-    check(cudaGetLastError(), "update kernel launch");
-  }
+  updateKernel<<<count, kUpdateBlock, 0, m.stream>>>(reinterpret_cast<const DeviceTask*>(dev_in),
+                                                     static_cast<const float*>(m.costs.device),
+                                                     static_cast<float*>(m.weights.device), dev_out_controls, dev_stats);
+  check(cudaGetLastError(), "update kernel launch");
   check(cudaMemcpyAsync(m.output.host, m.output.device, out_bytes, cudaMemcpyDeviceToHost, m.stream), "copy to host");
   if (want_costs)
     check(cudaMemcpyAsync(m.cost_copy.host, m.costs.device, sizeof(float) * total_k, cudaMemcpyDeviceToHost, m.stream),
