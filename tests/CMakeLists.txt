@@ -11,7 +11,7 @@ mppi_test(core_tests dynamics_test.cpp)
 target_link_libraries(core_tests PRIVATE mppi::core)
 target_sources(core_tests PRIVATE weights_test.cpp cost_terms_test.cpp noise_test.cpp)
 
-mppi_test(mppi_tests optimizer_test.cpp reference_test.cpp settings_test.cpp)
+mppi_test(mppi_tests optimizer_test.cpp reference_test.cpp settings_test.cpp gpu_batcher_test.cpp)
 target_link_libraries(mppi_tests PRIVATE mppi::optimizer)
 target_compile_definitions(mppi_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

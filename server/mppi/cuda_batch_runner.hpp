@@ -38,21 +38,31 @@ struct BatchTiming {
   int drones = 0;
 };
 
-class CudaBatchRunner {
+/// Runs a batch of drones' iterations; the CUDA runner is the real one, tests use fakes.
+class BatchRunner {
+ public:
+  virtual ~BatchRunner() = default;
+  /// Sizes memory for this much work, so that run() never allocates while it stays within it
+  /// (called when sessions start).
+  virtual void reserve(int drones, long rollouts, long horizon_steps, long waypoints, long obstacles) = 0;
+  /// Runs the batch; throws std::runtime_error on failure.
+  virtual void run(BatchItem* items, int count) = 0;
+  virtual BatchTiming lastTiming() const = 0;
+  virtual const CudaDeviceInfo& device() const = 0;
+};
+
+class CudaBatchRunner final : public BatchRunner {
  public:
   /// Throws std::runtime_error when no usable device is present.
   CudaBatchRunner();
-  ~CudaBatchRunner();
+  ~CudaBatchRunner() override;
   CudaBatchRunner(const CudaBatchRunner&) = delete;
   CudaBatchRunner& operator=(const CudaBatchRunner&) = delete;
 
-  /// Sizes device and pinned memory for this much work, so that run() never allocates while
-  /// it stays within it (called when sessions start).
-  void reserve(int drones, long rollouts, long horizon_steps, long waypoints, long obstacles);
-  /// Runs the batch; throws std::runtime_error on a CUDA error.
-  void run(BatchItem* items, int count);
-  BatchTiming lastTiming() const;
-  const CudaDeviceInfo& device() const;
+  void reserve(int drones, long rollouts, long horizon_steps, long waypoints, long obstacles) override;
+  void run(BatchItem* items, int count) override;
+  BatchTiming lastTiming() const override;
+  const CudaDeviceInfo& device() const override;
 
  private:
   struct Impl;

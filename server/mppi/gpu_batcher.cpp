@@ -4,7 +4,7 @@
 
 namespace mppi {
 
-GpuBatcher::GpuBatcher(std::unique_ptr<CudaBatchRunner> runner, BatchObserver observer)
+GpuBatcher::GpuBatcher(std::unique_ptr<BatchRunner> runner, BatchObserver observer)
     : runner_(std::move(runner)), observer_(std::move(observer)) {}
 
 void GpuBatcher::releaseSession(const SessionShape& shape) {
@@ -25,7 +25,7 @@ void GpuBatcher::reserveSession(const SessionShape& shape) {
   obstacles_ += shape.obstacles;
   // Size for every session started so far (all may share one batch); the runner is only touched
   // while no batch runs.
-  changed_.wait(lock, [this] { return !running_; });
+  idle_.wait(lock, [this] { return !running_; });
   runner_->reserve(drones_, rollouts_, steps_, waypoints_, obstacles_);
 }
 
@@ -37,11 +37,15 @@ void GpuBatcher::submit(const BatchItem& item) {
   std::vector<Pending*> batch;
   std::vector<BatchItem> items;
   while (!self.done) {
-    if (running_) {
-      changed_.wait(lock);
+    const bool first = !queue_.empty() && queue_.front() == &self;
+    if (running_ || (!self.lead && !first)) {
+      self.wake.wait(lock, [&] {
+        return self.done || self.lead || (!running_ && !queue_.empty() && queue_.front() == &self);
+      });
       continue;
     }
     running_ = true;  // lead one batch: everything queued now
+    self.lead = false;
     batch.swap(queue_);
     queue_.clear();
     lock.unlock();
@@ -55,13 +59,18 @@ void GpuBatcher::submit(const BatchItem& item) {
       error = std::current_exception();
     }
     lock.lock();
+    running_ = false;
     for (auto* p : batch) {
       p->error = error;
       p->done = true;
+      if (p != &self) p->wake.notify_one();
     }
     batch.clear();
-    running_ = false;
-    changed_.notify_all();  // the finished wake and return; one of the queued leads next
+    if (!queue_.empty()) {  // sessions that arrived meanwhile: the oldest leads the next batch
+      queue_.front()->lead = true;
+      queue_.front()->wake.notify_one();
+    }
+    idle_.notify_all();
   }
   if (self.error) std::rethrow_exception(self.error);
 }

@@ -28,7 +28,7 @@ class GpuBatcher {
   /// Called after every batch with its size and device time (metrics).
   using BatchObserver = std::function<void(const BatchTiming&)>;
 
-  explicit GpuBatcher(std::unique_ptr<CudaBatchRunner> runner, BatchObserver observer = {});
+  explicit GpuBatcher(std::unique_ptr<BatchRunner> runner, BatchObserver observer = {});
 
   /// Runs `item` in a batch and returns when its result is written; rethrows errors.
   void submit(const BatchItem& item);
@@ -39,16 +39,21 @@ class GpuBatcher {
   const CudaDeviceInfo& device() const { return runner_->device(); }
 
  private:
+  /// One waiting session. Each has its own condition variable: a finished batch wakes exactly
+  /// its sessions and the next leader, not every session queued (with hundreds of drones a
+  /// shared notify_all made every batch pay hundreds of wake-ups).
   struct Pending {
     BatchItem item;
     bool done = false;
+    bool lead = false;  ///< told to lead the next batch
     std::exception_ptr error;
+    std::condition_variable wake;
   };
 
-  std::unique_ptr<CudaBatchRunner> runner_;
+  std::unique_ptr<BatchRunner> runner_;
   BatchObserver observer_;
   std::mutex mutex_;
-  std::condition_variable changed_;
+  std::condition_variable idle_;  ///< for reserveSession: the runner is free
   std::vector<Pending*> queue_;
   bool running_ = false;  ///< a leader is using the runner
   int drones_ = 0;

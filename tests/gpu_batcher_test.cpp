@@ -1,0 +1,70 @@
+// The batching logic without a GPU: a fake runner records batches; many sessions submit at once.
+#include "mppi/gpu_batcher.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <thread>
+
+namespace mppi {
+namespace {
+
+class FakeRunner final : public BatchRunner {
+ public:
+  void reserve(int drones, long, long, long, long) override { reserved_drones = drones; }
+  void run(BatchItem* items, int count) override {
+    if (in_run.fetch_add(1) != 0) overlapping = true;  // the runner must never be used twice at once
+    for (int i = 0; i < count; ++i) items[i].updated_nominal->thrust += 1.0f;
+    std::this_thread::sleep_for(std::chrono::microseconds(200));  // a GPU batch takes time
+    batches.fetch_add(1);
+    largest = std::max(largest.load(), count);
+    in_run.fetch_sub(1);
+    if (fail_next.exchange(false)) throw std::runtime_error("device lost");
+  }
+  BatchTiming lastTiming() const override { return {}; }
+  const CudaDeviceInfo& device() const override { return info; }
+
+  CudaDeviceInfo info;
+  std::atomic<int> in_run{0}, batches{0}, largest{0};
+  std::atomic<bool> overlapping{false}, fail_next{false};
+  int reserved_drones = 0;
+};
+
+TEST(GpuBatcher, EverySubmissionRunsOnceAndConcurrentOnesShareBatches) {
+  auto runner = std::make_unique<FakeRunner>();
+  FakeRunner* fake = runner.get();
+  GpuBatcher batcher(std::move(runner));
+  batcher.reserveSession({512, 20, 3, 0});
+  EXPECT_EQ(fake->reserved_drones, 1);
+  constexpr int kSessions = 64, kSteps = 50;
+  std::vector<core::Control> results(kSessions);
+  std::vector<std::thread> sessions;
+  for (int s = 0; s < kSessions; ++s)
+    sessions.emplace_back([&, s] {
+      for (int i = 0; i < kSteps; ++i) {
+        BatchItem item;
+        item.updated_nominal = &results[s];
+        batcher.submit(item);
+      }
+    });
+  for (auto& t : sessions) t.join();
+  for (const auto& r : results) EXPECT_FLOAT_EQ(r.thrust, static_cast<float>(kSteps));
+  EXPECT_FALSE(fake->overlapping);
+  EXPECT_GT(fake->largest.load(), 1);                   // sessions shared launches
+  EXPECT_LT(fake->batches.load(), kSessions * kSteps);  // fewer launches than iterations
+}
+
+TEST(GpuBatcher, AFailedBatchReportsToItsSessionsAndTheNextOneRuns) {
+  auto runner = std::make_unique<FakeRunner>();
+  FakeRunner* fake = runner.get();
+  GpuBatcher batcher(std::move(runner));
+  core::Control out;
+  BatchItem item;
+  item.updated_nominal = &out;
+  fake->fail_next = true;
+  EXPECT_THROW(batcher.submit(item), std::runtime_error);
+  EXPECT_NO_THROW(batcher.submit(item));
+}
+
+}  // namespace
+}  // namespace mppi
