@@ -4,7 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <map>
+#include <tuple>
 #include <stdexcept>
 #include <string>
 
@@ -241,6 +244,21 @@ struct Buffer {
   }
 };
 
+/// What a captured graph depends on: the batch's shape and the buffers it reads and writes.
+struct GraphKey {
+  int drones;
+  int blocks_x;
+  size_t staged, in_bytes, out_bytes;
+  long cost_copy;  ///< -1: no cost copy
+  const void *in, *out, *costs, *weights, *cost_host;
+  bool operator<(const GraphKey& o) const {
+    return std::tie(drones, blocks_x, staged, in_bytes, out_bytes, cost_copy, in, out, costs, weights, cost_host) <
+           std::tie(o.drones, o.blocks_x, o.staged, o.in_bytes, o.out_bytes, o.cost_copy, o.in, o.out, o.costs, o.weights,
+                    o.cost_host);
+  }
+};
+constexpr size_t kMaxGraphs = 256;
+
 }  // namespace
 
 CudaDeviceInfo probeCudaDevice() {
@@ -275,6 +293,12 @@ struct CudaBatchRunner::Impl {
   Buffer weights;  ///< device only
   Buffer cost_copy;  ///< pinned host copy of the costs, when asked for
   BatchTiming timing;
+  bool use_graphs = true;
+  std::map<GraphKey, cudaGraphExec_t> graphs;  ///< one per batch shape (buffers and sizes)
+  void clearGraphs() {
+    for (auto& [key, exec] : graphs) cudaGraphExecDestroy(exec);
+    graphs.clear();
+  }
 };
 
 CudaBatchRunner::CudaBatchRunner() : impl_(std::make_unique<Impl>()) {
@@ -284,12 +308,15 @@ CudaBatchRunner::CudaBatchRunner() : impl_(std::make_unique<Impl>()) {
   check(cudaStreamCreateWithFlags(&impl_->stream, cudaStreamNonBlocking), "cudaStreamCreate");
   check(cudaEventCreate(&impl_->start), "cudaEventCreate");
   check(cudaEventCreate(&impl_->stop), "cudaEventCreate");
+  const char* graphs = std::getenv("MPPI_CUDA_GRAPHS");
+  impl_->use_graphs = graphs == nullptr || std::string(graphs) != "0";
   reserve(1, 512, 40, 16, 16);
 }
 
 CudaBatchRunner::~CudaBatchRunner() {
   if (!impl_) return;
   cudaStreamSynchronize(impl_->stream);
+  impl_->clearGraphs();
   cudaEventDestroy(impl_->start);
   cudaEventDestroy(impl_->stop);
   cudaStreamDestroy(impl_->stream);
@@ -362,23 +389,46 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   auto* dev_stats = reinterpret_cast<DeviceStats*>(static_cast<unsigned char*>(m.output.device) + stats_offset);
   const size_t out_bytes = stats_offset + sizeof(DeviceStats) * count;
 
-  check(cudaEventRecord(m.start, m.stream), "cudaEventRecord");
-  check(cudaMemcpyAsync(dev_in, host_in, offset, cudaMemcpyHostToDevice, m.stream), "copy to device");
   const dim3 grid((max_k + kRolloutBlock - 1) / kRolloutBlock, count);
   size_t staged = 0;
   for (int i = 0; i < count; ++i) staged = std::max(staged, stagedBytes(*items[i].problem));
   if (staged > 48 * 1024) throw std::runtime_error("CUDA batch: a problem needs more than 48 KB of shared memory");
-  rolloutKernel<<<grid, kRolloutBlock, staged, m.stream>>>(reinterpret_cast<const DeviceTask*>(dev_in),
-                                                           static_cast<float*>(m.costs.device));
-  check(cudaGetLastError(), "rollout kernel launch");
-  updateKernel<<<count, kUpdateBlock, 0, m.stream>>>(reinterpret_cast<const DeviceTask*>(dev_in),
-                                                     static_cast<const float*>(m.costs.device),
-                                                     static_cast<float*>(m.weights.device), dev_out_controls, dev_stats);
-  check(cudaGetLastError(), "update kernel launch");
-  check(cudaMemcpyAsync(m.output.host, m.output.device, out_bytes, cudaMemcpyDeviceToHost, m.stream), "copy to host");
-  if (want_costs)
-    check(cudaMemcpyAsync(m.cost_copy.host, m.costs.device, sizeof(float) * total_k, cudaMemcpyDeviceToHost, m.stream),
-          "copy costs to host");
+  // The four operations of a batch; captured once per batch shape as a CUDA graph and replayed
+  // (one launch instead of four), unless MPPI_CUDA_GRAPHS=0.
+  auto enqueue = [&] {
+    check(cudaMemcpyAsync(dev_in, host_in, offset, cudaMemcpyHostToDevice, m.stream), "copy to device");
+    rolloutKernel<<<grid, kRolloutBlock, staged, m.stream>>>(reinterpret_cast<const DeviceTask*>(dev_in),
+                                                             static_cast<float*>(m.costs.device));
+    check(cudaGetLastError(), "rollout kernel launch");
+    updateKernel<<<count, kUpdateBlock, 0, m.stream>>>(reinterpret_cast<const DeviceTask*>(dev_in),
+                                                       static_cast<const float*>(m.costs.device),
+                                                       static_cast<float*>(m.weights.device), dev_out_controls, dev_stats);
+    check(cudaGetLastError(), "update kernel launch");
+    check(cudaMemcpyAsync(m.output.host, m.output.device, out_bytes, cudaMemcpyDeviceToHost, m.stream), "copy to host");
+    if (want_costs)
+      check(cudaMemcpyAsync(m.cost_copy.host, m.costs.device, sizeof(float) * total_k, cudaMemcpyDeviceToHost, m.stream),
+            "copy costs to host");
+  };
+  check(cudaEventRecord(m.start, m.stream), "cudaEventRecord");
+  if (m.use_graphs) {
+    const GraphKey key{count, static_cast<int>(grid.x), staged, offset, out_bytes, want_costs ? total_k : -1,
+                       m.input.device, m.output.device, m.costs.device, m.weights.device, m.cost_copy.host};
+    auto it = m.graphs.find(key);
+    if (it == m.graphs.end()) {
+      if (m.graphs.size() >= kMaxGraphs) m.clearGraphs();
+      cudaGraph_t graph = nullptr;
+      check(cudaStreamBeginCapture(m.stream, cudaStreamCaptureModeThreadLocal), "begin capture");
+      enqueue();
+      check(cudaStreamEndCapture(m.stream, &graph), "end capture");
+      cudaGraphExec_t exec = nullptr;
+      check(cudaGraphInstantiate(&exec, graph, 0), "instantiate graph");
+      cudaGraphDestroy(graph);
+      it = m.graphs.emplace(key, exec).first;
+    }
+    check(cudaGraphLaunch(it->second, m.stream), "graph launch");
+  } else {
+    enqueue();
+  }
   check(cudaEventRecord(m.stop, m.stream), "cudaEventRecord");
   check(cudaStreamSynchronize(m.stream), "batch");
 
