@@ -17,8 +17,8 @@ for variant in bin bin-fast; do
   echo "== $variant: cuda_iteration_bench"
   timeout 300 .gpu/$variant/cuda_iteration_bench --iterations 1000 ${ITERATION_ARGS:-} 2>&1 | tee "$out/cuda_iteration_bench-$variant.txt"
 done
-echo "== bin: cuda_iteration_bench without CUDA graphs (A/B)"
-MPPI_CUDA_GRAPHS=0 timeout 300 .gpu/bin/cuda_iteration_bench --iterations 1000 --rollouts 512 4096 --horizons 20 2>&1 |
-  tee "$out/cuda_iteration_bench-nographs.txt"
+echo "== bin: cuda_iteration_bench with CUDA graphs (A/B)"
+MPPI_CUDA_GRAPHS=1 timeout 300 .gpu/bin/cuda_iteration_bench --iterations 1000 --rollouts 512 4096 --horizons 20 2>&1 |
+  tee "$out/cuda_iteration_bench-graphs.txt"
 echo "== fleet_bench"
 timeout 400 .gpu/bin/fleet_bench --seconds 2 ${FLEET_ARGS:-} 2>/dev/null | tee "$out/fleet_bench.txt"

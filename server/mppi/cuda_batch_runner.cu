@@ -293,7 +293,7 @@ struct CudaBatchRunner::Impl {
   Buffer weights;  ///< device only
   Buffer cost_copy;  ///< pinned host copy of the costs, when asked for
   BatchTiming timing;
-  bool use_graphs = true;
+  bool use_graphs = false;
   std::map<GraphKey, cudaGraphExec_t> graphs;  ///< one per batch shape (buffers and sizes)
   void clearGraphs() {
     for (auto& [key, exec] : graphs) cudaGraphExecDestroy(exec);
@@ -309,7 +309,7 @@ CudaBatchRunner::CudaBatchRunner() : impl_(std::make_unique<Impl>()) {
   check(cudaEventCreate(&impl_->start), "cudaEventCreate");
   check(cudaEventCreate(&impl_->stop), "cudaEventCreate");
   const char* graphs = std::getenv("MPPI_CUDA_GRAPHS");
-  impl_->use_graphs = graphs == nullptr || std::string(graphs) != "0";
+  impl_->use_graphs = graphs != nullptr && std::string(graphs) == "1";
   reserve(1, 512, 40, 16, 16);
 }
 
@@ -393,8 +393,9 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   size_t staged = 0;
   for (int i = 0; i < count; ++i) staged = std::max(staged, stagedBytes(*items[i].problem));
   if (staged > 48 * 1024) throw std::runtime_error("CUDA batch: a problem needs more than 48 KB of shared memory");
-  // The four operations of a batch; captured once per batch shape as a CUDA graph and replayed
-  // (one launch instead of four), unless MPPI_CUDA_GRAPHS=0.
+  // The four operations of a batch. With MPPI_CUDA_GRAPHS=1 they are captured once per batch
+  // shape as a CUDA graph and replayed; on an H100 that was slower (K=512, N=20: 47.8 us median
+  // with graphs, 45.9 us without; device time 46.8 vs 35.7 us), so plain launches are the default.
   auto enqueue = [&] {
     check(cudaMemcpyAsync(dev_in, host_in, offset, cudaMemcpyHostToDevice, m.stream), "copy to device");
     rolloutKernel<<<grid, kRolloutBlock, staged, m.stream>>>(reinterpret_cast<const DeviceTask*>(dev_in),
