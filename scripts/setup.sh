@@ -6,7 +6,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git curl
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libeigen3-dev prometheus-cpp-dev libsqlite3-dev sqlite3 libsqlitecpp-dev nlohmann-json3-dev libcli11-dev
-  libgtest-dev libgmock-dev libbenchmark-dev coinor-libipopt-dev
+  libgtest-dev libgmock-dev libbenchmark-dev coinor-libipopt-dev prometheus
 )
 missing=()
 for p in "${packages[@]}"; do

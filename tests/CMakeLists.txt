@@ -40,3 +40,7 @@ add_test(NAME db_integration
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/db_integration.sh $<TARGET_FILE:mppi-db> $<TARGET_FILE:make_synthetic_primitives>
           $<TARGET_FILE:mppi-server>)
 set_tests_properties(db_integration PROPERTIES TIMEOUT 300 LABELS integration)
+
+add_test(NAME prometheus_scrape
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/prometheus_scrape.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-sim>)
+set_tests_properties(prometheus_scrape PROPERTIES TIMEOUT 120 LABELS integration)
