@@ -12,16 +12,19 @@ namespace {
 
 __global__ void emptyKernel() {}
 
-/// The sequential chain alone: N control steps (rotor limits + RK4) of one rollout per thread,
-/// inputs from shared memory, no noise and no costs — what no rollout can go below.
+/// The chain as the backend runs it: inputs staged in shared memory, one warp.
 __global__ void chainKernel(core::RolloutProblem p, float* out) {
   extern __shared__ __align__(16) unsigned char staged[];
   auto* nominal = reinterpret_cast<core::Control*>(staged);
-  for (int j = threadIdx.x; j < p.horizon; j += blockDim.x) nominal[j] = p.nominal[j];
+  auto* reference = reinterpret_cast<core::State*>(nominal + p.horizon);
+  for (int j = threadIdx.x; j < p.horizon; j += blockDim.x) {
+    nominal[j] = p.nominal[j];
+    reference[j] = p.reference[j];
+  }
   __syncthreads();
-  core::State x = p.initial_state;
-  for (int j = 0; j < p.horizon; ++j) x = core::step(p.model, x, nominal[j], p.dt);
-  out[threadIdx.x] = x.position.z + x.orientation.w;
+  p.nominal = nominal;
+  p.reference = reference;
+  out[threadIdx.x] = core::rollout(p, threadIdx.x, nullptr);
 }
 
 double median(std::vector<double> v) {
@@ -83,7 +86,7 @@ CudaFloor measureCudaFloor(const core::DroneModel& m, int horizon, int bytes) {
   t.clear();
   for (int i = 0; i < 1200; ++i) {
     cudaEventRecord(e0, s);
-    chainKernel<<<1, 32, sizeof(core::Control) * horizon, s>>>(p, d_out);
+    chainKernel<<<1, 32, (sizeof(core::Control) + sizeof(core::State)) * horizon, s>>>(p, d_out);
     cudaEventRecord(e1, s);
     cudaEventSynchronize(e1);
     float ms = 0.0f;

@@ -81,8 +81,7 @@ int main(int argc, char** argv) {
   const double floor_us = f.launch_sync_us + f.chain_us;
   std::printf("\nK=512 N=20: measured median %.1f us (p99 %.1f us); device time of the batch %.1f us\n", t.median_us,
               t.p99_us, last_gpu_us);
-  std::printf("floor: launch+sync of an empty kernel %.1f us + the dynamics chain of one rollout (N=%d steps of rotor "
-              "limits + RK4, no noise or costs, one warp) "
+  std::printf("floor: launch+sync of an empty kernel %.1f us + sequential RK4 chain of one rollout (N=%d, one warp) "
               "%.1f us = %.1f us; %d bytes each way take %.1f us with a sync\n",
               f.launch_sync_us, n, f.chain_us, floor_us, bytes, f.copies_us);
   std::printf("measured / floor = %.2f\n", t.median_us / floor_us);

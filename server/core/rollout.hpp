@@ -42,32 +42,26 @@ struct RolloutProblem {
 /// At most this many upcoming waypoints can earn the Eq. 4.8 reward within one rollout.
 constexpr int kRewardedWaypoints = 2;
 
-/// The noise of rollout k at step j (zero for k = 0, the noise-free nominal).
-MPPI_HD Control rolloutNoise(const RolloutProblem& p, std::uint32_t k, int j) {
-  if (k == 0) return Control{0.0f, Vec3{}};
-  return sampleControlNoise(p.noise_key, k, static_cast<std::uint32_t>(j), p.noise_std);
-}
-
-/// The input rollout k applies at step j: the nominal plus its noise, clamped. The update of
-/// Eq. 2.9 averages exactly these, so backends that regenerate the noise instead of storing it
-/// call this twice with the same result.
+/// The input rollout k applies at step j: the nominal plus its noise (none for k = 0), clamped.
+/// The update of Eq. 2.9 averages exactly these, so backends that regenerate the noise instead
+/// of storing it call this twice with the same result.
 MPPI_HD Control perturbedControl(const RolloutProblem& p, std::uint32_t k, int j) {
-  return clampToLimits(p.model, p.nominal[j] + rolloutNoise(p, k, j));
+  Control u = p.nominal[j];
+  if (k != 0) u = u + sampleControlNoise(p.noise_key, k, static_cast<std::uint32_t>(j), p.noise_std);
+  return clampToLimits(p.model, u);
 }
 
-/// Simulates one rollout and returns its cost S_k; noise(j) gives its noise at step j (the
-/// values of rolloutNoise, drawn on the spot or ahead of time by a backend). When `controls`
-/// is not null it receives the clamped inputs actually applied, whose offsets from the nominal
-/// are the disturbances of Eq. 2.9.
-template <class NoiseAt>
-MPPI_HD float rolloutWithNoise(const RolloutProblem& p, NoiseAt noise, Control* controls) {
+/// Simulates rollout k (k = 0 is the noise-free nominal, so the update never loses the current
+/// plan) and returns its cost S_k. When `controls` is not null it receives the clamped inputs
+/// actually applied, whose offsets from the nominal are the disturbances of Eq. 2.9.
+MPPI_HD float rollout(const RolloutProblem& p, std::uint32_t k, Control* controls) {
   State x = p.initial_state;
   Control u_prev = p.previous_control;
   float cost = 0.0f;
   int target = 0;  // next waypoint this rollout has not reached yet
   const int rewarded = p.waypoint_count < kRewardedWaypoints ? p.waypoint_count : kRewardedWaypoints;
   for (int j = 0; j < p.horizon; ++j) {
-    const Control u = clampToLimits(p.model, p.nominal[j] + noise(j));
+    const Control u = perturbedControl(p, k, j);
     if (controls != nullptr) controls[j] = u;
     cost += inputCost(p.weights.input, u, u_prev, p.model.hover_thrust);  // Eq. 4.2
     u_prev = u;
@@ -80,12 +74,6 @@ MPPI_HD float rolloutWithNoise(const RolloutProblem& p, NoiseAt noise, Control* 
     }
   }
   return cost;
-}
-
-/// Rollout k (k = 0 is the noise-free nominal, so the update never loses the current plan)
-/// with its noise drawn as it goes.
-MPPI_HD float rollout(const RolloutProblem& p, std::uint32_t k, Control* controls) {
-  return rolloutWithNoise(p, [&](int j) { return rolloutNoise(p, k, j); }, controls);
 }
 
 }  // namespace mppi::core

@@ -39,10 +39,7 @@ struct DeviceStats {
   int pad[3];
 };
 
-constexpr int kRolloutBlock = 32;     // rollouts a block: K = 512 spreads over 16 SMs, not 2
-constexpr int kRolloutThreads = 128;  // threads a block: four warps draw noise, one runs the chains
-constexpr int kNoiseAheadMaxSteps = 64;  // noise drawn ahead for N up to this (32 KB of shared memory)
-constexpr size_t kMaxStagedBytes = 96 * 1024;
+constexpr int kRolloutBlock = 32;  // one warp a block: K = 512 spreads over 16 SMs, not 2
 constexpr int kUpdateBlock = 256;
 constexpr int kMaxCompact = 1024;  // non-zero weights kept in shared memory for the update
 
@@ -68,25 +65,21 @@ __device__ __forceinline__ float warpSum(float v) {
   return v;
 }
 
-/// Rollouts and costs, one thread per rollout, 32 rollouts a block. The block first stages
-/// everything the rollouts read every step (the problem, the nominal sequence, the reference,
-/// the rewarded waypoints and the obstacles) in shared memory, and all its 128 threads draw the
-/// 32 rollouts' noise for every step ahead of time, so that the one warp that then runs the
-/// sequential RK4 chains neither waits on global memory nor spends its issue slots on noise.
-__global__ void __launch_bounds__(kRolloutThreads) rolloutKernel(const DeviceTask* tasks, float* costs) {
+/// Rollouts and costs, one thread per rollout. The block first stages everything the rollouts
+/// read every step (the problem, the nominal sequence, the reference, the rewarded waypoints and
+/// the obstacles) in shared memory, so the sequential RK4 chain never waits on global memory.
+__global__ void __launch_bounds__(kRolloutBlock) rolloutKernel(const DeviceTask* tasks, float* costs) {
   __shared__ __align__(16) unsigned char raw[sizeof(core::RolloutProblem)];
   extern __shared__ __align__(16) unsigned char staged[];
   auto* p = reinterpret_cast<core::RolloutProblem*>(raw);
   const DeviceTask& task = tasks[blockIdx.y];
-  const int k0 = blockIdx.x * kRolloutBlock;
-  if (k0 >= task.rollouts) return;  // whole block beyond this drone's K
+  const int k = blockIdx.x * kRolloutBlock + threadIdx.x;
+  if (blockIdx.x * kRolloutBlock >= task.rollouts) return;  // whole block beyond this drone's K
   loadProblem(task, p);
   const core::RolloutProblem& g = task.problem;
   const int n = g.horizon;
   const int w = g.waypoint_count < core::kRewardedWaypoints ? g.waypoint_count : core::kRewardedWaypoints;
-  auto* noise = reinterpret_cast<core::Control*>(staged);  // [step][rollout of the block], when drawn ahead
-  const bool ahead = n <= kNoiseAheadMaxSteps;
-  auto* nominal = ahead ? noise + n * kRolloutBlock : noise;
+  auto* nominal = reinterpret_cast<core::Control*>(staged);
   auto* reference = reinterpret_cast<core::State*>(nominal + n);
   auto* waypoints = reinterpret_cast<core::Vec3*>(reference + n);
   auto* obstacles = reinterpret_cast<core::Cylinder*>(waypoints + w);
@@ -94,9 +87,6 @@ __global__ void __launch_bounds__(kRolloutThreads) rolloutKernel(const DeviceTas
   copyWords(g.reference, reference, sizeof(core::State) * n);
   copyWords(g.waypoints, waypoints, sizeof(core::Vec3) * w);
   copyWords(g.obstacles, obstacles, sizeof(core::Cylinder) * g.obstacle_count);
-  if (ahead)
-    for (int i = threadIdx.x; i < n * kRolloutBlock; i += kRolloutThreads)
-      noise[i] = core::rolloutNoise(g, static_cast<std::uint32_t>(k0 + i % kRolloutBlock), i / kRolloutBlock);
   __syncthreads();
   if (threadIdx.x == 0) {
     p->nominal = nominal;
@@ -105,23 +95,13 @@ __global__ void __launch_bounds__(kRolloutThreads) rolloutKernel(const DeviceTas
     p->obstacles = obstacles;
   }
   __syncthreads();
-  const int k = k0 + static_cast<int>(threadIdx.x);
-  if (threadIdx.x >= kRolloutBlock || k >= task.rollouts) return;
-  float cost;
-  if (ahead) {
-    const core::Control* mine = noise + threadIdx.x;
-    cost = core::rolloutWithNoise(*p, [&](int j) { return mine[j * kRolloutBlock]; }, nullptr);
-  } else {
-    cost = core::rollout(*p, static_cast<std::uint32_t>(k), nullptr);
-  }
-  costs[task.cost_offset + k] = cost;
+  if (k < task.rollouts) costs[task.cost_offset + k] = core::rollout(*p, static_cast<std::uint32_t>(k), nullptr);
 }
 
 /// Shared memory the rollout kernel stages for one drone.
 size_t stagedBytes(const core::RolloutProblem& p) {
   const int w = p.waypoint_count < core::kRewardedWaypoints ? p.waypoint_count : core::kRewardedWaypoints;
-  const size_t noise = p.horizon <= kNoiseAheadMaxSteps ? sizeof(core::Control) * kRolloutBlock * p.horizon : 0;
-  return noise + sizeof(core::Control) * p.horizon + sizeof(core::State) * p.horizon + sizeof(core::Vec3) * w +
+  return sizeof(core::Control) * p.horizon + sizeof(core::State) * p.horizon + sizeof(core::Vec3) * w +
          sizeof(core::Cylinder) * p.obstacle_count;
 }
 
@@ -328,8 +308,6 @@ CudaBatchRunner::CudaBatchRunner() : impl_(std::make_unique<Impl>()) {
   check(cudaStreamCreateWithFlags(&impl_->stream, cudaStreamNonBlocking), "cudaStreamCreate");
   check(cudaEventCreate(&impl_->start), "cudaEventCreate");
   check(cudaEventCreate(&impl_->stop), "cudaEventCreate");
-  check(cudaFuncSetAttribute(rolloutKernel, cudaFuncAttributeMaxDynamicSharedMemorySize, static_cast<int>(kMaxStagedBytes)),
-        "shared memory limit");
   const char* graphs = std::getenv("MPPI_CUDA_GRAPHS");
   impl_->use_graphs = graphs != nullptr && std::string(graphs) == "1";
   reserve(1, 512, 40, 16, 16);
@@ -414,13 +392,13 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   const dim3 grid((max_k + kRolloutBlock - 1) / kRolloutBlock, count);
   size_t staged = 0;
   for (int i = 0; i < count; ++i) staged = std::max(staged, stagedBytes(*items[i].problem));
-  if (staged > kMaxStagedBytes) throw std::runtime_error("CUDA batch: a problem needs more than 96 KB of shared memory");
+  if (staged > 48 * 1024) throw std::runtime_error("CUDA batch: a problem needs more than 48 KB of shared memory");
   // The four operations of a batch. With MPPI_CUDA_GRAPHS=1 they are captured once per batch
   // shape as a CUDA graph and replayed; on an H100 that was slower (K=512, N=20: 47.8 us median
   // with graphs, 45.9 us without; device time 46.8 vs 35.7 us), so plain launches are the default.
   auto enqueue = [&] {
     check(cudaMemcpyAsync(dev_in, host_in, offset, cudaMemcpyHostToDevice, m.stream), "copy to device");
-    rolloutKernel<<<grid, kRolloutThreads, staged, m.stream>>>(reinterpret_cast<const DeviceTask*>(dev_in),
+    rolloutKernel<<<grid, kRolloutBlock, staged, m.stream>>>(reinterpret_cast<const DeviceTask*>(dev_in),
                                                              static_cast<float*>(m.costs.device));
     check(cudaGetLastError(), "rollout kernel launch");
     updateKernel<<<count, kUpdateBlock, 0, m.stream>>>(reinterpret_cast<const DeviceTask*>(dev_in),
