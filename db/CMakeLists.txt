@@ -1,5 +1,6 @@
 # The primitive database: schema, import, bin index (Alg. 4), queries (Alg. 5-6), mppi-db.
-add_library(mppi_db STATIC resampling.cpp schema.cpp primitive_store.cpp primitive_index.cpp primitive_json.cpp)
+add_library(mppi_db STATIC resampling.cpp schema.cpp primitive_store.cpp primitive_index.cpp primitive_json.cpp
+  point_mass_bound.cpp)
 add_library(mppi::db ALIAS mppi_db)
 target_include_directories(mppi_db PUBLIC ${PROJECT_SOURCE_DIR}/db ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(mppi_db PUBLIC mppi::core SQLiteCpp SQLite::SQLite3 PRIVATE nlohmann_json::nlohmann_json mppi_warnings mppi_cpu_arch)

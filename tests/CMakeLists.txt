@@ -26,7 +26,7 @@ set_tests_properties(flight_integration PROPERTIES TIMEOUT 300 LABELS integratio
 mppi_test(gpu_tests gpu_parity_test.cpp)
 target_link_libraries(gpu_tests PRIVATE mppi::service mppi::sim)
 
-mppi_test(db_tests db_test.cpp)
+mppi_test(db_tests db_test.cpp point_mass_bound_test.cpp)
 target_link_libraries(db_tests PRIVATE mppi::db)
 target_include_directories(db_tests PRIVATE ${PROJECT_SOURCE_DIR}/db)
 
