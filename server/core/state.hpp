@@ -30,9 +30,5 @@ MPPI_HD Control operator-(Control a, Control b) {
 }
 MPPI_HD Control operator*(float s, Control a) { return {s * a.thrust, s * a.body_rate}; }
 
-/// Access a control's channels by index (0 thrust, 1..3 rates) for loops over dimensions.
-MPPI_HD float& channel(Control& u, int i) {
-  return i == 0 ? u.thrust : i == 1 ? u.body_rate.x : i == 2 ? u.body_rate.y : u.body_rate.z;
-}
 
 }  // namespace mppi::core

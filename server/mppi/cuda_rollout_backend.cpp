@@ -11,10 +11,6 @@ IterationStats CudaRolloutBackend::improve(const core::RolloutProblem& problem, 
   item.lambda = lambda;
   item.updated_nominal = updated_nominal;
   item.stats = &stats;
-  if (keep_costs_) {
-    costs_.resize(static_cast<size_t>(rollouts));
-    item.costs = costs_.data();
-  }
   batcher_.submit(item);
   return stats;
 }

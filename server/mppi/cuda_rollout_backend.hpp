@@ -1,8 +1,6 @@
 #pragma once
 // Rollouts on the GPU through the shared GpuBatcher: an iteration joins the next batch of all
 // drones and returns with its new nominal sequence.
-#include <vector>
-
 #include "gpu_batcher.hpp"
 #include "rollout_backend.hpp"
 
@@ -20,15 +18,10 @@ class CudaRolloutBackend final : public RolloutBackend {
   std::string name() const override { return "cuda"; }
   IterationStats improve(const core::RolloutProblem& problem, int rollouts, float lambda,
                          core::Control* updated_nominal) override;
-  /// Keeps the rollout costs of every iteration (parity tests).
-  void keepCosts(bool on) { keep_costs_ = on; }
-  const std::vector<float>& lastCosts() const { return costs_; }
 
  private:
   GpuBatcher& batcher_;
   SessionShape shape_;
-  bool keep_costs_ = false;
-  std::vector<float> costs_;
 };
 
 }  // namespace mppi

@@ -20,7 +20,7 @@ class LinearWaypointReference final : public ReferenceTrajectory {
   void sample(float step, int count, core::State* out) const override;
   float progress() const override { return s_; }
   float length() const { return cumulative_.back(); }
-  /// The point and unit direction of the path at arc length s (clamped to the path).
+  /// The point of the path at arc length s (clamped to the path).
   core::Vec3 pointAt(float s) const;
 
  private:
