@@ -1,9 +1,30 @@
 #pragma once
 // The quadrotor model of thesis Section 2.2: body-rate input path (Eq. 2.14-2.19) and the
-// rigid-body dynamics (Eq. 2.10), integrated with RK4. Written once for CPU and GPU.
+// rigid-body dynamics (Eq. 2.10), integrated with RK4. Written once for CPU and GPU, and templated
+// on the scalar so that the time-optimal solver differentiates the very same functions.
 #include "drone_model.hpp"
 
 namespace mppi::core {
+
+/// Collective thrust and body torque.
+template <class T>
+struct WrenchT {
+  T thrust = T(0);
+  Vec3T<T> torque;
+};
+
+/// Eq. 2.12: [F_t, tau] = Gamma T for rotor thrusts T (the solver's inputs; the clipped rotors
+/// of a rate command below).
+template <class T>
+MPPI_HD WrenchT<T> rotorWrench(const DroneModel& m, const T* rotor) {
+  T sum[4] = {T(0), T(0), T(0), T(0)};
+  for (int r = 0; r < 4; ++r)
+    for (int i = 0; i < kRotorCount; ++i) sum[r] += T(m.allocation[r][i]) * rotor[i];
+  WrenchT<T> out;
+  out.thrust = sum[0];
+  out.torque = {sum[1], sum[2], sum[3]};
+  return out;
+}
 
 /// What the rotors can actually deliver for a command over one step.
 struct FeasibleInput {
@@ -20,16 +41,14 @@ MPPI_HD FeasibleInput feasibleInput(const DroneModel& m, const State& x, const C
   const Vec3 tau_d = hadamard(m.inertia, rate_change) + cross(w, jw);  // Eq. 2.15
   const float wrench[4] = {u.thrust, tau_d.x, tau_d.y, tau_d.z};
   FeasibleInput out;
-  float sum[4] = {0.0f, 0.0f, 0.0f, 0.0f};
   for (int i = 0; i < kRotorCount; ++i) {
     float t = 0.0f;
     for (int c = 0; c < 4; ++c) t += m.inv_allocation[i][c] * wrench[c];  // Eq. 2.16
-    t = clampf(t, m.rotor_min, m.rotor_max);                              // Eq. 2.17
-    out.rotor[i] = t;
-    for (int r = 0; r < 4; ++r) sum[r] += m.allocation[r][i] * t;         // Gamma T_clip
+    out.rotor[i] = clampf(t, m.rotor_min, m.rotor_max);                   // Eq. 2.17
   }
-  out.thrust = sum[0];
-  out.torque = {sum[1], sum[2], sum[3]};
+  const WrenchT<float> clipped = rotorWrench(m, out.rotor);               // Gamma T_clip
+  out.thrust = clipped.thrust;
+  out.torque = clipped.torque;
   return out;
 }
 
@@ -41,52 +60,60 @@ MPPI_HD Vec3 feasibleBodyRate(const DroneModel& m, const State& x, const Feasibl
   return w + dt * acc;
 }
 
-struct StateDerivative {
-  Vec3 position;
-  Quat orientation;
-  Vec3 velocity;
-  Vec3 body_rate;
+template <class T>
+struct StateDerivativeT {
+  Vec3T<T> position;
+  QuatT<T> orientation;
+  Vec3T<T> velocity;
+  Vec3T<T> body_rate;
 };
 
 /// Eq. 2.10 for constant collective thrust and body torque.
-MPPI_HD StateDerivative derivative(const DroneModel& m, const State& x, float thrust, Vec3 torque) {
-  StateDerivative d;
+template <class T>
+MPPI_HD StateDerivativeT<T> derivative(const DroneModel& m, const StateT<T>& x, const T& thrust,
+                                       const Vec3T<T>& torque) {
+  StateDerivativeT<T> d;
   d.position = x.velocity;
-  const Quat omega{0.0f, x.body_rate.x, x.body_rate.y, x.body_rate.z};
-  d.orientation = 0.5f * multiply(x.orientation, omega);
-  d.velocity = (thrust * m.inv_mass) * bodyZAxis(x.orientation) + Vec3{0.0f, 0.0f, -m.gravity};
-  const Vec3 w = x.body_rate;
-  d.body_rate = hadamard(m.inv_inertia, torque - cross(w, hadamard(m.inertia, w)));
+  const QuatT<T> omega{T(0), x.body_rate.x, x.body_rate.y, x.body_rate.z};
+  d.orientation = T(0.5) * multiply(x.orientation, omega);
+  d.velocity = (thrust * T(m.inv_mass)) * bodyZAxis(x.orientation) + Vec3T<T>{T(0), T(0), T(-m.gravity)};
+  const Vec3T<T>& w = x.body_rate;
+  const Vec3T<T> inertia = castVec<T>(m.inertia);
+  d.body_rate = hadamard(castVec<T>(m.inv_inertia), torque - cross(w, hadamard(inertia, w)));
   return d;
 }
 
-MPPI_HD State advance(const State& x, const StateDerivative& d, float h) {
+template <class T>
+MPPI_HD StateT<T> advance(const StateT<T>& x, const StateDerivativeT<T>& d, const T& h) {
   return {x.position + h * d.position, x.orientation + h * d.orientation,
           x.velocity + h * d.velocity, x.body_rate + h * d.body_rate};
 }
 
 /// Classic RK4 over dt with the input held; the quaternion is renormalized after the step.
-MPPI_HD State rk4Step(const DroneModel& m, const State& x, float thrust, Vec3 torque, float dt) {
-  const StateDerivative k1 = derivative(m, x, thrust, torque);
-  const StateDerivative k2 = derivative(m, advance(x, k1, 0.5f * dt), thrust, torque);
-  const StateDerivative k3 = derivative(m, advance(x, k2, 0.5f * dt), thrust, torque);
-  const StateDerivative k4 = derivative(m, advance(x, k3, dt), thrust, torque);
-  const float s = dt / 6.0f;
-  State out;
-  out.position = x.position + s * (k1.position + 2.0f * (k2.position + k3.position) + k4.position);
+template <class T>
+MPPI_HD StateT<T> rk4Step(const DroneModel& m, const StateT<T>& x, const T& thrust, const Vec3T<T>& torque,
+                          const T& dt) {
+  const T half = T(0.5) * dt;
+  const StateDerivativeT<T> k1 = derivative(m, x, thrust, torque);
+  const StateDerivativeT<T> k2 = derivative(m, advance(x, k1, half), thrust, torque);
+  const StateDerivativeT<T> k3 = derivative(m, advance(x, k2, half), thrust, torque);
+  const StateDerivativeT<T> k4 = derivative(m, advance(x, k3, dt), thrust, torque);
+  const T s = dt / T(6);
+  StateT<T> out;
+  out.position = x.position + s * (k1.position + T(2) * (k2.position + k3.position) + k4.position);
   out.orientation = normalized(
       x.orientation +
-      s * (k1.orientation + 2.0f * (k2.orientation + k3.orientation) + k4.orientation));
-  out.velocity = x.velocity + s * (k1.velocity + 2.0f * (k2.velocity + k3.velocity) + k4.velocity);
+      s * (k1.orientation + T(2) * (k2.orientation + k3.orientation) + k4.orientation));
+  out.velocity = x.velocity + s * (k1.velocity + T(2) * (k2.velocity + k3.velocity) + k4.velocity);
   out.body_rate =
-      x.body_rate + s * (k1.body_rate + 2.0f * (k2.body_rate + k3.body_rate) + k4.body_rate);
+      x.body_rate + s * (k1.body_rate + T(2) * (k2.body_rate + k3.body_rate) + k4.body_rate);
   return out;
 }
 
 /// One control period: the command goes through the rotor limits, then the body moves.
 MPPI_HD State step(const DroneModel& m, const State& x, const Control& u, float dt) {
   const FeasibleInput in = feasibleInput(m, x, u, dt);
-  return rk4Step(m, x, in.thrust, in.torque, dt);
+  return rk4Step<float>(m, x, in.thrust, in.torque, dt);
 }
 
 }  // namespace mppi::core

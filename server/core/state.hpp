@@ -9,12 +9,14 @@ constexpr int kStateDim = 13;    ///< p(3) q(4) v(3) omega(3)
 constexpr int kControlDim = 4;   ///< F_t, omega_d(3)
 constexpr int kRotorCount = 4;
 
-struct State {
-  Vec3 position;      ///< p [m], world
-  Quat orientation;   ///< q, world-from-body, unit
-  Vec3 velocity;      ///< v [m/s], world
-  Vec3 body_rate;     ///< omega [rad/s], body
+template <class T>
+struct StateT {
+  Vec3T<T> position;     ///< p [m], world
+  QuatT<T> orientation;  ///< q, world-from-body, unit
+  Vec3T<T> velocity;     ///< v [m/s], world
+  Vec3T<T> body_rate;    ///< omega [rad/s], body
 };
+using State = StateT<float>;
 
 /// Eq. 2.13: collective thrust [N] and desired body rates [rad/s].
 struct Control {

@@ -1,5 +1,5 @@
 #pragma once
-// Small fixed-size float math shared by host and device: 3-vectors and unit quaternions.
+// Small fixed-size math shared by host and device: 3-vectors and unit quaternions.
 // Quaternions are (w, x, y, z), Hamilton convention, world-from-body.
 #include <cmath>
 
@@ -7,54 +7,117 @@
 
 namespace mppi::core {
 
-struct Vec3 {
-  float x = 0.0f, y = 0.0f, z = 0.0f;
+/// Keeps a scalar argument out of template deduction, so `0.5 * v` works for any scalar type.
+template <class T>
+struct NonDeduced {
+  using type = T;
 };
 
-MPPI_HD Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-MPPI_HD Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-MPPI_HD Vec3 operator*(float s, Vec3 a) { return {s * a.x, s * a.y, s * a.z}; }
-MPPI_HD float dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-MPPI_HD float squaredNorm(Vec3 a) { return dot(a, a); }
-MPPI_HD float norm(Vec3 a) { return sqrtf(dot(a, a)); }
-MPPI_HD Vec3 cross(Vec3 a, Vec3 b) {
+// The vector and quaternion math is templated on the scalar: float on the CPU and GPU rollouts,
+// double and automatic-differentiation scalars in the time-optimal solver (db/trajopt), so the
+// physics is written once for all of them.
+template <class T>
+struct Vec3T {
+  T x = T(0), y = T(0), z = T(0);
+};
+using Vec3 = Vec3T<float>;
+
+MPPI_HD float squareRoot(float v) { return sqrtf(v); }
+inline double squareRoot(double v) { return std::sqrt(v); }
+/// Other scalars (automatic differentiation) find their sqrt by argument-dependent lookup.
+template <class T>
+T squareRoot(const T& v) {
+  using std::sqrt;
+  return sqrt(v);
+}
+
+template <class T>
+MPPI_HD Vec3T<T> operator+(const Vec3T<T>& a, const Vec3T<T>& b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+template <class T>
+MPPI_HD Vec3T<T> operator-(const Vec3T<T>& a, const Vec3T<T>& b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+template <class T>
+MPPI_HD Vec3T<T> operator*(typename NonDeduced<T>::type s, const Vec3T<T>& a) {
+  return {s * a.x, s * a.y, s * a.z};
+}
+template <class T>
+MPPI_HD T dot(const Vec3T<T>& a, const Vec3T<T>& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+template <class T>
+MPPI_HD T squaredNorm(const Vec3T<T>& a) {
+  return dot(a, a);
+}
+template <class T>
+MPPI_HD T norm(const Vec3T<T>& a) {
+  return squareRoot(dot(a, a));
+}
+template <class T>
+MPPI_HD Vec3T<T> cross(const Vec3T<T>& a, const Vec3T<T>& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 /// Component-wise product, used for diagonal inertia and diagonal weights.
-MPPI_HD Vec3 hadamard(Vec3 a, Vec3 b) { return {a.x * b.x, a.y * b.y, a.z * b.z}; }
+template <class T>
+MPPI_HD Vec3T<T> hadamard(const Vec3T<T>& a, const Vec3T<T>& b) {
+  return {a.x * b.x, a.y * b.y, a.z * b.z};
+}
 
-struct Quat {
-  float w = 1.0f, x = 0.0f, y = 0.0f, z = 0.0f;
+template <class T>
+struct QuatT {
+  T w = T(1), x = T(0), y = T(0), z = T(0);
 };
+using Quat = QuatT<float>;
 
-MPPI_HD Quat operator+(Quat a, Quat b) { return {a.w + b.w, a.x + b.x, a.y + b.y, a.z + b.z}; }
-MPPI_HD Quat operator*(float s, Quat a) { return {s * a.w, s * a.x, s * a.y, s * a.z}; }
-MPPI_HD float dot(Quat a, Quat b) { return a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z; }
+template <class T>
+MPPI_HD QuatT<T> operator+(const QuatT<T>& a, const QuatT<T>& b) {
+  return {a.w + b.w, a.x + b.x, a.y + b.y, a.z + b.z};
+}
+template <class T>
+MPPI_HD QuatT<T> operator*(typename NonDeduced<T>::type s, const QuatT<T>& a) {
+  return {s * a.w, s * a.x, s * a.y, s * a.z};
+}
+template <class T>
+MPPI_HD T dot(const QuatT<T>& a, const QuatT<T>& b) {
+  return a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z;
+}
 
 /// Hamilton product a (x) b.
-MPPI_HD Quat multiply(Quat a, Quat b) {
+template <class T>
+MPPI_HD QuatT<T> multiply(const QuatT<T>& a, const QuatT<T>& b) {
   return {a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
           a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
           a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
           a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
 }
 
-MPPI_HD Quat normalized(Quat q) {
-  const float inv = 1.0f / sqrtf(dot(q, q));
+template <class T>
+MPPI_HD QuatT<T> normalized(const QuatT<T>& q) {
+  const T inv = T(1) / squareRoot(dot(q, q));
   return inv * q;
 }
 
 /// R(q) e_z: the body z axis in the world frame (third column of the rotation matrix).
-MPPI_HD Vec3 bodyZAxis(Quat q) {
-  return {2.0f * (q.x * q.z + q.w * q.y), 2.0f * (q.y * q.z - q.w * q.x),
-          1.0f - 2.0f * (q.x * q.x + q.y * q.y)};
+template <class T>
+MPPI_HD Vec3T<T> bodyZAxis(const QuatT<T>& q) {
+  return {T(2) * (q.x * q.z + q.w * q.y), T(2) * (q.y * q.z - q.w * q.x),
+          T(1) - T(2) * (q.x * q.x + q.y * q.y)};
 }
 
 /// R(q) v: rotate a body-frame vector into the world frame.
-MPPI_HD Vec3 rotate(Quat q, Vec3 v) {
-  const Vec3 u{q.x, q.y, q.z};
-  const Vec3 t = 2.0f * cross(u, v);
+template <class T>
+MPPI_HD Vec3T<T> rotate(const QuatT<T>& q, const Vec3T<T>& v) {
+  const Vec3T<T> u{q.x, q.y, q.z};
+  const Vec3T<T> t = T(2) * cross(u, v);
   return v + q.w * t + cross(u, t);
+}
+
+/// A float vector in another scalar type (model constants inside templated physics).
+template <class T>
+MPPI_HD Vec3T<T> castVec(const Vec3& v) {
+  return {T(v.x), T(v.y), T(v.z)};
 }
 
 /// Rotation about the world z axis by yaw [rad].
