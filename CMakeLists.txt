@@ -46,6 +46,7 @@ endif()
 # ---- dependencies (Debian 12 packages, installed by scripts/setup.sh) -----------------------
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_package(prometheus-cpp CONFIG REQUIRED)

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "primitive_generator.hpp"
 #include "primitive_index.hpp"
 #include "primitive_json.hpp"
 #include "primitive_store.hpp"
@@ -79,6 +80,20 @@ int main(int argc, char** argv) {
 
   auto* stats = app.add_subcommand("stats", "counts, bins filled and data range per model");
   auto* check = app.add_subcommand("check", "integrity: SQLite, foreign keys, bins of every state");
+  auto* generate = app.add_subcommand(
+      "generate", "Alg. 3: solve random tracks time-optimally and store them (parallel, resumable: a rerun skips finished seeds)");
+  db::GeneratorParams gen;
+  generate->add_option("--model", gen.model, "drone model of the database")->capture_default_str();
+  generate->add_option("--count", gen.count, "number of seeds")->capture_default_str()->check(CLI::PositiveNumber);
+  generate->add_option("--first-seed", gen.first_seed, "first track seed")->capture_default_str();
+  generate->add_option("--jobs,-j", gen.jobs, "worker processes")->capture_default_str()->check(CLI::Range(1, 256));
+  generate->add_option("--tolerance", gen.tolerance_m, "waypoint tolerance [m]")->capture_default_str()->check(CLI::PositiveNumber);
+  generate->add_option("--nodes", gen.solver.nodes_per_segment, "shooting intervals per segment")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 1000));
+  generate->add_option("--r-min", gen.track.r_min_m, "waypoint distance min [m]")->capture_default_str();
+  generate->add_option("--r-max", gen.track.r_max_m, "waypoint distance max [m]")->capture_default_str();
+  generate->add_option("--time-step", gen.time_step_s, "resample to this time step [s]")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -134,6 +149,11 @@ int main(int argc, char** argv) {
                     static_cast<long long>(s.bins_filled), static_cast<long long>(s.bin_rows), s.bins.alpha_xy_m,
                     s.bins.alpha_z_m, s.range_xy_max_m, s.range_z_min_m, s.range_z_max_m);
       }
+    } else if (generate->parsed()) {
+      const db::GenerateSummary r = db::generatePrimitives(path, gen, std::cerr);
+      std::printf("generate: %d stored, %d failed, %d already done, %.1f s%s\n", r.stored, r.failed, r.skipped, r.wall_s,
+                  r.crashed_workers ? (", " + std::to_string(r.crashed_workers) + " workers crashed (rerun to finish)").c_str() : "");
+      return r.crashed_workers ? 1 : 0;
     } else if (check->parsed()) {
       db::PrimitiveStore store(path, db::OpenMode::kReadOnly);
       const auto problems = store.check();

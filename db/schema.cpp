@@ -77,6 +77,23 @@ SELECT p.id, m.name AS model, p.duration_s, p.length_m, p.state_count,
 FROM primitive p JOIN drone_model m ON m.id = p.model_id;
 )sql";
 
+// Migration 2: the bookkeeping of `mppi-db generate` (Alg. 3). One row per (model, seed) tried,
+// so a rerun skips finished seeds and a failure keeps its reason; plain SQL shows both.
+const char* const kMigration2 = R"sql(
+CREATE TABLE generation_log (
+  model_id INTEGER NOT NULL REFERENCES drone_model(id) ON DELETE CASCADE,
+  seed INTEGER NOT NULL,
+  status TEXT NOT NULL CHECK (status IN ('stored', 'failed')),
+  reason TEXT NOT NULL DEFAULT '',
+  primitive_id INTEGER REFERENCES primitive(id) ON DELETE SET NULL,
+  flight_time_s REAL NOT NULL,     -- the whole track's optimal time (0 when no solution)
+  solve_time_s REAL NOT NULL,
+  iterations INTEGER NOT NULL,     -- IPOPT iterations, point-mass and full-model stages
+  created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now')),
+  PRIMARY KEY (model_id, seed)
+) STRICT;
+)sql";
+
 }  // namespace
 
 void migrate(SQLite::Database& db) {
@@ -87,6 +104,7 @@ void migrate(SQLite::Database& db) {
   if (version == kSchemaVersion) return;
   SQLite::Transaction tx(db);
   if (version < 1) db.exec(kMigration1);
+  if (version < 2) db.exec(kMigration2);
   db.exec("PRAGMA user_version = " + std::to_string(kSchemaVersion));
   db.exec("PRAGMA application_id = " + std::to_string(kApplicationId));
   tx.commit();

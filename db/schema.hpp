@@ -8,7 +8,7 @@
 
 namespace mppi::db {
 
-constexpr int kSchemaVersion = 1;
+constexpr int kSchemaVersion = 2;
 constexpr int kApplicationId = 0x4D505031;  // "MPP1"
 constexpr int kBusyTimeoutMs = 5000;
 

@@ -1,0 +1,263 @@
+#include "primitive_generator.hpp"
+
+#include <SQLiteCpp/Statement.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+namespace mppi::db {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+trajopt::Vec3d toDouble(const core::Vec3& v) { return {v.x, v.y, v.z}; }
+core::Vec3 toFloat(const trajopt::Vec3d& v) { return {float(v.x), float(v.y), float(v.z)}; }
+
+core::State toFloat(const trajopt::Stated& s) {
+  return {toFloat(s.position),
+          {float(s.orientation.w), float(s.orientation.x), float(s.orientation.y), float(s.orientation.z)},
+          toFloat(s.velocity),
+          toFloat(s.body_rate)};
+}
+
+std::int64_t modelId(SQLite::Database& db, const std::string& model) {
+  SQLite::Statement q(db, "SELECT id FROM drone_model WHERE name = ?");
+  q.bind(1, model);
+  if (!q.executeStep())
+    throw std::runtime_error("unknown drone model '" + model + "' (add it first: mppi-db init --model " + model + ")");
+  return q.getColumn(0).getInt64();
+}
+
+std::string duration(double s) {
+  char buf[32];
+  if (s >= 3600)
+    std::snprintf(buf, sizeof buf, "%dh%02dm", int(s / 3600), int(s / 60) % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%dm%02ds", int(s / 60), int(s) % 60);
+  return buf;
+}
+
+/// One worker process: its share of the pending seeds, each committed as soon as it is solved.
+[[noreturn]] void runWorker(const std::string& path, const GeneratorParams& params, const core::DroneParameters& drone,
+                            const std::vector<std::uint64_t>& pending, int worker) {
+  prctl(PR_SET_PDEATHSIG, SIGTERM);  // die with the parent, never run on orphaned
+  try {
+    PrimitiveStore store(path, OpenMode::kReadWrite);
+    for (size_t i = worker; i < pending.size(); i += params.jobs)
+      recordAttempt(store, params.model, solveSeed(drone, pending[i], params), params.time_step_s);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "\nmppi-db generate: worker %d: %s\n", worker, e.what());
+    std::_Exit(1);
+  }
+  std::_Exit(0);
+}
+
+}  // namespace
+
+std::string solverName(const trajopt::SolverOptions& options) {
+  return "ipopt-3.11 multiple-shooting " + std::to_string(options.nodes_per_segment) + " nodes/segment";
+}
+
+RawPrimitive primitiveFromSolution(const std::string& model, const trajopt::TimeOptimalProblem& problem,
+                                   const trajopt::TimeOptimalSolution& solution, const Provenance& provenance) {
+  if (problem.waypoints.size() != 3 || solution.waypoint_nodes.size() != 3)
+    throw std::invalid_argument("a primitive comes from a flight through exactly 3 waypoints");
+  // Alg. 3 line 4: the state closest to w1, looked for before w2 is reached.
+  size_t closest = 0;
+  double best = 1e300;
+  for (size_t k = 0; k <= static_cast<size_t>(solution.waypoint_nodes[1]); ++k) {
+    const double d = core::squaredNorm(solution.states[k].position - problem.waypoints[0]);
+    if (d < best) best = d, closest = k;
+  }
+  RawPrimitive raw;
+  Primitive& p = raw.primitive;
+  p.model = model;
+  for (int w = 0; w < 3; ++w) p.waypoints[w] = toFloat(problem.waypoints[w]);
+  for (size_t k = closest; k < solution.states.size(); ++k) {
+    p.states.push_back(toFloat(solution.states[k]));
+    // u_k is held over [t_k, t_k+1]; the last state keeps the last input.
+    const trajopt::Rotors& u = solution.rotor_thrusts[std::min(k, solution.rotor_thrusts.size() - 1)];
+    p.rotor_thrusts.push_back({float(u[0]), float(u[1]), float(u[2]), float(u[3])});
+    raw.times.push_back(solution.times[k] - solution.times[closest]);
+  }
+  p.provenance = provenance;
+  return raw;
+}
+
+Attempt solveSeed(const core::DroneParameters& drone, std::uint64_t seed, const GeneratorParams& params) {
+  Attempt a;
+  a.seed = seed;
+  const auto t0 = Clock::now();
+  try {
+    sim::TrackGeneratorParams tp = params.track;
+    tp.waypoints = 3;
+    const sim::Track track = sim::generateTrack(tp, seed);
+    trajopt::TimeOptimalProblem problem;
+    problem.drone = drone;
+    problem.start.position = toDouble(track.start);
+    for (const core::Vec3& w : track.waypoints) problem.waypoints.push_back(toDouble(w));
+    problem.tolerance_m = params.tolerance_m;
+    const trajopt::TimeOptimalSolution solution = trajopt::solveTimeOptimal(problem, params.solver);
+    a.iterations = solution.point_mass.iterations + solution.full_model.iterations;
+    a.flight_time_s = solution.total_time_s;
+    const trajopt::SolutionReport report = trajopt::checkSolution(problem, solution);
+    a.solve_time_s = secondsSince(t0);
+    if (!report.passed) {
+      a.reason = report.summary();
+      return a;
+    }
+    a.primitive = primitiveFromSolution(params.model, problem, solution,
+                                        {solverName(params.solver), params.tolerance_m, static_cast<std::int64_t>(seed),
+                                         a.solve_time_s});
+    a.stored = true;
+  } catch (const std::exception& e) {
+    a.reason = e.what();
+    a.solve_time_s = secondsSince(t0);
+  }
+  return a;
+}
+
+std::set<std::uint64_t> finishedSeeds(PrimitiveStore& store, const std::string& model) {
+  SQLite::Database& db = store.database();
+  const std::int64_t id = modelId(db, model);
+  SQLite::Statement q(db,
+                      "SELECT seed FROM generation_log WHERE model_id = ?1 "
+                      "UNION SELECT seed FROM primitive WHERE model_id = ?1 AND solver LIKE 'ipopt%'");
+  q.bind(1, id);
+  std::set<std::uint64_t> seeds;
+  while (q.executeStep()) seeds.insert(static_cast<std::uint64_t>(q.getColumn(0).getInt64()));
+  return seeds;
+}
+
+void recordAttempt(PrimitiveStore& store, const std::string& model, const Attempt& attempt, float time_step_s) {
+  std::int64_t primitive_id = 0;
+  std::string reason = attempt.reason;
+  bool stored = attempt.stored && attempt.primitive.has_value();
+  if (stored) {
+    try {
+      primitive_id = store.importPrimitive(*attempt.primitive, time_step_s);
+    } catch (const std::invalid_argument& e) {
+      stored = false;
+      reason = std::string("import refused it: ") + e.what();
+    }
+  }
+  SQLite::Database& db = store.database();
+  SQLite::Statement q(db,
+                      "INSERT OR REPLACE INTO generation_log (model_id, seed, status, reason, primitive_id, "
+                      "flight_time_s, solve_time_s, iterations) VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+  q.bind(1, modelId(db, model));
+  q.bind(2, static_cast<std::int64_t>(attempt.seed));
+  q.bind(3, stored ? "stored" : "failed");
+  q.bind(4, reason);
+  if (stored)
+    q.bind(5, primitive_id);
+  else
+    q.bind(5);
+  q.bind(6, attempt.flight_time_s);
+  q.bind(7, attempt.solve_time_s);
+  q.bind(8, attempt.iterations);
+  q.exec();
+  if (!stored) std::fprintf(stderr, "\nmppi-db generate: seed %llu failed: %s\n", static_cast<unsigned long long>(attempt.seed), reason.c_str());
+}
+
+GenerateSummary generatePrimitives(const std::string& path, const GeneratorParams& params, std::ostream& progress) {
+  if (params.count < 1) throw std::invalid_argument("--count must be at least 1");
+  if (params.jobs < 1 || params.jobs > 256) throw std::invalid_argument("--jobs must be in [1, 256]");
+  if (!(params.tolerance_m > 0.0)) throw std::invalid_argument("--tolerance must be positive");
+  if (params.solver.nodes_per_segment < 2 || params.solver.nodes_per_segment > 1000)
+    throw std::invalid_argument("--nodes must be in [2, 1000]");
+  const auto t0 = Clock::now();
+  GenerateSummary summary;
+  std::vector<std::uint64_t> pending;
+  core::DroneParameters drone;
+  const std::uint64_t last = params.first_seed + static_cast<std::uint64_t>(params.count) - 1;
+  {
+    PrimitiveStore store(path, OpenMode::kReadWrite);
+    const auto model = store.model(params.model);
+    if (!model) throw std::runtime_error("unknown drone model '" + params.model + "' (add it first: mppi-db init --model " + params.model + ")");
+    drone = model->drone;
+    const std::set<std::uint64_t> done = finishedSeeds(store, params.model);
+    for (std::uint64_t s = params.first_seed; s <= last; ++s) {
+      if (done.count(s))
+        ++summary.skipped;
+      else
+        pending.push_back(s);
+    }
+  }
+  progress << "mppi-db generate: " << params.model << ", seeds " << params.first_seed << ".." << last << ": "
+           << summary.skipped << " already done, " << pending.size() << " to solve with " << params.jobs << " worker"
+           << (params.jobs > 1 ? "s" : "") << "\n" << std::flush;
+  if (pending.empty()) return summary;
+
+  std::fflush(nullptr);
+  std::vector<pid_t> workers;
+  for (int w = 0; w < params.jobs && w < static_cast<int>(pending.size()); ++w) {
+    const pid_t pid = fork();
+    if (pid < 0) throw std::runtime_error("fork failed");
+    if (pid == 0) runWorker(path, params, drone, pending, w);
+    workers.push_back(pid);
+  }
+
+  // The parent only watches: progress from the log rows of this run.
+  PrimitiveStore monitor(path, OpenMode::kReadOnly);
+  const std::int64_t id = modelId(monitor.database(), params.model);
+  auto counts = [&] {
+    SQLite::Statement q(monitor.database(),
+                        "SELECT coalesce(sum(status = 'stored'), 0), coalesce(sum(status = 'failed'), 0) FROM generation_log "
+                        "WHERE model_id = ? AND seed BETWEEN ? AND ?");
+    q.bind(1, id);
+    q.bind(2, static_cast<std::int64_t>(params.first_seed));
+    q.bind(3, static_cast<std::int64_t>(last));
+    q.executeStep();
+    return std::pair<int, int>(q.getColumn(0).getInt(), q.getColumn(1).getInt());
+  };
+  const auto [stored0, failed0] = counts();
+  const bool tty = isatty(STDERR_FILENO) && &progress == &std::cerr;
+  double last_line = -1e9;
+  size_t running = workers.size();
+  for (;;) {
+    for (pid_t& pid : workers) {
+      if (pid <= 0) continue;
+      int status = 0;
+      if (waitpid(pid, &status, WNOHANG) == pid) {
+        if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0)) ++summary.crashed_workers;
+        pid = 0;
+        --running;
+      }
+    }
+    const auto [stored, failed] = counts();
+    summary.stored = stored - stored0;
+    summary.failed = failed - failed0;
+    const int done = summary.stored + summary.failed;
+    const double elapsed = secondsSince(t0);
+    const double rate = done / std::max(elapsed, 1e-9);
+    const double total = static_cast<double>(pending.size());
+    const double eta = rate > 0 ? (total - done) / rate : 0.0;
+    if (tty || elapsed - last_line >= 10.0 || running == 0) {
+      const int width = 30, filled = static_cast<int>(width * done / static_cast<double>(pending.size()));
+      char line[200];
+      std::snprintf(line, sizeof line, "[%s%s] %d/%zu %3.0f%% %.2f/s ETA %s stored %d failed %d", std::string(filled, '#').c_str(),
+                    std::string(width - filled, '.').c_str(), done, pending.size(), 100.0 * done / total, rate,
+                    duration(eta).c_str(), summary.stored, summary.failed);
+      progress << (tty ? "\r" : "") << line << (tty ? "" : "\n") << std::flush;
+      last_line = elapsed;
+    }
+    if (running == 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+  if (tty) progress << "\n";
+  summary.wall_s = secondsSince(t0);
+  return summary;
+}
+
+}  // namespace mppi::db

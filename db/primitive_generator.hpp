@@ -1,0 +1,70 @@
+#pragma once
+// Alg. 3 as a command: random tracks (start, 3 waypoints; Fig. 4.2), a time-optimal flight
+// through each (trajopt), checked, cut at the state closest to w1 and stored through the
+// primitive store's import (which moves it to the origin, resamples and bins it). Every seed
+// tried leaves a generation_log row, so a rerun skips finished seeds and failures keep their
+// reason. Workers are processes (IPOPT with MUMPS is not thread-safe); each commits its own
+// results, so a crash loses at most the primitives being solved.
+#include <cstdint>
+#include <iosfwd>
+#include <optional>
+#include <set>
+#include <string>
+
+#include "primitive_store.hpp"
+#include "solution_checks.hpp"
+#include "time_optimal_solver.hpp"
+#include "track.hpp"
+
+namespace mppi::db {
+
+struct GeneratorParams {
+  std::string model = "thesis-sim";  ///< a drone model of the database
+  std::uint64_t first_seed = 1;
+  int count = 1000;                  ///< seeds first_seed .. first_seed + count - 1
+  int jobs = 1;                      ///< worker processes
+  double tolerance_m = 0.3;          ///< waypoint tolerance of the solver
+  float time_step_s = 0.01f;         ///< the database's resampling step
+  sim::TrackGeneratorParams track;   ///< waypoints forced to 3
+  trajopt::SolverOptions solver;
+};
+
+/// One seed's outcome.
+struct Attempt {
+  std::uint64_t seed = 0;
+  bool stored = false;
+  std::string reason;          ///< why it failed
+  double flight_time_s = 0.0;  ///< the whole track's optimal time
+  double solve_time_s = 0.0;
+  int iterations = 0;          ///< IPOPT iterations, both stages
+  std::optional<RawPrimitive> primitive;
+};
+
+/// Builds the track of `seed`, solves and checks it; never throws for a solver failure.
+Attempt solveSeed(const core::DroneParameters& drone, std::uint64_t seed, const GeneratorParams& params);
+
+/// Alg. 3 lines 4-5: the part of the flight from the state closest to w1 on (the import moves it
+/// to the origin), with its waypoints and provenance.
+RawPrimitive primitiveFromSolution(const std::string& model, const trajopt::TimeOptimalProblem& problem,
+                                   const trajopt::TimeOptimalSolution& solution, const Provenance& provenance);
+
+/// Seeds of `model` that need no work: logged, or stored by the solver without a log row.
+std::set<std::uint64_t> finishedSeeds(PrimitiveStore& store, const std::string& model);
+
+/// Stores the primitive (when there is one) and the log row.
+void recordAttempt(PrimitiveStore& store, const std::string& model, const Attempt& attempt, float time_step_s);
+
+struct GenerateSummary {
+  int skipped = 0, stored = 0, failed = 0;
+  int crashed_workers = 0;
+  double wall_s = 0.0;
+};
+
+/// Runs Alg. 3 over the seed range into the database at `path` with `params.jobs` worker
+/// processes; draws a progress bar with rate and ETA on `progress`.
+GenerateSummary generatePrimitives(const std::string& path, const GeneratorParams& params, std::ostream& progress);
+
+/// The solver's name in the provenance.
+std::string solverName(const trajopt::SolverOptions& options);
+
+}  // namespace mppi::db

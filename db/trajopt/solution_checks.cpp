@@ -1,0 +1,122 @@
+#include "solution_checks.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "core/dynamics.hpp"
+#include "point_mass_bound.hpp"
+
+namespace mppi::trajopt {
+namespace {
+
+template <class T>
+double maxDifference(const core::StateT<T>& a, const Stated& b) {
+  const double d[13] = {a.position.x - b.position.x,       a.position.y - b.position.y,
+                        a.position.z - b.position.z,       a.orientation.w - b.orientation.w,
+                        a.orientation.x - b.orientation.x, a.orientation.y - b.orientation.y,
+                        a.orientation.z - b.orientation.z, a.velocity.x - b.velocity.x,
+                        a.velocity.y - b.velocity.y,       a.velocity.z - b.velocity.z,
+                        a.body_rate.x - b.body_rate.x,     a.body_rate.y - b.body_rate.y,
+                        a.body_rate.z - b.body_rate.z};
+  double m = 0.0;
+  for (double v : d) m = std::max(m, std::abs(v));
+  return m;
+}
+
+template <class T>
+core::StateT<T> cast(const Stated& s) {
+  return {{T(s.position.x), T(s.position.y), T(s.position.z)},
+          {T(s.orientation.w), T(s.orientation.x), T(s.orientation.y), T(s.orientation.z)},
+          {T(s.velocity.x), T(s.velocity.y), T(s.velocity.z)},
+          {T(s.body_rate.x), T(s.body_rate.y), T(s.body_rate.z)}};
+}
+
+/// Re-simulates the inputs from the first state with rk4Step<T>; the largest deviation.
+template <class T>
+double resimulationDefect(const core::DroneModel& model, const TimeOptimalSolution& s) {
+  core::StateT<T> x = cast<T>(s.states.front());
+  double worst = 0.0;
+  for (size_t k = 0; k < s.rotor_thrusts.size(); ++k) {
+    T rotors[core::kRotorCount];
+    for (int i = 0; i < core::kRotorCount; ++i) rotors[i] = T(s.rotor_thrusts[k][i]);
+    const core::WrenchT<T> w = core::rotorWrench(model, rotors);
+    x = core::rk4Step(model, x, w.thrust, w.torque, T(s.times[k + 1] - s.times[k]));
+    worst = std::max(worst, maxDifference(x, s.states[k + 1]));
+  }
+  return worst;
+}
+
+std::string format(const char* fmt, double a, double b) {
+  char buf[200];
+  std::snprintf(buf, sizeof buf, fmt, a, b);
+  return buf;
+}
+
+}  // namespace
+
+std::string SolutionReport::summary() const {
+  if (passed) return "passed";
+  std::string out;
+  for (const std::string& f : failures) out += (out.empty() ? "" : "; ") + f;
+  return out;
+}
+
+SolutionReport checkSolution(const TimeOptimalProblem& problem, const TimeOptimalSolution& s,
+                             const CheckThresholds& limits) {
+  SolutionReport r;
+  if (!s.converged) r.failures.push_back("not converged: " + s.message);
+  if (s.states.size() < 2 || s.rotor_thrusts.size() + 1 != s.states.size() || s.times.size() != s.states.size()) {
+    r.failures.push_back("no trajectory");
+    return r;
+  }
+  const core::DroneModel model = solverModel(problem);
+
+  r.max_state_defect = resimulationDefect<double>(model, s);
+  r.max_state_defect_float = resimulationDefect<float>(model, s);
+  if (!(r.max_state_defect <= limits.max_state_defect))
+    r.failures.push_back(format("re-simulation defect %.3g above %.3g", r.max_state_defect, limits.max_state_defect));
+
+  for (const Rotors& u : s.rotor_thrusts)
+    for (double t : u)
+      r.max_rotor_excess_n = std::max({r.max_rotor_excess_n, model.rotor_min - t, t - model.rotor_max});
+  if (!(r.max_rotor_excess_n <= limits.limit_slack))
+    r.failures.push_back(format("rotor thrust %.3g N beyond its limits (slack %.3g)", r.max_rotor_excess_n, limits.limit_slack));
+
+  for (const Stated& x : s.states) {
+    const double excess[3] = {std::abs(x.body_rate.x) - model.rate_xy_max, std::abs(x.body_rate.y) - model.rate_xy_max,
+                              std::abs(x.body_rate.z) - model.rate_z_max};
+    for (double e : excess) r.max_rate_excess_rad_s = std::max(r.max_rate_excess_rad_s, e);
+  }
+  if (!(r.max_rate_excess_rad_s <= limits.limit_slack))
+    r.failures.push_back(format("body rate %.3g rad/s beyond its limit (slack %.3g)", r.max_rate_excess_rad_s, limits.limit_slack));
+
+  for (size_t i = 0; i < problem.waypoints.size() && i < s.waypoint_nodes.size(); ++i) {
+    const double d = core::norm(s.states[s.waypoint_nodes[i]].position - problem.waypoints[i]);
+    r.max_waypoint_excess_m = std::max(r.max_waypoint_excess_m, d - problem.tolerance_m);
+  }
+  if (s.waypoint_nodes.size() != problem.waypoints.size()) r.failures.push_back("waypoint nodes missing");
+  if (!(r.max_waypoint_excess_m <= limits.limit_slack))
+    r.failures.push_back(format("a waypoint missed by %.3g m beyond the tolerance (slack %.3g)", r.max_waypoint_excess_m,
+                                limits.limit_slack));
+
+  // The bound assumes a start at rest; it holds for any end velocity (free end: the weaker form).
+  const Stated& x0 = problem.start;
+  r.bound_applies = core::norm(x0.velocity) < 1e-9;
+  if (r.bound_applies) {
+    db::PointMassProblem pm;
+    pm.start = {float(x0.position.x), float(x0.position.y), float(x0.position.z)};
+    for (const Vec3d& w : problem.waypoints) pm.waypoints.push_back({float(w.x), float(w.y), float(w.z)});
+    pm.tolerance_m = float(problem.tolerance_m);
+    pm.max_specific_thrust = model.thrust_max * model.inv_mass;
+    pm.gravity_m_s2 = model.gravity;
+    pm.end_at_rest = problem.end_velocity && core::norm(*problem.end_velocity) < 1e-9;
+    r.lower_bound_s = db::pointMassLowerBound(pm);
+    if (s.total_time_s < r.lower_bound_s)
+      r.failures.push_back(format("time %.4f s below the point-mass lower bound %.4f s", s.total_time_s, r.lower_bound_s));
+  }
+  r.passed = r.failures.empty();
+  return r;
+}
+
+}  // namespace mppi::trajopt
