@@ -22,3 +22,7 @@ endif()
 add_executable(db_bench db_bench.cpp)
 target_include_directories(db_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(db_bench PRIVATE mppi::service mppi::client CLI11::CLI11 mppi_warnings)
+
+# Time-optimal solver (issue 5): primitive solve-time distribution and the split-S reference.
+add_executable(trajopt_bench trajopt_bench.cpp)
+target_link_libraries(trajopt_bench PRIVATE mppi_generator CLI11::CLI11 mppi_warnings)

@@ -94,19 +94,25 @@ RawPrimitive primitiveFromSolution(const std::string& model, const trajopt::Time
   return raw;
 }
 
+trajopt::TimeOptimalProblem trackProblem(const core::DroneParameters& drone, std::uint64_t seed,
+                                         const GeneratorParams& params) {
+  sim::TrackGeneratorParams tp = params.track;
+  tp.waypoints = 3;
+  const sim::Track track = sim::generateTrack(tp, seed);
+  trajopt::TimeOptimalProblem problem;
+  problem.drone = drone;
+  problem.start.position = toDouble(track.start);
+  for (const core::Vec3& w : track.waypoints) problem.waypoints.push_back(toDouble(w));
+  problem.tolerance_m = params.tolerance_m;
+  return problem;
+}
+
 Attempt solveSeed(const core::DroneParameters& drone, std::uint64_t seed, const GeneratorParams& params) {
   Attempt a;
   a.seed = seed;
   const auto t0 = Clock::now();
   try {
-    sim::TrackGeneratorParams tp = params.track;
-    tp.waypoints = 3;
-    const sim::Track track = sim::generateTrack(tp, seed);
-    trajopt::TimeOptimalProblem problem;
-    problem.drone = drone;
-    problem.start.position = toDouble(track.start);
-    for (const core::Vec3& w : track.waypoints) problem.waypoints.push_back(toDouble(w));
-    problem.tolerance_m = params.tolerance_m;
+    const trajopt::TimeOptimalProblem problem = trackProblem(drone, seed, params);
     const trajopt::TimeOptimalSolution solution = trajopt::solveTimeOptimal(problem, params.solver);
     a.iterations = solution.point_mass.iterations + solution.full_model.iterations;
     a.flight_time_s = solution.total_time_s;

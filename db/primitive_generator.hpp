@@ -40,6 +40,10 @@ struct Attempt {
   std::optional<RawPrimitive> primitive;
 };
 
+/// The time-optimal problem of `seed`: Fig. 4.2's track (start at rest, 3 waypoints, free end).
+trajopt::TimeOptimalProblem trackProblem(const core::DroneParameters& drone, std::uint64_t seed,
+                                         const GeneratorParams& params);
+
 /// Builds the track of `seed`, solves and checks it; never throws for a solver failure.
 Attempt solveSeed(const core::DroneParameters& drone, std::uint64_t seed, const GeneratorParams& params);
 

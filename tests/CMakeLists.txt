@@ -26,9 +26,16 @@ set_tests_properties(flight_integration PROPERTIES TIMEOUT 300 LABELS integratio
 mppi_test(gpu_tests gpu_parity_test.cpp)
 target_link_libraries(gpu_tests PRIVATE mppi::service mppi::sim)
 
-mppi_test(db_tests db_test.cpp point_mass_bound_test.cpp)
+mppi_test(db_tests db_test.cpp)
 target_link_libraries(db_tests PRIVATE mppi::db)
 target_include_directories(db_tests PRIVATE ${PROJECT_SOURCE_DIR}/db)
+
+# The time-optimal solver; the split-S reference runs on its own, labelled slow (still in CI).
+add_executable(trajopt_tests trajopt_test.cpp point_mass_bound_test.cpp)
+target_link_libraries(trajopt_tests PRIVATE mppi_generator GTest::gtest_main mppi_warnings)
+gtest_discover_tests(trajopt_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-TimeOptimalSlow.*")
+add_test(NAME TimeOptimalSlow.SplitS COMMAND trajopt_tests --gtest_filter=TimeOptimalSlow.*)
+set_tests_properties(TimeOptimalSlow.SplitS PROPERTIES LABELS slow TIMEOUT 600)
 
 mppi_test(primitive_service_tests primitive_service_test.cpp)
 target_link_libraries(primitive_service_tests PRIVATE mppi::service mppi::client)
@@ -44,3 +51,6 @@ set_tests_properties(db_integration PROPERTIES TIMEOUT 300 LABELS integration)
 add_test(NAME prometheus_scrape
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/prometheus_scrape.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-sim>)
 set_tests_properties(prometheus_scrape PROPERTIES TIMEOUT 120 LABELS integration)
+
+add_test(NAME generator_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/generator_resume.sh $<TARGET_FILE:mppi-db>)
+set_tests_properties(generator_resume PROPERTIES TIMEOUT 300 LABELS integration)

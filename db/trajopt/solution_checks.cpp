@@ -32,12 +32,14 @@ core::StateT<T> cast(const Stated& s) {
           {T(s.body_rate.x), T(s.body_rate.y), T(s.body_rate.z)}};
 }
 
-/// Re-simulates the inputs from the first state with rk4Step<T>; the largest deviation.
+/// Re-simulates the inputs with rk4Step<T>, open loop from the first state (chained) or from
+/// every solved state (per interval); the largest deviation from the solved states.
 template <class T>
-double resimulationDefect(const core::DroneModel& model, const TimeOptimalSolution& s) {
+double resimulationDefect(const core::DroneModel& model, const TimeOptimalSolution& s, bool chained) {
   core::StateT<T> x = cast<T>(s.states.front());
   double worst = 0.0;
   for (size_t k = 0; k < s.rotor_thrusts.size(); ++k) {
+    if (!chained) x = cast<T>(s.states[k]);
     T rotors[core::kRotorCount];
     for (int i = 0; i < core::kRotorCount; ++i) rotors[i] = T(s.rotor_thrusts[k][i]);
     const core::WrenchT<T> w = core::rotorWrench(model, rotors);
@@ -72,10 +74,11 @@ SolutionReport checkSolution(const TimeOptimalProblem& problem, const TimeOptima
   }
   const core::DroneModel model = solverModel(problem);
 
-  r.max_state_defect = resimulationDefect<double>(model, s);
-  r.max_state_defect_float = resimulationDefect<float>(model, s);
-  if (!(r.max_state_defect <= limits.max_state_defect))
-    r.failures.push_back(format("re-simulation defect %.3g above %.3g", r.max_state_defect, limits.max_state_defect));
+  r.max_interval_defect = resimulationDefect<double>(model, s, false);
+  r.max_state_defect = resimulationDefect<double>(model, s, true);
+  r.max_state_defect_float = resimulationDefect<float>(model, s, true);
+  if (!(r.max_interval_defect <= limits.max_interval_defect))
+    r.failures.push_back(format("re-simulation defect %.3g above %.3g", r.max_interval_defect, limits.max_interval_defect));
 
   for (const Rotors& u : s.rotor_thrusts)
     for (double t : u)

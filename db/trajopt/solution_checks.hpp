@@ -10,14 +10,16 @@
 namespace mppi::trajopt {
 
 struct CheckThresholds {
-  double max_state_defect = 1e-3;  ///< re-simulated vs solved state, max abs over every component
+  double max_interval_defect = 1e-5;  ///< one RK4 step from x_k vs x_k+1, max abs component
   double limit_slack = 1e-5;       ///< allowed excess over rotor, rate and waypoint limits
 };
 
 struct SolutionReport {
   bool passed = false;
   std::vector<std::string> failures;  ///< one line each, empty when passed
-  double max_state_defect = 0.0;      ///< chained re-simulation in double, from the start state
+  double max_interval_defect = 0.0;   ///< each interval re-simulated from its solved start (checked)
+  double max_state_defect = 0.0;      ///< the inputs re-simulated open loop from the start, in double
+                                      ///< (reported: the open-loop drone amplifies 1e-9 defects over seconds)
   double max_state_defect_float = 0.0;  ///< the same in float, the rollouts' precision (reported)
   double max_rotor_excess_n = 0.0;      ///< beyond [T_min, T_max]; 0 when within
   double max_rate_excess_rad_s = 0.0;   ///< beyond the body-rate limits at the nodes

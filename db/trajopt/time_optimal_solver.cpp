@@ -33,11 +33,13 @@ template <class Model>
 SolveStage runIpopt(const ShootingSpec<Model>& spec, const SolverOptions& options, std::vector<double>* solution) {
   const auto t0 = std::chrono::steady_clock::now();
   Ipopt::SmartPtr<ShootingNlp<Model>> nlp = new ShootingNlp<Model>(spec);
-  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = new Ipopt::IpoptApplication(false);
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = new Ipopt::IpoptApplication(options.print_level > 0);
   app->Options()->SetIntegerValue("print_level", options.print_level);
   app->Options()->SetStringValue("sb", "yes");  // no banner
   app->Options()->SetIntegerValue("max_iter", options.max_iterations);
   app->Options()->SetNumericValue("tol", options.tolerance);
+  // Dynamics defects to 1e-8 (IPOPT's default 1e-4 would let a re-simulation drift ~1e-4).
+  app->Options()->SetNumericValue("constr_viol_tol", 1e-8);
   app->Options()->SetNumericValue("max_cpu_time", options.max_cpu_seconds);
   app->Options()->SetStringValue("mu_strategy", "adaptive");
   app->Options()->SetStringValue("linear_solver", "mumps");
