@@ -198,7 +198,9 @@ std::vector<std::int64_t> PrimitiveStore::importAll(std::vector<RawPrimitive> ra
                                                     const std::function<void(size_t, size_t)>& progress) {
   if (!(time_step_s > 0.0f)) throw std::invalid_argument("time step must be > 0");
   std::vector<std::int64_t> ids;
-  SQLite::Transaction tx(db_);
+  // IMMEDIATE: take the write lock up front, so that concurrent writers (generate's workers)
+  // wait on the busy timeout instead of failing to upgrade a read transaction.
+  SQLite::Transaction tx(db_, SQLite::TransactionBehavior::IMMEDIATE);
   std::string cached_name;
   ModelRecord m;
   core::DroneModel derived;

@@ -7,10 +7,18 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$root/build}
 bash "$root/scripts/setup.sh"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build "$build" --target mppi-server mppi-sim
+cmake --build "$build" --target mppi-server mppi-sim mppi-db
+# The primitive database the server serves: shipped in data/; regenerated (progress bar, a few
+# minutes on two cores, resumable) when it is missing.
+db=${MPPI_DEMO_DB:-$root/data/primitives.db}
+if [[ ! -f $db ]]; then
+  echo "demo: $db missing; generating it (Alg. 3, 1000 primitives)"
+  "$build/db/mppi-db" --db "$db" init --model thesis-sim mrs-x500
+  "$build/db/mppi-db" --db "$db" generate --model thesis-sim --count 1000 --jobs "$(nproc)"
+fi
 port=${MPPI_DEMO_PORT:-50051}
 log=$(mktemp /tmp/mppi-server.XXXXXX.log)
-"$build/server/mppi-server" --listen "127.0.0.1:$port" --metrics "" >"$log" 2>&1 &
+"$build/server/mppi-server" --listen "127.0.0.1:$port" --metrics "" --primitive-db "$db" >"$log" 2>&1 &
 server=$!
 trap 'kill $server 2>/dev/null; wait $server 2>/dev/null || true' EXIT
 for _ in $(seq 50); do grep -q listening "$log" && break; kill -0 $server 2>/dev/null || { cat "$log"; exit 1; }; sleep 0.1; done
