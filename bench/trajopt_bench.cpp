@@ -27,7 +27,7 @@ struct Row {
 };
 
 Row solveAndCheck(const trajopt::TimeOptimalProblem& problem, const trajopt::SolverOptions& options,
-                  trajopt::SolutionReport* report_out = nullptr, trajopt::TimeOptimalSolution* solution_out = nullptr) {
+                  trajopt::SolutionReport* report_out = nullptr) {
   const trajopt::TimeOptimalSolution s = trajopt::solveTimeOptimal(problem, options);
   const trajopt::SolutionReport report = trajopt::checkSolution(problem, s);
   auto derivative_time = [](const trajopt::SolveStage& st) {
@@ -41,7 +41,6 @@ Row solveAndCheck(const trajopt::TimeOptimalProblem& problem, const trajopt::Sol
   r.iterations = s.point_mass.iterations + s.full_model.iterations;
   r.passed = report.passed;
   if (report_out) *report_out = report;
-  if (solution_out) *solution_out = s;
   return r;
 }
 

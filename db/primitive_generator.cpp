@@ -20,22 +20,10 @@ using Clock = std::chrono::steady_clock;
 
 double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-trajopt::Vec3d toDouble(const core::Vec3& v) { return {v.x, v.y, v.z}; }
-core::Vec3 toFloat(const trajopt::Vec3d& v) { return {float(v.x), float(v.y), float(v.z)}; }
-
-core::State toFloat(const trajopt::Stated& s) {
-  return {toFloat(s.position),
-          {float(s.orientation.w), float(s.orientation.x), float(s.orientation.y), float(s.orientation.z)},
-          toFloat(s.velocity),
-          toFloat(s.body_rate)};
-}
-
-std::int64_t modelId(SQLite::Database& db, const std::string& model) {
-  SQLite::Statement q(db, "SELECT id FROM drone_model WHERE name = ?");
-  q.bind(1, model);
-  if (!q.executeStep())
-    throw std::runtime_error("unknown drone model '" + model + "' (add it first: mppi-db init --model " + model + ")");
-  return q.getColumn(0).getInt64();
+ModelRecord requireModel(PrimitiveStore& store, const std::string& model) {
+  const std::optional<ModelRecord> found = store.model(model);
+  if (!found) throw std::runtime_error("unknown drone model '" + model + "' (add it first: mppi-db init --model " + model + ")");
+  return *found;
 }
 
 std::string duration(double s) {
@@ -82,9 +70,9 @@ RawPrimitive primitiveFromSolution(const std::string& model, const trajopt::Time
   RawPrimitive raw;
   Primitive& p = raw.primitive;
   p.model = model;
-  for (int w = 0; w < 3; ++w) p.waypoints[w] = toFloat(problem.waypoints[w]);
+  for (int w = 0; w < 3; ++w) p.waypoints[w] = core::castVec<float>(problem.waypoints[w]);
   for (size_t k = closest; k < solution.states.size(); ++k) {
-    p.states.push_back(toFloat(solution.states[k]));
+    p.states.push_back(core::castState<float>(solution.states[k]));
     // u_k is held over [t_k, t_k+1]; the last state keeps the last input.
     const trajopt::Rotors& u = solution.rotor_thrusts[std::min(k, solution.rotor_thrusts.size() - 1)];
     p.rotor_thrusts.push_back({float(u[0]), float(u[1]), float(u[2]), float(u[3])});
@@ -101,8 +89,8 @@ trajopt::TimeOptimalProblem trackProblem(const core::DroneParameters& drone, std
   const sim::Track track = sim::generateTrack(tp, seed);
   trajopt::TimeOptimalProblem problem;
   problem.drone = drone;
-  problem.start.position = toDouble(track.start);
-  for (const core::Vec3& w : track.waypoints) problem.waypoints.push_back(toDouble(w));
+  problem.start.position = core::castVec<double>(track.start);
+  for (const core::Vec3& w : track.waypoints) problem.waypoints.push_back(core::castVec<double>(w));
   problem.tolerance_m = params.tolerance_m;
   return problem;
 }
@@ -134,9 +122,8 @@ Attempt solveSeed(const core::DroneParameters& drone, std::uint64_t seed, const 
 }
 
 std::set<std::uint64_t> finishedSeeds(PrimitiveStore& store, const std::string& model) {
-  SQLite::Database& db = store.database();
-  const std::int64_t id = modelId(db, model);
-  SQLite::Statement q(db,
+  const std::int64_t id = requireModel(store, model).id;
+  SQLite::Statement q(store.database(),
                       "SELECT seed FROM generation_log WHERE model_id = ?1 "
                       "UNION SELECT seed FROM primitive WHERE model_id = ?1 AND solver LIKE 'ipopt%'");
   q.bind(1, id);
@@ -157,11 +144,10 @@ void recordAttempt(PrimitiveStore& store, const std::string& model, const Attemp
       reason = std::string("import refused it: ") + e.what();
     }
   }
-  SQLite::Database& db = store.database();
-  SQLite::Statement q(db,
+  SQLite::Statement q(store.database(),
                       "INSERT OR REPLACE INTO generation_log (model_id, seed, status, reason, primitive_id, "
                       "flight_time_s, solve_time_s, iterations) VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
-  q.bind(1, modelId(db, model));
+  q.bind(1, requireModel(store, model).id);
   q.bind(2, static_cast<std::int64_t>(attempt.seed));
   q.bind(3, stored ? "stored" : "failed");
   q.bind(4, reason);
@@ -179,9 +165,6 @@ void recordAttempt(PrimitiveStore& store, const std::string& model, const Attemp
 GenerateSummary generatePrimitives(const std::string& path, const GeneratorParams& params, std::ostream& progress) {
   if (params.count < 1) throw std::invalid_argument("--count must be at least 1");
   if (params.jobs < 1 || params.jobs > 256) throw std::invalid_argument("--jobs must be in [1, 256]");
-  if (!(params.tolerance_m > 0.0)) throw std::invalid_argument("--tolerance must be positive");
-  if (params.solver.nodes_per_segment < 2 || params.solver.nodes_per_segment > 1000)
-    throw std::invalid_argument("--nodes must be in [2, 1000]");
   const auto t0 = Clock::now();
   GenerateSummary summary;
   std::vector<std::uint64_t> pending;
@@ -189,9 +172,11 @@ GenerateSummary generatePrimitives(const std::string& path, const GeneratorParam
   const std::uint64_t last = params.first_seed + static_cast<std::uint64_t>(params.count) - 1;
   {
     PrimitiveStore store(path, OpenMode::kReadWrite);
-    const auto model = store.model(params.model);
-    if (!model) throw std::runtime_error("unknown drone model '" + params.model + "' (add it first: mppi-db init --model " + params.model + ")");
-    drone = model->drone;
+    drone = requireModel(store, params.model).drone;
+    // Every seed's problem is the same but for its waypoints: fail here, not in every worker.
+    if (const std::string e = trajopt::validateProblem(trackProblem(drone, params.first_seed, params), params.solver);
+        !e.empty())
+      throw std::invalid_argument(e);
     const std::set<std::uint64_t> done = finishedSeeds(store, params.model);
     for (std::uint64_t s = params.first_seed; s <= last; ++s) {
       if (done.count(s))
@@ -216,7 +201,7 @@ GenerateSummary generatePrimitives(const std::string& path, const GeneratorParam
 
   // The parent only watches: progress from the log rows of this run.
   PrimitiveStore monitor(path, OpenMode::kReadOnly);
-  const std::int64_t id = modelId(monitor.database(), params.model);
+  const std::int64_t id = requireModel(monitor, params.model).id;
   auto counts = [&] {
     SQLite::Statement q(monitor.database(),
                         "SELECT coalesce(sum(status = 'stored'), 0), coalesce(sum(status = 'failed'), 0) FROM generation_log "

@@ -19,7 +19,6 @@ struct IntervalDerivatives {
 
   using Gradient = Eigen::Matrix<double, kVars, 1>;
   using Jet = Eigen::AutoDiffScalar<Gradient>;
-  using Jet2 = Eigen::AutoDiffScalar<Eigen::Matrix<Jet, kVars, 1>>;
   using InputGradient = Eigen::Matrix<double, kInputs, 1>;
   using InputJet = Eigen::AutoDiffScalar<InputGradient>;
   using InputJet2 = Eigen::AutoDiffScalar<Eigen::Matrix<InputJet, kInputs, 1>>;

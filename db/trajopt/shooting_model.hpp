@@ -37,13 +37,8 @@ struct QuadrotorInterval {
 
   template <class T>
   void step(const T* x, const T* u, const T& h, T* out) const {
-    const core::StateT<T> s{{x[0], x[1], x[2]}, {x[3], x[4], x[5], x[6]}, {x[7], x[8], x[9]}, {x[10], x[11], x[12]}};
     const core::WrenchT<T> w = core::rotorWrench(model, u);
-    const core::StateT<T> n = core::rk4Step(model, s, w.thrust, w.torque, h);
-    const T values[kStates] = {n.position.x,    n.position.y,    n.position.z,    n.orientation.w, n.orientation.x,
-                               n.orientation.y, n.orientation.z, n.velocity.x,    n.velocity.y,    n.velocity.z,
-                               n.body_rate.x,   n.body_rate.y,   n.body_rate.z};
-    for (int i = 0; i < kStates; ++i) out[i] = values[i];
+    core::stateToArray(core::rk4Step(model, core::stateFromArray(x), w.thrust, w.torque, h), out);
   }
   template <class T>
   void pathConstraints(const T*, T*) const {}

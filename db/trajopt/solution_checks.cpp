@@ -12,34 +12,22 @@ namespace {
 
 template <class T>
 double maxDifference(const core::StateT<T>& a, const Stated& b) {
-  const double d[13] = {a.position.x - b.position.x,       a.position.y - b.position.y,
-                        a.position.z - b.position.z,       a.orientation.w - b.orientation.w,
-                        a.orientation.x - b.orientation.x, a.orientation.y - b.orientation.y,
-                        a.orientation.z - b.orientation.z, a.velocity.x - b.velocity.x,
-                        a.velocity.y - b.velocity.y,       a.velocity.z - b.velocity.z,
-                        a.body_rate.x - b.body_rate.x,     a.body_rate.y - b.body_rate.y,
-                        a.body_rate.z - b.body_rate.z};
+  double va[core::kStateDim], vb[core::kStateDim];
+  core::stateToArray(core::castState<double>(a), va);
+  core::stateToArray(b, vb);
   double m = 0.0;
-  for (double v : d) m = std::max(m, std::abs(v));
+  for (int i = 0; i < core::kStateDim; ++i) m = std::max(m, std::abs(va[i] - vb[i]));
   return m;
-}
-
-template <class T>
-core::StateT<T> cast(const Stated& s) {
-  return {{T(s.position.x), T(s.position.y), T(s.position.z)},
-          {T(s.orientation.w), T(s.orientation.x), T(s.orientation.y), T(s.orientation.z)},
-          {T(s.velocity.x), T(s.velocity.y), T(s.velocity.z)},
-          {T(s.body_rate.x), T(s.body_rate.y), T(s.body_rate.z)}};
 }
 
 /// Re-simulates the inputs with rk4Step<T>, open loop from the first state (chained) or from
 /// every solved state (per interval); the largest deviation from the solved states.
 template <class T>
 double resimulationDefect(const core::DroneModel& model, const TimeOptimalSolution& s, bool chained) {
-  core::StateT<T> x = cast<T>(s.states.front());
+  core::StateT<T> x = core::castState<T>(s.states.front());
   double worst = 0.0;
   for (size_t k = 0; k < s.rotor_thrusts.size(); ++k) {
-    if (!chained) x = cast<T>(s.states[k]);
+    if (!chained) x = core::castState<T>(s.states[k]);
     T rotors[core::kRotorCount];
     for (int i = 0; i < core::kRotorCount; ++i) rotors[i] = T(s.rotor_thrusts[k][i]);
     const core::WrenchT<T> w = core::rotorWrench(model, rotors);
@@ -108,8 +96,8 @@ SolutionReport checkSolution(const TimeOptimalProblem& problem, const TimeOptima
   r.bound_applies = core::norm(x0.velocity) < 1e-9;
   if (r.bound_applies) {
     db::PointMassProblem pm;
-    pm.start = {float(x0.position.x), float(x0.position.y), float(x0.position.z)};
-    for (const Vec3d& w : problem.waypoints) pm.waypoints.push_back({float(w.x), float(w.y), float(w.z)});
+    pm.start = core::castVec<float>(x0.position);
+    for (const Vec3d& w : problem.waypoints) pm.waypoints.push_back(core::castVec<float>(w));
     pm.tolerance_m = float(problem.tolerance_m);
     pm.max_specific_thrust = model.thrust_max * model.inv_mass;
     pm.gravity_m_s2 = model.gravity;

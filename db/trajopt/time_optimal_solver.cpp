@@ -120,8 +120,9 @@ TimeOptimalSolution solveTimeOptimal(const TimeOptimalProblem& problem, const So
   pm.input_lower.fill(-a_max);
   pm.input_upper.fill(a_max);
   pm.h_max = 1.0;
+  const ShootingNlp<PointMassInterval> pm_layout(pm);  // indices only; the guess comes next
   {
-    ShootingNlp<PointMassInterval> layout(pm);
+    const ShootingNlp<PointMassInterval>& layout = pm_layout;
     pm.initial_guess.assign(layout.variableCount(), 0.0);
     Vec3d from = problem.start.position;
     for (int s = 0; s < segments; ++s) {
@@ -145,7 +146,6 @@ TimeOptimalSolution solveTimeOptimal(const TimeOptimalProblem& problem, const So
   out.nodes_per_segment = m;
   std::vector<double> pm_x;
   out.point_mass = runIpopt(pm, options, &pm_x);
-  ShootingNlp<PointMassInterval> pm_layout(pm);
   if (pm_x.empty()) {
     out.message = "point-mass stage failed: " + out.point_mass.status;
     return out;
@@ -160,9 +160,7 @@ TimeOptimalSolution solveTimeOptimal(const TimeOptimalProblem& problem, const So
   full.waypoints = pm.waypoints;
   full.tolerance = problem.tolerance_m;
   const Stated& s0 = problem.start;
-  full.start = {s0.position.x,    s0.position.y,    s0.position.z,    s0.orientation.w, s0.orientation.x,
-                s0.orientation.y, s0.orientation.z, s0.velocity.x,    s0.velocity.y,    s0.velocity.z,
-                s0.body_rate.x,   s0.body_rate.y,   s0.body_rate.z};
+  core::stateToArray(s0, full.start.data());
   const double rate_limit[3] = {model.rate_xy_max, model.rate_xy_max, model.rate_z_max};
   for (int j = 0; j < core::kStateDim; ++j) {
     full.state_lower[j] = -kUnbounded;
@@ -236,8 +234,7 @@ TimeOptimalSolution solveTimeOptimal(const TimeOptimalProblem& problem, const So
   for (int s = 0; s < segments; ++s) out.segment_steps[s] = x[layout.stepIndex(s)];
   double t = 0.0;
   for (int k = 0; k <= intervals; ++k) {
-    const double* v = x.data() + layout.stateIndex(k);
-    out.states.push_back({{v[0], v[1], v[2]}, {v[3], v[4], v[5], v[6]}, {v[7], v[8], v[9]}, {v[10], v[11], v[12]}});
+    out.states.push_back(core::stateFromArray(x.data() + layout.stateIndex(k)));
     out.times.push_back(t);
     if (k < intervals) {
       const double* u = x.data() + layout.inputIndex(k);

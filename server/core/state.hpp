@@ -18,6 +18,24 @@ struct StateT {
 };
 using State = StateT<float>;
 
+template <class T, class S>
+MPPI_HD StateT<T> castState(const StateT<S>& s) {
+  return {castVec<T>(s.position), castQuat<T>(s.orientation), castVec<T>(s.velocity), castVec<T>(s.body_rate)};
+}
+
+/// The state as a flat array of kStateDim values (p, q, v, omega), the solver's layout.
+template <class T>
+MPPI_HD StateT<T> stateFromArray(const T* v) {
+  return {{v[0], v[1], v[2]}, {v[3], v[4], v[5], v[6]}, {v[7], v[8], v[9]}, {v[10], v[11], v[12]}};
+}
+template <class T>
+MPPI_HD void stateToArray(const StateT<T>& s, T* v) {
+  const T values[kStateDim] = {s.position.x,    s.position.y,    s.position.z,    s.orientation.w, s.orientation.x,
+                               s.orientation.y, s.orientation.z, s.velocity.x,    s.velocity.y,    s.velocity.z,
+                               s.body_rate.x,   s.body_rate.y,   s.body_rate.z};
+  for (int i = 0; i < kStateDim; ++i) v[i] = values[i];
+}
+
 /// Eq. 2.13: collective thrust [N] and desired body rates [rad/s].
 struct Control {
   float thrust = 0.0f;

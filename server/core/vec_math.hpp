@@ -114,10 +114,15 @@ MPPI_HD Vec3T<T> rotate(const QuatT<T>& q, const Vec3T<T>& v) {
   return v + q.w * t + cross(u, t);
 }
 
-/// A float vector in another scalar type (model constants inside templated physics).
-template <class T>
-MPPI_HD Vec3T<T> castVec(const Vec3& v) {
+/// A vector or quaternion in another scalar type (float model constants inside templated
+/// physics; the solver's double results stored as float).
+template <class T, class S>
+MPPI_HD Vec3T<T> castVec(const Vec3T<S>& v) {
   return {T(v.x), T(v.y), T(v.z)};
+}
+template <class T, class S>
+MPPI_HD QuatT<T> castQuat(const QuatT<S>& q) {
+  return {T(q.w), T(q.x), T(q.y), T(q.z)};
 }
 
 /// Rotation about the world z axis by yaw [rad].
