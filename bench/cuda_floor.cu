@@ -1,7 +1,9 @@
+#include <cuda_pipeline_primitives.h>
 #include <cuda_runtime.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <vector>
 
 #include "core/rollout.hpp"
@@ -11,6 +13,52 @@ namespace mppi::bench {
 namespace {
 
 __global__ void emptyKernel() {}
+
+__global__ void flagKernel(volatile unsigned* flag, unsigned value) {
+  __threadfence_system();
+  *flag = value;
+}
+
+/// Every block pulls `bytes` of mapped host memory into shared memory (all copies in flight),
+/// as the batch kernel does, and the last block to finish publishes the flag.
+__global__ void mappedReadKernel(const unsigned char* src, int bytes, unsigned* counter, volatile unsigned* flag,
+                                 unsigned value) {
+  extern __shared__ __align__(16) unsigned char staged[];
+  for (int i = threadIdx.x; i < bytes / 16; i += blockDim.x) __pipeline_memcpy_async(staged + 16 * i, src + 16 * i, 16);
+  __pipeline_commit();
+  __pipeline_wait_prior(0);
+  __syncthreads();
+  if (threadIdx.x == 0 && atomicAdd(counter, 1u) == gridDim.x - 1) {
+    atomicExch(counter, 0u);
+    __threadfence_system();
+    *flag = value + staged[bytes - 1] * 0u;
+  }
+}
+
+/// The rollout's state chain alone: core::step with a fixed input, no noise and no costs.
+__global__ void dynamicsChainKernel(core::DroneModel m, core::Control u, int horizon, float dt, float* out) {
+  core::State x;
+  x.body_rate = {0.01f * threadIdx.x, 0.0f, 0.0f};
+  for (int j = 0; j < horizon; ++j) x = core::step(m, x, u, dt);
+  out[threadIdx.x] = x.position.z + x.orientation.x;
+}
+
+/// Launch-to-result time of `launch_once` (which enqueues work that ends by writing `value` to
+/// the mapped flag), host spin on the flag, median over 2000 after 200 warm-up.
+template <class Launch>
+double flagRoundTrip(volatile unsigned* flag, Launch launch_once) {
+  using Clock = std::chrono::steady_clock;
+  std::vector<double> t;
+  for (unsigned i = 1; i <= 2200; ++i) {
+    const auto t0 = Clock::now();
+    launch_once(i);
+    while (*flag != i) {
+    }
+    if (i > 200) t.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+  }
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
+}
 
 /// The chain as the backend runs it: inputs staged in shared memory, one warp.
 __global__ void chainKernel(core::RolloutProblem p, float* out) {
@@ -49,6 +97,25 @@ CudaFloor measureCudaFloor(const core::DroneModel& m, int horizon, int bytes) {
     if (i >= 200) t.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
   }
   f.launch_sync_us = median(t);
+
+  unsigned* flag = nullptr;
+  cudaHostAlloc(&flag, sizeof(unsigned), cudaHostAllocMapped);
+  *flag = 0;
+  unsigned char* region = nullptr;
+  const int region_bytes = (bytes + 15) / 16 * 16;
+  cudaHostAlloc(&region, region_bytes, cudaHostAllocMapped | cudaHostAllocWriteCombined);
+  std::memset(region, 1, region_bytes);
+  unsigned* counter = nullptr;
+  cudaMalloc(&counter, sizeof(unsigned));
+  cudaMemset(counter, 0, sizeof(unsigned));
+  f.launch_flag_us = flagRoundTrip(flag, [&](unsigned v) { flagKernel<<<1, 32, 0, s>>>(flag, v); });
+  *flag = 0;
+  f.mapped_read_us = flagRoundTrip(
+      flag, [&](unsigned v) { mappedReadKernel<<<16, 32, region_bytes, s>>>(region, region_bytes, counter, flag, v); });
+  cudaStreamSynchronize(s);
+  cudaFreeHost(flag);
+  cudaFreeHost(region);
+  cudaFree(counter);
 
   void *host = nullptr, *dev = nullptr;
   cudaMallocHost(&host, bytes);
@@ -94,6 +161,17 @@ CudaFloor measureCudaFloor(const core::DroneModel& m, int horizon, int bytes) {
     if (i >= 200) t.push_back(ms * 1e3);
   }
   f.chain_us = median(t);
+  t.clear();
+  for (int i = 0; i < 1200; ++i) {
+    cudaEventRecord(e0, s);
+    dynamicsChainKernel<<<1, 32, 0, s>>>(m, core::hoverControl(m), horizon, p.dt, d_out);
+    cudaEventRecord(e1, s);
+    cudaEventSynchronize(e1);
+    float ms = 0.0f;
+    cudaEventElapsedTime(&ms, e0, e1);
+    if (i >= 200) t.push_back(ms * 1e3);
+  }
+  f.dynamics_chain_us = median(t);
   cudaFree(d_nominal);
   cudaFree(d_reference);
   cudaFree(d_out);

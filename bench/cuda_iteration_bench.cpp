@@ -78,12 +78,19 @@ int main(int argc, char** argv) {
   const int bytes = static_cast<int>(sizeof(core::RolloutProblem) + n * (sizeof(core::Control) + sizeof(core::State)));
   const bench::CudaFloor f = bench::measureCudaFloor(model, n, bytes);
   const Timing t = timeIteration(batcher, 512, n, iterations);
-  const double floor_us = f.launch_sync_us + f.chain_us;
+  // The floor: launching a kernel and seeing its flag on the host, plus one rollout's sequential
+  // chain; reading the inputs from mapped memory is the one extra round trip the design pays.
+  const double floor_us = f.launch_flag_us + f.chain_us;
   std::printf("\nK=512 N=20: measured median %.1f us (p99 %.1f us); device time of the batch %.1f us\n", t.median_us,
               t.p99_us, last_gpu_us);
-  std::printf("floor: launch+sync of an empty kernel %.1f us + sequential RK4 chain of one rollout (N=%d, one warp) "
-              "%.1f us = %.1f us; %d bytes each way take %.1f us with a sync\n",
-              f.launch_sync_us, n, f.chain_us, floor_us, bytes, f.copies_us);
-  std::printf("measured / floor = %.2f\n", t.median_us / floor_us);
+  std::printf("| floor component | median [us] |\n| --- | --- |\n");
+  std::printf("| empty kernel, launch + cudaStreamSynchronize | %.1f |\n", f.launch_sync_us);
+  std::printf("| kernel writing a mapped flag, launch + host spin | %.1f |\n", f.launch_flag_us);
+  std::printf("| the same, 16 blocks first reading %d B of mapped host memory | %.1f |\n", bytes, f.mapped_read_us);
+  std::printf("| %d B copied each way + sync (the design this replaced) | %.1f |\n", bytes, f.copies_us);
+  std::printf("| one warp's rollout chain, N=%d (event time) | %.1f |\n", n, f.chain_us);
+  std::printf("| the same chain of core::step alone, no noise or costs | %.1f |\n", f.dynamics_chain_us);
+  std::printf("floor = launch + flag %.1f + rollout chain %.1f = %.1f us; measured / floor = %.2f\n", f.launch_flag_us,
+              f.chain_us, floor_us, t.median_us / floor_us);
   return 0;
 }

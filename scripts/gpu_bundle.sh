@@ -9,10 +9,4 @@ cmake --build "$build" --target gpu_tests cuda_iteration_bench fleet_bench mppi-
 rm -rf "$root/.gpu"
 "$root/../shared/tools/gpu-bundle" "$root/.gpu" "$build/tests/gpu_tests" "$build/bench/cuda_iteration_bench" \
   "$build/bench/fleet_bench" "$build/server/mppi-server" "$build/sim_client/mppi-sim"
-# Optional variant: the same GPU executables built with -DMPPI_CUDA_FAST_MATH=ON in build-fast/.
-fast=${FAST_BUILD_DIR:-$root/build-fast}
-if [[ -x $fast/tests/gpu_tests && -x $fast/bench/cuda_iteration_bench ]]; then
-  mkdir -p "$root/.gpu/bin-fast"
-  cp -L "$fast/tests/gpu_tests" "$fast/bench/cuda_iteration_bench" "$root/.gpu/bin-fast/"
-  echo "gpu-bundle: fast-math variant in .gpu/bin-fast"
-fi
+

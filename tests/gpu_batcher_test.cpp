@@ -11,7 +11,7 @@ namespace {
 
 class FakeRunner final : public BatchRunner {
  public:
-  void reserve(int drones, long, long, long, long) override { reserved_drones = drones; }
+  void reserve(const BatchCapacity& c) override { reserved_drones = c.drones; }
   void run(BatchItem* items, int count) override {
     if (in_run.fetch_add(1) != 0) overlapping = true;  // the runner must never be used twice at once
     for (int i = 0; i < count; ++i) items[i].updated_nominal->thrust += 1.0f;

@@ -84,7 +84,7 @@ TEST(GpuParity, RolloutCostsAndUpdatedNominalMatchTheCpuBackend) {
       RandomProblem rp(rng, horizon, model);
       std::vector<core::Control> cpu_nominal(horizon), gpu_nominal(horizon, core::Control{kNaN, {kNaN, kNaN, kNaN}});
       std::vector<float> gpu_costs(rollouts, kNaN);
-      cpu.improve(rp.problem, rollouts, lambda, cpu_nominal.data());
+      const IterationStats cpu_stats = cpu.improve(rp.problem, rollouts, lambda, cpu_nominal.data());
       IterationStats stats;
       stats.weights.min_cost = kNaN;
       BatchItem item{&rp.problem, rollouts, lambda, gpu_nominal.data(), &stats, gpu_costs.data()};
@@ -93,12 +93,21 @@ TEST(GpuParity, RolloutCostsAndUpdatedNominalMatchTheCpuBackend) {
       for (int k = 0; k < rollouts; ++k) worst = std::max(worst, relativeError(gpu_costs[k], cpu.lastCosts()[k]));
       EXPECT_LT(worst, 1e-4f) << "K=" << rollouts << " N=" << horizon << " seed " << seed;
       EXPECT_TRUE(std::isfinite(stats.weights.min_cost));
+      EXPECT_LT(relativeError(stats.weights.min_cost, cpu_stats.weights.min_cost), 1e-4f) << "seed " << seed;
+      EXPECT_LT(relativeError(stats.nominal_cost, cpu.lastCosts()[0]), 1e-4f) << "seed " << seed;
       // With lambda -> 0 the update is the best rollout's inputs; both must pick the same one
       // unless two costs tie within the float error.
       const auto& c = cpu.lastCosts();
       std::vector<float> sorted(c.begin(), c.end());
       std::sort(sorted.begin(), sorted.end());
       const bool clear_best = sorted[1] - sorted[0] > 1e-3f * std::max(1.0f, std::abs(sorted[0]));
+      if (clear_best) {
+        EXPECT_EQ(stats.weights.best_rollout, cpu_stats.weights.best_rollout) << "seed " << seed;
+      }
+      if (lambda > 1.0f) {  // many rollouts share the weight: the sample counts must agree
+        EXPECT_NEAR(stats.weights.effective_samples, cpu_stats.weights.effective_samples,
+                    1e-3f * cpu_stats.weights.effective_samples) << "seed " << seed;
+      }
       if (lambda > 1.0f || clear_best) {
         for (int j = 0; j < horizon; ++j) {
           const core::Control a = gpu_nominal[j], b = cpu_nominal[j];

@@ -2,10 +2,10 @@
 // MPPI iterations of many drones in one GPU launch. This header has no CUDA types, so the rest
 // of the server includes it in every build; without CUDA the runner reports no device.
 //
-// One run(): one host-to-device copy of every problem (nominal, reference, waypoints,
-// obstacles), one fused rollout+cost kernel over (drones x rollouts), one kernel that reduces
-// the weights and the update (Eq. 2.7-2.9) per drone with the noise regenerated from its
-// counter (never stored), one device-to-host copy of the new nominals, one host sync.
+// One run(): the problems written into mapped host memory, one kernel over (drones x rollouts)
+// that reads them, runs the rollouts and costs and reduces the weighting (Eq. 2.7-2.9) on the
+// device, and writes the new nominals straight back into mapped host memory; the host waits
+// for the batch's sequence number. Details in cuda_batch_kernel.cuh and docs/gpu.md.
 #include <memory>
 #include <string>
 #include <vector>
@@ -34,8 +34,17 @@ struct BatchItem {
 };
 
 struct BatchTiming {
-  double gpu_s = 0.0;  ///< device time of the batch (copies and kernels, CUDA events)
+  double gpu_s = 0.0;  ///< device time of the batch: first block start to last block end
   int drones = 0;
+};
+
+/// What the runner sizes its memory for: the open sessions together (any of them may share one
+/// batch) and the largest of each per-session array.
+struct BatchCapacity {
+  int drones = 0;
+  long rollouts = 0;   ///< sum over sessions
+  int max_horizon = 0;
+  int max_obstacles = 0;
 };
 
 /// Runs a batch of drones' iterations; the CUDA runner is the real one, tests use fakes.
@@ -44,7 +53,7 @@ class BatchRunner {
   virtual ~BatchRunner() = default;
   /// Sizes memory for this much work, so that run() never allocates while it stays within it
   /// (called when sessions start).
-  virtual void reserve(int drones, long rollouts, long horizon_steps, long waypoints, long obstacles) = 0;
+  virtual void reserve(const BatchCapacity& capacity) = 0;
   /// Runs the batch; throws std::runtime_error on failure.
   virtual void run(BatchItem* items, int count) = 0;
   virtual BatchTiming lastTiming() const = 0;
@@ -59,7 +68,7 @@ class CudaBatchRunner final : public BatchRunner {
   CudaBatchRunner(const CudaBatchRunner&) = delete;
   CudaBatchRunner& operator=(const CudaBatchRunner&) = delete;
 
-  void reserve(int drones, long rollouts, long horizon_steps, long waypoints, long obstacles) override;
+  void reserve(const BatchCapacity& capacity) override;
   void run(BatchItem* items, int count) override;
   BatchTiming lastTiming() const override;
   const CudaDeviceInfo& device() const override;

@@ -15,7 +15,7 @@ CudaDeviceInfo probeCudaDevice() {
 
 CudaBatchRunner::CudaBatchRunner() { throw std::runtime_error(probeCudaDevice().description); }
 CudaBatchRunner::~CudaBatchRunner() = default;
-void CudaBatchRunner::reserve(int, long, long, long, long) {}
+void CudaBatchRunner::reserve(const BatchCapacity&) {}
 void CudaBatchRunner::run(BatchItem*, int) { throw std::runtime_error(probeCudaDevice().description); }
 BatchTiming CudaBatchRunner::lastTiming() const { return {}; }
 const CudaDeviceInfo& CudaBatchRunner::device() const {

@@ -1,5 +1,6 @@
 #include "gpu_batcher.hpp"
 
+#include <algorithm>
 #include <utility>
 
 namespace mppi {
@@ -9,24 +10,20 @@ GpuBatcher::GpuBatcher(std::unique_ptr<BatchRunner> runner, BatchObserver observ
 
 void GpuBatcher::releaseSession(const SessionShape& shape) {
   std::lock_guard<std::mutex> lock(mutex_);
-  --drones_;
-  rollouts_ -= shape.rollouts;
-  steps_ -= shape.horizon;
-  waypoints_ -= shape.waypoints;
-  obstacles_ -= shape.obstacles;
+  --capacity_.drones;
+  capacity_.rollouts -= shape.rollouts;  // the maxima stay: memory is kept at its high-water mark
 }
 
 void GpuBatcher::reserveSession(const SessionShape& shape) {
   std::unique_lock<std::mutex> lock(mutex_);
-  ++drones_;
-  rollouts_ += shape.rollouts;
-  steps_ += shape.horizon;
-  waypoints_ += shape.waypoints;
-  obstacles_ += shape.obstacles;
+  ++capacity_.drones;
+  capacity_.rollouts += shape.rollouts;
+  capacity_.max_horizon = std::max(capacity_.max_horizon, shape.horizon);
+  capacity_.max_obstacles = std::max(capacity_.max_obstacles, shape.obstacles);
   // Size for every session started so far (all may share one batch); the runner is only touched
   // while no batch runs.
   idle_.wait(lock, [this] { return !running_; });
-  runner_->reserve(drones_, rollouts_, steps_, waypoints_, obstacles_);
+  runner_->reserve(capacity_);
 }
 
 void GpuBatcher::submit(const BatchItem& item) {

@@ -56,8 +56,7 @@ class GpuBatcher {
   std::condition_variable idle_;  ///< for reserveSession: the runner is free
   std::vector<Pending*> queue_;
   bool running_ = false;  ///< a leader is using the runner
-  int drones_ = 0;
-  long rollouts_ = 0, steps_ = 0, waypoints_ = 0, obstacles_ = 0;
+  BatchCapacity capacity_;
 };
 
 }  // namespace mppi

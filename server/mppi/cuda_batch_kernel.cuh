@@ -1,0 +1,277 @@
+#pragma once
+// The one kernel of a GPU batch: every drone's rollouts, their costs and the whole weighting
+// (Eq. 2.7-2.9) in a single launch, so that an iteration costs one launch and one host wait.
+//
+// Grid (blocks per drone, drones). Each block
+//   1. copies its drone's region (task, nominal, reference, rewarded waypoints, obstacles) into
+//      shared memory with asynchronous 16-byte copies, all in flight at once: one round trip,
+//      also when the region is mapped host memory read straight over PCIe;
+//   2. runs one rollout per thread with core::rollout, the function the CPU backend runs;
+//   3. reduces its own rollouts to a partial log-sum-exp: its minimum cost rho_b, eta_b =
+//      sum exp(-(S_k - rho_b) / lambda), the sum of squares and sum_k w_k u_kj for every step j
+//      (the inputs regenerated from their noise counter for the rollouts whose weight is not
+//      zero; with the thesis's lambda almost every weight underflows to exactly zero);
+//   4. the last block of a drone to finish (an atomic counter) combines the partials,
+//      rescaling each by exp(-(rho_b - rho) / lambda), and writes the new nominal and the
+//      statistics straight into mapped host memory; the last drone writes the batch's device
+//      time and the sequence number the host waits for.
+// Nothing depends on the order in which blocks run or on the other drones of the batch, so a
+// drone gets bit-identical results alone and in any batch.
+#include <cuda_pipeline_primitives.h>
+
+#include <climits>
+#include <cstdint>
+
+#include "core/rollout.hpp"
+#include "core/weights.hpp"
+
+namespace mppi::cuda {
+
+/// One drone's work, at the start of its region; the problem's array pointers are rebuilt in
+/// shared memory from the byte offsets (relative to the region).
+struct DroneTask {
+  core::RolloutProblem problem;
+  int rollouts;
+  float lambda;
+  int blocks;            ///< ceil(rollouts / block threads)
+  int first_block;       ///< this drone's first entry in the block partials
+  int partial_controls;  ///< offset of its first block's partial sums (blocks x horizon)
+  int output_controls;   ///< offset of its new nominal in the output controls
+  int stats_index;
+  int cost_offset;       ///< into the optional cost copy
+  int nominal_offset, reference_offset, waypoint_offset, obstacle_offset;
+};
+
+/// One block's share of the weighting, relative to its own minimum cost.
+struct BlockPartial {
+  float min_cost;    ///< rho_b; +inf when no rollout of the block has a finite cost
+  float eta;         ///< sum of exp(-(S_k - rho_b) / lambda)
+  float eta_sq;      ///< sum of their squares
+  float first_cost;  ///< the cost of the block's first rollout (S_0 for block 0)
+  int best_rollout;
+  int pad[3];
+};
+
+struct DroneStats {
+  float min_cost;
+  float normalizer;
+  float effective_samples;
+  float nominal_cost;
+  int best_rollout;
+  int pad[3];
+};
+
+/// The start of the mapped output: the host waits for `sequence` to reach its launch's number.
+struct OutputHeader {
+  unsigned sequence;
+  unsigned pad;
+  unsigned long long device_ns;  ///< first block start to last block end (%globaltimer)
+};
+
+struct BatchArgs {
+  const unsigned char* regions;  ///< drone d's region at d * region_stride (device or mapped)
+  int region_stride;             ///< bytes, a multiple of 16
+  int drones;
+  BlockPartial* partials;
+  core::Control* partial_controls;
+  unsigned* drone_counters;       ///< blocks finished per drone; reset by the drone's last block
+  unsigned* finished_drones;      ///< reset by the last drone
+  unsigned long long* start_ns;   ///< earliest block start; reset to ULLONG_MAX by the last drone
+  OutputHeader* header;           ///< mapped host memory
+  DroneStats* stats;              ///< mapped host memory, one per drone
+  core::Control* controls;        ///< mapped host memory, the new nominals
+  float* costs;                   ///< mapped host memory or null: every rollout's cost
+  unsigned sequence;
+};
+
+__device__ __forceinline__ unsigned long long globalTimer() {
+  unsigned long long t;
+  asm volatile("mov.u64 %0, %%globaltimer;" : "=l"(t));
+  return t;
+}
+
+/// (value, index) of the smaller value, ties to the lower index: the CPU's first minimum.
+__device__ __forceinline__ void keepSmaller(float& value, int& index, float other_value, int other_index) {
+  if (other_value < value || (other_value == value && other_index < index)) {
+    value = other_value;
+    index = other_index;
+  }
+}
+
+/// Block-wide minimum with its index; every thread gets the result. `scratch` holds 2 x warps.
+template <int kThreads>
+__device__ void blockArgMin(float& value, int& index, float* scratch_value, int* scratch_index) {
+  constexpr int kWarps = kThreads / 32;
+  for (int o = 16; o > 0; o >>= 1)
+    keepSmaller(value, index, __shfl_xor_sync(0xffffffffu, value, o), __shfl_xor_sync(0xffffffffu, index, o));
+  if (kWarps == 1) return;
+  if ((threadIdx.x & 31) == 0) {
+    scratch_value[threadIdx.x >> 5] = value;
+    scratch_index[threadIdx.x >> 5] = index;
+  }
+  __syncthreads();
+  value = scratch_value[0];
+  index = scratch_index[0];
+  for (int i = 1; i < kWarps; ++i) keepSmaller(value, index, scratch_value[i], scratch_index[i]);
+  __syncthreads();
+}
+
+/// Block-wide sum in a fixed order (warps in order), so results are reproducible bit for bit.
+template <int kThreads>
+__device__ float blockSum(float v, float* scratch) {
+  constexpr int kWarps = kThreads / 32;
+  for (int o = 16; o > 0; o >>= 1) v += __shfl_xor_sync(0xffffffffu, v, o);
+  if (kWarps == 1) return v;
+  if ((threadIdx.x & 31) == 0) scratch[threadIdx.x >> 5] = v;
+  __syncthreads();
+  v = 0.0f;
+  for (int i = 0; i < kWarps; ++i) v += scratch[i];
+  __syncthreads();
+  return v;
+}
+
+/// exp(-(rho_b - rho) / lambda): the factor that moves a block's sums from its own minimum to
+/// the drone's; zero for a block without a finite cost.
+__device__ __forceinline__ float blockScale(const BlockPartial& b, float min_cost, float lambda) {
+  return isfinite(b.min_cost) ? core::unnormalizedWeight(b.min_cost, min_cost, lambda) : 0.0f;
+}
+
+template <int kThreads>
+__global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a) {
+  constexpr int kWarps = kThreads / 32;
+  extern __shared__ __align__(16) unsigned char shared[];
+  __shared__ float scratch_value[kWarps];
+  __shared__ int scratch_index[kWarps];
+  __shared__ bool last_block;
+  const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
+  if (threadIdx.x == 0) atomicMin(a.start_ns, globalTimer());
+
+  // 1. The drone's region into shared memory, every 16-byte copy in flight at once.
+  const unsigned char* region = a.regions + static_cast<size_t>(blockIdx.y) * a.region_stride;
+  for (int i = threadIdx.x; i < a.region_stride / 16; i += kThreads)
+    __pipeline_memcpy_async(shared + 16 * i, region + 16 * i, 16);
+  __pipeline_commit();
+  __pipeline_wait_prior(0);
+  __syncthreads();
+  const DroneTask& task = *reinterpret_cast<const DroneTask*>(shared);
+  if (static_cast<int>(blockIdx.x) >= task.blocks) return;  // this drone needs fewer blocks
+  core::RolloutProblem p = task.problem;
+  p.nominal = reinterpret_cast<const core::Control*>(shared + task.nominal_offset);
+  p.reference = reinterpret_cast<const core::State*>(shared + task.reference_offset);
+  p.waypoints = reinterpret_cast<const core::Vec3*>(shared + task.waypoint_offset);
+  p.obstacles = reinterpret_cast<const core::Cylinder*>(shared + task.obstacle_offset);
+  const int n = p.horizon;
+  const float lambda = task.lambda;
+  // Per-warp sums over the horizon, after the region.
+  auto* warp_controls = reinterpret_cast<core::Control*>(shared + a.region_stride);
+
+  // 2. One rollout per thread.
+  const int k = static_cast<int>(blockIdx.x) * kThreads + static_cast<int>(threadIdx.x);
+  const bool active = k < task.rollouts;
+  const float cost = active ? core::rollout(p, static_cast<std::uint32_t>(k), nullptr) : INFINITY;
+  if (a.costs != nullptr && active) a.costs[task.cost_offset + k] = cost;
+
+  // 3. This block's partial log-sum-exp.
+  float block_min = active && isfinite(cost) ? cost : INFINITY;
+  int block_best = active ? k : INT_MAX;
+  blockArgMin<kThreads>(block_min, block_best, scratch_value, scratch_index);
+  const float w = active && isfinite(cost) ? core::unnormalizedWeight(cost, block_min, lambda) : 0.0f;
+  const float eta = blockSum<kThreads>(w, scratch_value);
+  const float eta_sq = blockSum<kThreads>(w * w, scratch_value);
+  const unsigned nonzero = __ballot_sync(0xffffffffu, w > 0.0f);
+  const int warp_first = static_cast<int>(blockIdx.x) * kThreads + warp * 32;
+  for (int j0 = 0; j0 < n; j0 += 32) {
+    const int j = j0 + lane;
+    core::Control acc{0.0f, {}};
+    for (unsigned m = nonzero; m != 0; m &= m - 1) {
+      const int src = __ffs(m) - 1;
+      const float wk = __shfl_sync(0xffffffffu, w, src);
+      if (j < n) acc = acc + wk * core::perturbedControl(p, static_cast<std::uint32_t>(warp_first + src), j);
+    }
+    if (j < n) warp_controls[warp * n + j] = acc;
+  }
+  __syncthreads();
+  core::Control* block_controls = a.partial_controls + task.partial_controls + static_cast<size_t>(blockIdx.x) * n;
+  for (int j = threadIdx.x; j < n; j += kThreads) {
+    core::Control sum = warp_controls[j];
+    for (int i = 1; i < kWarps; ++i) sum = sum + warp_controls[i * n + j];
+    block_controls[j] = sum;
+  }
+  if (threadIdx.x == 0) {
+    BlockPartial& out = a.partials[task.first_block + blockIdx.x];
+    out.min_cost = block_min;
+    out.eta = eta;
+    out.eta_sq = eta_sq;
+    out.first_cost = cost;
+    out.best_rollout = block_best;
+  }
+
+  // 4. The drone's last block combines the partials (threadFenceReduction pattern). Costs
+  // written to host memory must be visible before the sequence number, hence the system fence.
+  if (a.costs != nullptr)
+    __threadfence_system();
+  else
+    __threadfence();
+  __syncthreads();
+  if (threadIdx.x == 0) last_block = atomicAdd(&a.drone_counters[blockIdx.y], 1u) == static_cast<unsigned>(task.blocks) - 1;
+  __syncthreads();
+  if (!last_block) return;
+  __threadfence();
+  const BlockPartial* parts = a.partials + task.first_block;
+  float min_cost = INFINITY;
+  int best_block = INT_MAX;
+  for (int b = threadIdx.x; b < task.blocks; b += kThreads) keepSmaller(min_cost, best_block, __ldcg(&parts[b].min_cost), b);
+  blockArgMin<kThreads>(min_cost, best_block, scratch_value, scratch_index);
+  float total = 0.0f, total_sq = 0.0f;
+  for (int b = threadIdx.x; b < task.blocks; b += kThreads) {
+    const BlockPartial part{__ldcg(&parts[b].min_cost), __ldcg(&parts[b].eta), __ldcg(&parts[b].eta_sq)};
+    const float s = blockScale(part, min_cost, lambda);
+    total += s * part.eta;
+    total_sq += s * s * part.eta_sq;
+  }
+  total = blockSum<kThreads>(total, scratch_value);
+  total_sq = blockSum<kThreads>(total_sq, scratch_value);
+  const core::Control* sums = a.partial_controls + task.partial_controls;
+  for (int j0 = 0; j0 < n; j0 += 32) {
+    const int j = j0 + lane;
+    core::Control acc{0.0f, {}};
+    for (int b = warp; b < task.blocks; b += kWarps) {
+      const BlockPartial part{__ldcg(&parts[b].min_cost)};
+      const float s = blockScale(part, min_cost, lambda);
+      if (s > 0.0f && j < n) {
+        const float4 v = __ldcg(reinterpret_cast<const float4*>(sums + static_cast<size_t>(b) * n + j));
+        acc = acc + s * core::Control{v.x, {v.y, v.z, v.w}};
+      }
+    }
+    if (j < n) warp_controls[warp * n + j] = acc;
+  }
+  __syncthreads();
+  const float inv_total = 1.0f / total;
+  for (int j = threadIdx.x; j < n; j += kThreads) {
+    core::Control sum = warp_controls[j];
+    for (int i = 1; i < kWarps; ++i) sum = sum + warp_controls[i * n + j];
+    a.controls[task.output_controls + j] = inv_total * sum;
+  }
+  if (threadIdx.x == 0) {
+    DroneStats s{};
+    s.min_cost = min_cost;
+    s.normalizer = total;
+    s.effective_samples = total * total / total_sq;
+    s.nominal_cost = __ldcg(&parts[0].first_cost);
+    s.best_rollout = best_block < task.blocks ? __ldcg(&parts[best_block].best_rollout) : 0;
+    a.stats[task.stats_index] = s;
+    atomicExch(&a.drone_counters[blockIdx.y], 0u);  // every block has counted: ready for the next launch
+  }
+
+  // The last drone to finish publishes the batch: results first, then the sequence number.
+  __threadfence_system();
+  __syncthreads();
+  if (threadIdx.x == 0 && atomicAdd(a.finished_drones, 1u) == static_cast<unsigned>(a.drones) - 1) {
+    a.header->device_ns = globalTimer() - atomicExch(a.start_ns, ULLONG_MAX);
+    atomicExch(a.finished_drones, 0u);
+    __threadfence_system();
+    *reinterpret_cast<volatile unsigned*>(&a.header->sequence) = a.sequence;
+  }
+}
+
+}  // namespace mppi::cuda
