@@ -43,6 +43,25 @@ __global__ void dynamicsChainKernel(core::DroneModel m, core::Control u, int hor
   out[threadIdx.x] = x.position.z + x.orientation.x;
 }
 
+/// The rollout as it was before the next input was drawn ahead (the A/B reference for
+/// core::rollout): the same terms, the noise drawn in the step that applies it.
+__device__ float rolloutInOrder(const core::RolloutProblem& p, std::uint32_t k) {
+  core::State x = p.initial_state;
+  core::Control u_prev = p.previous_control;
+  float cost = 0.0f;
+  for (int j = 0; j < p.horizon; ++j) {
+    const core::Control u = core::perturbedControl(p, k, j);
+    cost += core::inputCost(p.weights.input, u, u_prev, p.model.hover_thrust);
+    u_prev = u;
+    x = core::step(p.model, x, u, p.dt);
+    cost += core::trackingCost(p.weights.tracking, x, p.reference[j]);
+    cost += core::obstacleCost(p.weights.obstacle, p.obstacles, p.obstacle_count, x.position);
+  }
+  return cost;
+}
+
+enum class ChainPart { kRollout, kRolloutInOrder, kNoise };
+
 /// Launch-to-result time of `launch_once` (which enqueues work that ends by writing `value` to
 /// the mapped flag), host spin on the flag, median over 2000 after 200 warm-up.
 template <class Launch>
@@ -61,6 +80,7 @@ double flagRoundTrip(volatile unsigned* flag, Launch launch_once) {
 }
 
 /// The chain as the backend runs it: inputs staged in shared memory, one warp.
+template <ChainPart kPart>
 __global__ void chainKernel(core::RolloutProblem p, float* out) {
   extern __shared__ __align__(16) unsigned char staged[];
   auto* nominal = reinterpret_cast<core::Control*>(staged);
@@ -72,7 +92,15 @@ __global__ void chainKernel(core::RolloutProblem p, float* out) {
   __syncthreads();
   p.nominal = nominal;
   p.reference = reference;
-  out[threadIdx.x] = core::rollout(p, threadIdx.x, nullptr);
+  float r = 0.0f;
+  if (kPart == ChainPart::kRollout) r = core::rollout(p, threadIdx.x, nullptr);
+  if (kPart == ChainPart::kRolloutInOrder) r = rolloutInOrder(p, threadIdx.x);
+  if (kPart == ChainPart::kNoise)
+    for (int j = 0; j < p.horizon; ++j) {
+      const core::Control u = core::perturbedControl(p, threadIdx.x, j);
+      r += u.thrust + u.body_rate.x + u.body_rate.y + u.body_rate.z;
+    }
+  out[threadIdx.x] = r;
 }
 
 double median(std::vector<double> v) {
@@ -150,28 +178,26 @@ CudaFloor measureCudaFloor(const core::DroneModel& m, int horizon, int bytes) {
   cudaEvent_t e0, e1;
   cudaEventCreate(&e0);
   cudaEventCreate(&e1);
-  t.clear();
-  for (int i = 0; i < 1200; ++i) {
-    cudaEventRecord(e0, s);
-    chainKernel<<<1, 32, (sizeof(core::Control) + sizeof(core::State)) * horizon, s>>>(p, d_out);
-    cudaEventRecord(e1, s);
-    cudaEventSynchronize(e1);
-    float ms = 0.0f;
-    cudaEventElapsedTime(&ms, e0, e1);
-    if (i >= 200) t.push_back(ms * 1e3);
-  }
-  f.chain_us = median(t);
-  t.clear();
-  for (int i = 0; i < 1200; ++i) {
-    cudaEventRecord(e0, s);
-    dynamicsChainKernel<<<1, 32, 0, s>>>(m, core::hoverControl(m), horizon, p.dt, d_out);
-    cudaEventRecord(e1, s);
-    cudaEventSynchronize(e1);
-    float ms = 0.0f;
-    cudaEventElapsedTime(&ms, e0, e1);
-    if (i >= 200) t.push_back(ms * 1e3);
-  }
-  f.dynamics_chain_us = median(t);
+  // Device time of one warp running `kernel`, median of 1000 after 200 warm-up.
+  auto event_time = [&](auto launch_once) {
+    std::vector<double> times;
+    for (int i = 0; i < 1200; ++i) {
+      cudaEventRecord(e0, s);
+      launch_once();
+      cudaEventRecord(e1, s);
+      cudaEventSynchronize(e1);
+      float ms = 0.0f;
+      cudaEventElapsedTime(&ms, e0, e1);
+      if (i >= 200) times.push_back(ms * 1e3);
+    }
+    return median(times);
+  };
+  const size_t staged = (sizeof(core::Control) + sizeof(core::State)) * horizon;
+  f.chain_us = event_time([&] { chainKernel<ChainPart::kRollout><<<1, 32, staged, s>>>(p, d_out); });
+  f.chain_in_order_us = event_time([&] { chainKernel<ChainPart::kRolloutInOrder><<<1, 32, staged, s>>>(p, d_out); });
+  f.noise_chain_us = event_time([&] { chainKernel<ChainPart::kNoise><<<1, 32, staged, s>>>(p, d_out); });
+  f.dynamics_chain_us =
+      event_time([&] { dynamicsChainKernel<<<1, 32, 0, s>>>(m, core::hoverControl(m), horizon, p.dt, d_out); });
   cudaFree(d_nominal);
   cudaFree(d_reference);
   cudaFree(d_out);

@@ -13,7 +13,9 @@ struct CudaFloor {
   double mapped_read_us = 0.0;   ///< the same, 16 blocks first reading `bytes` of mapped host memory
   double copies_us = 0.0;        ///< H2D + D2H of `bytes` each way with a sync, median
   double chain_us = 0.0;         ///< one warp of rollouts of `horizon` steps (event time), median
-  double dynamics_chain_us = 0.0;  ///< the same chain of core::step alone: no noise, no costs
+  double chain_in_order_us = 0.0;  ///< the same with each input drawn in its own step (before)
+  double noise_chain_us = 0.0;     ///< drawing the N inputs alone
+  double dynamics_chain_us = 0.0;  ///< the chain of core::step alone: no noise, no costs
 };
 
 /// Returns zeros when no device is present.
