@@ -13,8 +13,11 @@
 //      zero; with the thesis's lambda almost every weight underflows to exactly zero);
 //   4. the last block of a drone to finish (an atomic counter) combines the partials,
 //      rescaling each by exp(-(rho_b - rho) / lambda), and writes the new nominal and the
-//      statistics straight into mapped host memory; the last drone writes the batch's device
-//      time and the sequence number the host waits for.
+//      statistics straight into mapped host memory;
+//   5. every block, also one a drone with a smaller K does not need, counts itself done; the
+//      last one writes the batch's device time and the sequence number the host waits for. So
+//      the host sees the number only once no block of the launch reads its inputs any more, and
+//      may overwrite them for the next batch.
 // Nothing depends on the order in which blocks run or on the other drones of the batch, so a
 // drone gets bit-identical results alone and in any batch.
 #include <cuda_pipeline_primitives.h>
@@ -75,8 +78,8 @@ struct BatchArgs {
   BlockPartial* partials;
   core::Control* partial_controls;
   unsigned* drone_counters;       ///< blocks finished per drone; reset by the drone's last block
-  unsigned* finished_drones;      ///< reset by the last drone
-  unsigned long long* start_ns;   ///< earliest block start; reset to ULLONG_MAX by the last drone
+  unsigned* finished_blocks;      ///< blocks of the grid done; reset by the last one
+  unsigned long long* start_ns;   ///< earliest block start; reset to ULLONG_MAX by the last block
   OutputHeader* header;           ///< mapped host memory
   DroneStats* stats;              ///< mapped host memory, one per drone
   core::Control* controls;        ///< mapped host memory, the new nominals
@@ -136,6 +139,16 @@ __device__ __forceinline__ float blockScale(const BlockPartial& b, float min_cos
   return isfinite(b.min_cost) ? core::unnormalizedWeight(b.min_cost, min_cost, lambda) : 0.0f;
 }
 
+/// Step 5, by thread 0 of every block once the block's writes are fenced: the last block of the
+/// grid publishes the batch.
+__device__ void countBlockDone(const BatchArgs& a) {
+  if (atomicAdd(a.finished_blocks, 1u) != gridDim.x * gridDim.y - 1) return;
+  a.header->device_ns = globalTimer() - atomicExch(a.start_ns, ULLONG_MAX);
+  atomicExch(a.finished_blocks, 0u);
+  __threadfence_system();
+  *reinterpret_cast<volatile unsigned*>(&a.header->sequence) = a.sequence;
+}
+
 template <int kThreads>
 __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a) {
   constexpr int kWarps = kThreads / 32;
@@ -144,7 +157,7 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a) {
   __shared__ int scratch_index[kWarps];
   __shared__ bool last_block;
   const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
-  if (threadIdx.x == 0) atomicMin(a.start_ns, globalTimer());
+  const unsigned long long started = globalTimer();
 
   // 1. The drone's region into shared memory, every 16-byte copy in flight at once.
   const unsigned char* region = a.regions + static_cast<size_t>(blockIdx.y) * a.region_stride;
@@ -154,7 +167,11 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a) {
   __pipeline_wait_prior(0);
   __syncthreads();
   const DroneTask& task = *reinterpret_cast<const DroneTask*>(shared);
-  if (static_cast<int>(blockIdx.x) >= task.blocks) return;  // this drone needs fewer blocks
+  if (static_cast<int>(blockIdx.x) >= task.blocks) {  // this drone needs fewer blocks
+    if (threadIdx.x == 0) countBlockDone(a);
+    return;
+  }
+  if (threadIdx.x == 0) atomicMin(a.start_ns, started);
   core::RolloutProblem p = task.problem;
   p.nominal = reinterpret_cast<const core::Control*>(shared + task.nominal_offset);
   p.reference = reinterpret_cast<const core::State*>(shared + task.reference_offset);
@@ -215,7 +232,10 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a) {
   __syncthreads();
   if (threadIdx.x == 0) last_block = atomicAdd(&a.drone_counters[blockIdx.y], 1u) == static_cast<unsigned>(task.blocks) - 1;
   __syncthreads();
-  if (!last_block) return;
+  if (!last_block) {
+    if (threadIdx.x == 0) countBlockDone(a);
+    return;
+  }
   __threadfence();
   const BlockPartial* parts = a.partials + task.first_block;
   float min_cost = INFINITY;
@@ -263,15 +283,10 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a) {
     atomicExch(&a.drone_counters[blockIdx.y], 0u);  // every block has counted: ready for the next launch
   }
 
-  // The last drone to finish publishes the batch: results first, then the sequence number.
+  // The drone's results reach host memory before the block counts itself done.
   __threadfence_system();
   __syncthreads();
-  if (threadIdx.x == 0 && atomicAdd(a.finished_drones, 1u) == static_cast<unsigned>(a.drones) - 1) {
-    a.header->device_ns = globalTimer() - atomicExch(a.start_ns, ULLONG_MAX);
-    atomicExch(a.finished_drones, 0u);
-    __threadfence_system();
-    *reinterpret_cast<volatile unsigned*>(&a.header->sequence) = a.sequence;
-  }
+  if (threadIdx.x == 0) countBlockDone(a);
 }
 
 }  // namespace mppi::cuda

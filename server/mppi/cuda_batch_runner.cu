@@ -124,7 +124,7 @@ struct MappedBuffer {
 /// ULLONG_MAX) between batches.
 struct Bookkeeping {
   unsigned long long start_ns;
-  unsigned finished_drones;
+  unsigned finished_blocks;
   unsigned pad;
 };
 
@@ -315,7 +315,7 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   args.partials = static_cast<BlockPartial*>(m.partials.ptr);
   args.partial_controls = static_cast<core::Control*>(m.partial_controls.ptr);
   args.drone_counters = static_cast<unsigned*>(m.counters.ptr);
-  args.finished_drones = &bookkeeping->finished_drones;
+  args.finished_blocks = &bookkeeping->finished_blocks;
   args.start_ns = &bookkeeping->start_ns;
   args.header = reinterpret_cast<OutputHeader*>(output_device);
   args.stats = reinterpret_cast<DroneStats*>(output_device + stats_at);
