@@ -11,6 +11,7 @@ if(MPPI_HAVE_CUDA)
   target_link_libraries(mppi_cuda_floor PUBLIC mppi::core CUDA::cudart_static)
   if(MPPI_CUDA_FAST_MATH)  # the floor's chain runs the same arithmetic as the backend
     target_compile_options(mppi_cuda_floor PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--use_fast_math>)
+    target_compile_definitions(mppi_cuda_floor PRIVATE MPPI_CUDA_FAST_MATH=1)  # nvcc defines no macro for it
   endif()
   add_executable(cuda_iteration_bench cuda_iteration_bench.cpp)
   target_link_libraries(cuda_iteration_bench PRIVATE mppi::optimizer mppi_cuda_floor CLI11::CLI11 mppi_warnings)

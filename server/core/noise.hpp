@@ -31,7 +31,11 @@ MPPI_HD void boxMuller(std::uint64_t bits, float& a, float& b) {
   const float u1 = unitUniform(static_cast<std::uint32_t>(bits));
   const float u2 = unitUniform(static_cast<std::uint32_t>(bits >> 32));
   const float r = sqrtf(-2.0f * logf(u1));
-#if defined(__CUDA_ARCH__)
+#if defined(__CUDA_ARCH__) && defined(MPPI_CUDA_FAST_MATH)
+  // The fast-math build (the default, CMake defines MPPI_CUDA_FAST_MATH): two MUFU instructions and no branches, so the rollout
+  // loop stays one block the compiler can schedule; absolute error ~1e-6 on [0, 2 pi).
+  __sincosf(6.2831853071795865f * u2, &b, &a);
+#elif defined(__CUDA_ARCH__)
   // sin/cos of 2 pi u2 as sincospi(2 u2): no range reduction on the rollout's critical path.
   sincospif(2.0f * u2, &b, &a);
 #else

@@ -23,6 +23,7 @@ if(MPPI_HAVE_CUDA)
   option(MPPI_CUDA_FAST_MATH "Compile the CUDA rollouts with --use_fast_math (parity still tested)" ON)
   if(MPPI_CUDA_FAST_MATH)
     target_compile_options(mppi_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--use_fast_math>)
+    target_compile_definitions(mppi_cuda PRIVATE MPPI_CUDA_FAST_MATH=1)  # nvcc defines no macro for it
   endif()
 else()
   add_library(mppi_cuda STATIC cuda_unavailable.cpp)
