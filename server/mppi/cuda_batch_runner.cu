@@ -4,6 +4,7 @@
 #include <cuda_runtime.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <climits>
 #include <cstdlib>
@@ -14,6 +15,10 @@
 
 #include "cuda_batch_kernel.cuh"
 #include "cuda_batch_runner.hpp"
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 namespace mppi {
 namespace {
@@ -299,6 +304,13 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
     output_controls += src.horizon;
     cost_offset += items[i].rollouts;
   }
+
+  // Write-combined stores may sit in the CPU's buffers; drain them before the device reads.
+#if defined(__x86_64__)
+  _mm_sfence();
+#else
+  std::atomic_thread_fence(std::memory_order_seq_cst);
+#endif
 
   const dim3 grid(max_blocks, count);
   const size_t input_bytes = stride * count;
