@@ -35,33 +35,6 @@ __global__ void mappedReadKernel(const unsigned char* src, int bytes, unsigned* 
   }
 }
 
-/// The rollout's state chain alone: core::step with a fixed input, no noise and no costs.
-__global__ void dynamicsChainKernel(core::DroneModel m, core::Control u, int horizon, float dt, float* out) {
-  core::State x;
-  x.body_rate = {0.01f * threadIdx.x, 0.0f, 0.0f};
-  for (int j = 0; j < horizon; ++j) x = core::step(m, x, u, dt);
-  out[threadIdx.x] = x.position.z + x.orientation.x;
-}
-
-/// The rollout as it was before the next input was drawn ahead (the A/B reference for
-/// core::rollout): the same terms, the noise drawn in the step that applies it.
-__device__ float rolloutInOrder(const core::RolloutProblem& p, std::uint32_t k) {
-  core::State x = p.initial_state;
-  core::Control u_prev = p.previous_control;
-  float cost = 0.0f;
-  for (int j = 0; j < p.horizon; ++j) {
-    const core::Control u = core::perturbedControl(p, k, j);
-    cost += core::inputCost(p.weights.input, u, u_prev, p.model.hover_thrust);
-    u_prev = u;
-    x = core::step(p.model, x, u, p.dt);
-    cost += core::trackingCost(p.weights.tracking, x, p.reference[j]);
-    cost += core::obstacleCost(p.weights.obstacle, p.obstacles, p.obstacle_count, x.position);
-  }
-  return cost;
-}
-
-enum class ChainPart { kRollout, kRolloutInOrder, kNoise };
-
 /// Launch-to-result time of `launch_once` (which enqueues work that ends by writing `value` to
 /// the mapped flag), host spin on the flag, median over 2000 after 200 warm-up.
 template <class Launch>
@@ -79,9 +52,12 @@ double flagRoundTrip(volatile unsigned* flag, Launch launch_once) {
   return t[t.size() / 2];
 }
 
-/// The chain as the backend runs it: inputs staged in shared memory, one warp.
+enum class ChainPart { kRollout, kNoise, kDynamics };
+
+/// The chain as the backend runs it (inputs staged in shared memory, one warp), timed inside the
+/// kernel so that launch and staging stay out: `timing` gets globaltimer ns and SM cycles.
 template <ChainPart kPart>
-__global__ void chainKernel(core::RolloutProblem p, float* out) {
+__global__ void chainKernel(core::RolloutProblem p, float* out, unsigned long long* timing) {
   extern __shared__ __align__(16) unsigned char staged[];
   auto* nominal = reinterpret_cast<core::Control*>(staged);
   auto* reference = reinterpret_cast<core::State*>(nominal + p.horizon);
@@ -92,15 +68,29 @@ __global__ void chainKernel(core::RolloutProblem p, float* out) {
   __syncthreads();
   p.nominal = nominal;
   p.reference = reference;
+  unsigned long long t0, t1;
+  asm volatile("mov.u64 %0, %%globaltimer;" : "=l"(t0));
+  const long long c0 = clock64();
   float r = 0.0f;
   if (kPart == ChainPart::kRollout) r = core::rollout(p, threadIdx.x, nullptr);
-  if (kPart == ChainPart::kRolloutInOrder) r = rolloutInOrder(p, threadIdx.x);
   if (kPart == ChainPart::kNoise)
     for (int j = 0; j < p.horizon; ++j) {
       const core::Control u = core::perturbedControl(p, threadIdx.x, j);
       r += u.thrust + u.body_rate.x + u.body_rate.y + u.body_rate.z;
     }
+  if (kPart == ChainPart::kDynamics) {  // core::step alone: the nominal inputs, no noise, no costs
+    core::State x = p.initial_state;
+    for (int j = 0; j < p.horizon; ++j) x = core::step(p.model, x, p.nominal[j], p.dt);
+    r = x.position.z + x.orientation.x;
+  }
   out[threadIdx.x] = r;
+  __syncwarp();
+  const long long c1 = clock64();
+  asm volatile("mov.u64 %0, %%globaltimer;" : "=l"(t1));
+  if (threadIdx.x == 0) {
+    timing[0] = t1 - t0;
+    timing[1] = static_cast<unsigned long long>(c1 - c0);
+  }
 }
 
 double median(std::vector<double> v) {
@@ -175,36 +165,35 @@ CudaFloor measureCudaFloor(const core::DroneModel& m, int horizon, int bytes) {
   p.reference = d_reference;
   p.horizon = horizon;
   p.noise_std = {2.0f, {1.87f, 1.87f, 1.22f}};
-  cudaEvent_t e0, e1;
-  cudaEventCreate(&e0);
-  cudaEventCreate(&e1);
-  // Device time of one warp running `kernel`, median of 1000 after 200 warm-up.
-  auto event_time = [&](auto launch_once) {
-    std::vector<double> times;
+  unsigned long long* d_timing;
+  cudaMalloc(&d_timing, 2 * sizeof(unsigned long long));
+  // In-kernel time of one warp's chain, median of 1000 after 200 warm-up; the SM clock from the
+  // same runs (cycles / ns).
+  auto chain_time = [&](auto launch_once, double* ghz) {
+    std::vector<double> ns, cycles;
     for (int i = 0; i < 1200; ++i) {
-      cudaEventRecord(e0, s);
       launch_once();
-      cudaEventRecord(e1, s);
-      cudaEventSynchronize(e1);
-      float ms = 0.0f;
-      cudaEventElapsedTime(&ms, e0, e1);
-      if (i >= 200) times.push_back(ms * 1e3);
+      unsigned long long t[2];
+      cudaMemcpy(t, d_timing, sizeof t, cudaMemcpyDeviceToHost);
+      if (i >= 200) {
+        ns.push_back(static_cast<double>(t[0]));
+        cycles.push_back(static_cast<double>(t[1]));
+      }
     }
-    return median(times);
+    if (ghz != nullptr) *ghz = median(cycles) / median(ns);
+    return median(ns) * 1e-3;
   };
   const size_t staged = (sizeof(core::Control) + sizeof(core::State)) * horizon;
-  f.chain_us = event_time([&] { chainKernel<ChainPart::kRollout><<<1, 32, staged, s>>>(p, d_out); });
-  f.chain_in_order_us = event_time([&] { chainKernel<ChainPart::kRolloutInOrder><<<1, 32, staged, s>>>(p, d_out); });
-  f.noise_chain_us = event_time([&] { chainKernel<ChainPart::kNoise><<<1, 32, staged, s>>>(p, d_out); });
+  f.chain_us = chain_time([&] { chainKernel<ChainPart::kRollout><<<1, 32, staged, s>>>(p, d_out, d_timing); }, &f.sm_ghz);
+  f.noise_chain_us = chain_time([&] { chainKernel<ChainPart::kNoise><<<1, 32, staged, s>>>(p, d_out, d_timing); }, nullptr);
   f.dynamics_chain_us =
-      event_time([&] { dynamicsChainKernel<<<1, 32, 0, s>>>(m, core::hoverControl(m), horizon, p.dt, d_out); });
+      chain_time([&] { chainKernel<ChainPart::kDynamics><<<1, 32, staged, s>>>(p, d_out, d_timing); }, nullptr);
+  cudaFree(d_timing);
   cudaFree(d_nominal);
   cudaFree(d_reference);
   cudaFree(d_out);
   cudaFree(dev);
   cudaFreeHost(host);
-  cudaEventDestroy(e0);
-  cudaEventDestroy(e1);
   cudaStreamDestroy(s);
   return f;
 }

@@ -12,10 +12,10 @@ struct CudaFloor {
   double launch_flag_us = 0.0;   ///< launch of a kernel writing a mapped flag + host spin on it
   double mapped_read_us = 0.0;   ///< the same, 16 blocks first reading `bytes` of mapped host memory
   double copies_us = 0.0;        ///< H2D + D2H of `bytes` each way with a sync, median
-  double chain_us = 0.0;         ///< one warp of rollouts of `horizon` steps (event time), median
-  double chain_in_order_us = 0.0;  ///< the same with each input drawn in its own step (before)
+  double chain_us = 0.0;         ///< one warp of rollouts of `horizon` steps (in-kernel time), median
   double noise_chain_us = 0.0;     ///< drawing the N inputs alone
   double dynamics_chain_us = 0.0;  ///< the chain of core::step alone: no noise, no costs
+  double sm_ghz = 0.0;             ///< SM clock during the chain (clock64 cycles / globaltimer ns)
 };
 
 /// Returns zeros when no device is present.

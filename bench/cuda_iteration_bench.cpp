@@ -88,8 +88,7 @@ int main(int argc, char** argv) {
   std::printf("| kernel writing a mapped flag, launch + host spin | %.1f |\n", f.launch_flag_us);
   std::printf("| the same, 16 blocks first reading %d B of mapped host memory | %.1f |\n", bytes, f.mapped_read_us);
   std::printf("| %d B copied each way + sync (the design this replaced) | %.1f |\n", bytes, f.copies_us);
-  std::printf("| one warp's rollout chain, N=%d (event time) | %.1f |\n", n, f.chain_us);
-  std::printf("| the same with each input drawn in its own step (before) | %.1f |\n", f.chain_in_order_us);
+  std::printf("| one warp's rollout chain, N=%d (in-kernel time; SM clock %.2f GHz) | %.1f |\n", n, f.sm_ghz, f.chain_us);
   std::printf("| drawing the N perturbed inputs alone | %.1f |\n", f.noise_chain_us);
   std::printf("| the chain of core::step alone, no noise or costs | %.1f |\n", f.dynamics_chain_us);
   std::printf("floor = launch + flag %.1f + rollout chain %.1f = %.1f us; measured / floor = %.2f\n", f.launch_flag_us,

@@ -10,7 +10,7 @@ mkdir -p "$out"
 export LD_LIBRARY_PATH=$PWD/.gpu/lib
 bin=.gpu/bin
 nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv 2>&1 | tee "$out/device.txt"
-echo "== gpu_tests (default: 32-thread blocks, input path auto)"
+echo "== gpu_tests (default: 32-thread blocks, inputs inline when they fit)"
 timeout 300 $bin/gpu_tests 2>&1 | grep -vE "^20[0-9-]+T" | tee "$out/gpu_tests.txt" |
   grep -E "OK|FAILED|PASSED|SKIPPED|Failure|error|seed" | head -40
 # The other kernel configurations must compute the same thing (parity and batching tests).
@@ -20,10 +20,10 @@ for config in "MPPI_CUDA_BLOCK_THREADS=64" "MPPI_CUDA_BLOCK_THREADS=128" "MPPI_C
     grep -E "OK \]|FAILED|PASSED|Failure|seed" | head -20
 done
 echo "== K=512 N=20 per kernel configuration"
-for config in "MPPI_CUDA_BLOCK_THREADS=32" "MPPI_CUDA_BLOCK_THREADS=64" "MPPI_CUDA_BLOCK_THREADS=128" "MPPI_CUDA_INPUT=copy"; do
+for config in "MPPI_CUDA_BLOCK_THREADS=32" "MPPI_CUDA_BLOCK_THREADS=64" "MPPI_CUDA_BLOCK_THREADS=128" "MPPI_CUDA_INPUT=copy" "MPPI_CUDA_INPUT=mapped"; do
   echo "-- $config"
   env "$config" timeout 120 $bin/cuda_iteration_bench --iterations 2000 --rollouts 512 --horizons 20 2>&1 |
-    tee "$out/cuda_iteration_bench-$config.txt" | grep -E "^\| 512|measured median"
+    tee "$out/cuda_iteration_bench-${config/=/-}.txt" | grep -E "^\| 512|measured median"
 done
 echo "== cuda_iteration_bench: sweep and floor"
 timeout 300 $bin/cuda_iteration_bench --iterations 1000 ${ITERATION_ARGS:-} 2>&1 | tee "$out/cuda_iteration_bench.txt"

@@ -31,21 +31,19 @@ MPPI_HD void boxMuller(std::uint64_t bits, float& a, float& b) {
   const float u1 = unitUniform(static_cast<std::uint32_t>(bits));
   const float u2 = unitUniform(static_cast<std::uint32_t>(bits >> 32));
   const float r = sqrtf(-2.0f * logf(u1));
+  // The angle as 2 pi u2 - pi in [-pi, pi), with cos/sin(t + pi) = -cos/sin(t): the GPU's fast
+  // sin/cos (two MUFU ops, no branches in the rollout loop) are accurate to ~4e-7 only on
+  // [-pi, pi], and fmaf makes the angle bitwise the same on CPU and GPU.
+  const float theta = fmaf(6.2831853071795865f, u2, -3.14159265358979323f);
+  float s, c;
 #if defined(__CUDA_ARCH__) && defined(MPPI_CUDA_FAST_MATH)
-  // The fast-math build (the default, CMake defines MPPI_CUDA_FAST_MATH): two MUFU instructions and no branches, so the rollout
-  // loop stays one block the compiler can schedule; absolute error ~1e-6 on [0, 2 pi).
-  __sincosf(6.2831853071795865f * u2, &b, &a);
-#elif defined(__CUDA_ARCH__)
-  // sin/cos of 2 pi u2 as sincospi(2 u2): no range reduction on the rollout's critical path.
-  sincospif(2.0f * u2, &b, &a);
+  __sincosf(theta, &s, &c);  // CMake defines MPPI_CUDA_FAST_MATH for the --use_fast_math build
 #else
-  const float theta = 6.2831853071795865f * u2;
-  a = r * cosf(theta);
-  b = r * sinf(theta);
-  return;
+  s = sinf(theta);
+  c = cosf(theta);
 #endif
-  a *= r;
-  b *= r;
+  a = -r * c;
+  b = -r * s;
 }
 
 /// Zero-mean noise for one control of rollout k at step j, scaled per channel by std_dev

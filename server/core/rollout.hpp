@@ -60,12 +60,10 @@ MPPI_HD float rollout(const RolloutProblem& p, std::uint32_t k, Control* control
   float cost = 0.0f;
   int target = 0;  // next waypoint this rollout has not reached yet
   const int rewarded = p.waypoint_count < kRewardedWaypoints ? p.waypoint_count : kRewardedWaypoints;
-  // The input of step j + 1 is drawn while step j integrates: the noise does not depend on the
-  // state, so on the GPU its generator overlaps the RK4 chain instead of preceding it.
-  Control u_next = perturbedControl(p, k, 0);
+  // The input is drawn in the step that applies it; drawing step j + 1's during step j measured
+  // 0.8 us slower on an H200 for N = 20 (docs/gpu.md): the compiler already overlaps the two.
   for (int j = 0; j < p.horizon; ++j) {
-    const Control u = u_next;
-    if (j + 1 < p.horizon) u_next = perturbedControl(p, k, j + 1);
+    const Control u = perturbedControl(p, k, j);
     if (controls != nullptr) controls[j] = u;
     cost += inputCost(p.weights.input, u, u_prev, p.model.hover_thrust);  // Eq. 4.2
     u_prev = u;

@@ -4,8 +4,9 @@
 //
 // Grid (blocks per drone, drones). Each block
 //   1. copies its drone's region (task, nominal, reference, rewarded waypoints, obstacles) into
-//      shared memory with asynchronous 16-byte copies, all in flight at once: one round trip,
-//      also when the region is mapped host memory read straight over PCIe;
+//      shared memory: from the kernel's parameters when the batch is small enough to travel
+//      inside the launch, else with asynchronous 16-byte copies from device memory (or mapped
+//      host memory), all in flight at once;
 //   2. runs one rollout per thread with core::rollout, the function the CPU backend runs;
 //   3. reduces its own rollouts to a partial log-sum-exp: its minimum cost rho_b, eta_b =
 //      sum exp(-(S_k - rho_b) / lambda), the sum of squares and sum_k w_k u_kj for every step j
@@ -149,8 +150,18 @@ __device__ void countBlockDone(const BatchArgs& a) {
   *reinterpret_cast<volatile unsigned*>(&a.header->sequence) = a.sequence;
 }
 
-template <int kThreads>
-__global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a) {
+/// Small batches travel inside the launch itself: the regions as a kernel parameter, which the
+/// device has on chip when the kernel starts. On an H200, 16 blocks pulling 1.8 KB each from
+/// mapped host memory cost 6.9 us more than a launch (docs/gpu.md); the whole parameter block
+/// stays under the classic 4 KB limit.
+constexpr int kInlineBytes = 3840;
+struct InlineRegions {
+  alignas(16) unsigned char bytes[kInlineBytes];
+};
+
+/// kInline: the regions come in `inline_regions` (a.regions unused), else from a.regions.
+template <int kThreads, bool kInline>
+__global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const __grid_constant__ InlineRegions inline_regions) {
   constexpr int kWarps = kThreads / 32;
   extern __shared__ __align__(16) unsigned char shared[];
   __shared__ float scratch_value[kWarps];
@@ -160,11 +171,16 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a) {
   const unsigned long long started = globalTimer();
 
   // 1. The drone's region into shared memory, every 16-byte copy in flight at once.
-  const unsigned char* region = a.regions + static_cast<size_t>(blockIdx.y) * a.region_stride;
-  for (int i = threadIdx.x; i < a.region_stride / 16; i += kThreads)
-    __pipeline_memcpy_async(shared + 16 * i, region + 16 * i, 16);
-  __pipeline_commit();
-  __pipeline_wait_prior(0);
+  if (kInline) {
+    const auto* region = reinterpret_cast<const uint4*>(inline_regions.bytes + blockIdx.y * a.region_stride);
+    for (int i = threadIdx.x; i < a.region_stride / 16; i += kThreads) reinterpret_cast<uint4*>(shared)[i] = region[i];
+  } else {
+    const unsigned char* region = a.regions + static_cast<size_t>(blockIdx.y) * a.region_stride;
+    for (int i = threadIdx.x; i < a.region_stride / 16; i += kThreads)
+      __pipeline_memcpy_async(shared + 16 * i, region + 16 * i, 16);
+    __pipeline_commit();
+    __pipeline_wait_prior(0);
+  }
   __syncthreads();
   const DroneTask& task = *reinterpret_cast<const DroneTask*>(shared);
   if (static_cast<int>(blockIdx.x) >= task.blocks) {  // this drone needs fewer blocks

@@ -67,20 +67,18 @@ int blockThreadsFromEnvironment() {
   return t;
 }
 
-/// Inputs up to this many bytes over all blocks are read by the kernel straight from mapped
-/// host memory (one PCIe round trip, no copy operation); larger grids get one copy to the device
-/// first, so that thousands of blocks do not each pull their region over the bus.
-/// MPPI_CUDA_INPUT = mapped or copy forces one way, for measurement.
-constexpr size_t kMappedReadLimit = 256 * 1024;
-
+/// How the regions reach the kernel. auto: inside the launch's parameters when they fit
+/// (cuda::kInlineBytes), else one host-to-device copy before the kernel. The kernel can also read
+/// them straight from mapped host memory, which on an H200 cost more than the copy (docs/gpu.md).
+/// MPPI_CUDA_INPUT = inline, copy or mapped forces one way (inline where it fits), for measurement.
 enum class InputPath { kAuto, kMapped, kCopy };
 
 InputPath inputPathFromEnvironment() {
   const char* v = std::getenv("MPPI_CUDA_INPUT");
-  if (v == nullptr || std::string(v) == "auto") return InputPath::kAuto;
+  if (v == nullptr || std::string(v) == "auto" || std::string(v) == "inline") return InputPath::kAuto;
   if (std::string(v) == "mapped") return InputPath::kMapped;
   if (std::string(v) == "copy") return InputPath::kCopy;
-  throw std::runtime_error("MPPI_CUDA_INPUT must be auto, mapped or copy");
+  throw std::runtime_error("MPPI_CUDA_INPUT must be auto, inline, mapped or copy");
 }
 
 /// A device allocation that only grows.
@@ -135,16 +133,26 @@ struct Bookkeeping {
 
 constexpr auto kBatchTimeout = std::chrono::seconds(10);
 
-template <int kThreads>
-void launch(const dim3& grid, size_t shared_bytes, cudaStream_t stream, const BatchArgs& args) {
+template <int kThreads, bool kInline>
+void launch(const dim3& grid, size_t shared_bytes, cudaStream_t stream, const BatchArgs& args,
+            const cuda::InlineRegions& inline_regions) {
   static size_t opted_in = 48 * 1024;  // the default dynamic shared memory limit
   if (shared_bytes > opted_in) {
-    check(cudaFuncSetAttribute(cuda::mppiBatchKernel<kThreads>, cudaFuncAttributeMaxDynamicSharedMemorySize,
+    check(cudaFuncSetAttribute(cuda::mppiBatchKernel<kThreads, kInline>, cudaFuncAttributeMaxDynamicSharedMemorySize,
                                static_cast<int>(shared_bytes)),
           "shared memory opt-in");
     opted_in = shared_bytes;
   }
-  cuda::mppiBatchKernel<kThreads><<<grid, kThreads, shared_bytes, stream>>>(args);
+  cuda::mppiBatchKernel<kThreads, kInline><<<grid, kThreads, shared_bytes, stream>>>(args, inline_regions);
+}
+
+template <int kThreads>
+void launch(bool inline_input, const dim3& grid, size_t shared_bytes, cudaStream_t stream, const BatchArgs& args,
+            const cuda::InlineRegions& inline_regions) {
+  if (inline_input)
+    launch<kThreads, true>(grid, shared_bytes, stream, args, inline_regions);
+  else
+    launch<kThreads, false>(grid, shared_bytes, stream, args, inline_regions);
 }
 
 }  // namespace
@@ -186,6 +194,7 @@ struct CudaBatchRunner::Impl {
   bool needs_reset = true;  ///< the bookkeeping must be (re)initialized before the next launch
   BatchTiming timing;
   std::vector<DroneTask> tasks;  ///< host copy: the input buffer is write-combined, never read back
+  cuda::InlineRegions inline_regions;  ///< the launch's parameter copy of small batches
 };
 
 CudaBatchRunner::CudaBatchRunner() : impl_(std::make_unique<Impl>()) {
@@ -266,7 +275,9 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   }
 
   // The regions: the task, then the arrays, written once into the mapped input buffer.
-  auto* input = static_cast<unsigned char*>(m.input.host);
+  const size_t input_bytes = stride * count;
+  const bool inline_input = m.input_path == InputPath::kAuto && input_bytes <= sizeof(cuda::InlineRegions);
+  auto* input = inline_input ? m.inline_regions.bytes : static_cast<unsigned char*>(m.input.host);
   m.tasks.resize(count);
   int first_block = 0, partial_controls = 0, output_controls = 0, cost_offset = 0;
   for (int i = 0; i < count; ++i) {
@@ -313,9 +324,7 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
 #endif
 
   const dim3 grid(max_blocks, count);
-  const size_t input_bytes = stride * count;
-  const bool copy_input = m.input_path == InputPath::kCopy ||
-                          (m.input_path == InputPath::kAuto && stride * max_blocks * count > kMappedReadLimit);
+  const bool copy_input = m.input_path == InputPath::kCopy || (m.input_path == InputPath::kAuto && !inline_input);
   auto* output = static_cast<unsigned char*>(m.output.host);
   auto* output_device = static_cast<unsigned char*>(m.output.device);
   const size_t stats_at = sizeof(OutputHeader), controls_at = stats_at + sizeof(DroneStats) * count;
@@ -339,9 +348,9 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
     if (copy_input)
       check(cudaMemcpyAsync(m.input_copy.ptr, m.input.host, input_bytes, cudaMemcpyHostToDevice, m.stream), "copy to device");
     switch (threads) {
-      case 32: launch<32>(grid, shared_bytes, m.stream, args); break;
-      case 64: launch<64>(grid, shared_bytes, m.stream, args); break;
-      default: launch<128>(grid, shared_bytes, m.stream, args); break;
+      case 32: launch<32>(inline_input, grid, shared_bytes, m.stream, args, m.inline_regions); break;
+      case 64: launch<64>(inline_input, grid, shared_bytes, m.stream, args, m.inline_regions); break;
+      default: launch<128>(inline_input, grid, shared_bytes, m.stream, args, m.inline_regions); break;
     }
     check(cudaGetLastError(), "batch kernel launch");
     // The one wait of the iteration: the kernel's last block writes the sequence number after
