@@ -16,7 +16,7 @@ timeout 300 $bin/gpu_tests 2>&1 | grep -vE "^20[0-9-]+T" | tee "$out/gpu_tests.t
 # The other kernel configurations must compute the same thing (parity and batching tests).
 for config in "MPPI_CUDA_BLOCK_THREADS=64" "MPPI_CUDA_BLOCK_THREADS=128" "MPPI_CUDA_INPUT=copy" "MPPI_CUDA_INPUT=mapped"; do
   echo "== gpu_tests GpuParity.* with $config"
-  env "$config" timeout 120 $bin/gpu_tests --gtest_filter='GpuParity.*' 2>&1 | tee "$out/gpu_tests-$config.txt" |
+  env "$config" timeout 120 $bin/gpu_tests --gtest_filter='GpuParity.*' 2>&1 | tee "$out/gpu_tests-${config/=/-}.txt" |
     grep -E "OK \]|FAILED|PASSED|Failure|seed" | head -20
 done
 echo "== K=512 N=20 per kernel configuration"
