@@ -54,8 +54,11 @@ int main(int argc, char** argv) {
     return 1;
   }
   double last_gpu_us = 0.0;
-  GpuBatcher batcher(std::make_unique<CudaBatchRunner>(),
-                     [&](const BatchTiming& t) { last_gpu_us = t.gpu_s * 1e6; });
+  std::vector<BatchTiming> timings;  // of the last timeIteration call
+  GpuBatcher batcher(std::make_unique<CudaBatchRunner>(), [&](const BatchTiming& t) {
+    last_gpu_us = t.gpu_s * 1e6;
+    timings.push_back(t);
+  });
   std::printf("device: %s\n\n", info.description.c_str());
   std::printf("| K \\ N |");
   for (int n : ns) std::printf(" N=%d median [us] | N=%d p99 [us] |", n, n);
@@ -77,12 +80,24 @@ int main(int argc, char** argv) {
   const int n = 20;
   const int bytes = static_cast<int>(sizeof(core::RolloutProblem) + n * (sizeof(core::Control) + sizeof(core::State)));
   const bench::CudaFloor f = bench::measureCudaFloor(model, n, bytes);
+  timings.clear();
   const Timing t = timeIteration(batcher, 512, n, iterations);
+  auto median_of = [&](double BatchTiming::*field) {
+    std::vector<double> v;
+    for (const auto& b : timings) v.push_back(b.*field * 1e6);
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[v.size() / 2];
+  };
   // The floor: launching a kernel and seeing its flag on the host, plus one rollout's sequential
   // chain; reading the inputs from mapped memory is the one extra round trip the design pays.
   const double floor_us = f.launch_flag_us + f.chain_us;
   std::printf("\nK=512 N=20: measured median %.1f us (p99 %.1f us); device time of the batch %.1f us\n", t.median_us,
               t.p99_us, last_gpu_us);
+  std::printf("| inside the batch kernel (from the first block start, %%globaltimer) | median [us] |\n| --- | --- |\n");
+  std::printf("| last block has its inputs in shared memory | %.1f |\n", median_of(&BatchTiming::staged_s));
+  std::printf("| last block has its rollouts and partial sums | %.1f |\n", median_of(&BatchTiming::rolled_out_s));
+  std::printf("| the drone's update combined and written to host memory | %.1f |\n", median_of(&BatchTiming::combined_s));
+  std::printf("| batch published (device time) | %.1f |\n\n", median_of(&BatchTiming::gpu_s));
   std::printf("| floor component | median [us] |\n| --- | --- |\n");
   std::printf("| empty kernel, launch + cudaStreamSynchronize | %.1f |\n", f.launch_sync_us);
   std::printf("| kernel writing a mapped flag, launch + host spin | %.1f |\n", f.launch_flag_us);

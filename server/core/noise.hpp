@@ -27,23 +27,36 @@ MPPI_HD float unitUniform(std::uint32_t bits) {
   return (static_cast<float>(bits >> 8) + 0.5f) * (1.0f / 16777216.0f);
 }
 
+/// sin and cos of 2 pi u for u in [0, 1), as the same float operations on CPU and GPU (explicit
+/// fmaf, so no compiler contracts them differently): the noise is then bitwise the same on both
+/// wherever log and sqrt agree. Quadrant from rint(4u), exact; the rest, |x| <= pi/4, by the
+/// Cephes minimax polynomials (about 1 ulp). It costs no branch and no range reduction: CUDA's
+/// __sincosf was faster but its 4e-7 absolute error moved rollout costs by up to 4e-4 against
+/// the CPU, over the parity test's 1e-4, and sincospif branches inside the rollout loop.
+MPPI_HD void sinCosTwoPi(float u, float& s, float& c) {
+  const float q = rintf(4.0f * u);
+  const float x = (4.0f * u - q) * 1.57079632679489662f;
+  const float x2 = x * x;
+  const float sp = fmaf(fmaf(-1.9515295891e-4f, x2, 8.3321608736e-3f), x2, -1.6666654611e-1f) * x2;
+  const float sin_x = fmaf(sp, x, x);
+  const float cos_x =
+      fmaf(fmaf(fmaf(fmaf(2.443315711809948e-5f, x2, -1.388731625493765e-3f), x2, 4.166664568298827e-2f), x2, -0.5f),
+           x2, 1.0f);
+  const int quadrant = static_cast<int>(q) & 3;  // sin/cos(x + quadrant pi/2)
+  const float s0 = (quadrant & 1) ? cos_x : sin_x;
+  const float c0 = (quadrant & 1) ? sin_x : cos_x;
+  s = (quadrant & 2) ? -s0 : s0;
+  c = (quadrant == 1 || quadrant == 2) ? -c0 : c0;
+}
+
 MPPI_HD void boxMuller(std::uint64_t bits, float& a, float& b) {
   const float u1 = unitUniform(static_cast<std::uint32_t>(bits));
   const float u2 = unitUniform(static_cast<std::uint32_t>(bits >> 32));
   const float r = sqrtf(-2.0f * logf(u1));
-  // The angle as 2 pi u2 - pi in [-pi, pi), with cos/sin(t + pi) = -cos/sin(t): the GPU's fast
-  // sin/cos (two MUFU ops, no branches in the rollout loop) are accurate to ~4e-7 only on
-  // [-pi, pi], and fmaf makes the angle bitwise the same on CPU and GPU.
-  const float theta = fmaf(6.2831853071795865f, u2, -3.14159265358979323f);
   float s, c;
-#if defined(__CUDA_ARCH__) && defined(MPPI_CUDA_FAST_MATH)
-  __sincosf(theta, &s, &c);  // CMake defines MPPI_CUDA_FAST_MATH for the --use_fast_math build
-#else
-  s = sinf(theta);
-  c = cosf(theta);
-#endif
-  a = -r * c;
-  b = -r * s;
+  sinCosTwoPi(u2, s, c);
+  a = r * c;
+  b = r * s;
 }
 
 /// Zero-mean noise for one control of rollout k at step j, scaled per channel by std_dev

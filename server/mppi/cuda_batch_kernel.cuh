@@ -70,7 +70,12 @@ struct OutputHeader {
   unsigned sequence;
   unsigned pad;
   unsigned long long device_ns;  ///< first block start to last block end (%globaltimer)
+  /// From the first block start to the last block that finished: staging its region, its
+  /// rollouts and partial sums, its drone's combination (the profile of docs/gpu.md).
+  unsigned long long phase_ns[3];
 };
+
+enum Phase { kStaged = 0, kRolledOut = 1, kCombined = 2 };
 
 struct BatchArgs {
   const unsigned char* regions;  ///< drone d's region at d * region_stride (device or mapped)
@@ -81,6 +86,7 @@ struct BatchArgs {
   unsigned* drone_counters;       ///< blocks finished per drone; reset by the drone's last block
   unsigned* finished_blocks;      ///< blocks of the grid done; reset by the last one
   unsigned long long* start_ns;   ///< earliest block start; reset to ULLONG_MAX by the last block
+  unsigned long long* phase_end;  ///< latest end of each Phase; reset to 0 by the last block
   OutputHeader* header;           ///< mapped host memory
   DroneStats* stats;              ///< mapped host memory, one per drone
   core::Control* controls;        ///< mapped host memory, the new nominals
@@ -144,7 +150,9 @@ __device__ __forceinline__ float blockScale(const BlockPartial& b, float min_cos
 /// grid publishes the batch.
 __device__ void countBlockDone(const BatchArgs& a) {
   if (atomicAdd(a.finished_blocks, 1u) != gridDim.x * gridDim.y - 1) return;
-  a.header->device_ns = globalTimer() - atomicExch(a.start_ns, ULLONG_MAX);
+  const unsigned long long start = atomicExch(a.start_ns, ULLONG_MAX);
+  a.header->device_ns = globalTimer() - start;
+  for (int i = 0; i < 3; ++i) a.header->phase_ns[i] = atomicExch(&a.phase_end[i], 0ull) - start;
   atomicExch(a.finished_blocks, 0u);
   __threadfence_system();
   *reinterpret_cast<volatile unsigned*>(&a.header->sequence) = a.sequence;
@@ -187,7 +195,10 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const _
     if (threadIdx.x == 0) countBlockDone(a);
     return;
   }
-  if (threadIdx.x == 0) atomicMin(a.start_ns, started);
+  if (threadIdx.x == 0) {
+    atomicMin(a.start_ns, started);
+    atomicMax(&a.phase_end[kStaged], globalTimer());
+  }
   core::RolloutProblem p = task.problem;
   p.nominal = reinterpret_cast<const core::Control*>(shared + task.nominal_offset);
   p.reference = reinterpret_cast<const core::State*>(shared + task.reference_offset);
@@ -246,7 +257,10 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const _
   else
     __threadfence();
   __syncthreads();
-  if (threadIdx.x == 0) last_block = atomicAdd(&a.drone_counters[blockIdx.y], 1u) == static_cast<unsigned>(task.blocks) - 1;
+  if (threadIdx.x == 0) {
+    atomicMax(&a.phase_end[kRolledOut], globalTimer());
+    last_block = atomicAdd(&a.drone_counters[blockIdx.y], 1u) == static_cast<unsigned>(task.blocks) - 1;
+  }
   __syncthreads();
   if (!last_block) {
     if (threadIdx.x == 0) countBlockDone(a);
@@ -297,6 +311,7 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const _
     s.best_rollout = best_block < task.blocks ? __ldcg(&parts[best_block].best_rollout) : 0;
     a.stats[task.stats_index] = s;
     atomicExch(&a.drone_counters[blockIdx.y], 0u);  // every block has counted: ready for the next launch
+    atomicMax(&a.phase_end[kCombined], globalTimer());
   }
 
   // The drone's results reach host memory before the block counts itself done.

@@ -127,6 +127,7 @@ struct MappedBuffer {
 /// ULLONG_MAX) between batches.
 struct Bookkeeping {
   unsigned long long start_ns;
+  unsigned long long phase_end[3];
   unsigned finished_blocks;
   unsigned pad;
 };
@@ -268,7 +269,7 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
 
   if (m.needs_reset) {
     check(cudaStreamSynchronize(m.stream), "before resetting the batch bookkeeping");
-    const Bookkeeping fresh{ULLONG_MAX, 0, 0};
+    const Bookkeeping fresh{ULLONG_MAX, {0, 0, 0}, 0, 0};
     check(cudaMemset(m.counters.ptr, 0, m.counters.capacity), "reset counters");
     check(cudaMemcpy(m.bookkeeping.ptr, &fresh, sizeof fresh, cudaMemcpyHostToDevice), "reset bookkeeping");
     m.needs_reset = false;
@@ -338,6 +339,7 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   args.drone_counters = static_cast<unsigned*>(m.counters.ptr);
   args.finished_blocks = &bookkeeping->finished_blocks;
   args.start_ns = &bookkeeping->start_ns;
+  args.phase_end = bookkeeping->phase_end;
   args.header = reinterpret_cast<OutputHeader*>(output_device);
   args.stats = reinterpret_cast<DroneStats*>(output_device + stats_at);
   args.controls = reinterpret_cast<core::Control*>(output_device + controls_at);
@@ -372,7 +374,11 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   }
 
   const auto* header = reinterpret_cast<const OutputHeader*>(output);
-  m.timing = {static_cast<double>(header->device_ns) * 1e-9, count};
+  m.timing.gpu_s = static_cast<double>(header->device_ns) * 1e-9;
+  m.timing.drones = count;
+  m.timing.staged_s = static_cast<double>(header->phase_ns[cuda::kStaged]) * 1e-9;
+  m.timing.rolled_out_s = static_cast<double>(header->phase_ns[cuda::kRolledOut]) * 1e-9;
+  m.timing.combined_s = static_cast<double>(header->phase_ns[cuda::kCombined]) * 1e-9;
   const auto* stats = reinterpret_cast<const DroneStats*>(output + stats_at);
   const auto* controls = reinterpret_cast<const core::Control*>(output + controls_at);
   for (int i = 0; i < count; ++i) {
