@@ -22,16 +22,18 @@ MPPI_HD bool inCollision(const Cylinder& c, Vec3 p, float clearance) {
   const float dx = p.x - c.center_x;
   const float dy = p.y - c.center_y;
   const float r = c.radius + clearance;
-  return dx * dx + dy * dy <= r * r && p.z >= c.z_min - clearance && p.z <= c.z_max + clearance;
+  // & instead of &&: three comparisons and no branches.
+  return (dx * dx + dy * dy <= r * r) & (p.z >= c.z_min - clearance) & (p.z <= c.z_max + clearance);
 }
 
 /// c_obs * 1[x in C_obs] for one state: the indicator of Eq. 5.1 (overlapping obstacles count once).
+/// Every obstacle is tested, without an early exit: on the GPU a data-dependent exit split the
+/// rollout loop into blocks the compiler could not overlap with the dynamics.
 MPPI_HD float obstacleCost(const ObstacleCostParams& params, const Cylinder* obstacles, int count,
                            Vec3 p) {
-  for (int i = 0; i < count; ++i) {
-    if (inCollision(obstacles[i], p, params.clearance_m)) return params.collision_cost;
-  }
-  return 0.0f;
+  bool inside = false;
+  for (int i = 0; i < count; ++i) inside |= inCollision(obstacles[i], p, params.clearance_m);
+  return inside ? params.collision_cost : 0.0f;
 }
 
 }  // namespace mppi::core

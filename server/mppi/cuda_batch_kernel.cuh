@@ -267,30 +267,41 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const _
     return;
   }
   __threadfence();
+  // Every partial is read once, all loads independent (a chain of dependent L2 reads per block
+  // cost 5 us with 16 blocks on an H100); the scales and best indices wait in shared memory.
   const BlockPartial* parts = a.partials + task.first_block;
+  float* block_scale = reinterpret_cast<float*>(warp_controls + kWarps * n);
+  int* block_best_rollout = reinterpret_cast<int*>(block_scale + task.blocks);
   float min_cost = INFINITY;
   int best_block = INT_MAX;
-  for (int b = threadIdx.x; b < task.blocks; b += kThreads) keepSmaller(min_cost, best_block, __ldcg(&parts[b].min_cost), b);
+  for (int b = threadIdx.x; b < task.blocks; b += kThreads) {
+    const float m = __ldcg(&parts[b].min_cost);
+    block_scale[b] = m;
+    block_best_rollout[b] = __ldcg(&parts[b].best_rollout);
+    keepSmaller(min_cost, best_block, m, b);
+  }
+  const float nominal_cost = __ldcg(&parts[0].first_cost);
   blockArgMin<kThreads>(min_cost, best_block, scratch_value, scratch_index);
   float total = 0.0f, total_sq = 0.0f;
   for (int b = threadIdx.x; b < task.blocks; b += kThreads) {
-    const BlockPartial part{__ldcg(&parts[b].min_cost), __ldcg(&parts[b].eta), __ldcg(&parts[b].eta_sq)};
-    const float s = blockScale(part, min_cost, lambda);
-    total += s * part.eta;
-    total_sq += s * s * part.eta_sq;
+    const BlockPartial part{block_scale[b], __ldcg(&parts[b].eta), __ldcg(&parts[b].eta_sq)};
+    const float scale = blockScale(part, min_cost, lambda);
+    block_scale[b] = scale;
+    total += scale * part.eta;
+    total_sq += scale * scale * part.eta_sq;
   }
-  total = blockSum<kThreads>(total, scratch_value);
+  total = blockSum<kThreads>(total, scratch_value);  // its barrier publishes block_scale
   total_sq = blockSum<kThreads>(total_sq, scratch_value);
+  if (kWarps == 1) __syncwarp();
   const core::Control* sums = a.partial_controls + task.partial_controls;
   for (int j0 = 0; j0 < n; j0 += 32) {
     const int j = j0 + lane;
     core::Control acc{0.0f, {}};
     for (int b = warp; b < task.blocks; b += kWarps) {
-      const BlockPartial part{__ldcg(&parts[b].min_cost)};
-      const float s = blockScale(part, min_cost, lambda);
-      if (s > 0.0f && j < n) {
+      const float scale = block_scale[b];
+      if (scale > 0.0f && j < n) {
         const float4 v = __ldcg(reinterpret_cast<const float4*>(sums + static_cast<size_t>(b) * n + j));
-        acc = acc + s * core::Control{v.x, {v.y, v.z, v.w}};
+        acc = acc + scale * core::Control{v.x, {v.y, v.z, v.w}};
       }
     }
     if (j < n) warp_controls[warp * n + j] = acc;
@@ -307,8 +318,8 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const _
     s.min_cost = min_cost;
     s.normalizer = total;
     s.effective_samples = total * total / total_sq;
-    s.nominal_cost = __ldcg(&parts[0].first_cost);
-    s.best_rollout = best_block < task.blocks ? __ldcg(&parts[best_block].best_rollout) : 0;
+    s.nominal_cost = nominal_cost;
+    s.best_rollout = best_block < task.blocks ? block_best_rollout[best_block] : 0;
     a.stats[task.stats_index] = s;
     atomicExch(&a.drone_counters[blockIdx.y], 0u);  // every block has counted: ready for the next launch
     atomicMax(&a.phase_end[kCombined], globalTimer());

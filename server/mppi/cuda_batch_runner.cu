@@ -255,7 +255,9 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
     max_obstacles = std::max(max_obstacles, p.obstacle_count);
     stride = std::max<size_t>(stride, regionLayout(p.horizon, p.waypoint_count, p.obstacle_count).bytes);
   }
-  const size_t shared_bytes = stride + sizeof(core::Control) * (threads / 32) * max_horizon;
+  // The region, then per-warp sums over the horizon, then a scale and a best index per block.
+  const size_t shared_bytes =
+      stride + sizeof(core::Control) * (threads / 32) * max_horizon + (sizeof(float) + sizeof(int)) * max_blocks;
   if (shared_bytes > m.max_shared)
     throw std::runtime_error("CUDA batch: a problem needs " + std::to_string(shared_bytes) + " bytes of shared memory, the device has " +
                              std::to_string(m.max_shared));
