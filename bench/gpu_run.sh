@@ -10,11 +10,11 @@ mkdir -p "$out"
 export LD_LIBRARY_PATH=$PWD/.gpu/lib
 bin=.gpu/bin
 nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv 2>&1 | tee "$out/device.txt"
-echo "== gpu_tests (default: 32-thread blocks, inputs inline when they fit)"
+echo "== gpu_tests (default: 128-thread blocks, inputs inline when they fit)"
 timeout 300 $bin/gpu_tests --gtest_repeat=2 2>&1 | grep -vE "^20[0-9-]+T" | tee "$out/gpu_tests.txt" |
   grep -E "OK|FAILED|PASSED|SKIPPED|Failure|error|seed" | head -40
 # The other kernel configurations must compute the same thing (parity and batching tests).
-for config in "MPPI_CUDA_BLOCK_THREADS=64" "MPPI_CUDA_BLOCK_THREADS=128" "MPPI_CUDA_INPUT=copy" "MPPI_CUDA_INPUT=mapped"; do
+for config in "MPPI_CUDA_BLOCK_THREADS=32" "MPPI_CUDA_BLOCK_THREADS=64" "MPPI_CUDA_INPUT=copy" "MPPI_CUDA_INPUT=mapped"; do
   echo "== gpu_tests GpuParity.* with $config"
   env "$config" timeout 120 $bin/gpu_tests --gtest_filter="GpuParity.*" --gtest_repeat=3 2>&1 | tee "$out/gpu_tests-${config/=/-}.txt" |
     grep -E "OK \]|FAILED|PASSED|Failure|seed" | head -20

@@ -57,11 +57,13 @@ RegionLayout regionLayout(int horizon, int waypoints, int obstacles) {
   return l;
 }
 
-/// Threads a block: one warp spreads K = 512 over 16 SMs, one warp on each, which is what a
-/// latency-bound sequential rollout wants. MPPI_CUDA_BLOCK_THREADS = 64 or 128 for comparison.
+/// Threads a block. 128 = four warps, one on each of an SM's four schedulers, so each rollout
+/// still has a scheduler to itself, and K = 512 makes 4 partials to combine instead of 16: on an
+/// H100, K = 512, N = 20 took 27.3 us median against 27.7 (64) and 28.7 (32 threads, which put
+/// one warp on each of 16 SMs). MPPI_CUDA_BLOCK_THREADS = 32 or 64 for comparison.
 int blockThreadsFromEnvironment() {
   const char* v = std::getenv("MPPI_CUDA_BLOCK_THREADS");
-  if (v == nullptr) return 32;
+  if (v == nullptr) return 128;
   const int t = std::atoi(v);
   if (t != 32 && t != 64 && t != 128) throw std::runtime_error("MPPI_CUDA_BLOCK_THREADS must be 32, 64 or 128");
   return t;
@@ -183,7 +185,7 @@ CudaDeviceInfo probeCudaDevice() {
 struct CudaBatchRunner::Impl {
   CudaDeviceInfo device;
   cudaStream_t stream = nullptr;
-  int block_threads = 32;
+  int block_threads = 128;
   InputPath input_path = InputPath::kAuto;
   size_t max_shared = 0;
   MappedBuffer input;    ///< the drones' regions, written by the host (write-combined)
