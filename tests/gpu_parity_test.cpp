@@ -103,13 +103,32 @@ TEST(GpuParity, RolloutCostsAndUpdatedNominalMatchTheCpuBackend) {
       // Every cost written and close: norm-wise within 1e-4, and each one within 1e-4 of the
       // scale of its terms. A cost is a float sum of terms up to the 10000 waypoint reward, so one
       // that lands near zero keeps the absolute rounding of those terms: on the CPU alone, inputs
-      // perturbed by 1e-7 moved such costs by up to 1.7e-4 of their own value.
+      // perturbed by 1e-7 moved such costs by up to 1.7e-4 of their own value. The obstacle and
+      // waypoint terms are indicators: a rollout that grazes a boundary within rounding may count
+      // it on one side and not the other, a difference of whole multiples of c_obs / c_w. Such
+      // flips are allowed for one rollout in a thousand and left out of the comparison.
       const std::vector<float> cpu_costs(cpu.lastCosts().begin(), cpu.lastCosts().begin() + rollouts);
-      EXPECT_LT(normRelativeError(gpu_costs, cpu_costs), 1e-4) << "K=" << rollouts << " N=" << horizon << " seed " << seed;
       const float term_scale = rp.problem.weights.waypoint.reward;
+      const float indicator = rp.problem.weights.obstacle.collision_cost;
+      ASSERT_EQ(indicator, term_scale);  // one quantum for both indicator terms
+      std::vector<float> kept_gpu, kept_cpu;
+      int flips = 0;
       float worst = 0.0f;
-      for (int k = 0; k < rollouts; ++k)
-        worst = std::max(worst, std::abs(gpu_costs[k] - cpu_costs[k]) / std::max(term_scale, std::abs(cpu_costs[k])));
+      for (int k = 0; k < rollouts; ++k) {
+        const float diff = std::abs(gpu_costs[k] - cpu_costs[k]);
+        const float scale = std::max(term_scale, std::abs(cpu_costs[k]));
+        const float quanta = std::round(diff / indicator);
+        if (diff > 1e-4f * scale && quanta >= 1.0f && std::abs(diff - quanta * indicator) <= 1e-4f * scale) {
+          ++flips;
+          continue;
+        }
+        worst = std::max(worst, diff / scale);  // NaN (unwritten) fails below
+        if (!(diff <= diff)) worst = kNaN;
+        kept_gpu.push_back(gpu_costs[k]);
+        kept_cpu.push_back(cpu_costs[k]);
+      }
+      EXPECT_LE(flips, std::max(1, rollouts / 1000)) << "K=" << rollouts << " N=" << horizon << " seed " << seed;
+      EXPECT_LT(normRelativeError(kept_gpu, kept_cpu), 1e-4) << "K=" << rollouts << " N=" << horizon << " seed " << seed;
       EXPECT_LT(worst, 1e-4f) << "K=" << rollouts << " N=" << horizon << " seed " << seed;
       EXPECT_TRUE(std::isfinite(stats.weights.min_cost));
       EXPECT_LT(relativeError(stats.weights.min_cost, cpu_stats.weights.min_cost), 1e-4f) << "seed " << seed;
