@@ -2,6 +2,7 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <limits>
 #include <map>
 #include <memory>
@@ -216,9 +217,19 @@ TEST_F(ControlServiceTest, EmptyRequestIsInvalid) {
 TEST_F(ControlServiceTest, MetricsCountCommandsAndRejections) {
   exchange({config(), state(), state()});
   exchange({state()});
-  std::map<std::string, double> totals;
-  for (const auto& family : metrics_.registry()->Collect())
-    for (const auto& m : family.metric) totals[family.name] += m.counter.value + m.gauge.value + static_cast<double>(m.histogram.sample_count);
+  auto collect = [&] {
+    std::map<std::string, double> sums;
+    for (const auto& family : metrics_.registry()->Collect())
+      for (const auto& m : family.metric) sums[family.name] += m.counter.value + m.gauge.value + static_cast<double>(m.histogram.sample_count);
+    return sums;
+  };
+  // The server ends a session (and lowers the gauge) in OnDone, which may run just after the
+  // client has seen the stream's status: wait for it rather than race it.
+  std::map<std::string, double> totals = collect();
+  for (int i = 0; i < 200 && totals["mppi_active_sessions"] != 0.0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    totals = collect();
+  }
   EXPECT_EQ(totals["mppi_commands_total"], 2.0);
   EXPECT_EQ(totals["mppi_rejected_requests_total"], 1.0);
   EXPECT_EQ(totals["mppi_solve_duration_seconds"], 2.0);
