@@ -2,7 +2,9 @@
 // Counter-based Gaussian noise: every sample is a pure function of (key, rollout, step), so the
 // CPU threads and the GPU draw the same numbers for a seed without sharing generator state, and
 // nothing has to be stored or copied. The bit source is SplitMix64 evaluated at a counter (its
-// output function passes BigCrush); Box-Muller turns pairs of uniforms into normals.
+// output function passes BigCrush); Box-Muller turns pairs of uniforms into normals. Not cuRAND:
+// its device generators have no host function per (key, rollout, step), so the CPU backend could
+// not draw the same numbers, and parity could only be tested with stored noise.
 #include <cstdint>
 
 #include "state.hpp"
