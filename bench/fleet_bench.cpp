@@ -1,10 +1,11 @@
 // A fleet of drones on one server: D clients, each a thread with its own control stream, step
 // at 100 Hz (random phase) in lockstep with an ideal simulator; prints median / p99 of the
 // end-to-end step (state sent -> command received, gRPC on loopback) per fleet size, and the
-// batch sizes the GPU saw.
+// batch sizes the GPU saw. The drones share --connections TCP connections (one each, up to 64).
 #include <grpcpp/grpcpp.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <mutex>
@@ -94,6 +95,7 @@ int main(int argc, char** argv) {
   CLI::App app{"fleet_bench: end-to-end step latency of D drones at 100 Hz on one server"};
   std::vector<int> fleets{1, 8, 32, 64, 128, 256, 1024};
   int rollouts = 512, horizon = 20, threads = static_cast<int>(std::thread::hardware_concurrency());
+  int connections = 64;
   double seconds = 3.0;
   std::string backend = "cuda";
   app.add_option("--drones", fleets, "fleet sizes");
@@ -102,6 +104,10 @@ int main(int argc, char** argv) {
   app.add_option("--seconds", seconds, "flight time per fleet")->capture_default_str();
   app.add_option("--backend", backend, "cuda or cpu")->capture_default_str();
   app.add_option("--threads", threads, "CPU rollout threads")->capture_default_str();
+  app.add_option("--connections", connections,
+                 "client TCP connections to the server, drones spread over them (1: every stream on one)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 4096));
   CLI11_PARSE(app, argc, argv);
 
   std::atomic<long> batches{0}, batched_drones{0};
@@ -116,8 +122,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "fleet_bench: backend %s unavailable: %s\n", backend.c_str(), backends.deviceDescription().c_str());
     return 1;
   }
-  std::printf("backend %s, device: %s, K=%d N=%d, %.1f s per fleet\n\n", backend.c_str(),
-              backends.deviceDescription().c_str(), rollouts, horizon, seconds);
+  std::printf("backend %s, device: %s, K=%d N=%d, %.1f s per fleet, up to %d client connections\n\n", backend.c_str(),
+              backends.deviceDescription().c_str(), rollouts, horizon, seconds, connections);
   std::printf("| drones | steps | median [us] | p99 [us] | max [us] | late (>10 ms) | mean batch | GPU time per batch [us] |\n");
   std::printf("| --- | --- | --- | --- | --- | --- | --- | --- |\n");
   for (int d : fleets) {
@@ -126,7 +132,8 @@ int main(int argc, char** argv) {
     service::ServiceOptions options;
     service::ControlService service(options, backends, executor, metrics);
     service::LoopbackServer server(&service);
-    auto channel = client::connect(server.address());
+    std::vector<std::shared_ptr<grpc::Channel>> channels;
+    for (int c = 0; c < std::min(connections, d); ++c) channels.push_back(client::connect(server.address(), true));
     FleetResult result;
     std::mutex mutex;
     std::atomic<int> failures{0};
@@ -136,7 +143,8 @@ int main(int argc, char** argv) {
     const auto start = Clock::now() + std::chrono::milliseconds(200 + 2 * d);  // all sessions open first
     std::vector<std::thread> drones;
     for (int i = 0; i < d; ++i)
-      drones.emplace_back(flyDrone, channel, i, rollouts, horizon, seconds, start, &result, &mutex, &failures);
+      drones.emplace_back(flyDrone, channels[i % channels.size()], i, rollouts, horizon, seconds, start, &result, &mutex,
+                          &failures);
     for (auto& t : drones) t.join();
     const long b = batches.load();
     std::printf("| %d | %zu | %.0f | %.0f | %.0f | %ld | %.1f | %.0f |%s\n", d, result.latency_s.size(),

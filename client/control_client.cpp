@@ -2,10 +2,11 @@
 
 namespace mppi::client {
 
-std::shared_ptr<grpc::Channel> connect(const std::string& address) {
+std::shared_ptr<grpc::Channel> connect(const std::string& address, bool own_connection) {
   grpc::ChannelArguments args;
   // Control traffic is latency critical and tiny: never batch writes.
   args.SetInt(GRPC_ARG_MINIMAL_STACK, 0);
+  if (own_connection) args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
   return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
 }
 

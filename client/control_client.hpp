@@ -15,7 +15,10 @@
 
 namespace mppi::client {
 
-std::shared_ptr<grpc::Channel> connect(const std::string& address);
+/// A channel to the server. gRPC lets channels with the same arguments share one TCP connection;
+/// `own_connection` gives this one its own (a fleet of drones on one host would otherwise
+/// multiplex every control stream over a single HTTP/2 connection).
+std::shared_ptr<grpc::Channel> connect(const std::string& address, bool own_connection = false);
 
 /// Unary GetCapabilities with a deadline.
 grpc::Status getCapabilities(grpc::Channel& channel, v1::GetCapabilitiesResponse* out,
