@@ -57,5 +57,15 @@ TEST(Weights, NonFiniteCostsGetZeroWeight) {
   EXPECT_NEAR(w[1], 0.5f, 1e-6f);
 }
 
+TEST(Weights, MinusInfinityIsNotTheBestCost) {  // as on the GPU: a diverged rollout never wins
+  const std::vector<float> costs{-INFINITY, 3.0f, 5.0f};
+  std::vector<float> w(3);
+  const core::WeightSummary s = core::computeWeights(costs.data(), 3, 1.0f, w.data());
+  EXPECT_EQ(s.best_rollout, 1);
+  EXPECT_FLOAT_EQ(s.min_cost, 3.0f);
+  EXPECT_FLOAT_EQ(w[0], 0.0f);
+  EXPECT_GT(w[1], w[2]);
+}
+
 }  // namespace
 }  // namespace mppi

@@ -24,7 +24,7 @@ inline WeightSummary computeWeights(const float* costs, int count, float lambda,
   WeightSummary s;
   s.min_cost = INFINITY;
   for (int k = 0; k < count; ++k) {
-    if (costs[k] < s.min_cost) {
+    if (std::isfinite(costs[k]) && costs[k] < s.min_cost) {  // a -inf cost is not a candidate either
       s.min_cost = costs[k];
       s.best_rollout = k;
     }

@@ -252,13 +252,13 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const _
 
   // 4. The drone's last block combines the partials (threadFenceReduction pattern). Costs
   // written to host memory must be visible before the sequence number, hence the system fence.
+  if (threadIdx.x == 0) atomicMax(&a.phase_end[kRolledOut], globalTimer());  // fenced below
   if (a.costs != nullptr)
     __threadfence_system();
   else
     __threadfence();
   __syncthreads();
   if (threadIdx.x == 0) {
-    atomicMax(&a.phase_end[kRolledOut], globalTimer());
     last_block = atomicAdd(&a.drone_counters[blockIdx.y], 1u) == static_cast<unsigned>(task.blocks) - 1;
   }
   __syncthreads();

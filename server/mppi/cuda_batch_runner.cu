@@ -136,10 +136,14 @@ struct Bookkeeping {
 
 constexpr auto kBatchTimeout = std::chrono::seconds(10);
 
+/// The kernels' own static shared memory (at most 48 bytes by ptxas -v), counted against the
+/// same per-block limit as the dynamic part.
+constexpr size_t kStaticSharedSlack = 64;
+
 template <int kThreads, bool kInline>
 void launch(const dim3& grid, size_t shared_bytes, cudaStream_t stream, const BatchArgs& args,
             const cuda::InlineRegions& inline_regions) {
-  static size_t opted_in = 48 * 1024;  // the default dynamic shared memory limit
+  static size_t opted_in = 48 * 1024 - kStaticSharedSlack;  // under the default limit, static part included
   if (shared_bytes > opted_in) {
     check(cudaFuncSetAttribute(cuda::mppiBatchKernel<kThreads, kInline>, cudaFuncAttributeMaxDynamicSharedMemorySize,
                                static_cast<int>(shared_bytes)),
@@ -195,6 +199,14 @@ struct CudaBatchRunner::Impl {
   DeviceBuffer partials, partial_controls, counters, bookkeeping;
   unsigned sequence = 0;
   bool needs_reset = true;  ///< the bookkeeping must be (re)initialized before the next launch
+  bool in_doubt = false;    ///< a batch failed: its kernel may still run, its counters half counted
+  /// After a failed batch: wait for the device before any buffer is touched or freed.
+  void settle() {
+    if (!in_doubt) return;
+    check(cudaStreamSynchronize(stream), "after a failed batch");
+    in_doubt = false;
+    needs_reset = true;
+  }
   BatchTiming timing;
   std::vector<DroneTask> tasks;  ///< host copy: the input buffer is write-combined, never read back
   cuda::InlineRegions inline_regions;  ///< the launch's parameter copy of small batches
@@ -225,6 +237,7 @@ BatchTiming CudaBatchRunner::lastTiming() const { return impl_->timing; }
 
 void CudaBatchRunner::reserve(const BatchCapacity& c) {
   Impl& m = *impl_;
+  m.settle();
   const int drones = std::max(c.drones, 1);
   const size_t stride = regionLayout(c.max_horizon, core::kRewardedWaypoints, c.max_obstacles).bytes;
   const size_t blocks = static_cast<size_t>(c.rollouts) / 32 + drones;  // 32: the smallest block
@@ -240,6 +253,7 @@ void CudaBatchRunner::reserve(const BatchCapacity& c) {
 void CudaBatchRunner::run(BatchItem* items, int count) {
   if (count <= 0) return;
   Impl& m = *impl_;
+  m.settle();
   const int threads = m.block_threads;
   // Layout first, so that every buffer is large enough before anything is written.
   long total_k = 0, total_n = 0, total_blocks = 0;
@@ -260,7 +274,9 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   // The region, then per-warp sums over the horizon, then a scale and a best index per block.
   const size_t shared_bytes =
       stride + sizeof(core::Control) * (threads / 32) * max_horizon + (sizeof(float) + sizeof(int)) * max_blocks;
-  if (shared_bytes > m.max_shared)
+  if (total_k > INT_MAX || total_blocks * max_horizon > INT_MAX)
+    throw std::runtime_error("CUDA batch: more than 2^31 rollouts or partial sums in one batch");
+  if (shared_bytes + kStaticSharedSlack > m.max_shared)
     throw std::runtime_error("CUDA batch: a problem needs " + std::to_string(shared_bytes) + " bytes of shared memory, the device has " +
                              std::to_string(m.max_shared));
   reserve({count, total_k, max_horizon, max_obstacles});
@@ -271,11 +287,11 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   const bool want_costs = std::any_of(items, items + count, [](const BatchItem& b) { return b.costs != nullptr; });
   if (want_costs) m.cost_copy.ensure(sizeof(float) * total_k);
 
-  if (m.needs_reset) {
-    check(cudaStreamSynchronize(m.stream), "before resetting the batch bookkeeping");
-    const Bookkeeping fresh{ULLONG_MAX, {0, 0, 0}, 0, 0};
-    check(cudaMemset(m.counters.ptr, 0, m.counters.capacity), "reset counters");
-    check(cudaMemcpy(m.bookkeeping.ptr, &fresh, sizeof fresh, cudaMemcpyHostToDevice), "reset bookkeeping");
+  if (m.needs_reset) {  // on the batch's own stream, so the kernel is ordered after it
+    auto* bk = static_cast<Bookkeeping*>(m.bookkeeping.ptr);
+    check(cudaMemsetAsync(m.counters.ptr, 0, m.counters.capacity, m.stream), "reset counters");
+    check(cudaMemsetAsync(bk, 0, sizeof(Bookkeeping), m.stream), "reset bookkeeping");
+    check(cudaMemsetAsync(&bk->start_ns, 0xff, sizeof bk->start_ns, m.stream), "reset start time");  // ULLONG_MAX
     m.needs_reset = false;
   }
 
@@ -373,7 +389,7 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
       if (std::chrono::steady_clock::now() > deadline) throw std::runtime_error("CUDA batch: no result within 10 s");
     }
   } catch (...) {
-    m.needs_reset = true;  // counters may be half counted
+    m.in_doubt = true;  // the kernel may still run, its counters half counted
     throw;
   }
 
