@@ -134,6 +134,12 @@ MPPI_HD float quaternionDistance(Quat a, Quat b) {
   return 1.0f - d * d;
 }
 
-MPPI_HD float clampf(float v, float lo, float hi) { return fminf(fmaxf(v, lo), hi); }
+/// fminf(fmaxf(v, lo), hi) for every input (a NaN v gives lo), written as comparisons: GCC calls
+/// libm for fminf/fmaxf (no x86 instruction has their NaN rule), 16 calls per rollout step, while
+/// these become maxss/minss; on the GPU both forms are one FMNMX each.
+MPPI_HD float clampf(float v, float lo, float hi) {
+  const float above = v > lo ? v : lo;
+  return above < hi ? above : hi;
+}
 
 }  // namespace mppi::core
