@@ -142,8 +142,16 @@ __device__ float blockSum(float v, float* scratch) {
 
 /// exp(-(rho_b - rho) / lambda): the factor that moves a block's sums from its own minimum to
 /// the drone's; zero for a block without a finite cost.
-__device__ __forceinline__ float blockScale(const BlockPartial& b, float min_cost, float lambda) {
-  return isfinite(b.min_cost) ? core::unnormalizedWeight(b.min_cost, min_cost, lambda) : 0.0f;
+__device__ __forceinline__ float blockScale(float block_min, float min_cost, float lambda) {
+  return isfinite(block_min) ? core::unnormalizedWeight(block_min, min_cost, lambda) : 0.0f;
+}
+
+/// Step j of the per-warp sums (kWarps rows of n controls), added over the warps in order.
+template <int kWarps>
+__device__ core::Control sumOverWarps(const core::Control* warp_controls, int n, int j) {
+  core::Control sum = warp_controls[j];
+  for (int i = 1; i < kWarps; ++i) sum = sum + warp_controls[i * n + j];
+  return sum;
 }
 
 /// Step 5, by thread 0 of every block once the block's writes are fenced: the last block of the
@@ -236,11 +244,7 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const _
   }
   __syncthreads();
   core::Control* block_controls = a.partial_controls + task.partial_controls + static_cast<size_t>(blockIdx.x) * n;
-  for (int j = threadIdx.x; j < n; j += kThreads) {
-    core::Control sum = warp_controls[j];
-    for (int i = 1; i < kWarps; ++i) sum = sum + warp_controls[i * n + j];
-    block_controls[j] = sum;
-  }
+  for (int j = threadIdx.x; j < n; j += kThreads) block_controls[j] = sumOverWarps<kWarps>(warp_controls, n, j);
   if (threadIdx.x == 0) {
     BlockPartial& out = a.partials[task.first_block + blockIdx.x];
     out.min_cost = block_min;
@@ -284,11 +288,10 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const _
   blockArgMin<kThreads>(min_cost, best_block, scratch_value, scratch_index);
   float total = 0.0f, total_sq = 0.0f;
   for (int b = threadIdx.x; b < task.blocks; b += kThreads) {
-    const BlockPartial part{block_scale[b], __ldcg(&parts[b].eta), __ldcg(&parts[b].eta_sq)};
-    const float scale = blockScale(part, min_cost, lambda);
+    const float scale = blockScale(block_scale[b], min_cost, lambda);  // block_scale held rho_b
     block_scale[b] = scale;
-    total += scale * part.eta;
-    total_sq += scale * scale * part.eta_sq;
+    total += scale * __ldcg(&parts[b].eta);
+    total_sq += scale * scale * __ldcg(&parts[b].eta_sq);
   }
   total = blockSum<kThreads>(total, scratch_value);  // its barrier publishes block_scale
   total_sq = blockSum<kThreads>(total_sq, scratch_value);
@@ -308,11 +311,8 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const _
   }
   __syncthreads();
   const float inv_total = 1.0f / total;
-  for (int j = threadIdx.x; j < n; j += kThreads) {
-    core::Control sum = warp_controls[j];
-    for (int i = 1; i < kWarps; ++i) sum = sum + warp_controls[i * n + j];
-    a.controls[task.output_controls + j] = inv_total * sum;
-  }
+  for (int j = threadIdx.x; j < n; j += kThreads)
+    a.controls[task.output_controls + j] = inv_total * sumOverWarps<kWarps>(warp_controls, n, j);
   if (threadIdx.x == 0) {
     DroneStats s{};
     s.min_cost = min_cost;

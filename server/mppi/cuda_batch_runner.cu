@@ -256,7 +256,7 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   m.settle();
   const int threads = m.block_threads;
   // Layout first, so that every buffer is large enough before anything is written.
-  long total_k = 0, total_n = 0, total_blocks = 0;
+  long total_k = 0, total_blocks = 0;
   int max_blocks = 0, max_horizon = 0, max_obstacles = 0;
   size_t stride = 0;
   for (int i = 0; i < count; ++i) {
@@ -264,7 +264,6 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
     if (items[i].rollouts < 1 || p.horizon < 1) throw std::runtime_error("CUDA batch: a drone with no rollouts or steps");
     const int blocks = (items[i].rollouts + threads - 1) / threads;
     total_k += items[i].rollouts;
-    total_n += p.horizon;
     total_blocks += blocks;
     max_blocks = std::max(max_blocks, blocks);
     max_horizon = std::max(max_horizon, p.horizon);
@@ -279,11 +278,8 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   if (shared_bytes + kStaticSharedSlack > m.max_shared)
     throw std::runtime_error("CUDA batch: a problem needs " + std::to_string(shared_bytes) + " bytes of shared memory, the device has " +
                              std::to_string(m.max_shared));
+  // Covers this batch: its stride and block count are within what reserve() sizes for.
   reserve({count, total_k, max_horizon, max_obstacles});
-  m.partials.ensure(sizeof(BlockPartial) * total_blocks);
-  m.partial_controls.ensure(sizeof(core::Control) * total_blocks * max_horizon);
-  m.input.ensure(stride * count);
-  m.input_copy.ensure(stride * count);
   const bool want_costs = std::any_of(items, items + count, [](const BatchItem& b) { return b.costs != nullptr; });
   if (want_costs) m.cost_copy.ensure(sizeof(float) * total_k);
 
