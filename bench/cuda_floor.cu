@@ -20,7 +20,7 @@ __global__ void flagKernel(volatile unsigned* flag, unsigned value) {
 }
 
 /// Every block pulls `bytes` of mapped host memory into shared memory (all copies in flight),
-/// as the batch kernel does, and the last block to finish publishes the flag.
+/// as the batch kernel does with MPPI_CUDA_INPUT=mapped; the last block to finish publishes the flag.
 __global__ void mappedReadKernel(const unsigned char* src, int bytes, unsigned* counter, volatile unsigned* flag,
                                  unsigned value) {
   extern __shared__ __align__(16) unsigned char staged[];

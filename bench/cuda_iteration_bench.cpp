@@ -53,12 +53,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cuda_iteration_bench: %s\n", info.description.c_str());
     return 1;
   }
-  double last_gpu_us = 0.0;
-  std::vector<BatchTiming> timings;  // of the last timeIteration call
-  GpuBatcher batcher(std::make_unique<CudaBatchRunner>(), [&](const BatchTiming& t) {
-    last_gpu_us = t.gpu_s * 1e6;
-    timings.push_back(t);
-  });
+  std::vector<BatchTiming> timings;  // since the last clear()
+  GpuBatcher batcher(std::make_unique<CudaBatchRunner>(), [&](const BatchTiming& t) { timings.push_back(t); });
   std::printf("device: %s\n\n", info.description.c_str());
   std::printf("| K \\ N |");
   for (int n : ns) std::printf(" N=%d median [us] | N=%d p99 [us] |", n, n);
@@ -68,6 +64,7 @@ int main(int argc, char** argv) {
   for (int k : ks) {
     std::printf("| %d |", k);
     for (int n : ns) {
+      timings.clear();
       const Timing t = timeIteration(batcher, k, n, k >= 16384 ? iterations / 4 : iterations);
       std::printf(" %.1f | %.1f |", t.median_us, t.p99_us);
       std::fflush(stdout);
@@ -89,10 +86,10 @@ int main(int argc, char** argv) {
     return v.empty() ? 0.0 : v[v.size() / 2];
   };
   // The floor: launching a kernel and seeing its flag on the host, plus one rollout's sequential
-  // chain; reading the inputs from mapped memory is the one extra round trip the design pays.
+  // chain (small batches travel in the launch's parameters, so no input round trip is added).
   const double floor_us = f.launch_flag_us + f.chain_us;
-  std::printf("\nK=512 N=20: measured median %.1f us (p99 %.1f us); device time of the batch %.1f us\n", t.median_us,
-              t.p99_us, last_gpu_us);
+  std::printf("\nK=512 N=20: measured median %.1f us (p99 %.1f us); median device time of the batch %.1f us\n",
+              t.median_us, t.p99_us, median_of(&BatchTiming::gpu_s));
   std::printf("| inside the batch kernel (from the first block start, %%globaltimer) | median [us] |\n| --- | --- |\n");
   std::printf("| last block has its inputs in shared memory | %.1f |\n", median_of(&BatchTiming::staged_s));
   std::printf("| last block has its rollouts and partial sums | %.1f |\n", median_of(&BatchTiming::rolled_out_s));
