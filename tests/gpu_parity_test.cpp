@@ -112,21 +112,25 @@ TEST(GpuParity, RolloutCostsAndUpdatedNominalMatchTheCpuBackend) {
       const float indicator = rp.problem.weights.obstacle.collision_cost;
       ASSERT_EQ(indicator, term_scale);  // one quantum for both indicator terms
       std::vector<float> kept_gpu, kept_cpu;
-      int flips = 0;
+      int flips = 0, not_a_number = 0;  // NaN: an unwritten (poisoned) cost, or one side diverged
       float worst = 0.0f;
       for (int k = 0; k < rollouts; ++k) {
-        const float diff = std::abs(gpu_costs[k] - cpu_costs[k]);
+        const float diff = gpu_costs[k] == cpu_costs[k] ? 0.0f : std::abs(gpu_costs[k] - cpu_costs[k]);  // inf == inf
+        if (std::isnan(diff)) {
+          ++not_a_number;
+          continue;
+        }
         const float scale = std::max(term_scale, std::abs(cpu_costs[k]));
         const float quanta = std::round(diff / indicator);
         if (diff > 1e-4f * scale && quanta >= 1.0f && std::abs(diff - quanta * indicator) <= 1e-4f * scale) {
           ++flips;
           continue;
         }
-        worst = std::max(worst, diff / scale);  // NaN (unwritten) fails below
-        if (!(diff <= diff)) worst = kNaN;
+        worst = std::max(worst, diff / scale);
         kept_gpu.push_back(gpu_costs[k]);
         kept_cpu.push_back(cpu_costs[k]);
       }
+      EXPECT_EQ(not_a_number, 0) << "K=" << rollouts << " N=" << horizon << " seed " << seed;
       EXPECT_LE(flips, std::max(1, rollouts / 1000)) << "K=" << rollouts << " N=" << horizon << " seed " << seed;
       EXPECT_LT(normRelativeError(kept_gpu, kept_cpu), 1e-4) << "K=" << rollouts << " N=" << horizon << " seed " << seed;
       EXPECT_LT(worst, 1e-4f) << "K=" << rollouts << " N=" << horizon << " seed " << seed;
