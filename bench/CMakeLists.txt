@@ -3,7 +3,7 @@ add_executable(mppi_iteration_bench mppi_iteration_bench.cpp)
 target_link_libraries(mppi_iteration_bench PRIVATE mppi::optimizer benchmark::benchmark mppi_warnings mppi_cpu_arch)
 
 add_executable(grpc_roundtrip_bench grpc_roundtrip_bench.cpp)
-target_link_libraries(grpc_roundtrip_bench PRIVATE mppi::service mppi::sim CLI11::CLI11 mppi_warnings)
+target_link_libraries(grpc_roundtrip_bench PRIVATE mppi::test_support mppi::service mppi::sim CLI11::CLI11 mppi_warnings)
 
 if(MPPI_HAVE_CUDA)
   add_library(mppi_cuda_floor STATIC cuda_floor.cu)
@@ -17,12 +17,11 @@ if(MPPI_HAVE_CUDA)
   target_link_libraries(cuda_iteration_bench PRIVATE mppi::optimizer mppi_cuda_floor CLI11::CLI11 mppi_warnings)
 
   add_executable(fleet_bench fleet_bench.cpp)
-  target_link_libraries(fleet_bench PRIVATE mppi::service mppi::sim CLI11::CLI11 mppi_warnings)
+  target_link_libraries(fleet_bench PRIVATE mppi::test_support mppi::service mppi::sim CLI11::CLI11 mppi_warnings)
 endif()
 
 add_executable(db_bench db_bench.cpp)
-target_include_directories(db_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-target_link_libraries(db_bench PRIVATE mppi::service mppi::client CLI11::CLI11 mppi_warnings)
+target_link_libraries(db_bench PRIVATE mppi::test_support mppi::service mppi::client CLI11::CLI11 mppi_warnings)
 
 # Time-optimal solver (issue 5): primitive solve-time distribution and the split-S reference.
 add_executable(trajopt_bench trajopt_bench.cpp)

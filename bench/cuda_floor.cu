@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "core/rollout.hpp"
-#include "cuda_floor.hpp"
+#include "bench/cuda_floor.hpp"
 
 namespace mppi::bench {
 namespace {

@@ -6,9 +6,9 @@
 #include <cstdio>
 #include <vector>
 
-#include "cuda_floor.hpp"
-#include "mppi/cuda_rollout_backend.hpp"
-#include "iteration_scenario.hpp"
+#include "bench/cuda_floor.hpp"
+#include "server/mppi/cuda_rollout_backend.hpp"
+#include "bench/iteration_scenario.hpp"
 
 namespace {
 

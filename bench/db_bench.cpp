@@ -8,12 +8,12 @@
 #include <filesystem>
 #include <random>
 
-#include "control_client.hpp"
-#include "latency_stats.hpp"
+#include "client/control_client.hpp"
+#include "client/latency_stats.hpp"
 #include "mppi/v1/primitives.grpc.pb.h"
-#include "service/loopback_server.hpp"
-#include "service/primitive_service.hpp"
-#include "synthetic_primitives.hpp"
+#include "tests/support/loopback_server.hpp"
+#include "server/service/primitive_service.hpp"
+#include "tests/support/synthetic_primitives.hpp"
 
 int main(int argc, char** argv) {
   using namespace mppi;
@@ -57,7 +57,7 @@ int main(int argc, char** argv) {
     neighbours += r.source == db::QuerySource::kNeighbourBin;
   }
 
-  service::LoopbackServer server(&service);
+  test::LoopbackServer server(&service);
   auto stub = v1::PrimitiveService::NewStub(client::connect(server.address()));
   std::vector<double> remote;
   for (int i = 0; i < std::min(queries, 5000); ++i) {

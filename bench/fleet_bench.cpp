@@ -12,12 +12,12 @@
 #include <random>
 #include <thread>
 
-#include "control_client.hpp"
-#include "flight_stats.hpp"
-#include "ideal_simulator.hpp"
-#include "service/backend_registry.hpp"
-#include "service/control_service.hpp"
-#include "service/loopback_server.hpp"
+#include "client/control_client.hpp"
+#include "sim_client/flight_stats.hpp"
+#include "sim_client/ideal_simulator.hpp"
+#include "server/service/backend_registry.hpp"
+#include "server/service/control_service.hpp"
+#include "tests/support/loopback_server.hpp"
 
 namespace {
 
@@ -131,7 +131,7 @@ int main(int argc, char** argv) {
     service::ServiceMetrics metrics("bench");
     service::ServiceOptions options;
     service::ControlService service(options, backends, executor, metrics);
-    service::LoopbackServer server(&service);
+    test::LoopbackServer server(&service);
     std::vector<std::shared_ptr<grpc::Channel>> channels;
     for (int c = 0; c < std::min(connections, d); ++c) channels.push_back(client::connect(server.address(), true));
     FleetResult result;

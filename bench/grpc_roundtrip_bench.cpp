@@ -8,11 +8,11 @@
 #include <memory>
 #include <thread>
 
-#include "control_client.hpp"
-#include "flight_stats.hpp"
-#include "service/backend_registry.hpp"
-#include "service/control_service.hpp"
-#include "service/loopback_server.hpp"
+#include "client/control_client.hpp"
+#include "sim_client/flight_stats.hpp"
+#include "server/service/backend_registry.hpp"
+#include "server/service/control_service.hpp"
+#include "tests/support/loopback_server.hpp"
 
 int main(int argc, char** argv) {
   using namespace mppi;
@@ -30,9 +30,9 @@ int main(int argc, char** argv) {
   service::BackendRegistry backends(rollout_pool, "auto");
   service::ServiceMetrics metrics("bench");
   service::ControlService service(service::ServiceOptions{}, backends, executor, metrics);
-  std::unique_ptr<service::LoopbackServer> in_process_server;
+  std::unique_ptr<test::LoopbackServer> in_process_server;
   if (server.empty()) {
-    in_process_server = std::make_unique<service::LoopbackServer>(&service);
+    in_process_server = std::make_unique<test::LoopbackServer>(&service);
     server = in_process_server->address();
   }
 

@@ -4,8 +4,8 @@
 // term is in the numbers.
 #include <vector>
 
-#include "mppi/linear_waypoint_reference.hpp"
-#include "mppi/mppi_optimizer.hpp"
+#include "server/mppi/linear_waypoint_reference.hpp"
+#include "server/mppi/mppi_optimizer.hpp"
 
 namespace mppi::bench {
 

@@ -6,8 +6,8 @@
 #include <thread>
 #include <vector>
 
-#include "mppi/cpu_rollout_backend.hpp"
-#include "iteration_scenario.hpp"
+#include "server/mppi/cpu_rollout_backend.hpp"
+#include "bench/iteration_scenario.hpp"
 
 namespace {
 

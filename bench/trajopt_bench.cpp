@@ -8,8 +8,8 @@
 #include <cstdio>
 #include <vector>
 
-#include "primitive_generator.hpp"
-#include "split_s_track.hpp"
+#include "db/primitive_generator.hpp"
+#include "db/trajopt/split_s_track.hpp"
 
 using namespace mppi;
 

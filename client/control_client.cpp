@@ -1,4 +1,4 @@
-#include "control_client.hpp"
+#include "client/control_client.hpp"
 
 namespace mppi::client {
 

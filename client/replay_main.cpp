@@ -10,8 +10,8 @@
 #include <sstream>
 #include <thread>
 
-#include "control_client.hpp"
-#include "latency_stats.hpp"
+#include "client/control_client.hpp"
+#include "client/latency_stats.hpp"
 
 namespace {
 

@@ -2,12 +2,12 @@
 add_subdirectory(trajopt)
 add_library(mppi_db STATIC resampling.cpp schema.cpp primitive_store.cpp primitive_index.cpp primitive_json.cpp)
 add_library(mppi::db ALIAS mppi_db)
-target_include_directories(mppi_db PUBLIC ${PROJECT_SOURCE_DIR}/db ${PROJECT_SOURCE_DIR}/server)
+
 target_link_libraries(mppi_db PUBLIC mppi::core SQLiteCpp SQLite::SQLite3 PRIVATE nlohmann_json::nlohmann_json mppi_warnings mppi_cpu_arch)
 
 # Alg. 3: the generator that fills the database with solved primitives.
 add_library(mppi_generator STATIC primitive_generator.cpp)
-target_link_libraries(mppi_generator PUBLIC mppi::db mppi::trajopt mppi_track PRIVATE mppi_warnings mppi_cpu_arch)
+target_link_libraries(mppi_generator PUBLIC mppi::db mppi::trajopt PRIVATE mppi_warnings mppi_cpu_arch)
 
 add_executable(mppi-db mppi_db_main.cpp)
 target_link_libraries(mppi-db PRIVATE mppi::db mppi_generator CLI11::CLI11 mppi_warnings)

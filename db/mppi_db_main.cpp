@@ -4,10 +4,10 @@
 #include <cstdio>
 #include <iostream>
 
-#include "primitive_generator.hpp"
-#include "primitive_index.hpp"
-#include "primitive_json.hpp"
-#include "primitive_store.hpp"
+#include "db/primitive_generator.hpp"
+#include "db/primitive_index.hpp"
+#include "db/primitive_json.hpp"
+#include "db/primitive_store.hpp"
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "primitive_generator.hpp"
+#include "db/primitive_generator.hpp"
 
 #include <SQLiteCpp/Statement.h>
 #include <sys/prctl.h>
@@ -84,9 +84,9 @@ RawPrimitive primitiveFromSolution(const std::string& model, const trajopt::Time
 
 trajopt::TimeOptimalProblem trackProblem(const core::DroneParameters& drone, std::uint64_t seed,
                                          const GeneratorParams& params) {
-  sim::TrackGeneratorParams tp = params.track;
+  core::TrackGeneratorParams tp = params.track;
   tp.waypoints = 3;
-  const sim::Track track = sim::generateTrack(tp, seed);
+  const core::Track track = core::generateTrack(tp, seed);
   trajopt::TimeOptimalProblem problem;
   problem.drone = drone;
   problem.start.position = core::castVec<double>(track.start);

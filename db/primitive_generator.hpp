@@ -11,10 +11,10 @@
 #include <set>
 #include <string>
 
-#include "primitive_store.hpp"
-#include "solution_checks.hpp"
-#include "time_optimal_solver.hpp"
-#include "track.hpp"
+#include "db/primitive_store.hpp"
+#include "db/trajopt/solution_checks.hpp"
+#include "db/trajopt/time_optimal_solver.hpp"
+#include "core/track.hpp"
 
 namespace mppi::db {
 
@@ -25,7 +25,7 @@ struct GeneratorParams {
   int jobs = 1;                      ///< worker processes
   double tolerance_m = 0.3;          ///< waypoint tolerance of the solver
   float time_step_s = 0.01f;         ///< the database's resampling step
-  sim::TrackGeneratorParams track;   ///< waypoints forced to 3
+  core::TrackGeneratorParams track;   ///< waypoints forced to 3
   trajopt::SolverOptions solver;
 };
 

@@ -1,4 +1,4 @@
-#include "primitive_index.hpp"
+#include "db/primitive_index.hpp"
 
 #include <SQLiteCpp/Database.h>
 #include <SQLiteCpp/Statement.h>
@@ -7,8 +7,8 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "primitive_store.hpp"
-#include "schema.hpp"
+#include "db/primitive_store.hpp"
+#include "db/schema.hpp"
 
 namespace mppi::db {
 namespace {

@@ -11,8 +11,8 @@
 #include <unordered_map>
 #include <vector>
 
-#include "bin_index.hpp"
-#include "primitive.hpp"
+#include "db/bin_index.hpp"
+#include "db/primitive.hpp"
 
 namespace SQLite {
 class Database;

@@ -1,4 +1,4 @@
-#include "primitive_json.hpp"
+#include "db/primitive_json.hpp"
 
 #include <cmath>
 #include <fstream>

@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "primitive_store.hpp"
+#include "db/primitive_store.hpp"
 
 namespace mppi::db {
 

@@ -1,4 +1,4 @@
-#include "primitive_store.hpp"
+#include "db/primitive_store.hpp"
 
 #include <SQLiteCpp/Statement.h>
 #include <SQLiteCpp/Transaction.h>
@@ -8,7 +8,7 @@
 #include <set>
 #include <stdexcept>
 
-#include "resampling.hpp"
+#include "db/resampling.hpp"
 
 namespace mppi::db {
 namespace {

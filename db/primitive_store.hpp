@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "bin_index.hpp"
+#include "db/bin_index.hpp"
 #include "core/drone_model.hpp"
-#include "primitive.hpp"
-#include "schema.hpp"
+#include "db/primitive.hpp"
+#include "db/schema.hpp"
 
 namespace mppi::db {
 

@@ -1,4 +1,4 @@
-#include "resampling.hpp"
+#include "db/resampling.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "core/drone_model.hpp"
-#include "primitive.hpp"
+#include "db/primitive.hpp"
 
 namespace mppi::db {
 

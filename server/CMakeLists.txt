@@ -1,4 +1,3 @@
-add_subdirectory(core)
 add_subdirectory(mppi)
 add_subdirectory(service)
 

@@ -12,10 +12,10 @@
 #include <sstream>
 #include <thread>
 
-#include "service/backend_registry.hpp"
-#include "service/control_service.hpp"
-#include "service/log.hpp"
-#include "service/primitive_service.hpp"
+#include "server/service/backend_registry.hpp"
+#include "server/service/control_service.hpp"
+#include "server/service/log.hpp"
+#include "server/service/primitive_service.hpp"
 
 namespace {
 

@@ -1,12 +1,12 @@
-#include "flight_runner.hpp"
+#include "sim_client/flight_runner.hpp"
 
 #include <cmath>
 #include <fstream>
 #include <thread>
 
 #include "core/waypoint_progress.hpp"
-#include "failsafe.hpp"
-#include "ideal_simulator.hpp"
+#include "client/failsafe.hpp"
+#include "sim_client/ideal_simulator.hpp"
 
 namespace mppi::sim {
 namespace {
@@ -48,7 +48,7 @@ void fillState(const core::State& x, std::uint64_t seq, double t, v1::DroneState
   setVec(x.body_rate, out->mutable_body_rate_rad_s());
 }
 
-double pathLength(const Track& t) {
+double pathLength(const core::Track& t) {
   double len = 0.0;
   core::Vec3 last = t.start;
   for (const auto& w : t.waypoints) {
@@ -65,7 +65,7 @@ bool finiteState(const core::State& x) {
 
 }  // namespace
 
-bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const Track& track, const FlightOptions& options,
+bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& track, const FlightOptions& options,
               std::uint64_t seed, FlightResult* result, std::string* error) {
   v1::SessionConfig config;
   config.set_preset(options.preset);
@@ -142,7 +142,7 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const Track& track,
       result->solve_s.push_back(cmd->solve_duration_s());
       result->beyond_solve_s.push_back(rtt - cmd->solve_duration_s());
     } else {
-      u = failsafeHover(model, sim.state());
+      u = client::failsafeHover(model, sim.state());
       ++result->failsafe_steps;
       if (stream->ended()) break;
     }

@@ -5,9 +5,9 @@
 #include <memory>
 #include <string>
 
-#include "control_client.hpp"
-#include "flight_stats.hpp"
-#include "track.hpp"
+#include "client/control_client.hpp"
+#include "sim_client/flight_stats.hpp"
+#include "core/track.hpp"
 
 namespace mppi::sim {
 
@@ -25,7 +25,7 @@ struct FlightOptions {
 };
 
 /// Returns false with `error` set when the session could not run (server down, rejected config).
-bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const Track& track, const FlightOptions& options,
+bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& track, const FlightOptions& options,
               std::uint64_t seed, FlightResult* result, std::string* error);
 
 }  // namespace mppi::sim

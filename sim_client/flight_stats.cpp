@@ -1,4 +1,4 @@
-#include "flight_stats.hpp"
+#include "sim_client/flight_stats.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "core/vec_math.hpp"
-#include "latency_stats.hpp"
+#include "client/latency_stats.hpp"
 
 namespace mppi::sim {
 

@@ -5,14 +5,14 @@
 #include <filesystem>
 #include <iostream>
 
-#include "flight_runner.hpp"
+#include "sim_client/flight_runner.hpp"
 
 int main(int argc, char** argv) {
   using namespace mppi;
   CLI::App app{"mppi-sim: fly a simulated drone through 3D waypoints, controlled by mppi-server"};
   std::string server = "127.0.0.1:50051";
   std::vector<std::string> track_files;
-  sim::TrackGeneratorParams gen;
+  core::TrackGeneratorParams gen;
   std::uint64_t track_seed = 1;
   int tracks = 1;
   int runs = 1;
@@ -58,13 +58,13 @@ int main(int argc, char** argv) {
   if (waypoint_radius > 0.0) options.settings.set_waypoint_radius_m(waypoint_radius);
   options.command_timeout = std::chrono::microseconds(static_cast<long>(command_timeout_ms * 1000.0));
 
-  std::vector<sim::Track> all;
+  std::vector<core::Track> all;
   try {
-    for (const auto& f : track_files) all.push_back(sim::loadTrack(f));
+    for (const auto& f : track_files) all.push_back(core::loadTrack(f));
     if (track_files.empty())
-      for (int i = 0; i < tracks; ++i) all.push_back(sim::generateTrack(gen, track_seed + static_cast<std::uint64_t>(i)));
+      for (int i = 0; i < tracks; ++i) all.push_back(core::generateTrack(gen, track_seed + static_cast<std::uint64_t>(i)));
     if (!csv_dir.empty()) std::filesystem::create_directories(csv_dir);
-    if (!save_track.empty()) sim::saveTrack(all.front(), save_track);
+    if (!save_track.empty()) core::saveTrack(all.front(), save_track);
   } catch (const std::exception& e) {
     std::cerr << "mppi-sim: " << e.what() << "\n";
     return 2;

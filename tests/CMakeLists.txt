@@ -2,8 +2,7 @@ include(GoogleTest)
 
 function(mppi_test name)
   add_executable(${name} ${ARGN})
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE GTest::gtest_main mppi_warnings)
+  target_link_libraries(${name} PRIVATE GTest::gtest_main mppi::test_support mppi_warnings)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
@@ -28,11 +27,10 @@ target_link_libraries(gpu_tests PRIVATE mppi::service mppi::sim)
 
 mppi_test(db_tests db_test.cpp)
 target_link_libraries(db_tests PRIVATE mppi::db)
-target_include_directories(db_tests PRIVATE ${PROJECT_SOURCE_DIR}/db)
 
 # The time-optimal solver; the split-S reference runs on its own, labelled slow (still in CI).
 add_executable(trajopt_tests trajopt_test.cpp point_mass_bound_test.cpp)
-target_link_libraries(trajopt_tests PRIVATE mppi_generator GTest::gtest_main mppi_warnings)
+target_link_libraries(trajopt_tests PRIVATE mppi_generator GTest::gtest_main mppi::test_support mppi_warnings)
 gtest_discover_tests(trajopt_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-TimeOptimalSlow.*")
 add_test(NAME TimeOptimalSlow.SplitS COMMAND trajopt_tests --gtest_filter=TimeOptimalSlow.*)
 set_tests_properties(TimeOptimalSlow.SplitS PROPERTIES LABELS slow TIMEOUT 600)
@@ -41,8 +39,7 @@ mppi_test(primitive_service_tests primitive_service_test.cpp)
 target_link_libraries(primitive_service_tests PRIVATE mppi::service mppi::client)
 
 add_executable(make_synthetic_primitives make_synthetic_primitives.cpp)
-target_include_directories(make_synthetic_primitives PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/db)
-target_link_libraries(make_synthetic_primitives PRIVATE mppi::db CLI11::CLI11 nlohmann_json::nlohmann_json mppi_warnings)
+target_link_libraries(make_synthetic_primitives PRIVATE mppi::db mppi::test_support CLI11::CLI11 nlohmann_json::nlohmann_json mppi_warnings)
 add_test(NAME db_integration
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/db_integration.sh $<TARGET_FILE:mppi-db> $<TARGET_FILE:make_synthetic_primitives>
           $<TARGET_FILE:mppi-server>)

@@ -6,7 +6,7 @@
 #include "core/obstacle_cost.hpp"
 #include "core/tracking_cost.hpp"
 #include "core/waypoint_cost.hpp"
-#include "test_factories.hpp"
+#include "tests/support/test_factories.hpp"
 
 namespace mppi {
 namespace {

@@ -9,11 +9,11 @@
 #include <fstream>
 #include <random>
 
-#include "primitive_index.hpp"
-#include "primitive_json.hpp"
-#include "primitive_store.hpp"
-#include "synthetic_primitives.hpp"
-#include "test_factories.hpp"
+#include "db/primitive_index.hpp"
+#include "db/primitive_json.hpp"
+#include "db/primitive_store.hpp"
+#include "tests/support/synthetic_primitives.hpp"
+#include "tests/support/test_factories.hpp"
 
 namespace mppi {
 namespace {

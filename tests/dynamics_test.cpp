@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "test_factories.hpp"
+#include "tests/support/test_factories.hpp"
 
 namespace mppi {
 namespace {

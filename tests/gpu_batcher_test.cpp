@@ -1,5 +1,5 @@
 // The batching logic without a GPU: a fake runner records batches; many sessions submit at once.
-#include "mppi/gpu_batcher.hpp"
+#include "server/mppi/gpu_batcher.hpp"
 
 #include <gtest/gtest.h>
 

@@ -8,13 +8,13 @@
 #include <random>
 #include <vector>
 
-#include "flight_runner.hpp"
-#include "mppi/cpu_rollout_backend.hpp"
-#include "mppi/cuda_batch_runner.hpp"
-#include "service/backend_registry.hpp"
-#include "service/control_service.hpp"
-#include "service/loopback_server.hpp"
-#include "test_factories.hpp"
+#include "sim_client/flight_runner.hpp"
+#include "server/mppi/cpu_rollout_backend.hpp"
+#include "server/mppi/cuda_batch_runner.hpp"
+#include "server/service/backend_registry.hpp"
+#include "server/service/control_service.hpp"
+#include "tests/support/loopback_server.hpp"
+#include "tests/support/test_factories.hpp"
 
 namespace mppi {
 namespace {
@@ -203,15 +203,15 @@ TEST(GpuFlight, TheServerFliesTheIntegrationTrackOnTheGpu) {
   ASSERT_EQ(backends.defaultBackend(), "cuda");
   service::ServiceMetrics metrics("test");
   service::ControlService service(service::ServiceOptions{}, backends, executor, metrics);
-  service::LoopbackServer server(&service);
+  test::LoopbackServer server(&service);
   auto channel = client::connect(server.address());
-  sim::TrackGeneratorParams gen;
+  core::TrackGeneratorParams gen;
   gen.waypoints = 5;
   sim::FlightOptions options;
   options.backend = "cuda";
   sim::FlightResult result;
   std::string error;
-  ASSERT_TRUE(sim::flyTrack(channel, sim::generateTrack(gen, 11), options, 1, &result, &error)) << error;
+  ASSERT_TRUE(sim::flyTrack(channel, core::generateTrack(gen, 11), options, 1, &result, &error)) << error;
   EXPECT_TRUE(result.success) << result.waypoints_passed << "/" << result.waypoints_total;
   EXPECT_EQ(result.failsafe_steps, 0);
 }

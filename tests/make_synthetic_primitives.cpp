@@ -3,8 +3,8 @@
 #include <CLI/CLI.hpp>
 #include <random>
 
-#include "primitive_json.hpp"
-#include "synthetic_primitives.hpp"
+#include "db/primitive_json.hpp"
+#include "tests/support/synthetic_primitives.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"make_synthetic_primitives: synthetic motion primitives as mppi-db import JSON"};

@@ -4,10 +4,10 @@
 #include <memory>
 
 #include "core/dynamics.hpp"
-#include "mppi/cpu_rollout_backend.hpp"
-#include "mppi/mppi_optimizer.hpp"
-#include "mppi/waypoint_controller.hpp"
-#include "test_factories.hpp"
+#include "server/mppi/cpu_rollout_backend.hpp"
+#include "server/mppi/mppi_optimizer.hpp"
+#include "server/mppi/waypoint_controller.hpp"
+#include "tests/support/test_factories.hpp"
 
 namespace mppi {
 namespace {

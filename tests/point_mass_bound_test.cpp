@@ -1,11 +1,11 @@
-#include "point_mass_bound.hpp"
+#include "db/trajopt/point_mass_bound.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
-#include "synthetic_primitives.hpp"
+#include "tests/support/synthetic_primitives.hpp"
 
 namespace mppi {
 namespace {

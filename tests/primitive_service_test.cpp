@@ -6,12 +6,12 @@
 #include <limits>
 #include <random>
 
-#include "control_client.hpp"
+#include "client/control_client.hpp"
 #include "mppi/v1/primitives.grpc.pb.h"
-#include "service/loopback_server.hpp"
-#include "service/primitive_service.hpp"
-#include "synthetic_primitives.hpp"
-#include "test_factories.hpp"
+#include "tests/support/loopback_server.hpp"
+#include "server/service/primitive_service.hpp"
+#include "tests/support/synthetic_primitives.hpp"
+#include "tests/support/test_factories.hpp"
 
 namespace mppi {
 namespace {
@@ -32,7 +32,7 @@ class PrimitiveServiceTest : public ::testing::Test {
       ids_ = store.importAll(std::move(raws), 0.01f);
     }
     service_ = std::make_unique<service::PrimitiveService>(path_, &metrics_);
-    server_ = std::make_unique<service::LoopbackServer>(service_.get());
+    server_ = std::make_unique<test::LoopbackServer>(service_.get());
     stub_ = v1::PrimitiveService::NewStub(client::connect(server_->address()));
   }
   void TearDown() override {
@@ -52,7 +52,7 @@ class PrimitiveServiceTest : public ::testing::Test {
   std::vector<std::int64_t> ids_;
   service::ServiceMetrics metrics_{"test"};
   std::unique_ptr<service::PrimitiveService> service_;
-  std::unique_ptr<service::LoopbackServer> server_;
+  std::unique_ptr<test::LoopbackServer> server_;
   std::unique_ptr<v1::PrimitiveService::Stub> stub_;
 };
 

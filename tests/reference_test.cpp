@@ -1,11 +1,11 @@
-#include "mppi/linear_waypoint_reference.hpp"
+#include "server/mppi/linear_waypoint_reference.hpp"
 
 #include <gtest/gtest.h>
 
 #include <vector>
 
 #include "core/waypoint_progress.hpp"
-#include "test_factories.hpp"
+#include "tests/support/test_factories.hpp"
 
 namespace mppi {
 namespace {

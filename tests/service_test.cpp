@@ -8,11 +8,11 @@
 #include <memory>
 #include <thread>
 
-#include "control_client.hpp"
-#include "flight_runner.hpp"
-#include "service/backend_registry.hpp"
-#include "service/control_service.hpp"
-#include "service/loopback_server.hpp"
+#include "client/control_client.hpp"
+#include "sim_client/flight_runner.hpp"
+#include "server/service/backend_registry.hpp"
+#include "server/service/control_service.hpp"
+#include "tests/support/loopback_server.hpp"
 
 namespace mppi {
 namespace {
@@ -21,7 +21,7 @@ class ControlServiceTest : public ::testing::Test {
  protected:
   void SetUp() override {
     service_ = std::make_unique<service::ControlService>(service::ServiceOptions{}, backends_, executor_, metrics_);
-    server_ = std::make_unique<service::LoopbackServer>(service_.get());
+    server_ = std::make_unique<test::LoopbackServer>(service_.get());
     channel_ = client::connect(server_->address());
   }
 
@@ -69,14 +69,14 @@ class ControlServiceTest : public ::testing::Test {
   service::BackendRegistry backends_{rollout_pool_, "auto"};
   service::ServiceMetrics metrics_{"test"};
   std::unique_ptr<service::ControlService> service_;
-  std::unique_ptr<service::LoopbackServer> server_;
+  std::unique_ptr<test::LoopbackServer> server_;
   std::shared_ptr<grpc::Channel> channel_;
 };
 
 TEST_F(ControlServiceTest, FliesAFiveWaypointTrackPassingEveryWaypoint) {
-  sim::TrackGeneratorParams gen;
+  core::TrackGeneratorParams gen;
   gen.waypoints = 5;
-  const sim::Track track = sim::generateTrack(gen, 11);
+  const core::Track track = core::generateTrack(gen, 11);
   sim::FlightResult result;
   std::string error;
   ASSERT_TRUE(sim::flyTrack(channel_, track, sim::FlightOptions{}, 1, &result, &error)) << error;
@@ -86,7 +86,7 @@ TEST_F(ControlServiceTest, FliesAFiveWaypointTrackPassingEveryWaypoint) {
 }
 
 TEST_F(ControlServiceTest, SeveralSessionsAtOnceAllFinish) {
-  sim::TrackGeneratorParams gen;
+  core::TrackGeneratorParams gen;
   gen.waypoints = 3;
   std::vector<std::thread> flights;
   std::vector<sim::FlightResult> results(3);
@@ -96,7 +96,7 @@ TEST_F(ControlServiceTest, SeveralSessionsAtOnceAllFinish) {
     flights.emplace_back([&, i] {
       sim::FlightOptions options;
       options.settings.set_rollouts(256 + 128 * i);  // sessions differ in K
-      ok[i] = sim::flyTrack(channel_, sim::generateTrack(gen, 20 + i), options, 1, &results[i], &errors[i]);
+      ok[i] = sim::flyTrack(channel_, core::generateTrack(gen, 20 + i), options, 1, &results[i], &errors[i]);
     });
   for (auto& t : flights) t.join();
   for (int i = 0; i < 3; ++i) {

@@ -1,4 +1,4 @@
-#include "mppi/mppi_settings.hpp"
+#include "server/mppi/mppi_settings.hpp"
 
 #include <gtest/gtest.h>
 

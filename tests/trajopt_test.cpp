@@ -6,11 +6,11 @@
 #include <cmath>
 #include <random>
 
-#include "interval_derivatives.hpp"
-#include "point_mass_bound.hpp"
-#include "primitive_generator.hpp"
-#include "solution_checks.hpp"
-#include "split_s_track.hpp"
+#include "db/trajopt/interval_derivatives.hpp"
+#include "db/trajopt/point_mass_bound.hpp"
+#include "db/primitive_generator.hpp"
+#include "db/trajopt/solution_checks.hpp"
+#include "db/trajopt/split_s_track.hpp"
 
 using namespace mppi;
 

@@ -1,4 +1,4 @@
-#include "point_mass_bound.hpp"
+#include "db/trajopt/point_mass_bound.hpp"
 
 #include <algorithm>
 #include <cmath>

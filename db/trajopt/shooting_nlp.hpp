@@ -21,7 +21,7 @@
 #include <cstring>
 #include <vector>
 
-#include "interval_derivatives.hpp"
+#include "db/trajopt/interval_derivatives.hpp"
 
 namespace mppi::trajopt {
 

@@ -1,11 +1,11 @@
-#include "solution_checks.hpp"
+#include "db/trajopt/solution_checks.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
 #include "core/dynamics.hpp"
-#include "point_mass_bound.hpp"
+#include "db/trajopt/point_mass_bound.hpp"
 
 namespace mppi::trajopt {
 namespace {

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "time_optimal_solver.hpp"
+#include "db/trajopt/time_optimal_solver.hpp"
 
 namespace mppi::trajopt {
 

@@ -1,4 +1,4 @@
-#include "split_s_track.hpp"
+#include "db/trajopt/split_s_track.hpp"
 
 namespace mppi::trajopt {
 

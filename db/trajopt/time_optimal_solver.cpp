@@ -1,4 +1,4 @@
-#include "time_optimal_solver.hpp"
+#include "db/trajopt/time_optimal_solver.hpp"
 
 #include <IpIpoptApplication.hpp>
 #include <IpSolveStatistics.hpp>

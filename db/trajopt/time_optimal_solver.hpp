@@ -10,8 +10,8 @@
 
 #include "core/drone_model.hpp"
 #include "core/state.hpp"
-#include "shooting_model.hpp"
-#include "shooting_nlp.hpp"
+#include "db/trajopt/shooting_model.hpp"
+#include "db/trajopt/shooting_nlp.hpp"
 
 namespace mppi::trajopt {
 

@@ -8,7 +8,6 @@ add_library(mppi_optimizer STATIC
   gpu_batcher.cpp
   cuda_rollout_backend.cpp)
 add_library(mppi::optimizer ALIAS mppi_optimizer)
-target_include_directories(mppi_optimizer PUBLIC ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(mppi_optimizer PUBLIC mppi::core Threads::Threads PRIVATE mppi_warnings mppi_cpu_arch)
 
 # The CUDA runner: the .cu file where nvcc exists (CI compiles it too), else a stub that
@@ -29,5 +28,5 @@ else()
   add_library(mppi_cuda STATIC cuda_unavailable.cpp)
 endif()
 add_library(mppi::cuda ALIAS mppi_cuda)
-target_include_directories(mppi_cuda PUBLIC ${PROJECT_SOURCE_DIR}/server)
+target_link_libraries(mppi_cuda PUBLIC mppi::core)
 target_link_libraries(mppi_optimizer PUBLIC mppi_cuda)

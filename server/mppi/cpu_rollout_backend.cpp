@@ -1,4 +1,4 @@
-#include "cpu_rollout_backend.hpp"
+#include "server/mppi/cpu_rollout_backend.hpp"
 
 namespace mppi {
 

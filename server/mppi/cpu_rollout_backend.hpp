@@ -4,8 +4,8 @@
 // noise is counter-based (core/noise.hpp) and every rollout writes only its own slots.
 #include <vector>
 
-#include "rollout_backend.hpp"
-#include "thread_pool.hpp"
+#include "server/mppi/rollout_backend.hpp"
+#include "server/mppi/thread_pool.hpp"
 
 namespace mppi {
 

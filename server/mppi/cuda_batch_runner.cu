@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "cuda_batch_kernel.cuh"
-#include "cuda_batch_runner.hpp"
+#include "server/mppi/cuda_batch_kernel.cuh"
+#include "server/mppi/cuda_batch_runner.hpp"
 
 #if defined(__x86_64__)
 #include <immintrin.h>

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "rollout_backend.hpp"
+#include "server/mppi/rollout_backend.hpp"
 
 namespace mppi {
 

@@ -1,4 +1,4 @@
-#include "cuda_rollout_backend.hpp"
+#include "server/mppi/cuda_rollout_backend.hpp"
 
 namespace mppi {
 

@@ -1,8 +1,8 @@
 #pragma once
 // Rollouts on the GPU through the shared GpuBatcher: an iteration joins the next batch of all
 // drones and returns with its new nominal sequence.
-#include "gpu_batcher.hpp"
-#include "rollout_backend.hpp"
+#include "server/mppi/gpu_batcher.hpp"
+#include "server/mppi/rollout_backend.hpp"
 
 namespace mppi {
 

@@ -1,7 +1,7 @@
 // The CUDA runner in a build without nvcc: no device, and constructing one says so.
 #include <stdexcept>
 
-#include "cuda_batch_runner.hpp"
+#include "server/mppi/cuda_batch_runner.hpp"
 
 namespace mppi {
 

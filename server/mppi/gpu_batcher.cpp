@@ -1,4 +1,4 @@
-#include "gpu_batcher.hpp"
+#include "server/mppi/gpu_batcher.hpp"
 
 #include <algorithm>
 #include <utility>

@@ -11,7 +11,7 @@
 #include <mutex>
 #include <vector>
 
-#include "cuda_batch_runner.hpp"
+#include "server/mppi/cuda_batch_runner.hpp"
 
 namespace mppi {
 

@@ -1,4 +1,4 @@
-#include "linear_waypoint_reference.hpp"
+#include "server/mppi/linear_waypoint_reference.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -7,7 +7,7 @@
 // instead of lost (the thesis's reference ran on, and missed waypoints stayed missed).
 #include <vector>
 
-#include "reference_trajectory.hpp"
+#include "server/mppi/reference_trajectory.hpp"
 
 namespace mppi {
 

@@ -1,4 +1,4 @@
-#include "mppi_optimizer.hpp"
+#include "server/mppi/mppi_optimizer.hpp"
 
 #include <cmath>
 

@@ -4,8 +4,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "mppi_settings.hpp"
-#include "rollout_backend.hpp"
+#include "server/mppi/mppi_settings.hpp"
+#include "server/mppi/rollout_backend.hpp"
 
 namespace mppi {
 

@@ -1,4 +1,4 @@
-#include "mppi_settings.hpp"
+#include "server/mppi/mppi_settings.hpp"
 
 #include <cmath>
 #include <sstream>

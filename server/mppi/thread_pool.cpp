@@ -1,4 +1,4 @@
-#include "thread_pool.hpp"
+#include "server/mppi/thread_pool.hpp"
 
 #include <algorithm>
 #include <atomic>

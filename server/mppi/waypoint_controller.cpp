@@ -1,9 +1,9 @@
-#include "waypoint_controller.hpp"
+#include "server/mppi/waypoint_controller.hpp"
 
 #include <algorithm>
 #include <utility>
 
-#include "linear_waypoint_reference.hpp"
+#include "server/mppi/linear_waypoint_reference.hpp"
 
 namespace mppi {
 

@@ -4,8 +4,8 @@
 #include <memory>
 #include <vector>
 
-#include "mppi_optimizer.hpp"
-#include "reference_trajectory.hpp"
+#include "server/mppi/mppi_optimizer.hpp"
+#include "server/mppi/reference_trajectory.hpp"
 #include "core/waypoint_progress.hpp"
 
 namespace mppi {

@@ -7,7 +7,6 @@ add_library(mppi_service STATIC
   control_service.cpp
   primitive_service.cpp)
 add_library(mppi::service ALIAS mppi_service)
-target_include_directories(mppi_service PUBLIC ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(mppi_service
   PUBLIC mppi::optimizer mppi::db mppi::proto prometheus-cpp::core
   PRIVATE mppi_warnings)

@@ -1,10 +1,10 @@
-#include "backend_registry.hpp"
+#include "server/service/backend_registry.hpp"
 
 #include <algorithm>
 #include <utility>
 
-#include "mppi/cpu_rollout_backend.hpp"
-#include "mppi/cuda_rollout_backend.hpp"
+#include "server/mppi/cpu_rollout_backend.hpp"
+#include "server/mppi/cuda_rollout_backend.hpp"
 
 namespace mppi::service {
 

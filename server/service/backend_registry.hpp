@@ -4,9 +4,9 @@
 #include <string>
 #include <vector>
 
-#include "mppi/gpu_batcher.hpp"
-#include "mppi/rollout_backend.hpp"
-#include "mppi/thread_pool.hpp"
+#include "server/mppi/gpu_batcher.hpp"
+#include "server/mppi/rollout_backend.hpp"
+#include "server/mppi/thread_pool.hpp"
 
 namespace mppi::service {
 

@@ -1,8 +1,8 @@
-#include "control_service.hpp"
+#include "server/service/control_service.hpp"
 
 #include <utility>
 
-#include "control_session.hpp"
+#include "server/service/control_session.hpp"
 
 namespace mppi::service {
 

@@ -4,12 +4,12 @@
 #include <atomic>
 #include <string>
 
-#include "backend_registry.hpp"
-#include "mppi/mppi_settings.hpp"
-#include "mppi/thread_pool.hpp"
+#include "server/service/backend_registry.hpp"
+#include "server/mppi/mppi_settings.hpp"
+#include "server/mppi/thread_pool.hpp"
 #include "mppi/v1/control.grpc.pb.h"
-#include "proto_conversion.hpp"
-#include "service_metrics.hpp"
+#include "server/service/proto_conversion.hpp"
+#include "server/service/service_metrics.hpp"
 
 namespace mppi::service {
 

@@ -1,8 +1,8 @@
-#include "control_session.hpp"
+#include "server/service/control_session.hpp"
 
 #include <utility>
 
-#include "log.hpp"
+#include "server/service/log.hpp"
 
 namespace mppi::service {
 namespace {

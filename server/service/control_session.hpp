@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "control_service.hpp"
+#include "server/service/control_service.hpp"
 
 namespace mppi::service {
 

@@ -1,4 +1,4 @@
-#include "log.hpp"
+#include "server/service/log.hpp"
 
 #include <chrono>
 #include <cstdio>

@@ -1,9 +1,9 @@
-#include "primitive_service.hpp"
+#include "server/service/primitive_service.hpp"
 
 #include <chrono>
 #include <cmath>
 
-#include "log.hpp"
+#include "server/service/log.hpp"
 
 namespace mppi::service {
 namespace {

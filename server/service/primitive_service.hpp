@@ -8,9 +8,9 @@
 #include <string>
 
 #include "mppi/v1/primitives.grpc.pb.h"
-#include "primitive_index.hpp"
-#include "primitive_store.hpp"
-#include "service_metrics.hpp"
+#include "db/primitive_index.hpp"
+#include "db/primitive_store.hpp"
+#include "server/service/service_metrics.hpp"
 
 namespace mppi::service {
 

@@ -1,4 +1,4 @@
-#include "proto_conversion.hpp"
+#include "server/service/proto_conversion.hpp"
 
 #include <cmath>
 

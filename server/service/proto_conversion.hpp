@@ -5,8 +5,8 @@
 #include <grpcpp/support/status.h>
 
 #include "core/drone_model.hpp"
-#include "mppi/mppi_settings.hpp"
-#include "mppi/waypoint_controller.hpp"
+#include "server/mppi/mppi_settings.hpp"
+#include "server/mppi/waypoint_controller.hpp"
 #include "mppi/v1/control.pb.h"
 
 namespace mppi::service {

@@ -1,4 +1,4 @@
-#include "service_metrics.hpp"
+#include "server/service/service_metrics.hpp"
 
 namespace mppi::service {
 namespace {

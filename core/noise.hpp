@@ -7,7 +7,7 @@
 // not draw the same numbers, and parity could only be tested with stored noise.
 #include <cstdint>
 
-#include "state.hpp"
+#include "core/state.hpp"
 
 namespace mppi::core {
 

@@ -1,6 +1,6 @@
 #pragma once
 // Eq. 5.1: an indicator cost for states inside an obstacle, here vertical cylinders.
-#include "vec_math.hpp"
+#include "core/vec_math.hpp"
 
 namespace mppi::core {
 

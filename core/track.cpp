@@ -1,4 +1,4 @@
-#include "track.hpp"
+#include "core/track.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -6,7 +6,7 @@
 #include <random>
 #include <stdexcept>
 
-namespace mppi::sim {
+namespace mppi::core {
 namespace {
 
 bool inside(core::Vec3 p, const TrackGeneratorParams& g) {
@@ -90,4 +90,4 @@ void saveTrack(const Track& t, const std::string& path) {
   out << trackToJson(t) << "\n";
 }
 
-}  // namespace mppi::sim
+}  // namespace mppi::core

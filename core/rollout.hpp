@@ -4,12 +4,12 @@
 // threads, the CUDA backend per GPU thread; both read the same RolloutProblem.
 #include <cstdint>
 
-#include "dynamics.hpp"
-#include "input_cost.hpp"
-#include "noise.hpp"
-#include "obstacle_cost.hpp"
-#include "tracking_cost.hpp"
-#include "waypoint_cost.hpp"
+#include "core/dynamics.hpp"
+#include "core/input_cost.hpp"
+#include "core/noise.hpp"
+#include "core/obstacle_cost.hpp"
+#include "core/tracking_cost.hpp"
+#include "core/waypoint_cost.hpp"
 
 namespace mppi::core {
 

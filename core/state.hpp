@@ -1,7 +1,7 @@
 #pragma once
 // The drone state x = (p, q, v, omega) and the MPPI command u = (F_t, omega_d) (Eq. 2.13).
 // SI units, world frame ENU (z up), body frame FLU.
-#include "vec_math.hpp"
+#include "core/vec_math.hpp"
 
 namespace mppi::core {
 

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "state.hpp"
+#include "core/state.hpp"
 
 namespace mppi::core {
 

@@ -3,7 +3,7 @@
 // Quaternions are (w, x, y, z), Hamilton convention, world-from-body.
 #include <cmath>
 
-#include "host_device.hpp"
+#include "core/host_device.hpp"
 
 namespace mppi::core {
 

@@ -8,21 +8,21 @@
 
 #include "core/vec_math.hpp"
 
-namespace mppi::sim {
+namespace mppi::core {
 
 struct Track {
   std::string name;
-  core::Vec3 start;
-  std::vector<core::Vec3> waypoints;
+  Vec3 start;
+  std::vector<Vec3> waypoints;
 };
 
 struct TrackGeneratorParams {
   int waypoints = 11;
   float r_min_m = 3.0f;
   float r_max_m = 6.0f;
-  core::Vec3 box_min{-10.0f, -10.0f, 0.0f};  ///< 20 x 20 x 20 m box as in thesis 5.1
-  core::Vec3 box_max{10.0f, 10.0f, 20.0f};
-  core::Vec3 start{0.0f, 0.0f, 10.0f};
+  Vec3 box_min{-10.0f, -10.0f, 0.0f};  ///< 20 x 20 x 20 m box as in thesis 5.1
+  Vec3 box_max{10.0f, 10.0f, 20.0f};
+  Vec3 start{0.0f, 0.0f, 10.0f};
 };
 
 /// Deterministic for a seed. Throws std::invalid_argument for impossible parameters.
@@ -34,4 +34,4 @@ Track loadTrack(const std::string& path);
 void saveTrack(const Track& track, const std::string& path);
 std::string trackToJson(const Track& track);
 
-}  // namespace mppi::sim
+}  // namespace mppi::core

@@ -1,6 +1,6 @@
 #pragma once
 // Eq. 4.8: a reward for rollouts that pass through the neighbourhood of the next waypoints.
-#include "vec_math.hpp"
+#include "core/vec_math.hpp"
 
 namespace mppi::core {
 

@@ -1,4 +1,4 @@
-#include "drone_model.hpp"
+#include "core/drone_model.hpp"
 
 #include <Eigen/Dense>
 #include <cmath>

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <random>
 
-#include "primitive_store.hpp"
+#include "db/primitive_store.hpp"
 
 namespace mppi::test {
 

@@ -4,7 +4,7 @@
 // normalization (with lambda -> 0 the weights become the indicator of the best rollout).
 #include <cmath>
 
-#include "host_device.hpp"
+#include "core/host_device.hpp"
 
 namespace mppi::core {
 

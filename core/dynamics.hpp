@@ -2,7 +2,7 @@
 // The quadrotor model of thesis Section 2.2: body-rate input path (Eq. 2.14-2.19) and the
 // rigid-body dynamics (Eq. 2.10), integrated with RK4. Written once for CPU and GPU, and templated
 // on the scalar so that the time-optimal solver differentiates the very same functions.
-#include "drone_model.hpp"
+#include "core/drone_model.hpp"
 
 namespace mppi::core {
 

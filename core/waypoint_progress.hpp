@@ -4,7 +4,7 @@
 // waypoint, and the reference waits at a waypoint until it is passed (no drone gets stuck).
 #include <vector>
 
-#include "vec_math.hpp"
+#include "core/vec_math.hpp"
 
 namespace mppi::core {
 

@@ -1,7 +1,7 @@
 #pragma once
 // Eq. 4.3-4.4: distance of a rollout state to the reference state, with the quaternion
 // distance of Eq. 4.7 for the attitude.
-#include "state.hpp"
+#include "core/state.hpp"
 
 namespace mppi::core {
 

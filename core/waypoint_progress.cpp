@@ -1,4 +1,4 @@
-#include "waypoint_progress.hpp"
+#include "core/waypoint_progress.hpp"
 
 #include <utility>
 

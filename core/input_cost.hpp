@@ -1,6 +1,6 @@
 #pragma once
 // Eq. 4.2: input and input-change weighting.
-#include "state.hpp"
+#include "core/state.hpp"
 
 namespace mppi::core {
 

@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace mppi::service {
+namespace mppi::test {
 
 class LoopbackServer {
  public:
@@ -30,4 +30,4 @@ class LoopbackServer {
   std::unique_ptr<grpc::Server> server_;
 };
 
-}  // namespace mppi::service
+}  // namespace mppi::test

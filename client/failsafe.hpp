@@ -3,7 +3,7 @@
 // the rate interface (the same one MPPI commands), so it works on any flight stack.
 #include "core/drone_model.hpp"
 
-namespace mppi::sim {
+namespace mppi::client {
 
 struct FailsafeGains {
   float attitude = 8.0f;          ///< [1/s] body rate per unit of tilt (quaternion vector part)
@@ -21,4 +21,4 @@ inline core::Control failsafeHover(const core::DroneModel& m, const core::State&
   return core::clampToLimits(m, u);
 }
 
-}  // namespace mppi::sim
+}  // namespace mppi::client
