@@ -60,8 +60,8 @@ template <ChainPart kPart>
 __global__ void chainKernel(core::RolloutProblem p, float* out, unsigned long long* timing) {
   extern __shared__ __align__(16) unsigned char staged[];
   auto* nominal = reinterpret_cast<core::Control*>(staged);
-  auto* reference = reinterpret_cast<core::State*>(nominal + p.horizon);
-  for (int j = threadIdx.x; j < p.horizon; j += blockDim.x) {
+  auto* reference = reinterpret_cast<core::State*>(nominal + p.horizon_steps);
+  for (int j = threadIdx.x; j < p.horizon_steps; j += blockDim.x) {
     nominal[j] = p.nominal[j];
     reference[j] = p.reference[j];
   }
@@ -74,13 +74,13 @@ __global__ void chainKernel(core::RolloutProblem p, float* out, unsigned long lo
   float r = 0.0f;
   if (kPart == ChainPart::kRollout) r = core::rollout(p, threadIdx.x, nullptr);
   if (kPart == ChainPart::kNoise)
-    for (int j = 0; j < p.horizon; ++j) {
+    for (int j = 0; j < p.horizon_steps; ++j) {
       const core::Control u = core::perturbedControl(p, threadIdx.x, j);
       r += u.thrust + u.body_rate.x + u.body_rate.y + u.body_rate.z;
     }
   if (kPart == ChainPart::kDynamics) {  // core::step alone: the nominal inputs, no noise, no costs
     core::State x = p.initial_state;
-    for (int j = 0; j < p.horizon; ++j) x = core::step(p.model, x, p.nominal[j], p.dt);
+    for (int j = 0; j < p.horizon_steps; ++j) x = core::step(p.model, x, p.nominal[j], p.dt);
     r = x.position.z + x.orientation.x;
   }
   out[threadIdx.x] = r;
@@ -163,7 +163,7 @@ CudaFloor measureCudaFloor(const core::DroneModel& m, int horizon, int bytes) {
   p.model = m;
   p.nominal = d_nominal;
   p.reference = d_reference;
-  p.horizon = horizon;
+  p.horizon_steps = horizon;
   p.noise_std = {2.0f, {1.87f, 1.87f, 1.22f}};
   unsigned long long* d_timing;
   cudaMalloc(&d_timing, 2 * sizeof(unsigned long long));

@@ -20,10 +20,10 @@ struct Timing {
 
 Timing timeIteration(GpuBatcher& batcher, int rollouts, int horizon, int iterations) {
   const auto model = core::makeDroneModel(*core::findDronePreset("thesis-sim"));
-  MppiSettings s;
+  core::MppiSettings s;
   s.rollouts = rollouts;
-  s.horizon = horizon;
-  CudaRolloutBackend backend(batcher, {rollouts, horizon, 3, 4});
+  s.horizon_steps = horizon;
+  CudaRolloutBackend backend(batcher, {rollouts, {horizon, 2, 4}});
   MppiOptimizer opt(model, s, backend);
   bench::IterationScenario scenario(horizon);
   std::vector<double> host;
@@ -46,6 +46,13 @@ int main(int argc, char** argv) {
   app.add_option("--iterations", iterations, "timed iterations per cell")->capture_default_str();
   app.add_option("--rollouts", ks, "K values");
   app.add_option("--horizons", ns, "N values");
+  CudaTuning tuning;
+  app.add_option("--block-threads", tuning.block_threads, "CUDA threads per block")->capture_default_str()
+      ->check(CLI::IsMember({32, 64, 128}));
+  app.add_option("--input", tuning.input_path, "auto, copy or mapped")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, CudaInputPath>{
+          {"auto", CudaInputPath::kAuto}, {"copy", CudaInputPath::kCopy}, {"mapped", CudaInputPath::kMapped}}))
+      ->default_str("auto");
   CLI11_PARSE(app, argc, argv);
 
   const CudaDeviceInfo info = probeCudaDevice();
@@ -54,8 +61,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::vector<BatchTiming> timings;  // since the last clear()
-  GpuBatcher batcher(std::make_unique<CudaBatchRunner>(), [&](const BatchTiming& t) { timings.push_back(t); });
-  std::printf("device: %s\n\n", info.description.c_str());
+  GpuBatcher batcher(std::make_unique<CudaBatchRunner>(tuning), [&](const BatchTiming& t) { timings.push_back(t); });
+  std::printf("device: %s, %d threads a block\n\n", info.description.c_str(), tuning.block_threads);
   std::printf("| K \\ N |");
   for (int n : ns) std::printf(" N=%d median [us] | N=%d p99 [us] |", n, n);
   std::printf("\n| --- |");

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "client/control_client.hpp"
+#include "proto/wire/wire.hpp"
 #include "sim_client/flight_stats.hpp"
 #include "sim_client/ideal_simulator.hpp"
 #include "server/service/backend_registry.hpp"
@@ -62,7 +63,7 @@ void flyDrone(const std::shared_ptr<grpc::Channel>& channel, int index, int roll
     std::this_thread::sleep_until(next);
     next += period;
     v1::DroneState s;
-    service::toProto(drone.state(), &s);
+    wire::toProto(drone.state(), &s);
     s.set_sequence(static_cast<std::uint64_t>(i));
     s.set_stamp_ns(i * 10000000);
     const auto t0 = Clock::now();

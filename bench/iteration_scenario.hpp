@@ -24,9 +24,9 @@ struct IterationScenario {
 
   /// One control step as the service does it: move the reference, sample it, iterate.
   MppiOptimizer::Output step(MppiOptimizer& optimizer) {
-    const MppiSettings& s = optimizer.settings();
+    const core::MppiSettings& s = optimizer.settings();
     reference.advance(state, s.control_period_s);
-    reference.sample(s.step_s, s.horizon, samples.data());
+    reference.sample(s.step_s, s.horizon_steps, samples.data());
     return optimizer.iterate(state, samples.data(), waypoints, 0, obstacles);
   }
 };

@@ -18,9 +18,9 @@ void BM_MppiIteration(benchmark::State& st) {
   const int horizon = static_cast<int>(st.range(1));
   const int threads = st.range(2) == 0 ? static_cast<int>(std::thread::hardware_concurrency()) : 1;
   const auto model = core::makeDroneModel(*core::findDronePreset("thesis-sim"));
-  MppiSettings s;
+  core::MppiSettings s;
   s.rollouts = rollouts;
-  s.horizon = horizon;
+  s.horizon_steps = horizon;
   ThreadPool pool(threads);
   CpuRolloutBackend backend(pool);
   MppiOptimizer opt(model, s, backend);

@@ -1,6 +1,6 @@
 add_library(mppi_client STATIC control_client.cpp)
 add_library(mppi::client ALIAS mppi_client)
-target_link_libraries(mppi_client PUBLIC mppi::core mppi::proto gRPC::grpc++ Threads::Threads PRIVATE mppi_warnings)
+target_link_libraries(mppi_client PUBLIC mppi::core mppi::wire mppi::proto gRPC::grpc++ Threads::Threads PRIVATE mppi_warnings)
 
 add_executable(mppi-replay replay_main.cpp)
-target_link_libraries(mppi-replay PRIVATE mppi::client nlohmann_json::nlohmann_json CLI11::CLI11 mppi_warnings)
+target_link_libraries(mppi-replay PRIVATE mppi::client CLI11::CLI11 mppi_warnings)

@@ -6,11 +6,13 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <nlohmann/json.hpp>
+#include <algorithm>
 #include <sstream>
 #include <thread>
 
 #include "client/control_client.hpp"
+#include "core/track.hpp"
+#include "proto/wire/wire.hpp"
 #include "client/latency_stats.hpp"
 
 namespace {
@@ -23,42 +25,48 @@ constexpr int kColumnCount = sizeof(kColumns) / sizeof(kColumns[0]);
 
 struct Row {
   double v[kColumnCount];
+  bool failsafe = false;  ///< the recording flew its failsafe here, not the server's command
 };
+
+std::vector<std::string> splitCells(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) cells.push_back(cell);
+  return cells;
+}
 
 std::vector<Row> readLog(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open");
   std::string line;
   std::getline(in, line);
-  for (int c = 0; c < kColumnCount; ++c) {
-    if (line.rfind(kColumns[c], 0) != 0) throw std::runtime_error(path + ": not an mppi-sim log (header column " + std::to_string(c) + " should be " + kColumns[c] + ")");
-    line = line.substr(std::min(line.size(), std::string(kColumns[c]).size() + 1));
-  }
+  const std::vector<std::string> header = splitCells(line);
+  for (int c = 0; c < kColumnCount; ++c)
+    if (c >= static_cast<int>(header.size()) || header[c] != kColumns[c])
+      throw std::runtime_error(path + ": not an mppi-sim log (header column " + std::to_string(c) + " should be " +
+                               kColumns[c] + ")");
+  const auto failsafe_at = std::find(header.begin(), header.end(), "failsafe") - header.begin();
   std::vector<Row> rows;
   long number = 1;
   while (std::getline(in, line)) {
     ++number;
-    std::stringstream ss(line);
+    const std::vector<std::string> cells = splitCells(line);
+    if (cells.size() < static_cast<size_t>(kColumnCount))
+      throw std::runtime_error(path + ":" + std::to_string(number) + ": too few columns");
     Row r{};
-    std::string cell;
     for (int c = 0; c < kColumnCount; ++c) {
-      if (!std::getline(ss, cell, ',')) throw std::runtime_error(path + ":" + std::to_string(number) + ": too few columns");
       try {
-        r.v[c] = std::stod(cell);
+        r.v[c] = std::stod(cells[c]);
       } catch (const std::exception&) {
-        throw std::runtime_error(path + ":" + std::to_string(number) + ": '" + cell + "' is not a number");
+        throw std::runtime_error(path + ":" + std::to_string(number) + ": '" + cells[c] + "' is not a number");
       }
     }
+    r.failsafe = failsafe_at < static_cast<long>(cells.size()) && cells[failsafe_at] == "1";
     rows.push_back(r);
   }
   if (rows.empty()) throw std::runtime_error(path + ": no samples");
   return rows;
-}
-
-void set(v1::Vector3* out, double x, double y, double z) {
-  out->set_x(x);
-  out->set_y(y);
-  out->set_z(z);
 }
 
 }  // namespace
@@ -80,9 +88,7 @@ int main(int argc, char** argv) {
   v1::SessionConfig config;
   try {
     rows = readLog(log_path);
-    std::ifstream in(track_path);
-    const nlohmann::json track = nlohmann::json::parse(in);
-    for (const auto& w : track.at("waypoints")) set(config.add_waypoints_m(), w.at(0), w.at(1), w.at(2));
+    for (const auto& w : core::loadTrack(track_path).waypoints) wire::toProto(w, config.add_waypoints_m());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "mppi-replay: %s\n", e.what());
     return 2;
@@ -98,23 +104,19 @@ int main(int argc, char** argv) {
   }
   // Each row holds a state as it was sent and the command that answered it.
   std::vector<double> rtt, thrust_drift, rate_drift;
+  long failsafe_rows = 0;
   const auto start = std::chrono::steady_clock::now();
   for (size_t i = 0; i < rows.size(); ++i) {
-    const double* prev = rows[i].v;
     const double* rec = rows[i].v;
-    v1::DroneState s;
-    s.set_sequence(static_cast<std::uint64_t>(rec[1]));
-    s.set_stamp_ns(static_cast<std::int64_t>(std::llround(prev[0] * 1e9)));
-    set(s.mutable_position_m(), prev[2], prev[3], prev[4]);
-    auto* q = s.mutable_orientation();
-    const double n = std::sqrt(prev[5] * prev[5] + prev[6] * prev[6] + prev[7] * prev[7] + prev[8] * prev[8]);
-    q->set_w(prev[5] / n);
-    q->set_x(prev[6] / n);
-    q->set_y(prev[7] / n);
-    q->set_z(prev[8] / n);
-    set(s.mutable_velocity_m_s(), prev[9], prev[10], prev[11]);
-    set(s.mutable_body_rate_rad_s(), prev[12], prev[13], prev[14]);
-    if (realtime) std::this_thread::sleep_until(start + std::chrono::duration<double>(prev[0]));
+    auto f = [rec](int c) { return static_cast<float>(rec[c]); };
+    core::State x;
+    x.position = {f(2), f(3), f(4)};
+    x.orientation = core::normalized(core::Quat{f(5), f(6), f(7), f(8)});
+    x.velocity = {f(9), f(10), f(11)};
+    x.body_rate = {f(12), f(13), f(14)};
+    const v1::DroneState s =
+        wire::stateMessage(x, static_cast<std::uint64_t>(rec[1]), static_cast<std::int64_t>(std::llround(rec[0] * 1e9)));
+    if (realtime) std::this_thread::sleep_until(start + std::chrono::duration<double>(rec[0]));
     const auto t0 = std::chrono::steady_clock::now();
     if (!stream->send(s)) break;
     const auto cmd = stream->receive(std::chrono::seconds(2));
@@ -123,6 +125,10 @@ int main(int argc, char** argv) {
       return 1;
     }
     rtt.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    if (rows[i].failsafe) {  // the recorded command is the client's failsafe: nothing to compare
+      ++failsafe_rows;
+      continue;
+    }
     thrust_drift.push_back(std::abs(cmd->collective_thrust_n() - rec[15]));
     rate_drift.push_back(std::max({std::abs(cmd->body_rate_rad_s().x() - rec[16]),
                                    std::abs(cmd->body_rate_rad_s().y() - rec[17]),
@@ -130,9 +136,9 @@ int main(int argc, char** argv) {
   }
   stream->close();
   std::printf("replayed %zu states: round trip p50 %.0f us p99 %.0f us; command drift from the recording: "
-              "thrust max %.3g N (p50 %.3g), body rate max %.3g rad/s (p50 %.3g)\n",
+              "thrust max %.3g N (p50 %.3g), body rate max %.3g rad/s (p50 %.3g); %ld failsafe rows not compared\n",
               rtt.size(), 1e6 * client::percentile(rtt, 50), 1e6 * client::percentile(rtt, 99),
               client::percentile(thrust_drift, 100), client::percentile(thrust_drift, 50),
-              client::percentile(rate_drift, 100), client::percentile(rate_drift, 50));
+              client::percentile(rate_drift, 100), client::percentile(rate_drift, 50), failsafe_rows);
   return 0;
 }

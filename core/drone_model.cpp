@@ -6,8 +6,6 @@
 namespace mppi::core {
 namespace {
 
-bool positiveFinite(float v) { return std::isfinite(v) && v > 0.0f; }
-
 DroneParameters thesisSimDrone() {  // Table 5.1
   DroneParameters p;
   p.name = "thesis-sim";
@@ -40,19 +38,21 @@ DroneParameters mrsX500Drone() {  // Table 5.6; throttle curve from the MRS simu
 }  // namespace
 
 std::string validateDroneParameters(const DroneParameters& p) {
-  if (!positiveFinite(p.mass_kg)) return "mass_kg must be finite and > 0";
-  if (!positiveFinite(p.arm_length_m)) return "arm_length_m must be finite and > 0";
-  if (!positiveFinite(p.torque_constant_m)) return "torque_constant_m must be finite and > 0";
-  if (!positiveFinite(p.inertia_kg_m2.x) || !positiveFinite(p.inertia_kg_m2.y) ||
-      !positiveFinite(p.inertia_kg_m2.z))
-    return "inertia_kg_m2 must have three finite entries > 0";
-  if (!std::isfinite(p.rotor_thrust_min_n) || p.rotor_thrust_min_n < 0.0f)
-    return "rotor_thrust_min_n must be finite and >= 0";
-  if (!std::isfinite(p.rotor_thrust_max_n) || p.rotor_thrust_max_n <= p.rotor_thrust_min_n)
-    return "rotor_thrust_max_n must be finite and > rotor_thrust_min_n";
-  if (!positiveFinite(p.body_rate_xy_max_rad_s)) return "body_rate_xy_max_rad_s must be finite and > 0";
-  if (!positiveFinite(p.body_rate_z_max_rad_s)) return "body_rate_z_max_rad_s must be finite and > 0";
-  if (!positiveFinite(p.gravity_m_s2)) return "gravity_m_s2 must be finite and > 0";
+  // Physical ranges, not just "finite and > 0": an inertia of 1e-30 is finite and positive and
+  // turns the rate dynamics into inf - inf = NaN within one step. The bounds cover toy drones
+  // (10 g, 2 cm arms) to heavy-lift airframes (1000 kg).
+  auto in = [](float v, float lo, float hi) { return std::isfinite(v) && v >= lo && v <= hi; };
+  if (!in(p.mass_kg, 0.01f, 1000.0f)) return "mass_kg must be in [0.01, 1000]";
+  if (!in(p.arm_length_m, 0.01f, 10.0f)) return "arm_length_m must be in [0.01, 10]";
+  if (!in(p.torque_constant_m, 1e-4f, 1.0f)) return "torque_constant_m must be in [1e-4, 1]";
+  if (!in(p.inertia_kg_m2.x, 1e-6f, 1e4f) || !in(p.inertia_kg_m2.y, 1e-6f, 1e4f) || !in(p.inertia_kg_m2.z, 1e-6f, 1e4f))
+    return "inertia_kg_m2 must have three entries in [1e-6, 1e4]";
+  if (!in(p.rotor_thrust_min_n, 0.0f, 1e5f)) return "rotor_thrust_min_n must be in [0, 1e5]";
+  if (!in(p.rotor_thrust_max_n, 0.0f, 1e5f) || p.rotor_thrust_max_n <= p.rotor_thrust_min_n)
+    return "rotor_thrust_max_n must be in (rotor_thrust_min_n, 1e5]";
+  if (!in(p.body_rate_xy_max_rad_s, 1e-3f, 100.0f)) return "body_rate_xy_max_rad_s must be in [0.001, 100]";
+  if (!in(p.body_rate_z_max_rad_s, 1e-3f, 100.0f)) return "body_rate_z_max_rad_s must be in [0.001, 100]";
+  if (!in(p.gravity_m_s2, 0.1f, 100.0f)) return "gravity_m_s2 must be in [0.1, 100]";
   if (4.0f * p.rotor_thrust_max_n <= p.mass_kg * p.gravity_m_s2)
     return "rotor_thrust_max_n too small: 4 rotors cannot lift mass_kg";
   return {};

@@ -33,8 +33,10 @@ struct RolloutProblem {
   int waypoint_count = 0;
   const Cylinder* obstacles = nullptr;
   int obstacle_count = 0;
-  int horizon = 0;                ///< N
+  int horizon_steps = 0;          ///< N
   float dt = 0.01f;               ///< Delta t
+  int rollouts = 0;               ///< K (rollout 0 is the noise-free nominal)
+  float lambda = 1.0f;            ///< temperature of the weights (Eq. 2.7)
   Control noise_std;              ///< sqrt(diag Sigma)
   std::uint64_t noise_key = 0;    ///< noiseKey(seed, iteration)
 };
@@ -62,7 +64,7 @@ MPPI_HD float rollout(const RolloutProblem& p, std::uint32_t k, Control* control
   const int rewarded = p.waypoint_count < kRewardedWaypoints ? p.waypoint_count : kRewardedWaypoints;
   // The input is drawn in the step that applies it; drawing step j + 1's during step j measured
   // 0.8 us slower on an H200 for N = 20 (docs/gpu.md): the compiler already overlaps the two.
-  for (int j = 0; j < p.horizon; ++j) {
+  for (int j = 0; j < p.horizon_steps; ++j) {
     const Control u = perturbedControl(p, k, j);
     if (controls != nullptr) controls[j] = u;
     cost += inputCost(p.weights.input, u, u_prev, p.model.hover_thrust);  // Eq. 4.2

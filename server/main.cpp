@@ -12,6 +12,8 @@
 #include <sstream>
 #include <thread>
 
+#include "core/settings_flags.hpp"
+#include "core/version.hpp"
 #include "server/service/backend_registry.hpp"
 #include "server/service/control_service.hpp"
 #include "server/service/log.hpp"
@@ -38,16 +40,12 @@ int main(int argc, char** argv) {
   std::string tls_cert, tls_key;
   int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   int executor_threads = 256;
-  mppi::MppiSettings defaults;
+  mppi::core::MppiSettings defaults;
   bool print_settings = false;
   std::string primitive_db;
   app.add_option("--listen", listen, "gRPC listen address (host:port)")->capture_default_str();
   app.add_option("--backend", backend, "rollout backend: auto (cuda when a usable GPU is present, else cpu), cpu, cuda")->capture_default_str()
       ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
-  app.add_option("--rollouts", defaults.rollouts, "default rollouts K for sessions that leave it unset")
-      ->capture_default_str()->check(CLI::Range(1, mppi::SettingsLimits::kMaxRollouts));
-  app.add_option("--horizon", defaults.horizon, "default horizon N for sessions that leave it unset")
-      ->capture_default_str()->check(CLI::Range(1, mppi::SettingsLimits::kMaxHorizon));
   app.add_option("--threads", threads, "CPU rollout threads (all cores by default)")
       ->capture_default_str()->check(CLI::Range(1, 1024));
   app.add_option("--executor-threads", executor_threads,
@@ -59,12 +57,25 @@ int main(int argc, char** argv) {
   app.add_option("--tls-cert", tls_cert, "PEM certificate chain: serve TLS instead of plaintext");
   app.add_option("--tls-key", tls_key, "PEM private key for --tls-cert");
   app.add_flag("--print-settings-table", print_settings, "print the controller defaults as a markdown table and exit");
-  app.set_version_flag("--version", "mppi-server 0.1.0");
+  mppi::CudaTuning cuda_tuning;
+  app.add_option("--cuda-block-threads", cuda_tuning.block_threads, "CUDA threads per block (docs/gpu.md, block size)")
+      ->capture_default_str()->check(CLI::IsMember({32, 64, 128}));
+  app.add_option("--cuda-input", cuda_tuning.input_path,
+                 "how the drones' data reach the kernel: auto (in the launch when small, else one copy), copy, mapped")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, mppi::CudaInputPath>{
+          {"auto", mppi::CudaInputPath::kAuto}, {"copy", mppi::CudaInputPath::kCopy}, {"mapped", mppi::CudaInputPath::kMapped}}))
+      ->default_str("auto");
+  mppi::core::addSettingFlags(app, defaults, "Session defaults (for every setting a session leaves unset)");
+  app.set_version_flag("--version", std::string("mppi-server ") + mppi::kVersion);
   CLI11_PARSE(app, argc, argv);
 
   if (print_settings) {
-    std::cout << mppi::settingsMarkdownTable(mppi::MppiSettings{});
+    std::cout << mppi::core::settingsMarkdownTable(mppi::core::MppiSettings{});
     return 0;
+  }
+  if (const std::string error = mppi::core::validateSettings(defaults); !error.empty()) {
+    std::cerr << "mppi-server: session defaults: " << error << "\n";
+    return 2;
   }
   if (tls_cert.empty() != tls_key.empty()) {
     std::cerr << "mppi-server: --tls-cert and --tls-key go together\n";
@@ -78,14 +89,14 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
-  mppi::service::ServiceMetrics metrics("0.1.0");
+  mppi::service::ServiceMetrics metrics(mppi::kVersion);
   mppi::ThreadPool rollout_pool(threads);
   // Session solves run here, never on gRPC's threads. A GPU session waits in its batch, so
   // there must be a thread per session that may be in flight at once.
   mppi::ThreadPool executor(executor_threads);
-  mppi::service::BackendRegistry backends(rollout_pool, backend, [&metrics](const mppi::BatchTiming& t) {
-    metrics.observeGpuBatch(t.drones, t.gpu_s);
-  });
+  mppi::service::BackendRegistry backends(
+      rollout_pool, backend, [&metrics](const mppi::BatchTiming& t) { metrics.observeGpuBatch(t.drones, t.gpu_s); },
+      cuda_tuning);
   if (backend == "cuda" && !backends.hasCuda()) {
     std::cerr << "mppi-server: --backend cuda: " << backends.deviceDescription() << "\n";
     return 2;

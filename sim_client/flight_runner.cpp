@@ -6,47 +6,13 @@
 
 #include "core/waypoint_progress.hpp"
 #include "client/failsafe.hpp"
+#include "proto/wire/wire.hpp"
 #include "sim_client/ideal_simulator.hpp"
 
 namespace mppi::sim {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-core::DroneParameters fromProto(const v1::DroneModel& m) {
-  core::DroneParameters p;
-  p.name = m.name();
-  p.mass_kg = static_cast<float>(m.mass_kg());
-  p.arm_length_m = static_cast<float>(m.arm_length_m());
-  p.torque_constant_m = static_cast<float>(m.torque_constant_m());
-  p.inertia_kg_m2 = {static_cast<float>(m.inertia_kg_m2().x()), static_cast<float>(m.inertia_kg_m2().y()),
-                     static_cast<float>(m.inertia_kg_m2().z())};
-  p.rotor_thrust_min_n = static_cast<float>(m.rotor_thrust_min_n());
-  p.rotor_thrust_max_n = static_cast<float>(m.rotor_thrust_max_n());
-  p.body_rate_xy_max_rad_s = static_cast<float>(m.body_rate_xy_max_rad_s());
-  p.body_rate_z_max_rad_s = static_cast<float>(m.body_rate_z_max_rad_s());
-  p.gravity_m_s2 = static_cast<float>(m.gravity_m_s2());
-  return p;
-}
-
-void setVec(core::Vec3 v, v1::Vector3* out) {
-  out->set_x(v.x);
-  out->set_y(v.y);
-  out->set_z(v.z);
-}
-
-void fillState(const core::State& x, std::uint64_t seq, double t, v1::DroneState* out) {
-  out->set_sequence(seq);
-  out->set_stamp_ns(static_cast<std::int64_t>(std::llround(t * 1e9)));
-  setVec(x.position, out->mutable_position_m());
-  auto* q = out->mutable_orientation();
-  q->set_w(x.orientation.w);
-  q->set_x(x.orientation.x);
-  q->set_y(x.orientation.y);
-  q->set_z(x.orientation.z);
-  setVec(x.velocity, out->mutable_velocity_m_s());
-  setVec(x.body_rate, out->mutable_body_rate_rad_s());
-}
 
 double pathLength(const core::Track& t) {
   double len = 0.0;
@@ -73,7 +39,7 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
   config.set_client_name(options.client_name);
   *config.mutable_settings() = options.settings;
   config.mutable_settings()->set_seed(seed);
-  for (const auto& w : track.waypoints) setVec(w, config.add_waypoints_m());
+  for (const auto& w : track.waypoints) wire::toProto(w, config.add_waypoints_m());
   for (const auto& o : options.obstacles) *config.add_obstacles() = o;
 
   v1::SessionAccepted accepted;
@@ -83,7 +49,7 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
     *error = "session rejected: " + status.error_message() + " (code " + std::to_string(status.error_code()) + ")";
     return false;
   }
-  const core::DroneParameters params = fromProto(accepted.model());
+  const core::DroneParameters params = wire::fromProto(accepted.model());
   const core::DroneModel model = core::makeDroneModel(params);
   const float radius = static_cast<float>(accepted.settings().waypoint_radius_m());
   const double speed = accepted.settings().reference_speed_m_s();
@@ -119,8 +85,8 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
   double t = 0.0;
   bool finished = false;
   for (long step = 0; step < max_steps && !finished; ++step) {
-    v1::DroneState msg;
-    fillState(sim.state(), static_cast<std::uint64_t>(step), t, &msg);
+    const v1::DroneState msg =
+        wire::stateMessage(sim.state(), static_cast<std::uint64_t>(step), static_cast<std::int64_t>(std::llround(t * 1e9)));
     const auto sent = Clock::now();
     if (!stream->send(msg)) break;
     std::optional<v1::Command> cmd;
@@ -135,9 +101,7 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
     core::Control u;
     bool failsafe = !cmd || rtt > cmd->valid_for_s();
     if (!failsafe) {
-      u = {static_cast<float>(cmd->collective_thrust_n()),
-           {static_cast<float>(cmd->body_rate_rad_s().x()), static_cast<float>(cmd->body_rate_rad_s().y()),
-            static_cast<float>(cmd->body_rate_rad_s().z())}};
+      u = wire::commandControl(*cmd);
       result->round_trip_s.push_back(rtt);
       result->solve_s.push_back(cmd->solve_duration_s());
       result->beyond_solve_s.push_back(rtt - cmd->solve_duration_s());

@@ -8,9 +8,13 @@ endfunction()
 
 mppi_test(core_tests dynamics_test.cpp)
 target_link_libraries(core_tests PRIVATE mppi::core)
-target_sources(core_tests PRIVATE weights_test.cpp cost_terms_test.cpp noise_test.cpp)
+target_sources(core_tests PRIVATE weights_test.cpp cost_terms_test.cpp noise_test.cpp settings_test.cpp)
+target_compile_definitions(core_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-mppi_test(mppi_tests optimizer_test.cpp reference_test.cpp settings_test.cpp gpu_batcher_test.cpp)
+mppi_test(wire_tests wire_test.cpp)
+target_link_libraries(wire_tests PRIVATE mppi::wire)
+
+mppi_test(mppi_tests optimizer_test.cpp reference_test.cpp gpu_batcher_test.cpp)
 target_link_libraries(mppi_tests PRIVATE mppi::optimizer)
 target_compile_definitions(mppi_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -34,7 +34,7 @@ TEST(GpuBatcher, EverySubmissionRunsOnceAndConcurrentOnesShareBatches) {
   auto runner = std::make_unique<FakeRunner>();
   FakeRunner* fake = runner.get();
   GpuBatcher batcher(std::move(runner));
-  batcher.reserveSession({512, 20, 3, 0});
+  batcher.reserveSession({512, {20, 2, 0}});
   EXPECT_EQ(fake->reserved_drones, 1);
   constexpr int kSessions = 64, kSteps = 50;
   std::vector<core::Control> results(kSessions);

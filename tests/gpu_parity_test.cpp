@@ -36,7 +36,7 @@ struct RandomProblem {
   RandomProblem(std::mt19937& rng, int horizon, const core::DroneModel& model) {
     std::uniform_real_distribution<float> u(-1.0f, 1.0f);
     problem.model = model;
-    problem.horizon = horizon;
+    problem.horizon_steps = horizon;
     problem.dt = 0.01f;
     problem.noise_std = {2.0f, {1.87f, 1.87f, 1.22f}};
     problem.noise_key = core::noiseKey(rng(), rng());
@@ -81,6 +81,15 @@ double normRelativeError(const std::vector<float>& a, const std::vector<float>& 
   return std::sqrt(diff / ref);
 }
 
+/// Every kernel configuration the server offers (--cuda-block-threads, --cuda-input).
+std::vector<std::pair<std::string, CudaTuning>> kernelConfigurations() {
+  return {{"128 threads, inputs inline", {128, CudaInputPath::kAuto}},
+          {"64 threads", {64, CudaInputPath::kAuto}},
+          {"32 threads", {32, CudaInputPath::kAuto}},
+          {"inputs copied", {128, CudaInputPath::kCopy}},
+          {"inputs mapped", {128, CudaInputPath::kMapped}}};
+}
+
 TEST(GpuParity, RolloutCostsAndUpdatedNominalMatchTheCpuBackend) {
   SKIP_WITHOUT_GPU();
   std::random_device seed_source;
@@ -89,16 +98,20 @@ TEST(GpuParity, RolloutCostsAndUpdatedNominalMatchTheCpuBackend) {
   const auto model = test::thesisModel();
   ThreadPool pool(4);
   CpuRolloutBackend cpu(pool);
-  CudaBatchRunner gpu;
+  for (const auto& [label, tuning] : kernelConfigurations()) {  // every configuration computes the same
+  SCOPED_TRACE(label);
+  CudaBatchRunner gpu(tuning);
   for (const auto& [rollouts, horizon] : {std::pair{512, 20}, std::pair{1000, 33}, std::pair{4096, 40}}) {
     for (float lambda : {1e-5f, 100.0f}) {
       RandomProblem rp(rng, horizon, model);
       std::vector<core::Control> cpu_nominal(horizon), gpu_nominal(horizon, core::Control{kNaN, {kNaN, kNaN, kNaN}});
       std::vector<float> gpu_costs(rollouts, kNaN);
-      const IterationStats cpu_stats = cpu.improve(rp.problem, rollouts, lambda, cpu_nominal.data());
+      rp.problem.rollouts = rollouts;
+      rp.problem.lambda = lambda;
+      const IterationStats cpu_stats = cpu.improve(rp.problem, cpu_nominal.data());
       IterationStats stats;
       stats.weights.min_cost = kNaN;
-      BatchItem item{&rp.problem, rollouts, lambda, gpu_nominal.data(), &stats, gpu_costs.data()};
+      BatchItem item{&rp.problem, gpu_nominal.data(), &stats, gpu_costs.data()};
       gpu.run(&item, 1);
       // Every cost written and close: norm-wise within 1e-4, and each one within 1e-4 of the
       // scale of its terms. A cost is a float sum of terms up to the 10000 waypoint reward, so one
@@ -161,12 +174,15 @@ TEST(GpuParity, RolloutCostsAndUpdatedNominalMatchTheCpuBackend) {
       }
     }
   }
+  }
 }
 
 TEST(GpuParity, BatchedSessionsWithDifferentKAndNGetWhatTheyGetAlone) {
   SKIP_WITHOUT_GPU();
   std::mt19937 rng(std::random_device{}());
-  CudaBatchRunner gpu;
+  for (const auto& [label, tuning] : kernelConfigurations()) {
+  SCOPED_TRACE(label);
+  CudaBatchRunner gpu(tuning);
   const std::vector<std::pair<int, int>> shapes{{128, 10}, {512, 20}, {2048, 40}, {300, 17}};
   std::vector<RandomProblem> problems;
   for (size_t i = 0; i < shapes.size(); ++i)
@@ -181,9 +197,11 @@ TEST(GpuParity, BatchedSessionsWithDifferentKAndNGetWhatTheyGetAlone) {
     together[i].assign(n, core::Control{kNaN, {}});
     alone_costs[i].assign(k, kNaN);
     together_costs[i].assign(k, kNaN);
-    BatchItem single{&problems[i].problem, k, 1e-3f, alone[i].data(), &stats[i], alone_costs[i].data()};
+    problems[i].problem.rollouts = k;
+    problems[i].problem.lambda = 1e-3f;
+    BatchItem single{&problems[i].problem, alone[i].data(), &stats[i], alone_costs[i].data()};
     gpu.run(&single, 1);
-    batch.push_back({&problems[i].problem, k, 1e-3f, together[i].data(), &stats[i], together_costs[i].data()});
+    batch.push_back({&problems[i].problem, together[i].data(), &stats[i], together_costs[i].data()});
   }
   gpu.run(batch.data(), static_cast<int>(batch.size()));
   for (size_t i = 0; i < shapes.size(); ++i) {
@@ -192,6 +210,7 @@ TEST(GpuParity, BatchedSessionsWithDifferentKAndNGetWhatTheyGetAlone) {
       EXPECT_EQ(alone[i][j].thrust, together[i][j].thrust) << "session " << i << " j " << j;
       EXPECT_EQ(alone[i][j].body_rate.y, together[i][j].body_rate.y);
     }
+  }
   }
 }
 

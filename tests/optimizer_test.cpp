@@ -14,7 +14,7 @@ namespace {
 
 /// Flies `steps` control periods towards `target`; `mean_tilt_cos` (if given) receives the mean
 /// of the body z axis' vertical component over the last 50 steps.
-core::State flyTo(core::Vec3 target, const MppiSettings& settings, ThreadPool& pool, int steps,
+core::State flyTo(core::Vec3 target, const core::MppiSettings& settings, ThreadPool& pool, int steps,
                   float* mean_tilt_cos = nullptr) {
   const auto model = test::thesisModel();
   WaypointController controller(model, settings, ControlTask{{target}, {}}, std::make_unique<CpuRolloutBackend>(pool));
@@ -32,7 +32,7 @@ TEST(MppiOptimizer, BringsTheDroneFromRestToHoverAtAPoint2mAway) {
   ThreadPool pool(2);
   const core::Vec3 target{2.0f, 0.0f, 5.0f};
   float tilt = 0.0f;
-  const core::State x = flyTo(target, MppiSettings{}, pool, 500, &tilt);  // 5 s
+  const core::State x = flyTo(target, core::MppiSettings{}, pool, 500, &tilt);  // 5 s
   EXPECT_LT(core::norm(x.position - target), 0.15f);
   EXPECT_LT(core::norm(x.velocity), 0.3f);
   // Level on average: the sampled hover jitters by a few degrees from step to step (the last
@@ -42,7 +42,7 @@ TEST(MppiOptimizer, BringsTheDroneFromRestToHoverAtAPoint2mAway) {
 
 TEST(MppiOptimizer, SameSeedSameFlightWhateverTheThreadCount) {
   ThreadPool one(1), two(2);
-  MppiSettings s;
+  core::MppiSettings s;
   s.rollouts = 128;
   const core::State a = flyTo({1.0f, 1.0f, 5.0f}, s, one, 60);
   const core::State b = flyTo({1.0f, 1.0f, 5.0f}, s, two, 60);
@@ -57,12 +57,12 @@ TEST(MppiOptimizer, SameSeedSameFlightWhateverTheThreadCount) {
 TEST(MppiOptimizer, UpdatedNominalStaysWithinLimits) {
   ThreadPool pool(2);
   const auto model = test::thesisModel();
-  MppiSettings s;
+  core::MppiSettings s;
   s.noise_variance = {400.0f, {400.0f, 400.0f, 400.0f}};  // noise far beyond every limit
   s.lambda = 1e3f;                                          // average many rollouts
   CpuRolloutBackend backend(pool);
   MppiOptimizer opt(model, s, backend);
-  std::vector<core::State> ref(static_cast<size_t>(s.horizon), test::stateAt({3.0f, 0.0f, 0.0f}));
+  std::vector<core::State> ref(static_cast<size_t>(s.horizon_steps), test::stateAt({3.0f, 0.0f, 0.0f}));
   for (int it = 0; it < 5; ++it) {
     opt.iterate(test::stateAt({}), ref.data(), {}, 0, {});
     for (const auto& u : opt.nominal()) {
@@ -78,9 +78,9 @@ TEST(MppiOptimizer, FractionalShiftInterpolatesTheNominal) {
   // control period half the prediction step: after an iteration the sequence moves half a step.
   ThreadPool pool(1);
   const auto model = test::thesisModel();
-  MppiSettings s;
+  core::MppiSettings s;
   s.rollouts = 1;  // only the noise-free nominal: the update keeps the sequence
-  s.horizon = 4;
+  s.horizon_steps = 4;
   s.step_s = 0.02f;
   s.control_period_s = 0.01f;
   CpuRolloutBackend backend(pool);
@@ -93,11 +93,11 @@ TEST(MppiOptimizer, FractionalShiftInterpolatesTheNominal) {
 TEST(CpuRolloutBackend, NominalRolloutHasNoNoiseAndCostsMatchADirectRollout) {
   ThreadPool pool(2);
   const auto model = test::thesisModel();
-  MppiSettings s;
+  core::MppiSettings s;
   s.rollouts = 64;
   CpuRolloutBackend backend(pool);
-  std::vector<core::Control> nominal(static_cast<size_t>(s.horizon), core::hoverControl(model));
-  std::vector<core::State> ref(static_cast<size_t>(s.horizon), test::stateAt({1.0f, 0.0f, 0.0f}));
+  std::vector<core::Control> nominal(static_cast<size_t>(s.horizon_steps), core::hoverControl(model));
+  std::vector<core::State> ref(static_cast<size_t>(s.horizon_steps), test::stateAt({1.0f, 0.0f, 0.0f}));
   core::RolloutProblem p;
   p.model = model;
   p.weights = s.costs;
@@ -105,14 +105,16 @@ TEST(CpuRolloutBackend, NominalRolloutHasNoNoiseAndCostsMatchADirectRollout) {
   p.previous_control = core::hoverControl(model);
   p.nominal = nominal.data();
   p.reference = ref.data();
-  p.horizon = s.horizon;
+  p.horizon_steps = s.horizon_steps;
   p.dt = s.step_s;
   p.noise_std = {2.0f, {1.0f, 1.0f, 1.0f}};
   p.noise_key = core::noiseKey(3, 0);
   std::vector<core::Control> out(nominal.size());
-  backend.improve(p, s.rollouts, s.lambda, out.data());
+  p.rollouts = s.rollouts;
+  p.lambda = s.lambda;
+  backend.improve(p, out.data());
   // Rollout 0 hovers in place: its cost is the tracking cost of standing 1 m off the reference.
-  EXPECT_NEAR(backend.lastCosts()[0], static_cast<float>(s.horizon) * s.costs.tracking.position, 1e-2f);
+  EXPECT_NEAR(backend.lastCosts()[0], static_cast<float>(s.horizon_steps) * s.costs.tracking.position, 1e-2f);
   for (int k : {1, 17, 63}) EXPECT_FLOAT_EQ(backend.lastCosts()[k], core::rollout(p, static_cast<std::uint32_t>(k), nullptr));
 }
 

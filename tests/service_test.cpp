@@ -132,8 +132,8 @@ TEST_F(ControlServiceTest, CapabilitiesListPresetsBackendsAndDefaults) {
   EXPECT_EQ(caps.presets(0).name(), "thesis-sim");
   EXPECT_EQ(caps.presets(1).name(), "mrs-x500");
   EXPECT_EQ(caps.default_backend(), "cpu");
-  EXPECT_EQ(caps.default_settings().rollouts(), MppiSettings{}.rollouts);
-  EXPECT_EQ(caps.max_rollouts(), SettingsLimits::kMaxRollouts);
+  EXPECT_EQ(caps.default_settings().rollouts(), core::MppiSettings{}.rollouts);
+  EXPECT_EQ(caps.max_rollouts(), static_cast<int>(core::settingSpec("rollouts").max));
 }
 
 // ---- bad input: every status code the boundary gives -------------------------------------------

@@ -1,20 +1,22 @@
-#include "server/mppi/mppi_settings.hpp"
+#include "core/mppi_settings.hpp"
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #ifndef MPPI_SOURCE_DIR
 #error "MPPI_SOURCE_DIR must point at the repository root"
 #endif
 
-namespace mppi {
+namespace mppi::core {
 namespace {
 
-TEST(MppiSettings, DefaultsAreValid) { EXPECT_EQ(validateSettings(MppiSettings{}), ""); }
+TEST(MppiSettingsTable, DefaultsAreValid) { EXPECT_EQ(validateSettings(MppiSettings{}), ""); }
 
-TEST(MppiSettings, InvalidValuesNameTheField) {
+TEST(MppiSettingsTable, InvalidValuesNameTheField) {
   MppiSettings s;
   s.rollouts = 0;
   EXPECT_NE(validateSettings(s).find("settings.rollouts"), std::string::npos);
@@ -29,7 +31,34 @@ TEST(MppiSettings, InvalidValuesNameTheField) {
   EXPECT_NE(validateSettings(s).find("settings.control_period_s"), std::string::npos);
 }
 
-TEST(MppiSettings, ReadmeParameterTableMatchesTheDefaults) {
+TEST(MppiSettingsTable, EveryRowHasAUniqueNameAnAccessorAndADefaultInsideItsRange) {
+  std::set<std::string> names;
+  for (const SettingSpec& spec : settingSpecs()) {
+    EXPECT_TRUE(names.insert(spec.name).second) << spec.name;
+    EXPECT_EQ(findSetting(spec.name), &spec);
+    EXPECT_FALSE(formatSetting(MppiSettings{}, spec).empty()) << spec.name;
+  }
+  EXPECT_EQ(findSetting("no_such_setting"), nullptr);
+  EXPECT_THROW(settingSpec("no_such_setting"), std::out_of_range);
+}
+
+// Finite but huge values used to pass and poison a session; each bounded setting rejects them.
+TEST(MppiSettingsTable, HugeTinyAndNonFiniteValuesAreRejectedByName) {
+  for (const SettingSpec& spec : settingSpecs()) {
+    if (spec.kind != SettingKind::kReal && spec.kind != SettingKind::kDiagonal) continue;
+    for (float bad : {1e38f, -1e38f, NAN, INFINITY, -INFINITY, static_cast<float>(spec.max) * 2.0f + 1.0f}) {
+      MppiSettings s;
+      if (spec.kind == SettingKind::kReal)
+        *spec.real(s) = bad;
+      else
+        spec.diagonal(s)->body_rate.x = bad;
+      EXPECT_NE(validateSettings(s).find(std::string("settings.") + spec.name), std::string::npos)
+          << spec.name << " = " << bad;
+    }
+  }
+}
+
+TEST(MppiSettingsTable, ReadmeParameterTableMatchesTheDefaults) {
   std::ifstream in(std::string(MPPI_SOURCE_DIR) + "/README.md");
   ASSERT_TRUE(in) << "README.md not found";
   std::stringstream ss;
@@ -42,4 +71,4 @@ TEST(MppiSettings, ReadmeParameterTableMatchesTheDefaults) {
 }
 
 }  // namespace
-}  // namespace mppi
+}  // namespace mppi::core

@@ -1,5 +1,4 @@
 add_library(mppi_optimizer STATIC
-  mppi_settings.cpp
   linear_waypoint_reference.cpp
   thread_pool.cpp
   cpu_rollout_backend.cpp

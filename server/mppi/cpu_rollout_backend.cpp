@@ -2,9 +2,10 @@
 
 namespace mppi {
 
-IterationStats CpuRolloutBackend::improve(const core::RolloutProblem& problem, int rollouts,
-                                          float lambda, core::Control* updated_nominal) {
-  const int n = problem.horizon;
+IterationStats CpuRolloutBackend::improve(const core::RolloutProblem& problem, core::Control* updated_nominal) {
+  const int n = problem.horizon_steps;
+  const int rollouts = problem.rollouts;
+  const float lambda = problem.lambda;
   const size_t k_total = static_cast<size_t>(rollouts);
   if (costs_.size() != k_total) {
     costs_.resize(k_total);

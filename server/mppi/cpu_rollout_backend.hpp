@@ -13,8 +13,7 @@ class CpuRolloutBackend final : public RolloutBackend {
  public:
   explicit CpuRolloutBackend(ThreadPool& pool) : pool_(pool) {}
   std::string name() const override { return "cpu"; }
-  IterationStats improve(const core::RolloutProblem& problem, int rollouts, float lambda,
-                         core::Control* updated_nominal) override;
+  IterationStats improve(const core::RolloutProblem& problem, core::Control* updated_nominal) override;
 
   /// Costs of the last iteration's rollouts (for tests and parity checks).
   const std::vector<float>& lastCosts() const { return costs_; }

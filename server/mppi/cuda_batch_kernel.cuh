@@ -28,22 +28,21 @@
 
 #include "core/rollout.hpp"
 #include "core/weights.hpp"
+#include "server/mppi/problem_layout.hpp"
 
 namespace mppi::cuda {
 
-/// One drone's work, at the start of its region; the problem's array pointers are rebuilt in
-/// shared memory from the byte offsets (relative to the region).
+/// One drone's work, the header of its region (problem_layout.hpp); the problem's array
+/// pointers are bound in shared memory from `layout`.
 struct DroneTask {
-  core::RolloutProblem problem;
-  int rollouts;
-  float lambda;
-  int blocks;            ///< ceil(rollouts / block threads)
+  core::RolloutProblem problem;  ///< K and lambda included
+  RegionLayout layout;
+  int blocks;            ///< ceil(K / block threads)
   int first_block;       ///< this drone's first entry in the block partials
   int partial_controls;  ///< offset of its first block's partial sums (blocks x horizon)
   int output_controls;   ///< offset of its new nominal in the output controls
   int stats_index;
   int cost_offset;       ///< into the optional cost copy
-  int nominal_offset, reference_offset, waypoint_offset, obstacle_offset;
 };
 
 /// One block's share of the weighting, relative to its own minimum cost.
@@ -154,9 +153,9 @@ __device__ core::Control sumOverWarps(const core::Control* warp_controls, int n,
   return sum;
 }
 
-/// Step 5, by thread 0 of every block once the block's writes are fenced: the last block of the
-/// grid publishes the batch.
-__device__ void countBlockDone(const BatchArgs& a) {
+/// Phase 5 (publish), by thread 0 of every block once the block's writes are fenced: the last
+/// block of the grid publishes the batch.
+__device__ void publishWhenLast(const BatchArgs& a) {
   if (atomicAdd(a.finished_blocks, 1u) != gridDim.x * gridDim.y - 1) return;
   const unsigned long long start = atomicExch(a.start_ns, ULLONG_MAX);
   a.header->device_ns = globalTimer() - start;
@@ -167,26 +166,16 @@ __device__ void countBlockDone(const BatchArgs& a) {
 }
 
 /// Small batches travel inside the launch itself: the regions as a kernel parameter, which the
-/// device has on chip when the kernel starts. On an H200, 16 blocks pulling 1.8 KB each from
-/// mapped host memory cost 6.9 us more than a launch (docs/gpu.md); the whole parameter block
-/// stays under the classic 4 KB limit.
+/// device has on chip when the kernel starts (cheaper than blocks pulling them from mapped host
+/// memory: docs/gpu.md, "Inputs"); the whole parameter block stays under the classic 4 KB limit.
 constexpr int kInlineBytes = 3840;
 struct InlineRegions {
   alignas(16) unsigned char bytes[kInlineBytes];
 };
 
-/// kInline: the regions come in `inline_regions` (a.regions unused), else from a.regions.
+/// Phase 1 (stage): the drone's region into shared memory, every 16-byte copy in flight at once.
 template <int kThreads, bool kInline>
-__global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const __grid_constant__ InlineRegions inline_regions) {
-  constexpr int kWarps = kThreads / 32;
-  extern __shared__ __align__(16) unsigned char shared[];
-  __shared__ float scratch_value[kWarps];
-  __shared__ int scratch_index[kWarps];
-  __shared__ bool last_block;
-  const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
-  const unsigned long long started = globalTimer();
-
-  // 1. The drone's region into shared memory, every 16-byte copy in flight at once.
+__device__ void stageRegion(const BatchArgs& a, const InlineRegions& inline_regions, unsigned char* shared) {
   if (kInline) {
     const auto* region = reinterpret_cast<const uint4*>(inline_regions.bytes + blockIdx.y * a.region_stride);
     for (int i = threadIdx.x; i < a.region_stride / 16; i += kThreads) reinterpret_cast<uint4*>(shared)[i] = region[i];
@@ -198,38 +187,30 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const _
     __pipeline_wait_prior(0);
   }
   __syncthreads();
-  const DroneTask& task = *reinterpret_cast<const DroneTask*>(shared);
-  if (static_cast<int>(blockIdx.x) >= task.blocks) {  // this drone needs fewer blocks
-    if (threadIdx.x == 0) countBlockDone(a);
-    return;
-  }
-  if (threadIdx.x == 0) {
-    atomicMin(a.start_ns, started);
-    atomicMax(&a.phase_end[kStaged], globalTimer());
-  }
-  core::RolloutProblem p = task.problem;
-  p.nominal = reinterpret_cast<const core::Control*>(shared + task.nominal_offset);
-  p.reference = reinterpret_cast<const core::State*>(shared + task.reference_offset);
-  p.waypoints = reinterpret_cast<const core::Vec3*>(shared + task.waypoint_offset);
-  p.obstacles = reinterpret_cast<const core::Cylinder*>(shared + task.obstacle_offset);
-  const int n = p.horizon;
-  const float lambda = task.lambda;
-  // Per-warp sums over the horizon, after the region.
-  auto* warp_controls = reinterpret_cast<core::Control*>(shared + a.region_stride);
+}
 
-  // 2. One rollout per thread.
-  const int k = static_cast<int>(blockIdx.x) * kThreads + static_cast<int>(threadIdx.x);
-  const bool active = k < task.rollouts;
-  const float cost = active ? core::rollout(p, static_cast<std::uint32_t>(k), nullptr) : INFINITY;
-  if (a.costs != nullptr && active) a.costs[task.cost_offset + k] = cost;
+/// Block-scope scratch of the reductions.
+template <int kThreads>
+struct BlockScratch {
+  float value[kThreads / 32];
+  int index[kThreads / 32];
+};
 
-  // 3. This block's partial log-sum-exp.
+/// Phase 3 (reduce): this block's partial log-sum-exp (rho_b, eta_b, sum w^2) and the
+/// weighted sum of its rollouts' inputs for every step, written to the block's partial slots.
+template <int kThreads>
+__device__ void reduceBlock(const BatchArgs& a, const DroneTask& task, const core::RolloutProblem& p, int k,
+                            bool active, float cost, core::Control* warp_controls, BlockScratch<kThreads>& scratch) {
+  constexpr int kWarps = kThreads / 32;
+  const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
+  const int n = p.horizon_steps;
+  const float lambda = p.lambda;
   float block_min = active && isfinite(cost) ? cost : INFINITY;
   int block_best = active ? k : INT_MAX;
-  blockArgMin<kThreads>(block_min, block_best, scratch_value, scratch_index);
+  blockArgMin<kThreads>(block_min, block_best, scratch.value, scratch.index);
   const float w = active && isfinite(cost) ? core::unnormalizedWeight(cost, block_min, lambda) : 0.0f;
-  const float eta = blockSum<kThreads>(w, scratch_value);
-  const float eta_sq = blockSum<kThreads>(w * w, scratch_value);
+  const float eta = blockSum<kThreads>(w, scratch.value);
+  const float eta_sq = blockSum<kThreads>(w * w, scratch.value);
   const unsigned nonzero = __ballot_sync(0xffffffffu, w > 0.0f);
   const int warp_first = static_cast<int>(blockIdx.x) * kThreads + warp * 32;
   for (int j0 = 0; j0 < n; j0 += 32) {
@@ -253,26 +234,18 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const _
     out.first_cost = cost;
     out.best_rollout = block_best;
   }
+}
 
-  // 4. The drone's last block combines the partials (threadFenceReduction pattern). Costs
-  // written to host memory must be visible before the sequence number, hence the system fence.
-  if (threadIdx.x == 0) atomicMax(&a.phase_end[kRolledOut], globalTimer());  // fenced below
-  if (a.costs != nullptr)
-    __threadfence_system();
-  else
-    __threadfence();
-  __syncthreads();
-  if (threadIdx.x == 0) {
-    last_block = atomicAdd(&a.drone_counters[blockIdx.y], 1u) == static_cast<unsigned>(task.blocks) - 1;
-  }
-  __syncthreads();
-  if (!last_block) {
-    if (threadIdx.x == 0) countBlockDone(a);
-    return;
-  }
-  __threadfence();
-  // Every partial is read once, all loads independent (a chain of dependent L2 reads per block
-  // cost 5 us with 16 blocks on an H100); the scales and best indices wait in shared memory.
+/// Phase 4 (combine), by the drone's last block: every partial rescaled by
+/// exp(-(rho_b - rho) / lambda) (Eq. 2.7-2.9 over all K), the new nominal and the statistics
+/// written into mapped host memory.
+template <int kThreads>
+__device__ void combineDrone(const BatchArgs& a, const DroneTask& task, int n, float lambda,
+                             core::Control* warp_controls, BlockScratch<kThreads>& scratch) {
+  constexpr int kWarps = kThreads / 32;
+  const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
+  // Every partial is read once, all loads independent (dependent L2 reads per block were slow,
+  // docs/gpu.md "combine"); the scales and best indices wait in shared memory.
   const BlockPartial* parts = a.partials + task.first_block;
   float* block_scale = reinterpret_cast<float*>(warp_controls + kWarps * n);
   int* block_best_rollout = reinterpret_cast<int*>(block_scale + task.blocks);
@@ -285,7 +258,7 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const _
     keepSmaller(min_cost, best_block, m, b);
   }
   const float nominal_cost = __ldcg(&parts[0].first_cost);
-  blockArgMin<kThreads>(min_cost, best_block, scratch_value, scratch_index);
+  blockArgMin<kThreads>(min_cost, best_block, scratch.value, scratch.index);
   float total = 0.0f, total_sq = 0.0f;
   for (int b = threadIdx.x; b < task.blocks; b += kThreads) {
     const float scale = blockScale(block_scale[b], min_cost, lambda);  // block_scale held rho_b
@@ -293,8 +266,8 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const _
     total += scale * __ldcg(&parts[b].eta);
     total_sq += scale * scale * __ldcg(&parts[b].eta_sq);
   }
-  total = blockSum<kThreads>(total, scratch_value);  // its barrier publishes block_scale
-  total_sq = blockSum<kThreads>(total_sq, scratch_value);
+  total = blockSum<kThreads>(total, scratch.value);  // its barrier publishes block_scale
+  total_sq = blockSum<kThreads>(total_sq, scratch.value);
   if (kWarps == 1) __syncwarp();
   const core::Control* sums = a.partial_controls + task.partial_controls;
   for (int j0 = 0; j0 < n; j0 += 32) {
@@ -324,11 +297,63 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const _
     atomicExch(&a.drone_counters[blockIdx.y], 0u);  // every block has counted: ready for the next launch
     atomicMax(&a.phase_end[kCombined], globalTimer());
   }
+}
+
+/// The batch kernel: stage, roll out, reduce, combine (the drone's last block), publish (the
+/// grid's last block). kInline: the regions come in `inline_regions` (a.regions unused).
+template <int kThreads, bool kInline>
+__global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const __grid_constant__ InlineRegions inline_regions) {
+  extern __shared__ __align__(16) unsigned char shared[];
+  __shared__ BlockScratch<kThreads> scratch;
+  __shared__ bool last_block;
+  const unsigned long long started = globalTimer();
+
+  stageRegion<kThreads, kInline>(a, inline_regions, shared);
+  const DroneTask& task = *reinterpret_cast<const DroneTask*>(shared);
+  if (static_cast<int>(blockIdx.x) >= task.blocks) {  // this drone needs fewer blocks
+    if (threadIdx.x == 0) publishWhenLast(a);
+    return;
+  }
+  if (threadIdx.x == 0) {
+    atomicMin(a.start_ns, started);
+    atomicMax(&a.phase_end[kStaged], globalTimer());
+  }
+  core::RolloutProblem p = task.problem;
+  bindProblemArrays(p, task.layout.arrays, shared + task.layout.arrays_at);
+  // Per-warp sums over the horizon, after the region.
+  auto* warp_controls = reinterpret_cast<core::Control*>(shared + a.region_stride);
+
+  // Phase 2 (roll out): one rollout per thread, core::rollout as on the CPU.
+  const int k = static_cast<int>(blockIdx.x) * kThreads + static_cast<int>(threadIdx.x);
+  const bool active = k < p.rollouts;
+  const float cost = active ? core::rollout(p, static_cast<std::uint32_t>(k), nullptr) : INFINITY;
+  if (a.costs != nullptr && active) a.costs[task.cost_offset + k] = cost;
+
+  reduceBlock<kThreads>(a, task, p, k, active, cost, warp_controls, scratch);
+
+  // The drone's last block combines the partials (threadFenceReduction pattern). Costs written
+  // to host memory must be visible before the sequence number, hence the system fence.
+  if (threadIdx.x == 0) atomicMax(&a.phase_end[kRolledOut], globalTimer());  // fenced below
+  if (a.costs != nullptr)
+    __threadfence_system();
+  else
+    __threadfence();
+  __syncthreads();
+  if (threadIdx.x == 0) {
+    last_block = atomicAdd(&a.drone_counters[blockIdx.y], 1u) == static_cast<unsigned>(task.blocks) - 1;
+  }
+  __syncthreads();
+  if (!last_block) {
+    if (threadIdx.x == 0) publishWhenLast(a);
+    return;
+  }
+  __threadfence();
+  combineDrone<kThreads>(a, task, p.horizon_steps, p.lambda, warp_controls, scratch);
 
   // The drone's results reach host memory before the block counts itself done.
   __threadfence_system();
   __syncthreads();
-  if (threadIdx.x == 0) countBlockDone(a);
+  if (threadIdx.x == 0) publishWhenLast(a);
 }
 
 }  // namespace mppi::cuda

@@ -33,55 +33,8 @@ void check(cudaError_t e, const char* what) {
   if (e != cudaSuccess) throw std::runtime_error(std::string("CUDA ") + what + ": " + cudaGetErrorString(e));
 }
 
-size_t align16(size_t n) { return (n + 15) & ~size_t{15}; }
-
-int rewardedWaypoints(int count) { return std::min(count, core::kRewardedWaypoints); }
-
-/// Where a drone's arrays sit in its region (byte offsets from the region's start).
-struct RegionLayout {
-  int nominal, reference, waypoints, obstacles, bytes;
-};
-
-RegionLayout regionLayout(int horizon, int waypoints, int obstacles) {
-  RegionLayout l{};
-  size_t at = align16(sizeof(DroneTask));
-  l.nominal = static_cast<int>(at);
-  at = align16(at + sizeof(core::Control) * horizon);
-  l.reference = static_cast<int>(at);
-  at = align16(at + sizeof(core::State) * horizon);
-  l.waypoints = static_cast<int>(at);
-  at = align16(at + sizeof(core::Vec3) * rewardedWaypoints(waypoints));
-  l.obstacles = static_cast<int>(at);
-  at = align16(at + sizeof(core::Cylinder) * obstacles);
-  l.bytes = static_cast<int>(at);
-  return l;
-}
-
-/// Threads a block. 128 = four warps, one on each of an SM's four schedulers, so each rollout
-/// still has a scheduler to itself, and K = 512 makes 4 partials to combine instead of 16: on an
-/// H100, K = 512, N = 20 took 27.3 us median against 27.7 (64) and 28.7 (32 threads, which put
-/// one warp on each of 16 SMs). MPPI_CUDA_BLOCK_THREADS = 32 or 64 for comparison.
-int blockThreadsFromEnvironment() {
-  const char* v = std::getenv("MPPI_CUDA_BLOCK_THREADS");
-  if (v == nullptr) return 128;
-  const int t = std::atoi(v);
-  if (t != 32 && t != 64 && t != 128) throw std::runtime_error("MPPI_CUDA_BLOCK_THREADS must be 32, 64 or 128");
-  return t;
-}
-
-/// How the regions reach the kernel. auto: inside the launch's parameters when they fit
-/// (cuda::kInlineBytes), else one host-to-device copy before the kernel. The kernel can also read
-/// them straight from mapped host memory, which on an H200 cost more than the copy (docs/gpu.md).
-/// MPPI_CUDA_INPUT = inline, copy or mapped forces one way (inline where it fits), for measurement.
-enum class InputPath { kAuto, kMapped, kCopy };
-
-InputPath inputPathFromEnvironment() {
-  const char* v = std::getenv("MPPI_CUDA_INPUT");
-  if (v == nullptr || std::string(v) == "auto" || std::string(v) == "inline") return InputPath::kAuto;
-  if (std::string(v) == "mapped") return InputPath::kMapped;
-  if (std::string(v) == "copy") return InputPath::kCopy;
-  throw std::runtime_error("MPPI_CUDA_INPUT must be auto, inline, mapped or copy");
-}
+/// The region of one drone: its DroneTask header, then its problem's arrays.
+RegionLayout droneRegion(const ProblemDims& d) { return regionLayout(static_cast<int>(sizeof(DroneTask)), d); }
 
 /// A device allocation that only grows.
 struct DeviceBuffer {
@@ -190,7 +143,7 @@ struct CudaBatchRunner::Impl {
   CudaDeviceInfo device;
   cudaStream_t stream = nullptr;
   int block_threads = 128;
-  InputPath input_path = InputPath::kAuto;
+  CudaInputPath input_path = CudaInputPath::kAuto;
   size_t max_shared = 0;
   MappedBuffer input;    ///< the drones' regions, written by the host (write-combined)
   DeviceBuffer input_copy;  ///< the same, copied to the device for large grids
@@ -212,7 +165,8 @@ struct CudaBatchRunner::Impl {
   cuda::InlineRegions inline_regions;  ///< the launch's parameter copy of small batches
 };
 
-CudaBatchRunner::CudaBatchRunner() : impl_(std::make_unique<Impl>()) {
+CudaBatchRunner::CudaBatchRunner(const CudaTuning& tuning) : impl_(std::make_unique<Impl>()) {
+  if (const std::string e = validateCudaTuning(tuning); !e.empty()) throw std::invalid_argument(e);
   impl_->device = probeCudaDevice();
   if (!impl_->device.available) throw std::runtime_error(impl_->device.description);
   check(cudaSetDevice(0), "cudaSetDevice");
@@ -220,10 +174,10 @@ CudaBatchRunner::CudaBatchRunner() : impl_(std::make_unique<Impl>()) {
   int max_shared = 0;
   check(cudaDeviceGetAttribute(&max_shared, cudaDevAttrMaxSharedMemoryPerBlockOptin, 0), "shared memory limit");
   impl_->max_shared = static_cast<size_t>(max_shared);
-  impl_->block_threads = blockThreadsFromEnvironment();
-  impl_->input_path = inputPathFromEnvironment();
+  impl_->block_threads = tuning.block_threads;
+  impl_->input_path = tuning.input_path;
   impl_->input.write_combined = true;
-  reserve({1, 512, 40, 16});
+  reserve({1, 512, {40, core::kRewardedWaypoints, 16}});
 }
 
 CudaBatchRunner::~CudaBatchRunner() {
@@ -239,15 +193,64 @@ void CudaBatchRunner::reserve(const BatchCapacity& c) {
   Impl& m = *impl_;
   m.settle();
   const int drones = std::max(c.drones, 1);
-  const size_t stride = regionLayout(c.max_horizon, core::kRewardedWaypoints, c.max_obstacles).bytes;
+  const size_t stride = droneRegion(c.max_dims).bytes;
   const size_t blocks = static_cast<size_t>(c.rollouts) / 32 + drones;  // 32: the smallest block
+  const size_t n = static_cast<size_t>(c.max_dims.horizon_steps);
   m.input.ensure(stride * drones);
   m.input_copy.ensure(stride * drones);
-  m.output.ensure(sizeof(OutputHeader) + sizeof(DroneStats) * drones + sizeof(core::Control) * drones * c.max_horizon);
+  m.output.ensure(sizeof(OutputHeader) + sizeof(DroneStats) * drones + sizeof(core::Control) * drones * n);
   m.partials.ensure(sizeof(BlockPartial) * blocks);
-  m.partial_controls.ensure(sizeof(core::Control) * blocks * c.max_horizon);
+  m.partial_controls.ensure(sizeof(core::Control) * blocks * n);
   if (m.counters.ensure(sizeof(unsigned) * drones)) m.needs_reset = true;
   if (m.bookkeeping.ensure(sizeof(Bookkeeping))) m.needs_reset = true;
+}
+
+namespace {
+
+/// A batch once laid out: sizes of everything it touches, decided before anything is written.
+struct BatchPlan {
+  long total_k = 0, total_blocks = 0;
+  int max_blocks = 0;
+  ProblemDims max_dims;
+  size_t stride = 0;        ///< bytes per drone region
+  size_t shared_bytes = 0;  ///< dynamic shared memory per block
+  bool want_costs = false;
+  bool inline_input = false;  ///< the regions travel in the launch's parameters
+  bool copy_input = false;    ///< the regions are copied to the device before the kernel
+};
+
+}  // namespace
+
+/// Phase "layout": every drone's region and block count; throws before anything is written
+/// when the batch cannot run.
+static BatchPlan planBatch(const BatchItem* items, int count, int threads, CudaInputPath input_path,
+                           size_t max_shared) {
+  BatchPlan plan;
+  for (int i = 0; i < count; ++i) {
+    const core::RolloutProblem& p = *items[i].problem;
+    if (p.rollouts < 1 || p.horizon_steps < 1) throw std::runtime_error("CUDA batch: a drone with no rollouts or steps");
+    const ProblemDims d = problemDims(p);
+    const int blocks = (p.rollouts + threads - 1) / threads;
+    plan.total_k += p.rollouts;
+    plan.total_blocks += blocks;
+    plan.max_blocks = std::max(plan.max_blocks, blocks);
+    plan.max_dims.horizon_steps = std::max(plan.max_dims.horizon_steps, d.horizon_steps);
+    plan.max_dims.waypoints = std::max(plan.max_dims.waypoints, d.waypoints);
+    plan.max_dims.obstacles = std::max(plan.max_dims.obstacles, d.obstacles);
+    plan.stride = std::max<size_t>(plan.stride, droneRegion(d).bytes);
+    plan.want_costs = plan.want_costs || items[i].costs != nullptr;
+  }
+  const int n = plan.max_dims.horizon_steps;
+  // The region, then per-warp sums over the horizon, then a scale and a best index per block.
+  plan.shared_bytes = plan.stride + sizeof(core::Control) * (threads / 32) * n + (sizeof(float) + sizeof(int)) * plan.max_blocks;
+  if (plan.total_k > INT_MAX || plan.total_blocks * n > INT_MAX)
+    throw std::runtime_error("CUDA batch: more than 2^31 rollouts or partial sums in one batch");
+  if (plan.shared_bytes + kStaticSharedSlack > max_shared)
+    throw std::runtime_error("CUDA batch: a problem needs " + std::to_string(plan.shared_bytes) +
+                             " bytes of shared memory, the device has " + std::to_string(max_shared));
+  plan.inline_input = input_path == CudaInputPath::kAuto && plan.stride * count <= sizeof(cuda::InlineRegions);
+  plan.copy_input = input_path == CudaInputPath::kCopy || (input_path == CudaInputPath::kAuto && !plan.inline_input);
+  return plan;
 }
 
 void CudaBatchRunner::run(BatchItem* items, int count) {
@@ -255,33 +258,10 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   Impl& m = *impl_;
   m.settle();
   const int threads = m.block_threads;
-  // Layout first, so that every buffer is large enough before anything is written.
-  long total_k = 0, total_blocks = 0;
-  int max_blocks = 0, max_horizon = 0, max_obstacles = 0;
-  size_t stride = 0;
-  for (int i = 0; i < count; ++i) {
-    const auto& p = *items[i].problem;
-    if (items[i].rollouts < 1 || p.horizon < 1) throw std::runtime_error("CUDA batch: a drone with no rollouts or steps");
-    const int blocks = (items[i].rollouts + threads - 1) / threads;
-    total_k += items[i].rollouts;
-    total_blocks += blocks;
-    max_blocks = std::max(max_blocks, blocks);
-    max_horizon = std::max(max_horizon, p.horizon);
-    max_obstacles = std::max(max_obstacles, p.obstacle_count);
-    stride = std::max<size_t>(stride, regionLayout(p.horizon, p.waypoint_count, p.obstacle_count).bytes);
-  }
-  // The region, then per-warp sums over the horizon, then a scale and a best index per block.
-  const size_t shared_bytes =
-      stride + sizeof(core::Control) * (threads / 32) * max_horizon + (sizeof(float) + sizeof(int)) * max_blocks;
-  if (total_k > INT_MAX || total_blocks * max_horizon > INT_MAX)
-    throw std::runtime_error("CUDA batch: more than 2^31 rollouts or partial sums in one batch");
-  if (shared_bytes + kStaticSharedSlack > m.max_shared)
-    throw std::runtime_error("CUDA batch: a problem needs " + std::to_string(shared_bytes) + " bytes of shared memory, the device has " +
-                             std::to_string(m.max_shared));
+  const BatchPlan plan = planBatch(items, count, threads, m.input_path, m.max_shared);
   // Covers this batch: its stride and block count are within what reserve() sizes for.
-  reserve({count, total_k, max_horizon, max_obstacles});
-  const bool want_costs = std::any_of(items, items + count, [](const BatchItem& b) { return b.costs != nullptr; });
-  if (want_costs) m.cost_copy.ensure(sizeof(float) * total_k);
+  reserve({count, plan.total_k, plan.max_dims});
+  if (plan.want_costs) m.cost_copy.ensure(sizeof(float) * plan.total_k);
 
   if (m.needs_reset) {  // on the batch's own stream, so the kernel is ordered after it
     auto* bk = static_cast<Bookkeeping*>(m.bookkeeping.ptr);
@@ -291,46 +271,35 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
     m.needs_reset = false;
   }
 
-  // The regions: the task, then the arrays, written once into the mapped input buffer.
-  const size_t input_bytes = stride * count;
-  const bool inline_input = m.input_path == InputPath::kAuto && input_bytes <= sizeof(cuda::InlineRegions);
-  auto* input = inline_input ? m.inline_regions.bytes : static_cast<unsigned char*>(m.input.host);
+  // Phase "stage" (host side): each region is its task header, then the problem's arrays laid
+  // out by problem_layout.hpp, written once into the launch parameters or the mapped input.
+  auto* input = plan.inline_input ? m.inline_regions.bytes : static_cast<unsigned char*>(m.input.host);
   m.tasks.resize(count);
   int first_block = 0, partial_controls = 0, output_controls = 0, cost_offset = 0;
   for (int i = 0; i < count; ++i) {
-    const auto& src = *items[i].problem;
-    const RegionLayout l = regionLayout(src.horizon, src.waypoint_count, src.obstacle_count);
+    const core::RolloutProblem& src = *items[i].problem;
     DroneTask& t = m.tasks[i];
     t = DroneTask{};
     t.problem = src;
-    t.problem.nominal = nullptr;  // rebuilt on the device from the offsets
+    t.problem.nominal = nullptr;  // bound on the device from the layout
     t.problem.reference = nullptr;
     t.problem.waypoints = nullptr;
     t.problem.obstacles = nullptr;
-    t.problem.waypoint_count = rewardedWaypoints(src.waypoint_count);
-    t.rollouts = items[i].rollouts;
-    t.lambda = items[i].lambda;
-    t.blocks = (items[i].rollouts + threads - 1) / threads;
+    t.problem.waypoint_count = travellingWaypoints(src.waypoint_count);
+    t.layout = droneRegion(problemDims(src));
+    t.blocks = (src.rollouts + threads - 1) / threads;
     t.first_block = first_block;
     t.partial_controls = partial_controls;
     t.output_controls = output_controls;
     t.stats_index = i;
     t.cost_offset = cost_offset;
-    t.nominal_offset = l.nominal;
-    t.reference_offset = l.reference;
-    t.waypoint_offset = l.waypoints;
-    t.obstacle_offset = l.obstacles;
-    unsigned char* region = input + stride * i;
+    unsigned char* region = input + plan.stride * i;
     std::memcpy(region, &t, sizeof t);
-    std::memcpy(region + l.nominal, src.nominal, sizeof(core::Control) * src.horizon);
-    std::memcpy(region + l.reference, src.reference, sizeof(core::State) * src.horizon);
-    if (t.problem.waypoint_count > 0)
-      std::memcpy(region + l.waypoints, src.waypoints, sizeof(core::Vec3) * t.problem.waypoint_count);
-    if (src.obstacle_count > 0) std::memcpy(region + l.obstacles, src.obstacles, sizeof(core::Cylinder) * src.obstacle_count);
+    packProblemArrays(src, t.layout.arrays, region + t.layout.arrays_at);
     first_block += t.blocks;
-    partial_controls += t.blocks * src.horizon;
-    output_controls += src.horizon;
-    cost_offset += items[i].rollouts;
+    partial_controls += t.blocks * src.horizon_steps;
+    output_controls += src.horizon_steps;
+    cost_offset += src.rollouts;
   }
 
   // Write-combined stores may sit in the CPU's buffers; drain them before the device reads.
@@ -340,15 +309,15 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   std::atomic_thread_fence(std::memory_order_seq_cst);
 #endif
 
-  const dim3 grid(max_blocks, count);
-  const bool copy_input = m.input_path == InputPath::kCopy || (m.input_path == InputPath::kAuto && !inline_input);
+  // Phase "launch": one kernel over (blocks per drone, drones).
+  const dim3 grid(plan.max_blocks, count);
   auto* output = static_cast<unsigned char*>(m.output.host);
   auto* output_device = static_cast<unsigned char*>(m.output.device);
   const size_t stats_at = sizeof(OutputHeader), controls_at = stats_at + sizeof(DroneStats) * count;
   auto* bookkeeping = static_cast<Bookkeeping*>(m.bookkeeping.ptr);
   BatchArgs args{};
-  args.regions = static_cast<const unsigned char*>(copy_input ? m.input_copy.ptr : m.input.device);
-  args.region_stride = static_cast<int>(stride);
+  args.regions = static_cast<const unsigned char*>(plan.copy_input ? m.input_copy.ptr : m.input.device);
+  args.region_stride = static_cast<int>(plan.stride);
   args.drones = count;
   args.partials = static_cast<BlockPartial*>(m.partials.ptr);
   args.partial_controls = static_cast<core::Control*>(m.partial_controls.ptr);
@@ -359,21 +328,22 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   args.header = reinterpret_cast<OutputHeader*>(output_device);
   args.stats = reinterpret_cast<DroneStats*>(output_device + stats_at);
   args.controls = reinterpret_cast<core::Control*>(output_device + controls_at);
-  args.costs = want_costs ? static_cast<float*>(m.cost_copy.device) : nullptr;
+  args.costs = plan.want_costs ? static_cast<float*>(m.cost_copy.device) : nullptr;
   args.sequence = ++m.sequence;
 
   try {
-    if (copy_input)
-      check(cudaMemcpyAsync(m.input_copy.ptr, m.input.host, input_bytes, cudaMemcpyHostToDevice, m.stream), "copy to device");
+    if (plan.copy_input)
+      check(cudaMemcpyAsync(m.input_copy.ptr, m.input.host, plan.stride * count, cudaMemcpyHostToDevice, m.stream),
+            "copy to device");
     switch (threads) {
-      case 32: launch<32>(inline_input, grid, shared_bytes, m.stream, args, m.inline_regions); break;
-      case 64: launch<64>(inline_input, grid, shared_bytes, m.stream, args, m.inline_regions); break;
-      default: launch<128>(inline_input, grid, shared_bytes, m.stream, args, m.inline_regions); break;
+      case 32: launch<32>(plan.inline_input, grid, plan.shared_bytes, m.stream, args, m.inline_regions); break;
+      case 64: launch<64>(plan.inline_input, grid, plan.shared_bytes, m.stream, args, m.inline_regions); break;
+      default: launch<128>(plan.inline_input, grid, plan.shared_bytes, m.stream, args, m.inline_regions); break;
     }
     check(cudaGetLastError(), "batch kernel launch");
-    // The one wait of the iteration: the kernel's last block writes the sequence number after
-    // the results. Spinning on it answers as soon as the results land; the stream is asked now
-    // and then so that a failed kernel surfaces as an error instead of a hang.
+    // Phase "wait", the one wait of the iteration: the kernel's last block writes the sequence
+    // number after the results. Spinning on it answers as soon as the results land; the stream
+    // is asked now and then so that a failed kernel surfaces as an error instead of a hang.
     const auto* header = reinterpret_cast<const OutputHeader*>(output);
     const auto deadline = std::chrono::steady_clock::now() + kBatchTimeout;
     for (unsigned spins = 1; __atomic_load_n(&header->sequence, __ATOMIC_ACQUIRE) != args.sequence; ++spins) {
@@ -389,6 +359,7 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
     throw;
   }
 
+  // Phase "results": timing, then each drone's nominal, statistics and costs.
   const auto* header = reinterpret_cast<const OutputHeader*>(output);
   m.timing.gpu_s = static_cast<double>(header->device_ns) * 1e-9;
   m.timing.drones = count;
@@ -399,17 +370,18 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   const auto* controls = reinterpret_cast<const core::Control*>(output + controls_at);
   for (int i = 0; i < count; ++i) {
     const DroneTask& t = m.tasks[i];
-    std::memcpy(items[i].updated_nominal, controls + t.output_controls, sizeof(core::Control) * t.problem.horizon);
+    std::memcpy(items[i].updated_nominal, controls + t.output_controls, sizeof(core::Control) * t.problem.horizon_steps);
     if (items[i].stats != nullptr) {
-      const DroneStats& s = stats[i];
-      items[i].stats->weights.min_cost = s.min_cost;
-      items[i].stats->weights.normalizer = s.normalizer;
-      items[i].stats->weights.effective_samples = s.effective_samples;
-      items[i].stats->weights.best_rollout = s.best_rollout;
-      items[i].stats->nominal_cost = s.nominal_cost;
+      const DroneStats& st = stats[i];
+      items[i].stats->weights.min_cost = st.min_cost;
+      items[i].stats->weights.normalizer = st.normalizer;
+      items[i].stats->weights.effective_samples = st.effective_samples;
+      items[i].stats->weights.best_rollout = st.best_rollout;
+      items[i].stats->nominal_cost = st.nominal_cost;
     }
     if (items[i].costs != nullptr)
-      std::memcpy(items[i].costs, static_cast<const float*>(m.cost_copy.host) + t.cost_offset, sizeof(float) * t.rollouts);
+      std::memcpy(items[i].costs, static_cast<const float*>(m.cost_copy.host) + t.cost_offset,
+                  sizeof(float) * t.problem.rollouts);
   }
 }
 

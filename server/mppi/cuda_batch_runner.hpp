@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "server/mppi/problem_layout.hpp"
 #include "server/mppi/rollout_backend.hpp"
 
 namespace mppi {
@@ -23,12 +24,31 @@ struct CudaDeviceInfo {
 /// Looks for a usable CUDA device (device 0). Never throws.
 CudaDeviceInfo probeCudaDevice();
 
-/// One drone's share of a batch.
+/// How the drones' regions reach the kernel. kAuto: inside the launch's parameters when they
+/// fit (cuda::kInlineBytes), else one host-to-device copy before the kernel. kMapped: the
+/// kernel reads them from mapped host memory (slower; kept for measurement, docs/gpu.md
+/// "Inputs"). kCopy: always the copy.
+enum class CudaInputPath { kAuto, kMapped, kCopy };
+
+/// Tuning of the CUDA runner (mppi-server --cuda-block-threads, --cuda-input).
+struct CudaTuning {
+  /// Threads a block: 128 = four warps, one on each of an SM's four schedulers, and K = 512
+  /// makes 4 partials to combine; the fastest of 32, 64, 128 on an H100 (docs/gpu.md, "Block size").
+  int block_threads = 128;
+  CudaInputPath input_path = CudaInputPath::kAuto;
+};
+
+/// Empty when valid, else what is wrong.
+inline std::string validateCudaTuning(const CudaTuning& t) {
+  if (t.block_threads != 32 && t.block_threads != 64 && t.block_threads != 128)
+    return "CUDA block threads must be 32, 64 or 128";
+  return {};
+}
+
+/// One drone's share of a batch; K and lambda travel in the problem.
 struct BatchItem {
   const core::RolloutProblem* problem = nullptr;  ///< host pointers
-  int rollouts = 0;
-  float lambda = 1.0f;
-  core::Control* updated_nominal = nullptr;  ///< problem->horizon entries, written by run()
+  core::Control* updated_nominal = nullptr;  ///< problem->horizon_steps entries, written by run()
   IterationStats* stats = nullptr;
   float* costs = nullptr;                    ///< optional: receives the K rollout costs
 };
@@ -45,9 +65,8 @@ struct BatchTiming {
 /// batch) and the largest of each per-session array.
 struct BatchCapacity {
   int drones = 0;
-  long rollouts = 0;   ///< sum over sessions
-  int max_horizon = 0;
-  int max_obstacles = 0;
+  long rollouts = 0;     ///< sum over sessions
+  ProblemDims max_dims;  ///< the largest of each array over sessions
 };
 
 /// Runs a batch of drones' iterations; the CUDA runner is the real one, tests use fakes.
@@ -65,8 +84,8 @@ class BatchRunner {
 
 class CudaBatchRunner final : public BatchRunner {
  public:
-  /// Throws std::runtime_error when no usable device is present.
-  CudaBatchRunner();
+  /// Throws std::runtime_error when no usable device is present, std::invalid_argument for bad tuning.
+  explicit CudaBatchRunner(const CudaTuning& tuning = {});
   ~CudaBatchRunner() override;
   CudaBatchRunner(const CudaBatchRunner&) = delete;
   CudaBatchRunner& operator=(const CudaBatchRunner&) = delete;

@@ -2,13 +2,10 @@
 
 namespace mppi {
 
-IterationStats CudaRolloutBackend::improve(const core::RolloutProblem& problem, int rollouts, float lambda,
-                                           core::Control* updated_nominal) {
+IterationStats CudaRolloutBackend::improve(const core::RolloutProblem& problem, core::Control* updated_nominal) {
   IterationStats stats;
   BatchItem item;
   item.problem = &problem;
-  item.rollouts = rollouts;
-  item.lambda = lambda;
   item.updated_nominal = updated_nominal;
   item.stats = &stats;
   batcher_.submit(item);

@@ -16,8 +16,7 @@ class CudaRolloutBackend final : public RolloutBackend {
   CudaRolloutBackend(const CudaRolloutBackend&) = delete;
   CudaRolloutBackend& operator=(const CudaRolloutBackend&) = delete;
   std::string name() const override { return "cuda"; }
-  IterationStats improve(const core::RolloutProblem& problem, int rollouts, float lambda,
-                         core::Control* updated_nominal) override;
+  IterationStats improve(const core::RolloutProblem& problem, core::Control* updated_nominal) override;
 
  private:
   GpuBatcher& batcher_;

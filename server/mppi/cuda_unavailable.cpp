@@ -13,7 +13,7 @@ CudaDeviceInfo probeCudaDevice() {
   return info;
 }
 
-CudaBatchRunner::CudaBatchRunner() { throw std::runtime_error(probeCudaDevice().description); }
+CudaBatchRunner::CudaBatchRunner(const CudaTuning&) { throw std::runtime_error(probeCudaDevice().description); }
 CudaBatchRunner::~CudaBatchRunner() = default;
 void CudaBatchRunner::reserve(const BatchCapacity&) {}
 void CudaBatchRunner::run(BatchItem*, int) { throw std::runtime_error(probeCudaDevice().description); }

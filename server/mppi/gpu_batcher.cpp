@@ -18,8 +18,10 @@ void GpuBatcher::reserveSession(const SessionShape& shape) {
   std::unique_lock<std::mutex> lock(mutex_);
   ++capacity_.drones;
   capacity_.rollouts += shape.rollouts;
-  capacity_.max_horizon = std::max(capacity_.max_horizon, shape.horizon);
-  capacity_.max_obstacles = std::max(capacity_.max_obstacles, shape.obstacles);
+  ProblemDims& m = capacity_.max_dims;
+  m.horizon_steps = std::max(m.horizon_steps, shape.dims.horizon_steps);
+  m.waypoints = std::max(m.waypoints, shape.dims.waypoints);
+  m.obstacles = std::max(m.obstacles, shape.dims.obstacles);
   // Size for every session started so far (all may share one batch); the runner is only touched
   // while no batch runs.
   idle_.wait(lock, [this] { return !running_; });

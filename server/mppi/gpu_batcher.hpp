@@ -15,14 +15,6 @@
 
 namespace mppi {
 
-/// What one session needs on the device; memory is sized for all open sessions together.
-struct SessionShape {
-  int rollouts = 0;
-  int horizon = 0;
-  int waypoints = 0;
-  int obstacles = 0;
-};
-
 class GpuBatcher {
  public:
   /// Called after every batch with its size and device time (metrics).

@@ -4,13 +4,13 @@
 
 namespace mppi {
 
-MppiOptimizer::MppiOptimizer(const core::DroneModel& model, const MppiSettings& settings,
+MppiOptimizer::MppiOptimizer(const core::DroneModel& model, const core::MppiSettings& settings,
                              RolloutBackend& backend)
     : model_(model), settings_(settings), backend_(backend) {
   const core::Control& v = settings.noise_variance;
   noise_std_ = {std::sqrt(v.thrust), {std::sqrt(v.body_rate.x), std::sqrt(v.body_rate.y), std::sqrt(v.body_rate.z)}};
   // Alg. 2 lines 1-2: start from hover (zero rates, thrust m g).
-  nominal_.assign(static_cast<size_t>(settings.horizon), core::hoverControl(model));
+  nominal_.assign(static_cast<size_t>(settings.horizon_steps), core::hoverControl(model));
   previous_ = core::hoverControl(model);
 }
 
@@ -29,18 +29,36 @@ MppiOptimizer::Output MppiOptimizer::iterate(const core::State& measured, const 
   p.waypoint_count = remaining > 0 ? remaining : 0;
   p.obstacles = obstacles.empty() ? nullptr : obstacles.data();
   p.obstacle_count = static_cast<int>(obstacles.size());
-  p.horizon = settings_.horizon;
+  p.horizon_steps = settings_.horizon_steps;
   p.dt = settings_.step_s;
   p.noise_std = noise_std_;
   p.noise_key = core::noiseKey(settings_.seed, iteration_);
+  p.rollouts = settings_.rollouts;
+  p.lambda = settings_.lambda;
 
   Output out;
-  out.stats = backend_.improve(p, settings_.rollouts, settings_.lambda, nominal_.data());
+  out.stats = backend_.improve(p, nominal_.data());
+  if (!finitePlan()) {
+    // The last line of defence (inputs are bounded at the service, so this should not happen):
+    // a non-finite plan is never flown. Start again from hover; if that fails too, give up.
+    ++recoveries_;
+    nominal_.assign(nominal_.size(), core::hoverControl(model_));
+    out.stats = backend_.improve(p, nominal_.data());
+    if (!finitePlan()) throw NonFinitePlan("MPPI produced a non-finite plan, also from hover");
+  }
   out.command = nominal_.front();
   previous_ = out.command;
   ++iteration_;
   shiftNominal(settings_.control_period_s / settings_.step_s);
   return out;
+}
+
+bool MppiOptimizer::finitePlan() const {
+  for (const core::Control& u : nominal_)
+    if (!std::isfinite(u.thrust) || !std::isfinite(u.body_rate.x) || !std::isfinite(u.body_rate.y) ||
+        !std::isfinite(u.body_rate.z))
+      return false;
+  return true;
 }
 
 void MppiOptimizer::shiftNominal(float steps) {

@@ -2,16 +2,22 @@
 // The MPPI loop of Alg. 2, one iteration per control step: sample and score rollouts around the
 // nominal sequence (through the backend), update it (Eq. 2.9), emit its first control, shift.
 #include <cstdint>
+#include <stdexcept>
 #include <vector>
 
-#include "server/mppi/mppi_settings.hpp"
+#include "core/mppi_settings.hpp"
 #include "server/mppi/rollout_backend.hpp"
 
 namespace mppi {
 
+/// Thrown by iterate() when the plan stays non-finite even when solved again from hover.
+struct NonFinitePlan : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 class MppiOptimizer {
  public:
-  MppiOptimizer(const core::DroneModel& model, const MppiSettings& settings, RolloutBackend& backend);
+  MppiOptimizer(const core::DroneModel& model, const core::MppiSettings& settings, RolloutBackend& backend);
 
   struct Output {
     core::Control command;
@@ -26,20 +32,24 @@ class MppiOptimizer {
 
   const std::vector<core::Control>& nominal() const { return nominal_; }
   std::uint64_t iterations() const { return iteration_; }
-  const MppiSettings& settings() const { return settings_; }
+  const core::MppiSettings& settings() const { return settings_; }
+  /// Iterations whose plan came back non-finite and were solved again from hover.
+  std::uint64_t recoveries() const { return recoveries_; }
   const core::DroneModel& model() const { return model_; }
 
  private:
   void shiftNominal(float steps);
+  bool finitePlan() const;
 
   core::DroneModel model_;
-  MppiSettings settings_;
+  core::MppiSettings settings_;
   RolloutBackend& backend_;
   core::Control noise_std_;
   std::vector<core::Control> nominal_;  ///< u_nom, N entries
   std::vector<core::Control> shifted_;  ///< scratch for fractional shifts
   core::Control previous_;              ///< last emitted command
   std::uint64_t iteration_ = 0;
+  std::uint64_t recoveries_ = 0;
 };
 
 }  // namespace mppi

@@ -18,10 +18,9 @@ class RolloutBackend {
  public:
   virtual ~RolloutBackend() = default;
   virtual std::string name() const = 0;
-  /// Runs `rollouts` rollouts of `problem` and writes the updated nominal (Eq. 2.9) of length
-  /// problem.horizon to `updated_nominal` (which may alias problem.nominal).
-  virtual IterationStats improve(const core::RolloutProblem& problem, int rollouts, float lambda,
-                                 core::Control* updated_nominal) = 0;
+  /// Runs problem.rollouts rollouts of `problem` and writes the updated nominal (Eq. 2.9) of
+  /// length problem.horizon_steps to `updated_nominal` (which may alias problem.nominal).
+  virtual IterationStats improve(const core::RolloutProblem& problem, core::Control* updated_nominal) = 0;
 };
 
 }  // namespace mppi

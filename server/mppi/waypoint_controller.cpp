@@ -7,20 +7,34 @@
 
 namespace mppi {
 
-WaypointController::WaypointController(const core::DroneModel& model, const MppiSettings& settings,
-                                       ControlTask task, std::unique_ptr<RolloutBackend> backend)
+SessionShape sessionShape(const core::MppiSettings& settings, const ControlTask& task) {
+  return {settings.rollouts,
+          {settings.horizon_steps, travellingWaypoints(static_cast<int>(task.waypoints.size())),
+           static_cast<int>(task.obstacles.size())}};
+}
+
+ReferenceFactory linearReference() {
+  return [](const core::State& start, const ControlTask& task, const core::MppiSettings& s) {
+    return std::make_unique<LinearWaypointReference>(start.position, task.waypoints, s.reference_speed_m_s,
+                                                     s.reference_max_lead_m);
+  };
+}
+
+WaypointController::WaypointController(const core::DroneModel& model, const core::MppiSettings& settings,
+                                       ControlTask task, std::unique_ptr<RolloutBackend> backend,
+                                       ReferenceFactory make_reference)
     : task_(std::move(task)),
       backend_(std::move(backend)),
       optimizer_(model, settings, *backend_),
       progress_(task_.waypoints, settings.costs.waypoint.radius_m),
-      reference_samples_(static_cast<size_t>(settings.horizon)) {}
+      make_reference_(std::move(make_reference)),
+      reference_samples_(static_cast<size_t>(settings.horizon_steps)) {}
 
 ControlStep WaypointController::update(const core::State& measured, double stamp_s) {
-  const MppiSettings& s = optimizer_.settings();
+  const core::MppiSettings& s = optimizer_.settings();
   progress_.update(measured.position);
   if (!reference_) {
-    reference_ = std::make_unique<LinearWaypointReference>(measured.position, task_.waypoints,
-                                                           s.reference_speed_m_s, s.reference_max_lead_m);
+    reference_ = make_reference_(measured, task_, s);
   } else {
     const double elapsed = stamp_s - last_stamp_s_;
     // Stamps that go backwards or jump (a paused client) must not teleport the reference.
@@ -29,7 +43,7 @@ ControlStep WaypointController::update(const core::State& measured, double stamp
     reference_->advance(measured, dt);
   }
   last_stamp_s_ = stamp_s;
-  reference_->sample(s.step_s, s.horizon, reference_samples_.data());
+  reference_->sample(s.step_s, s.horizon_steps, reference_samples_.data());
 
   ControlStep step;
   const auto out = optimizer_.iterate(measured, reference_samples_.data(), task_.waypoints,

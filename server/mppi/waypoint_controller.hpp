@@ -1,10 +1,12 @@
 #pragma once
 // One drone's controller: MPPI plus the task it flies (waypoints, obstacles), the reference it
 // tracks and the waypoint progress. The service holds one per control session.
+#include <functional>
 #include <memory>
 #include <vector>
 
 #include "server/mppi/mppi_optimizer.hpp"
+#include "server/mppi/problem_layout.hpp"
 #include "server/mppi/reference_trajectory.hpp"
 #include "core/waypoint_progress.hpp"
 
@@ -14,6 +16,17 @@ struct ControlTask {
   std::vector<core::Vec3> waypoints;
   std::vector<core::Cylinder> obstacles;
 };
+
+/// What a session of these settings and this task needs room for (device memory).
+SessionShape sessionShape(const core::MppiSettings& settings, const ControlTask& task);
+
+/// Makes the reference a controller tracks, at the first measured state (the path's start).
+/// The seam where the linear reference (thesis 5.3) and the primitive reference (4.2-4.3) plug in.
+using ReferenceFactory = std::function<std::unique_ptr<ReferenceTrajectory>(
+    const core::State& start, const ControlTask& task, const core::MppiSettings& settings)>;
+
+/// The linear waypoint reference (linear_waypoint_reference.hpp).
+ReferenceFactory linearReference();
 
 struct ControlStep {
   core::Control command;
@@ -25,8 +38,8 @@ struct ControlStep {
 
 class WaypointController {
  public:
-  WaypointController(const core::DroneModel& model, const MppiSettings& settings, ControlTask task,
-                     std::unique_ptr<RolloutBackend> backend);
+  WaypointController(const core::DroneModel& model, const core::MppiSettings& settings, ControlTask task,
+                     std::unique_ptr<RolloutBackend> backend, ReferenceFactory make_reference = linearReference());
 
   /// One control step for a measured state taken at `stamp_s` (seconds on any clock; a
   /// non-increasing or missing stamp advances the reference by one prediction step).
@@ -41,6 +54,7 @@ class WaypointController {
   std::unique_ptr<RolloutBackend> backend_;
   MppiOptimizer optimizer_;
   core::WaypointProgress progress_;
+  ReferenceFactory make_reference_;
   std::unique_ptr<ReferenceTrajectory> reference_;  ///< made at the first state (path start)
   std::vector<core::State> reference_samples_;
   double last_stamp_s_ = 0.0;

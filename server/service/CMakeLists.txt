@@ -1,13 +1,14 @@
 add_library(mppi_service STATIC
   log.cpp
-  proto_conversion.cpp
+  request_validation.cpp
   service_metrics.cpp
   backend_registry.cpp
   control_session.cpp
   control_service.cpp
-  primitive_service.cpp)
+  primitive_service.cpp
+  live_primitive_source.cpp)
 add_library(mppi::service ALIAS mppi_service)
 target_link_libraries(mppi_service
-  PUBLIC mppi::optimizer mppi::db mppi::proto prometheus-cpp::core
+  PUBLIC mppi::optimizer mppi::db mppi::wire prometheus-cpp::core
   PRIVATE mppi_warnings)
 

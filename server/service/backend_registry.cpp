@@ -9,12 +9,12 @@
 namespace mppi::service {
 
 BackendRegistry::BackendRegistry(ThreadPool& rollout_pool, std::string preferred,
-                                 GpuBatcher::BatchObserver gpu_observer)
+                                 GpuBatcher::BatchObserver gpu_observer, const CudaTuning& cuda_tuning)
     : pool_(rollout_pool), preferred_(std::move(preferred)) {
   if (preferred_ == "cpu") return;
   const CudaDeviceInfo info = probeCudaDevice();
   device_ = info.description;
-  if (info.available) batcher_ = std::make_unique<GpuBatcher>(std::make_unique<CudaBatchRunner>(), std::move(gpu_observer));
+  if (info.available) batcher_ = std::make_unique<GpuBatcher>(std::make_unique<CudaBatchRunner>(cuda_tuning), std::move(gpu_observer));
 }
 
 std::vector<std::string> BackendRegistry::available() const {

@@ -10,13 +10,13 @@
 
 namespace mppi::service {
 
-using mppi::SessionShape;
 
 class BackendRegistry {
  public:
   /// `preferred` is "auto", "cpu" or "cuda". With "auto" or "cuda" the GPU is probed and, when
   /// usable, one GpuBatcher is started for all sessions; `gpu_observer` sees every batch.
-  BackendRegistry(ThreadPool& rollout_pool, std::string preferred, GpuBatcher::BatchObserver gpu_observer = {});
+  BackendRegistry(ThreadPool& rollout_pool, std::string preferred, GpuBatcher::BatchObserver gpu_observer = {},
+                  const CudaTuning& cuda_tuning = {});
 
   std::vector<std::string> available() const;  ///< usable here, preferred first
   std::string defaultBackend() const;

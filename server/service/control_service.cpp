@@ -2,6 +2,7 @@
 
 #include <utility>
 
+#include "proto/wire/wire.hpp"
 #include "server/service/control_session.hpp"
 
 namespace mppi::service {
@@ -21,12 +22,12 @@ grpc::ServerUnaryReactor* ControlService::GetCapabilities(grpc::CallbackServerCo
                                                           const v1::GetCapabilitiesRequest* /*request*/,
                                                           v1::GetCapabilitiesResponse* response) {
   response->set_server_version(options_.version);
-  for (const auto& p : core::dronePresets()) toProto(p, response->add_presets());
+  for (const auto& p : core::dronePresets()) wire::toProto(p, response->add_presets());
   for (const auto& b : backends_.available()) response->add_backends(b);
   response->set_default_backend(backends_.defaultBackend());
-  toProto(options_.defaults, response->mutable_default_settings());
-  response->set_max_rollouts(SettingsLimits::kMaxRollouts);
-  response->set_max_horizon_steps(SettingsLimits::kMaxHorizon);
+  wire::toProto(options_.defaults, response->mutable_default_settings());
+  response->set_max_rollouts(static_cast<int>(core::settingSpec("rollouts").max));
+  response->set_max_horizon_steps(static_cast<int>(core::settingSpec("horizon_steps").max));
   response->set_max_waypoints(options_.limits.max_waypoints);
   response->set_max_obstacles(options_.limits.max_obstacles);
   response->set_cpu_threads(backends_.cpuThreads());

@@ -5,18 +5,19 @@
 #include <string>
 
 #include "server/service/backend_registry.hpp"
-#include "server/mppi/mppi_settings.hpp"
+#include "core/mppi_settings.hpp"
+#include "core/version.hpp"
 #include "server/mppi/thread_pool.hpp"
 #include "mppi/v1/control.grpc.pb.h"
-#include "server/service/proto_conversion.hpp"
+#include "server/service/request_validation.hpp"
 #include "server/service/service_metrics.hpp"
 
 namespace mppi::service {
 
 struct ServiceOptions {
-  MppiSettings defaults;  ///< settings for every field a session leaves unset
+  core::MppiSettings defaults;  ///< settings for every field a session leaves unset
   RequestLimits limits;
-  std::string version = "0.1.0";
+  std::string version = kVersion;
 };
 
 class ControlService final : public v1::ControlService::CallbackService {

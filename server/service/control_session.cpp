@@ -2,6 +2,7 @@
 
 #include <utility>
 
+#include "proto/wire/wire.hpp"
 #include "server/service/log.hpp"
 
 namespace mppi::service {
@@ -58,24 +59,24 @@ void ControlSession::handleConfig(const v1::SessionConfig& config) {
   }
   backend_name_ = service_.backends().resolve(parsed.backend);
   if (backend_name_.empty()) {
-    reject({grpc::StatusCode::INVALID_ARGUMENT, "config.backend: '" + parsed.backend + "' is not available on this server"});
+    reject({grpc::StatusCode::INVALID_ARGUMENT, "config.backend: '" + logValue(parsed.backend, 32) + "' is not available on this server (GetCapabilities lists them)"});
     return;
   }
   drone_ = parsed.drone;
-  const SessionShape shape{parsed.settings.rollouts, parsed.settings.horizon,
-                           static_cast<int>(parsed.task.waypoints.size()), static_cast<int>(parsed.task.obstacles.size())};
+  const SessionShape shape = sessionShape(parsed.settings, parsed.task);
   controller_ = std::make_unique<WaypointController>(core::makeDroneModel(parsed.drone), parsed.settings,
                                                      std::move(parsed.task), service_.backends().create(backend_name_, shape));
   service_.metrics().sessionStarted();
-  logLine("session " + id_ + " start peer=" + peer_ + " client=" + config.client_name() + " drone=" + drone_.name +
+  logLine("session " + id_ + " start peer=" + logValue(peer_) + " client=\"" + logValue(config.client_name()) +
+          "\" drone=\"" + logValue(drone_.name) + "\"" +
           " backend=" + backend_name_ + " K=" + std::to_string(parsed.settings.rollouts) +
-          " N=" + std::to_string(parsed.settings.horizon) + " waypoints=" + std::to_string(config.waypoints_m_size()));
+          " N=" + std::to_string(parsed.settings.horizon_steps) + " waypoints=" + std::to_string(config.waypoints_m_size()));
   response_.Clear();
   auto* accepted = response_.mutable_accepted();
   accepted->set_session_id(id_);
   accepted->set_backend(backend_name_);
-  toProto(drone_, accepted->mutable_model());
-  toProto(controller_->optimizer().settings(), accepted->mutable_settings());
+  wire::toProto(drone_, accepted->mutable_model());
+  wire::toProto(controller_->optimizer().settings(), accepted->mutable_settings());
   writing_command_ = false;
   StartWrite(&response_);
 }
@@ -103,6 +104,11 @@ void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64
   ControlStep step;
   try {
     step = controller_->update(state, static_cast<double>(stamp_ns) * 1e-9);
+  } catch (const NonFinitePlan& e) {  // never sent as a command: the session ends instead
+    logLine("session " + id_ + " " + e.what());
+    service_.metrics().countRejected("INTERNAL");
+    finish({grpc::StatusCode::INTERNAL, std::string("controller failure: ") + e.what()});
+    return;
   } catch (const std::exception& e) {  // a backend failure (CUDA error) ends this session only
     logLine("session " + id_ + " backend " + backend_name_ + " failed: " + e.what());
     service_.metrics().countRejected("INTERNAL");
@@ -110,10 +116,10 @@ void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64
     return;
   }
   const double solve_s = secondsSince(t0);
-  const MppiSettings& s = controller_->optimizer().settings();
+  const core::MppiSettings& s = controller_->optimizer().settings();
 
   service_.metrics().observeSolve(backend_name_, solve_s);
-  if (solve_s > s.step_s) {
+  if (solve_s > s.control_period_s) {  // the next state is due one control period later
     service_.metrics().countDeadlineMiss();
     ++deadline_misses_;
   }
@@ -124,15 +130,11 @@ void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64
   auto* cmd = response_.mutable_command();
   cmd->set_sequence(sequence);
   cmd->set_status(step.track_complete ? v1::COMMAND_STATUS_TRACK_COMPLETE : v1::COMMAND_STATUS_OK);
-  cmd->set_collective_thrust_n(step.command.thrust);
-  auto* w = cmd->mutable_body_rate_rad_s();
-  w->set_x(step.command.body_rate.x);
-  w->set_y(step.command.body_rate.y);
-  w->set_z(step.command.body_rate.z);
+  wire::setCommandControl(step.command, cmd);
   cmd->set_throttle(core::thrustToThrottle(drone_, step.command.thrust));
   cmd->set_solve_duration_s(solve_s);
   // The plan stays meaningful for a few steps; beyond that the client must fail safe.
-  cmd->set_valid_for_s(std::min(5, s.horizon) * static_cast<double>(s.step_s));
+  cmd->set_valid_for_s(std::min(5, s.horizon_steps) * static_cast<double>(s.step_s));
   cmd->set_next_waypoint(static_cast<std::uint32_t>(step.next_waypoint));
   cmd->set_waypoints_passed(static_cast<std::uint32_t>(step.waypoints_passed));
   cmd->set_min_cost(step.stats.weights.min_cost);
@@ -153,8 +155,8 @@ void ControlSession::OnWriteDone(bool ok) {
 
 void ControlSession::reject(const grpc::Status& status) {
   service_.metrics().countRejected(codeName(status.error_code()));
-  logLine("session " + id_ + " rejected peer=" + peer_ + " code=" + codeName(status.error_code()) + ": " +
-          status.error_message());
+  logLine("session " + id_ + " rejected peer=" + logValue(peer_) + " code=" + codeName(status.error_code()) + ": " +
+          logValue(status.error_message(), 256));
   finish(status);
 }
 

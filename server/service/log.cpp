@@ -20,4 +20,23 @@ void logLine(const std::string& message) {
   std::fprintf(stderr, "%s.%03dZ %s\n", stamp, static_cast<int>(ms), message.c_str());
 }
 
+std::string logValue(const std::string& value, std::size_t max_bytes) {
+  std::string out;
+  for (std::size_t i = 0; i < value.size(); ++i) {
+    if (out.size() >= max_bytes) return out + "...";
+    const auto c = static_cast<unsigned char>(value[i]);
+    if (c == '\\' || c == '"') {
+      out += '\\';
+      out += static_cast<char>(c);
+    } else if (c < 0x20 || c == 0x7f) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02x", c);
+      out += hex;
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out;
+}
+
 }  // namespace mppi::service

@@ -1,0 +1,72 @@
+#pragma once
+// Controller settings with the thesis defaults (Table 5.2), and the one description of every
+// setting (name, symbol, unit, valid range, meaning) that validation, the README table, the
+// proto apply/echo (proto/wire), GetCapabilities and the command-line flags are driven from.
+// Adding a setting is one field here plus one row in settingSpecs() (mppi_settings.cpp) and the
+// proto field of the same name; a test checks that every row has its proto field.
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/rollout.hpp"
+
+namespace mppi::core {
+
+struct MppiSettings {
+  int rollouts = 512;                  ///< K
+  /// N. 40 steps (0.4 s) instead of the thesis's 20: a 0.2 s horizon is shorter than the time
+  /// the drone needs to brake, and flights on the linear reference overshot (docs/tuning.md).
+  int horizon_steps = 40;
+  float step_s = 0.01f;                ///< Delta t of the prediction
+  /// Time between two iterations (the client's state rate). When it differs from step_s the
+  /// nominal sequence is shifted by control_period_s / step_s steps with linear interpolation
+  /// (thesis 5.3), so a long horizon costs no extra steps.
+  float control_period_s = 0.01f;
+  float lambda = 1e-5f;                ///< temperature of Eq. 2.7
+  Control noise_variance{4.0f, {3.5f, 3.5f, 1.5f}};  ///< diag(Sigma), Eq. 2.5
+  CostWeights costs;                   ///< Eq. 4.2-4.8, 5.1
+  float reference_speed_m_s = 6.0f;    ///< speed of the linear waypoint reference (thesis 5.3)
+  /// How far the reference may run ahead of the drone's projection on the path; the thesis's
+  /// reference is purely time-indexed and leaves a drone that fell behind for good.
+  float reference_max_lead_m = 1.5f;
+  std::uint64_t seed = 1;              ///< noise seed: same seed, same flight
+};
+
+/// The thesis's own Table 5.2 values (with the linear reference of 5.3), for comparisons.
+MppiSettings thesisTable52Settings();
+
+enum class SettingKind { kInteger, kReal, kDiagonal, kSeed };
+
+/// One setting, declared once. Exactly the accessor that matches `kind` is set. Ranges are
+/// physical: they keep every cost and every state of a rollout finite in float (a weight of
+/// 1e38 passed "finite and >= 0" and turned the commands into NaN), and they bound the work.
+struct SettingSpec {
+  const char* name;    ///< field of mppi.v1.ControllerSettings and the README table
+  const char* symbol;  ///< the thesis's symbol, "" when it has none
+  const char* unit;    ///< SI unit, "" when dimensionless
+  const char* doc;
+  SettingKind kind;
+  double min, max;     ///< valid range of the value (of every entry of a diagonal)
+  bool min_exclusive;  ///< (min, max] instead of [min, max]
+  int* (*integer)(MppiSettings&) = nullptr;
+  float* (*real)(MppiSettings&) = nullptr;
+  Control* (*diagonal)(MppiSettings&) = nullptr;
+  std::uint64_t* (*seed)(MppiSettings&) = nullptr;
+};
+
+/// Every setting, in the order of the README table.
+const std::vector<SettingSpec>& settingSpecs();
+/// Nullptr when there is no setting of that name.
+const SettingSpec* findSetting(std::string_view name);
+/// The range of a setting (for capabilities and flags); throws std::out_of_range for a bad name.
+const SettingSpec& settingSpec(std::string_view name);
+
+/// Empty when valid, else a message naming the field (e.g. "settings.rollouts must be ...").
+std::string validateSettings(const MppiSettings& s);
+/// The value as the README shows it ("512", "diag(4, 3.5, 3.5, 1.5)").
+std::string formatSetting(const MppiSettings& s, const SettingSpec& spec);
+/// The markdown parameter table of the README.
+std::string settingsMarkdownTable(const MppiSettings& s);
+
+}  // namespace mppi::core

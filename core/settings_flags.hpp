@@ -1,0 +1,21 @@
+#pragma once
+// Command-line flags for every controller setting, generated from core::settingSpecs():
+// `--horizon-steps 20`, `--noise-variance 4 3.5 3.5 1.5`. The server sets its session defaults
+// with them, mppi-sim its per-session overrides.
+#include <CLI/CLI.hpp>
+#include <utility>
+#include <vector>
+
+#include "core/mppi_settings.hpp"
+
+namespace mppi::core {
+
+/// The flag of a setting: its name with '-' for '_'.
+std::string settingFlag(const SettingSpec& spec);
+
+/// Adds one flag per setting writing into `target` (shown defaults from its current values) and
+/// returns them, so that a caller can tell which ones were given (option->count() > 0).
+std::vector<std::pair<const SettingSpec*, CLI::Option*>> addSettingFlags(CLI::App& app, MppiSettings& target,
+                                                                         const std::string& group);
+
+}  // namespace mppi::core

@@ -1,0 +1,103 @@
+#include "proto/wire/wire.hpp"
+
+#include <cmath>
+
+namespace mppi::wire {
+
+core::Vec3 fromProto(const v1::Vector3& v) {
+  return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())};
+}
+void toProto(core::Vec3 v, v1::Vector3* out) {
+  out->set_x(v.x);
+  out->set_y(v.y);
+  out->set_z(v.z);
+}
+
+core::Quat fromProto(const v1::Quaternion& q) {
+  return {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())};
+}
+void toProto(const core::Quat& q, v1::Quaternion* out) {
+  out->set_w(q.w);
+  out->set_x(q.x);
+  out->set_y(q.y);
+  out->set_z(q.z);
+}
+
+core::State fromProto(const v1::DroneState& s) {
+  core::State x;
+  x.position = fromProto(s.position_m());
+  x.orientation = fromProto(s.orientation());
+  x.velocity = fromProto(s.velocity_m_s());
+  x.body_rate = fromProto(s.body_rate_rad_s());
+  return x;
+}
+void toProto(const core::State& s, v1::DroneState* out) {
+  toProto(s.position, out->mutable_position_m());
+  toProto(s.orientation, out->mutable_orientation());
+  toProto(s.velocity, out->mutable_velocity_m_s());
+  toProto(s.body_rate, out->mutable_body_rate_rad_s());
+}
+v1::DroneState stateMessage(const core::State& s, std::uint64_t sequence, std::int64_t stamp_ns) {
+  v1::DroneState out;
+  out.set_sequence(sequence);
+  out.set_stamp_ns(stamp_ns);
+  toProto(s, &out);
+  return out;
+}
+
+core::DroneParameters fromProto(const v1::DroneModel& m) {
+  core::DroneParameters p;
+  p.name = m.name();
+  p.mass_kg = static_cast<float>(m.mass_kg());
+  p.arm_length_m = static_cast<float>(m.arm_length_m());
+  p.torque_constant_m = static_cast<float>(m.torque_constant_m());
+  p.inertia_kg_m2 = fromProto(m.inertia_kg_m2());
+  p.rotor_thrust_min_n = static_cast<float>(m.rotor_thrust_min_n());
+  p.rotor_thrust_max_n = static_cast<float>(m.rotor_thrust_max_n());
+  p.body_rate_xy_max_rad_s = static_cast<float>(m.body_rate_xy_max_rad_s());
+  p.body_rate_z_max_rad_s = static_cast<float>(m.body_rate_z_max_rad_s());
+  if (m.gravity_m_s2() != 0.0) p.gravity_m_s2 = static_cast<float>(m.gravity_m_s2());
+  return p;
+}
+void toProto(const core::DroneParameters& p, v1::DroneModel* out) {
+  out->set_name(p.name);
+  out->set_mass_kg(p.mass_kg);
+  out->set_arm_length_m(p.arm_length_m);
+  out->set_torque_constant_m(p.torque_constant_m);
+  toProto(p.inertia_kg_m2, out->mutable_inertia_kg_m2());
+  out->set_rotor_thrust_min_n(p.rotor_thrust_min_n);
+  out->set_rotor_thrust_max_n(p.rotor_thrust_max_n);
+  out->set_body_rate_xy_max_rad_s(p.body_rate_xy_max_rad_s);
+  out->set_body_rate_z_max_rad_s(p.body_rate_z_max_rad_s);
+  out->set_gravity_m_s2(p.gravity_m_s2);
+}
+
+core::Cylinder fromProto(const v1::CylinderObstacle& o) {
+  core::Cylinder c;
+  c.center_x = static_cast<float>(o.center_x_m());
+  c.center_y = static_cast<float>(o.center_y_m());
+  c.radius = static_cast<float>(o.radius_m());
+  if (o.z_min_m() != 0.0 || o.z_max_m() != 0.0) {
+    c.z_min = static_cast<float>(o.z_min_m());
+    c.z_max = static_cast<float>(o.z_max_m());
+  }
+  return c;
+}
+void toProto(const core::Cylinder& c, v1::CylinderObstacle* out) {
+  out->set_center_x_m(c.center_x);
+  out->set_center_y_m(c.center_y);
+  out->set_radius_m(c.radius);
+  const bool unbounded = c.z_min <= core::Cylinder{}.z_min && c.z_max >= core::Cylinder{}.z_max;
+  out->set_z_min_m(unbounded ? 0.0 : c.z_min);
+  out->set_z_max_m(unbounded ? 0.0 : c.z_max);
+}
+
+core::Control commandControl(const v1::Command& c) {
+  return {static_cast<float>(c.collective_thrust_n()), fromProto(c.body_rate_rad_s())};
+}
+void setCommandControl(const core::Control& u, v1::Command* out) {
+  out->set_collective_thrust_n(u.thrust);
+  toProto(u.body_rate, out->mutable_body_rate_rad_s());
+}
+
+}  // namespace mppi::wire

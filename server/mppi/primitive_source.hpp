@@ -1,0 +1,36 @@
+#pragma once
+// Where the controller gets time-optimal motion primitives (thesis 4.2-4.3) while it flies: an
+// interface in the MPPI layer, implemented over the server's live index in the service layer
+// (server/service/live_primitive_source.hpp), so that the MPPI layer depends on neither the
+// database nor the wire. The primitive reference builds on it.
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/state.hpp"
+
+namespace mppi {
+
+/// A stored primitive through (w1, w2, w3) as Alg. 6 returns it: rotated about z and moved to
+/// w1, a state every time_step_s.
+struct PrimitiveMatch {
+  std::int64_t primitive_id = 0;
+  bool from_neighbour_bin = false;  ///< the bin of w2 - w1 was empty; found in a neighbour
+  float time_step_s = 0.0f;
+  int w2_index = 0;  ///< sample nearest to w2
+  int w3_index = 0;  ///< sample nearest to w3 after it
+  std::vector<core::State> states;
+};
+
+class PrimitiveSource {
+ public:
+  virtual ~PrimitiveSource() = default;
+  /// The best stored primitive of drone model `model` for the triplet, or nothing when Alg. 6
+  /// finds none (unknown model, empty bins): the caller falls back to linear interpolation, as
+  /// the thesis does. Never touches SQLite on the caller's thread.
+  virtual std::optional<PrimitiveMatch> find(const std::string& model, core::Vec3 w1, core::Vec3 w2,
+                                             core::Vec3 w3) const = 0;
+};
+
+}  // namespace mppi

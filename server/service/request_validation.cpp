@@ -1,0 +1,103 @@
+#include "server/service/request_validation.hpp"
+
+#include <cmath>
+
+#include "proto/wire/wire.hpp"
+
+namespace mppi::service {
+namespace {
+
+grpc::Status invalid(const std::string& message) { return {grpc::StatusCode::INVALID_ARGUMENT, message}; }
+
+bool finite(const v1::Vector3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
+double norm(const v1::Vector3& v) { return std::sqrt(v.x() * v.x() + v.y() * v.y() + v.z() * v.z()); }
+bool within(const v1::Vector3& v, double bound) {
+  return finite(v) && std::abs(v.x()) <= bound && std::abs(v.y()) <= bound && std::abs(v.z()) <= bound;
+}
+std::string number(double v) {
+  std::string s = std::to_string(v);
+  return s.size() > 24 ? s.substr(0, 24) + "..." : s;
+}
+
+grpc::Status parseDrone(const v1::SessionConfig& config, core::DroneParameters* out) {
+  switch (config.drone_case()) {
+    case v1::SessionConfig::kPreset: {
+      const auto preset = core::findDronePreset(config.preset());
+      if (!preset) return invalid("config.preset: unknown drone preset (GetCapabilities lists them)");
+      *out = *preset;
+      return grpc::Status::OK;
+    }
+    case v1::SessionConfig::kModel: {
+      const auto& m = config.model();
+      if (!finite(m.inertia_kg_m2())) return invalid("config.model.inertia_kg_m2 must be finite");
+      core::DroneParameters p = wire::fromProto(m);
+      if (p.name.empty()) p.name = "custom";
+      const std::string error = core::validateDroneParameters(p);
+      if (!error.empty()) return invalid("config.model." + error);
+      *out = p;
+      return grpc::Status::OK;
+    }
+    default:
+      return invalid("config.drone: set either preset or model");
+  }
+}
+
+}  // namespace
+
+grpc::Status parseSessionConfig(const v1::SessionConfig& config, const core::MppiSettings& defaults,
+                                const RequestLimits& limits, ParsedSession* out) {
+  grpc::Status st = parseDrone(config, &out->drone);
+  if (!st.ok()) return st;
+  out->settings = defaults;
+  wire::applyProto(config.settings(), &out->settings);
+  if (const std::string error = core::validateSettings(out->settings); !error.empty()) return invalid(error);
+  if (config.waypoints_m_size() == 0) return invalid("config.waypoints_m must not be empty");
+  if (config.waypoints_m_size() > limits.max_waypoints)
+    return invalid("config.waypoints_m: at most " + std::to_string(limits.max_waypoints) + " waypoints");
+  const std::string bound = number(limits.max_abs_position_m);
+  out->task = {};
+  for (int i = 0; i < config.waypoints_m_size(); ++i) {
+    if (!within(config.waypoints_m(i), limits.max_abs_position_m))
+      return invalid("config.waypoints_m[" + std::to_string(i) + "] must be finite with coordinates within +-" + bound + " m");
+    out->task.waypoints.push_back(wire::fromProto(config.waypoints_m(i)));
+  }
+  if (config.obstacles_size() > limits.max_obstacles)
+    return invalid("config.obstacles: at most " + std::to_string(limits.max_obstacles) + " obstacles");
+  for (int i = 0; i < config.obstacles_size(); ++i) {
+    const auto& o = config.obstacles(i);
+    const std::string field = "config.obstacles[" + std::to_string(i) + "]";
+    const double b = limits.max_abs_position_m;
+    auto ok = [b](double v) { return std::isfinite(v) && std::abs(v) <= b; };
+    if (!ok(o.center_x_m()) || !ok(o.center_y_m()) || !ok(o.z_min_m()) || !ok(o.z_max_m()))
+      return invalid(field + " must be finite with coordinates within +-" + bound + " m");
+    if (!std::isfinite(o.radius_m()) || o.radius_m() <= 0.0 || o.radius_m() > limits.max_obstacle_radius_m)
+      return invalid(field + ".radius_m must be in (0, " + number(limits.max_obstacle_radius_m) + "]");
+    if (o.z_max_m() < o.z_min_m()) return invalid(field + ".z_max_m must be >= z_min_m");
+    out->task.obstacles.push_back(wire::fromProto(o));
+  }
+  out->backend = config.backend().empty() ? "auto" : config.backend();
+  return grpc::Status::OK;
+}
+
+grpc::Status parseDroneState(const v1::DroneState& s, const RequestLimits& limits, core::State* out) {
+  if (!s.has_position_m() || !s.has_orientation() || !s.has_velocity_m_s() || !s.has_body_rate_rad_s())
+    return invalid("state: position_m, orientation, velocity_m_s and body_rate_rad_s are required");
+  if (!within(s.position_m(), limits.max_abs_position_m))
+    return invalid("state.position_m must be finite with coordinates within +-" + number(limits.max_abs_position_m) + " m");
+  if (!finite(s.velocity_m_s()) || norm(s.velocity_m_s()) > limits.max_speed_m_s)
+    return invalid("state.velocity_m_s must be finite with a norm of at most " + number(limits.max_speed_m_s) + " m/s");
+  if (!finite(s.body_rate_rad_s()) || norm(s.body_rate_rad_s()) > limits.max_body_rate_rad_s)
+    return invalid("state.body_rate_rad_s must be finite with a norm of at most " + number(limits.max_body_rate_rad_s) +
+                   " rad/s");
+  const auto& q = s.orientation();
+  if (!std::isfinite(q.w()) || !std::isfinite(q.x()) || !std::isfinite(q.y()) || !std::isfinite(q.z()))
+    return invalid("state.orientation must be finite");
+  const double n = std::sqrt(q.w() * q.w() + q.x() * q.x() + q.y() * q.y() + q.z() * q.z());
+  if (std::abs(n - 1.0) > limits.quaternion_norm_tolerance)
+    return invalid("state.orientation must be a unit quaternion (norm " + number(n) + ")");
+  *out = wire::fromProto(s);
+  out->orientation = core::normalized(out->orientation);
+  return grpc::Status::OK;
+}
+
+}  // namespace mppi::service

@@ -1,0 +1,45 @@
+#pragma once
+// Validation at the service boundary. Everything that comes off the wire is checked here and
+// converted by proto/wire; a failure is an INVALID_ARGUMENT status whose message names the
+// field. Nothing below the service layer sees a proto type.
+#include <grpcpp/support/status.h>
+
+#include <string>
+
+#include "core/drone_model.hpp"
+#include "core/mppi_settings.hpp"
+#include "mppi/v1/control.pb.h"
+#include "server/mppi/waypoint_controller.hpp"
+
+namespace mppi::service {
+
+/// Bounds on what a client may send. Positions and distances stay within 10 km of the origin
+/// (a session flies a local frame); speeds and rates within what any multirotor reaches. Finite
+/// but huge values (a body rate of 1e8 rad/s, a position of 1e39 m) otherwise overflow float
+/// inside the rollouts and came back as NaN commands.
+struct RequestLimits {
+  int max_waypoints = 10000;
+  int max_obstacles = 1024;
+  double quaternion_norm_tolerance = 1e-3;
+  double max_abs_position_m = 1e4;      ///< every coordinate of states, waypoints, obstacles
+  double max_speed_m_s = 100.0;         ///< |v|
+  double max_body_rate_rad_s = 100.0;   ///< |omega|
+  double max_obstacle_radius_m = 1e3;
+};
+
+struct ParsedSession {
+  core::DroneParameters drone;
+  core::MppiSettings settings;
+  ControlTask task;
+  std::string backend;
+};
+
+/// Validates a SessionConfig and resolves it against the server defaults.
+grpc::Status parseSessionConfig(const v1::SessionConfig& config, const core::MppiSettings& defaults,
+                                const RequestLimits& limits, ParsedSession* out);
+
+/// Validates a DroneState (required fields, finite and bounded numbers, unit quaternion) and
+/// converts it.
+grpc::Status parseDroneState(const v1::DroneState& state, const RequestLimits& limits, core::State* out);
+
+}  // namespace mppi::service

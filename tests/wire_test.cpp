@@ -1,0 +1,98 @@
+#include "proto/wire/wire.hpp"
+
+#include <gtest/gtest.h>
+
+#include "tests/support/test_factories.hpp"
+
+namespace mppi::wire {
+namespace {
+
+// Every setting of the table has a proto field of its name and type, and survives the trip:
+// a setting added to the table without its proto field (control_period_s was missing) fails here.
+TEST(WireSettings, EverySettingHasItsProtoField) { EXPECT_EQ(settingsMissingFromProto(), std::vector<std::string>{}); }
+
+TEST(WireSettings, EverySettingRoundTripsThroughTheProto) {
+  core::MppiSettings changed;
+  float v = 0.125f;
+  for (const core::SettingSpec& spec : core::settingSpecs()) {
+    v += 0.25f;
+    switch (spec.kind) {
+      case core::SettingKind::kInteger: *spec.integer(changed) += 3; break;
+      case core::SettingKind::kReal: *spec.real(changed) = v; break;
+      case core::SettingKind::kSeed: *spec.seed(changed) = 0xfedcba9876543210ull; break;
+      case core::SettingKind::kDiagonal: *spec.diagonal(changed) = {v, {v + 1.0f, v + 2.0f, v + 3.0f}}; break;
+    }
+  }
+  v1::ControllerSettings message;
+  toProto(changed, &message);
+  core::MppiSettings back;  // defaults, every one overwritten by the message
+  applyProto(message, &back);
+  for (const core::SettingSpec& spec : core::settingSpecs())
+    EXPECT_EQ(core::formatSetting(back, spec), core::formatSetting(changed, spec)) << spec.name;
+}
+
+TEST(WireSettings, UnsetFieldsKeepTheDefaultsAndOnlyNamedSettingsAreWritten) {
+  core::MppiSettings overrides;
+  overrides.horizon_steps = 17;
+  overrides.control_period_s = 0.02f;
+  v1::ControllerSettings message;
+  toProto(overrides, {"horizon_steps", "control_period_s"}, &message);
+  EXPECT_TRUE(message.has_horizon_steps());
+  EXPECT_TRUE(message.has_control_period_s());
+  EXPECT_FALSE(message.has_rollouts());
+  EXPECT_FALSE(message.has_noise_variance());
+  core::MppiSettings resolved;
+  resolved.rollouts = 99;
+  applyProto(message, &resolved);
+  EXPECT_EQ(resolved.horizon_steps, 17);
+  EXPECT_FLOAT_EQ(resolved.control_period_s, 0.02f);
+  EXPECT_EQ(resolved.rollouts, 99);
+  EXPECT_THROW(toProto(overrides, {"no_such_setting"}, &message), std::invalid_argument);
+}
+
+TEST(WireTypes, StateDroneModelObstacleAndCommandRoundTrip) {
+  core::State x = test::stateAt({1.5f, -2.0f, 3.25f});
+  x.orientation = core::normalized(core::Quat{0.9f, 0.1f, -0.2f, 0.3f});
+  x.velocity = {0.5f, 0.25f, -1.0f};
+  x.body_rate = {0.1f, 0.2f, 0.3f};
+  const v1::DroneState msg = stateMessage(x, 42, 123456789);
+  EXPECT_EQ(msg.sequence(), 42u);
+  EXPECT_EQ(msg.stamp_ns(), 123456789);
+  const core::State y = fromProto(msg);
+  EXPECT_EQ(y.position.x, x.position.x);
+  EXPECT_EQ(y.orientation.z, x.orientation.z);
+  EXPECT_EQ(y.velocity.z, x.velocity.z);
+  EXPECT_EQ(y.body_rate.y, x.body_rate.y);
+
+  const core::DroneParameters p = *core::findDronePreset("mrs-x500");
+  v1::DroneModel m;
+  toProto(p, &m);
+  const core::DroneParameters q = fromProto(m);
+  EXPECT_EQ(q.name, p.name);
+  EXPECT_EQ(q.mass_kg, p.mass_kg);
+  EXPECT_EQ(q.inertia_kg_m2.z, p.inertia_kg_m2.z);
+  EXPECT_EQ(q.body_rate_z_max_rad_s, p.body_rate_z_max_rad_s);
+  m.set_gravity_m_s2(0.0);  // 0 on the wire: the default
+  EXPECT_EQ(fromProto(m).gravity_m_s2, core::DroneParameters{}.gravity_m_s2);
+
+  core::Cylinder unbounded;
+  unbounded.center_x = 2.0f;
+  unbounded.radius = 0.5f;
+  v1::CylinderObstacle o;
+  toProto(unbounded, &o);
+  EXPECT_EQ(o.z_min_m(), 0.0);
+  EXPECT_EQ(o.z_max_m(), 0.0);
+  EXPECT_EQ(fromProto(o).z_max, unbounded.z_max);
+  o.set_z_min_m(1.0);
+  o.set_z_max_m(4.0);
+  EXPECT_EQ(fromProto(o).z_min, 1.0f);
+
+  v1::Command c;
+  setCommandControl({7.5f, {0.5f, -0.25f, 0.125f}}, &c);
+  const core::Control u = commandControl(c);
+  EXPECT_EQ(u.thrust, 7.5f);
+  EXPECT_EQ(u.body_rate.y, -0.25f);
+}
+
+}  // namespace
+}  // namespace mppi::wire
