@@ -10,20 +10,14 @@ mkdir -p "$out"
 export LD_LIBRARY_PATH=$PWD/.gpu/lib
 bin=.gpu/bin
 nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv 2>&1 | tee "$out/device.txt"
-echo "== gpu_tests (default: 128-thread blocks, inputs inline when they fit)"
-timeout 300 $bin/gpu_tests --gtest_repeat=2 2>&1 | grep -vE "^20[0-9-]+T" | tee "$out/gpu_tests.txt" |
+echo "== gpu_tests (parity and batching over every kernel configuration, flight on the GPU)"
+timeout 400 $bin/gpu_tests --gtest_repeat=2 2>&1 | grep -vE "^20[0-9-]+T" | tee "$out/gpu_tests.txt" |
   grep -E "OK|FAILED|PASSED|SKIPPED|Failure|error|seed" | head -40
-# The other kernel configurations must compute the same thing (parity and batching tests).
-for config in "MPPI_CUDA_BLOCK_THREADS=32" "MPPI_CUDA_BLOCK_THREADS=64" "MPPI_CUDA_INPUT=copy" "MPPI_CUDA_INPUT=mapped"; do
-  echo "== gpu_tests GpuParity.* with $config"
-  env "$config" timeout 120 $bin/gpu_tests --gtest_filter="GpuParity.*" --gtest_repeat=3 2>&1 | tee "$out/gpu_tests-${config/=/-}.txt" |
-    grep -E "OK \]|FAILED|PASSED|Failure|seed" | head -20
-done
 echo "== K=512 N=20 per kernel configuration"
-for config in "MPPI_CUDA_BLOCK_THREADS=32" "MPPI_CUDA_BLOCK_THREADS=64" "MPPI_CUDA_BLOCK_THREADS=128" "MPPI_CUDA_INPUT=copy" "MPPI_CUDA_INPUT=mapped"; do
+for config in "--block-threads 32" "--block-threads 64" "--block-threads 128" "--input copy" "--input mapped"; do
   echo "-- $config"
-  env "$config" timeout 120 $bin/cuda_iteration_bench --iterations 2000 --rollouts 512 --horizons 20 2>&1 |
-    tee "$out/cuda_iteration_bench-${config/=/-}.txt" | grep -E "^\| 512|measured median|last block|combined|published"
+  timeout 120 $bin/cuda_iteration_bench --iterations 2000 --rollouts 512 --horizons 20 $config 2>&1 |
+    tee "$out/cuda_iteration_bench-${config// /-}.txt" | grep -E "^\| 512|measured median|last block|combined|published"
 done
 [[ -n ${QUICK:-} ]] && exit 0  # QUICK=1: tests and the per-configuration figures only
 echo "== cuda_iteration_bench: sweep and floor"

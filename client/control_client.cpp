@@ -1,6 +1,34 @@
 #include "client/control_client.hpp"
 
+#include "proto/wire/wire.hpp"
+
 namespace mppi::client {
+
+v1::SessionConfig sessionConfig(const SessionRequest& r) {
+  v1::SessionConfig config;
+  if (r.model)
+    wire::toProto(*r.model, config.mutable_model());
+  else
+    config.set_preset(r.preset);
+  wire::toProto(r.settings, r.overrides, config.mutable_settings());
+  for (const core::Vec3& w : r.waypoints) wire::toProto(w, config.add_waypoints_m());
+  for (const core::Cylinder& o : r.obstacles) wire::toProto(o, config.add_obstacles());
+  config.set_backend(r.backend);
+  config.set_client_name(r.client_name);
+  return config;
+}
+
+CommandReply commandReply(const v1::Command& c) {
+  CommandReply r;
+  r.sequence = c.sequence();
+  r.track_complete = c.status() == v1::COMMAND_STATUS_TRACK_COMPLETE;
+  r.control = wire::commandControl(c);
+  r.valid_for_s = c.valid_for_s();
+  r.solve_s = c.solve_duration_s();
+  r.next_waypoint = static_cast<int>(c.next_waypoint());
+  r.waypoints_passed = static_cast<int>(c.waypoints_passed());
+  return r;
+}
 
 std::shared_ptr<grpc::Channel> connect(const std::string& address, bool own_connection) {
   grpc::ChannelArguments args;
@@ -61,6 +89,10 @@ bool ControlStream::send(const v1::DroneState& state) {
   v1::ControlRequest request;
   *request.mutable_state() = state;
   return stream_->Write(request);
+}
+
+bool ControlStream::send(const core::State& state, std::uint64_t sequence, std::int64_t stamp_ns) {
+  return send(wire::stateMessage(state, sequence, stamp_ns));
 }
 
 std::optional<v1::Command> ControlStream::receive(std::chrono::microseconds timeout) {

@@ -1,6 +1,9 @@
 #pragma once
 // A typed C++ client for mppi.v1.ControlService: open a session, send states, receive commands
-// with a timeout (a reader thread keeps the stream drained), close.
+// with a timeout (a reader thread keeps the stream drained), close. Sessions, states and
+// commands can be given as the model's types (core::State, core::MppiSettings, ...) and the
+// proto messages stay reachable for everything else; with client/failsafe.hpp this is the one
+// library a third-party C++ client links (mppi::client).
 #include <grpcpp/grpcpp.h>
 
 #include <chrono>
@@ -11,9 +14,41 @@
 #include <optional>
 #include <thread>
 
+#include <string>
+#include <vector>
+
+#include "core/drone_model.hpp"
+#include "core/mppi_settings.hpp"
+#include "core/obstacle_cost.hpp"
+#include "core/state.hpp"
 #include "mppi/v1/control.grpc.pb.h"
 
 namespace mppi::client {
+
+/// A session in the model's types; sessionConfig() turns it into the first message.
+struct SessionRequest {
+  std::string preset = "thesis-sim";          ///< used when `model` is empty
+  std::optional<core::DroneParameters> model;  ///< a drone given by its parameters
+  core::MppiSettings settings;                 ///< the values of the settings named in `overrides`
+  std::vector<std::string> overrides;          ///< settings sent; the rest keep the server's defaults
+  std::vector<core::Vec3> waypoints;
+  std::vector<core::Cylinder> obstacles;
+  std::string backend;                         ///< "" lets the server choose
+  std::string client_name;
+};
+v1::SessionConfig sessionConfig(const SessionRequest& request);
+
+/// A command in the model's types.
+struct CommandReply {
+  std::uint64_t sequence = 0;  ///< of the state it answers
+  bool track_complete = false;
+  core::Control control;       ///< collective thrust [N], body rates [rad/s]
+  double valid_for_s = 0.0;    ///< after the state's stamp plus this, fly the failsafe
+  double solve_s = 0.0;
+  int next_waypoint = 0;
+  int waypoints_passed = 0;
+};
+CommandReply commandReply(const v1::Command& command);
 
 /// A channel to the server. gRPC lets channels with the same arguments share one TCP connection;
 /// `own_connection` gives this one its own (a fleet of drones on one host would otherwise
@@ -37,6 +72,7 @@ class ControlStream {
 
   /// Sends one state; false when the stream is broken.
   bool send(const v1::DroneState& state);
+  bool send(const core::State& state, std::uint64_t sequence, std::int64_t stamp_ns);
   /// The next command, or nothing after `timeout` or when the stream ended.
   std::optional<v1::Command> receive(std::chrono::microseconds timeout);
   /// Half-closes, drains and returns the final status of the session.

@@ -62,8 +62,8 @@ MPPI_HD float rollout(const RolloutProblem& p, std::uint32_t k, Control* control
   float cost = 0.0f;
   int target = 0;  // next waypoint this rollout has not reached yet
   const int rewarded = p.waypoint_count < kRewardedWaypoints ? p.waypoint_count : kRewardedWaypoints;
-  // The input is drawn in the step that applies it; drawing step j + 1's during step j measured
-  // 0.8 us slower on an H200 for N = 20 (docs/gpu.md): the compiler already overlaps the two.
+  // The input is drawn in the step that applies it; drawing step j + 1's during step j was
+  // slower (docs/gpu.md, "Input order"): the compiler already overlaps the two.
   for (int j = 0; j < p.horizon_steps; ++j) {
     const Control u = perturbedControl(p, k, j);
     if (controls != nullptr) controls[j] = u;

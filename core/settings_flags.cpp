@@ -1,5 +1,6 @@
 #include "core/settings_flags.hpp"
 
+#include <algorithm>
 #include <sstream>
 
 namespace mppi::core {
@@ -12,9 +13,11 @@ std::string settingFlag(const SettingSpec& spec) {
 }
 
 std::vector<std::pair<const SettingSpec*, CLI::Option*>> addSettingFlags(CLI::App& app, MppiSettings& target,
-                                                                         const std::string& group) {
+                                                                         const std::string& group,
+                                                                         const std::vector<std::string>& skip) {
   std::vector<std::pair<const SettingSpec*, CLI::Option*>> flags;
   for (const SettingSpec& spec : settingSpecs()) {
+    if (std::find(skip.begin(), skip.end(), spec.name) != skip.end()) continue;
     std::ostringstream help;
     help << spec.doc;
     if (spec.symbol[0] != '\0') help << " (" << spec.symbol << ")";

@@ -15,7 +15,9 @@ std::string settingFlag(const SettingSpec& spec);
 
 /// Adds one flag per setting writing into `target` (shown defaults from its current values) and
 /// returns them, so that a caller can tell which ones were given (option->count() > 0).
+/// `skip` names settings that get no flag.
 std::vector<std::pair<const SettingSpec*, CLI::Option*>> addSettingFlags(CLI::App& app, MppiSettings& target,
-                                                                         const std::string& group);
+                                                                         const std::string& group,
+                                                                         const std::vector<std::string>& skip = {});
 
 }  // namespace mppi::core

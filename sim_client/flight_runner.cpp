@@ -33,14 +33,17 @@ bool finiteState(const core::State& x) {
 
 bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& track, const FlightOptions& options,
               std::uint64_t seed, FlightResult* result, std::string* error) {
-  v1::SessionConfig config;
-  config.set_preset(options.preset);
-  config.set_backend(options.backend);
-  config.set_client_name(options.client_name);
-  *config.mutable_settings() = options.settings;
-  config.mutable_settings()->set_seed(seed);
-  for (const auto& w : track.waypoints) wire::toProto(w, config.add_waypoints_m());
-  for (const auto& o : options.obstacles) *config.add_obstacles() = o;
+  client::SessionRequest request;
+  request.preset = options.preset;
+  request.backend = options.backend;
+  request.client_name = options.client_name;
+  request.settings = options.settings;
+  request.settings.seed = seed;
+  request.overrides = options.overrides;
+  request.overrides.push_back("seed");
+  request.waypoints = track.waypoints;
+  request.obstacles = options.obstacles;
+  const v1::SessionConfig config = client::sessionConfig(request);
 
   v1::SessionAccepted accepted;
   grpc::Status status;
@@ -54,7 +57,8 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
   const float radius = static_cast<float>(accepted.settings().waypoint_radius_m());
   const double speed = accepted.settings().reference_speed_m_s();
   const double max_time = options.max_time_s > 0.0 ? options.max_time_s : 2.0 * pathLength(track) / speed + 10.0;
-  const float dt = options.control_period_s;
+  // The simulator steps at the session's control period, as the server resolved it.
+  const float dt = static_cast<float>(accepted.settings().control_period_s());
 
   core::State initial;
   initial.position = track.start;

@@ -14,9 +14,9 @@ namespace mppi::sim {
 struct FlightOptions {
   std::string preset = "thesis-sim";
   std::string backend;                     ///< "" lets the server choose
-  v1::ControllerSettings settings;         ///< overrides; the seed is set per run
-  std::vector<v1::CylinderObstacle> obstacles;
-  float control_period_s = 0.01f;          ///< 100 Hz
+  core::MppiSettings settings;             ///< values of the settings named in `overrides`
+  std::vector<std::string> overrides;      ///< settings sent to the server; the seed is set per run
+  std::vector<core::Cylinder> obstacles;
   double max_time_s = 0.0;                 ///< 0: 2x the path at reference speed + 10 s
   std::chrono::microseconds command_timeout{200000};  ///< wall-clock wait for a command
   bool realtime = false;                   ///< pace the loop at the control period

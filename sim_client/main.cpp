@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "core/settings_flags.hpp"
 #include "sim_client/flight_runner.hpp"
 
 int main(int argc, char** argv) {
@@ -21,8 +22,6 @@ int main(int argc, char** argv) {
   double command_timeout_ms = 200.0;
   bool require_success = false;
   sim::FlightOptions options;
-  int rollouts = 0, horizon = 0;
-  double reference_speed = 0.0, waypoint_radius = 0.0;
 
   app.add_option("--server", server, "mppi-server address")->capture_default_str();
   app.add_option("--track", track_files, "track JSON file(s) {\"start\": [x,y,z], \"waypoints\": [[x,y,z],...]}")
@@ -39,10 +38,6 @@ int main(int argc, char** argv) {
   app.add_option("--noise-seed", first_noise_seed, "noise seed of the first run")->capture_default_str();
   app.add_option("--preset", options.preset, "drone preset")->capture_default_str();
   app.add_option("--backend", options.backend, "server backend for these sessions (empty: server default)");
-  app.add_option("--rollouts", rollouts, "override K");
-  app.add_option("--horizon", horizon, "override N");
-  app.add_option("--reference-speed", reference_speed, "override the reference speed [m/s]");
-  app.add_option("--waypoint-radius", waypoint_radius, "override d_w [m] (also the pass distance)");
   app.add_option("--max-time", options.max_time_s, "flight time limit [s] (0: from the path length)");
   app.add_option("--command-timeout-ms", command_timeout_ms, "wall-clock wait for a command before the failsafe")
       ->capture_default_str();
@@ -50,12 +45,13 @@ int main(int argc, char** argv) {
   app.add_option("--csv-dir", csv_dir, "write one CSV log per flight into this folder");
   app.add_option("--save-track", save_track, "write the (first) track as JSON");
   app.add_flag("--require-success", require_success, "exit 1 unless every run passes every waypoint");
+  // The seed is per run (--noise-seed); every other setting can be sent to the server.
+  const auto setting_flags = core::addSettingFlags(
+      app, options.settings, "Controller settings for the sessions (unset: the server's defaults)", {"seed"});
   CLI11_PARSE(app, argc, argv);
 
-  if (rollouts > 0) options.settings.set_rollouts(rollouts);
-  if (horizon > 0) options.settings.set_horizon_steps(horizon);
-  if (reference_speed > 0.0) options.settings.set_reference_speed_m_s(reference_speed);
-  if (waypoint_radius > 0.0) options.settings.set_waypoint_radius_m(waypoint_radius);
+  for (const auto& [spec, option] : setting_flags)
+    if (option->count() > 0) options.overrides.push_back(spec->name);
   options.command_timeout = std::chrono::microseconds(static_cast<long>(command_timeout_ms * 1000.0));
 
   std::vector<core::Track> all;

@@ -90,6 +90,42 @@ TEST(MppiOptimizer, FractionalShiftInterpolatesTheNominal) {
   for (const auto& u : opt.nominal()) EXPECT_NEAR(u.thrust, model.hover_thrust, 1e-5f);
 }
 
+/// A backend whose first `failures` updates come back NaN (a poisoned plan).
+class PoisonedBackend final : public RolloutBackend {
+ public:
+  explicit PoisonedBackend(int failures) : failures_(failures) {}
+  std::string name() const override { return "poisoned"; }
+  IterationStats improve(const core::RolloutProblem& p, core::Control* updated_nominal) override {
+    const bool poison = calls_++ < failures_;
+    for (int j = 0; j < p.horizon_steps; ++j)
+      updated_nominal[j] = poison ? core::Control{NAN, {0.0f, NAN, 0.0f}} : p.nominal[j];
+    return {};
+  }
+  int calls() const { return calls_; }
+
+ private:
+  int failures_;
+  int calls_ = 0;
+};
+
+TEST(MppiOptimizer, ANonFinitePlanIsSolvedAgainFromHoverAndNeverEmitted) {
+  const auto model = test::thesisModel();
+  core::MppiSettings s;
+  s.horizon_steps = 5;
+  std::vector<core::State> ref(5);
+  PoisonedBackend once(1);
+  MppiOptimizer opt(model, s, once);
+  const auto out = opt.iterate(test::stateAt({}), ref.data(), {}, 0, {});
+  EXPECT_EQ(once.calls(), 2);
+  EXPECT_EQ(opt.recoveries(), 1u);
+  EXPECT_FLOAT_EQ(out.command.thrust, model.hover_thrust);  // from the hover plan
+  for (const auto& u : opt.nominal()) EXPECT_TRUE(std::isfinite(u.thrust) && std::isfinite(u.body_rate.y));
+
+  PoisonedBackend always(1000);
+  MppiOptimizer stuck(model, s, always);
+  EXPECT_THROW(stuck.iterate(test::stateAt({}), ref.data(), {}, 0, {}), NonFinitePlan);
+}
+
 TEST(CpuRolloutBackend, NominalRolloutHasNoNoiseAndCostsMatchADirectRollout) {
   ThreadPool pool(2);
   const auto model = test::thesisModel();

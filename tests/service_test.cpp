@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <map>
 #include <memory>
@@ -26,7 +27,8 @@ class ControlServiceTest : public ::testing::Test {
   }
 
   /// Sends the messages on one stream, closes it and returns the final status.
-  grpc::Status exchange(const std::vector<v1::ControlRequest>& messages, int* commands = nullptr) {
+  grpc::Status exchange(const std::vector<v1::ControlRequest>& messages, int* commands = nullptr,
+                        std::vector<v1::Command>* received_commands = nullptr) {
     auto stub = v1::ControlService::NewStub(channel_);
     grpc::ClientContext ctx;
     auto stream = stub->Control(&ctx);
@@ -36,6 +38,7 @@ class ControlServiceTest : public ::testing::Test {
       if (!stream->Write(m)) break;
       if (!stream->Read(&r)) break;
       if (r.has_command()) ++received;
+      if (r.has_command() && received_commands != nullptr) received_commands->push_back(r.command());
     }
     stream->WritesDone();
     while (stream->Read(&r)) {
@@ -95,7 +98,8 @@ TEST_F(ControlServiceTest, SeveralSessionsAtOnceAllFinish) {
   for (int i = 0; i < 3; ++i)
     flights.emplace_back([&, i] {
       sim::FlightOptions options;
-      options.settings.set_rollouts(256 + 128 * i);  // sessions differ in K
+      options.settings.rollouts = 256 + 128 * i;  // sessions differ in K
+      options.overrides = {"rollouts"};
       ok[i] = sim::flyTrack(channel_, core::generateTrack(gen, 20 + i), options, 1, &results[i], &errors[i]);
     });
   for (auto& t : flights) t.join();
@@ -208,6 +212,59 @@ TEST_F(ControlServiceTest, NonFiniteOrMissingStateFieldsAreInvalid) {
   s = state();
   s.mutable_state()->clear_position_m();
   expectStatus(exchange({config(), s}), grpc::StatusCode::INVALID_ARGUMENT, "position_m");
+}
+
+// Finite but huge (or tiny, subnormal, negative-zero) values used to pass validation and come
+// back as NaN commands marked OK. Every numeric state field and the config fields that did it:
+// each is either refused by name with INVALID_ARGUMENT or answered with a finite command.
+TEST_F(ControlServiceTest, ExtremeInputsNeverYieldANonFiniteCommand) {
+  const double values[] = {1e8, -1e8, 1e20, 1e39, 1e300, 1e-30, 4.9e-324, -0.0};
+  using Setter = void (*)(v1::DroneState*, double);
+  const std::vector<std::pair<const char*, Setter>> fields = {
+      {"position_m.x", [](v1::DroneState* s, double v) { s->mutable_position_m()->set_x(v); }},
+      {"position_m.z", [](v1::DroneState* s, double v) { s->mutable_position_m()->set_z(v); }},
+      {"velocity_m_s.y", [](v1::DroneState* s, double v) { s->mutable_velocity_m_s()->set_y(v); }},
+      {"body_rate_rad_s.x", [](v1::DroneState* s, double v) { s->mutable_body_rate_rad_s()->set_x(v); }},
+      {"body_rate_rad_s.z", [](v1::DroneState* s, double v) { s->mutable_body_rate_rad_s()->set_z(v); }},
+      {"orientation.x", [](v1::DroneState* s, double v) { s->mutable_orientation()->set_x(v); }},
+  };
+  auto finiteCommand = [](const v1::Command& c) {
+    return std::isfinite(c.collective_thrust_n()) && std::isfinite(c.body_rate_rad_s().x()) &&
+           std::isfinite(c.body_rate_rad_s().y()) && std::isfinite(c.body_rate_rad_s().z()) && std::isfinite(c.throttle());
+  };
+  for (const auto& [name, set] : fields) {
+    for (double v : values) {
+      auto bad = state();
+      set(bad.mutable_state(), v);
+      std::vector<v1::Command> commands;
+      const grpc::Status st = exchange({config(), state(), bad, state(), state()}, nullptr, &commands);
+      EXPECT_TRUE(st.ok() || st.error_code() == grpc::StatusCode::INVALID_ARGUMENT) << name << " = " << v;
+      if (!st.ok()) {
+        EXPECT_NE(st.error_message().find("state."), std::string::npos) << st.error_message();
+      }
+      for (const auto& c : commands) EXPECT_TRUE(finiteCommand(c)) << name << " = " << v;
+    }
+  }
+  // The config values of the report: a tracking weight of 1e38, a waypoint at 1e39, an inertia of 1e-30.
+  auto c = config();
+  c.mutable_config()->mutable_settings()->set_tracking_position_weight(1e38);
+  expectStatus(exchange({c, state()}), grpc::StatusCode::INVALID_ARGUMENT, "settings.tracking_position_weight");
+  c = config();
+  c.mutable_config()->mutable_waypoints_m(0)->set_x(1e39);
+  expectStatus(exchange({c, state()}), grpc::StatusCode::INVALID_ARGUMENT, "config.waypoints_m[0]");
+  c = config();
+  auto* m = c.mutable_config()->mutable_model();
+  // The thesis drone's parameters with a tiny inertia.
+  m->set_mass_kg(0.85);
+  m->set_arm_length_m(0.15);
+  m->set_torque_constant_m(0.05);
+  m->mutable_inertia_kg_m2()->set_x(1e-30);
+  m->mutable_inertia_kg_m2()->set_y(0.001);
+  m->mutable_inertia_kg_m2()->set_z(0.0017);
+  m->set_rotor_thrust_max_n(6.88);
+  m->set_body_rate_xy_max_rad_s(15);
+  m->set_body_rate_z_max_rad_s(0.3);
+  expectStatus(exchange({c, state()}), grpc::StatusCode::INVALID_ARGUMENT, "config.model.inertia_kg_m2");
 }
 
 TEST_F(ControlServiceTest, EmptyRequestIsInvalid) {

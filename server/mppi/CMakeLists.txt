@@ -16,8 +16,8 @@ if(MPPI_HAVE_CUDA)
   set_target_properties(mppi_cuda PROPERTIES CUDA_ARCHITECTURES "${CMAKE_CUDA_ARCHITECTURES}")
   target_compile_options(mppi_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -Xptxas=-warn-spills>)
   target_link_libraries(mppi_cuda PUBLIC CUDA::cudart_static)
-  # Fast math (approximate division, sqrt, exp, log; flush to zero) cut the K=512, N=20 iteration
-  # on an H100 from 66 to 49 us; the CPU/GPU parity tests pass with it (docs/gpu.md).
+  # Fast math (approximate division, sqrt, exp, log; flush to zero) makes the iteration clearly
+  # faster (docs/gpu.md, "Fast math"); the CPU/GPU parity tests pass with it.
   option(MPPI_CUDA_FAST_MATH "Compile the CUDA rollouts with --use_fast_math (parity still tested)" ON)
   if(MPPI_CUDA_FAST_MATH)
     target_compile_options(mppi_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--use_fast_math>)
