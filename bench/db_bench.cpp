@@ -9,6 +9,7 @@
 #include <random>
 
 #include "client/control_client.hpp"
+#include "proto/wire/wire.hpp"
 #include "client/latency_stats.hpp"
 #include "mppi/v1/primitives.grpc.pb.h"
 #include "tests/support/loopback_server.hpp"
@@ -64,11 +65,9 @@ int main(int argc, char** argv) {
     const auto& t = triplets[static_cast<size_t>(i)];
     v1::QueryPrimitiveRequest req;
     req.set_model("thesis-sim");
-    for (auto [field, v] : {std::pair{req.mutable_w1_m(), t[1]}, std::pair{req.mutable_w2_m(), t[2]}, std::pair{req.mutable_w3_m(), t[3]}}) {
-      field->set_x(v.x);
-      field->set_y(v.y);
-      field->set_z(v.z);
-    }
+    wire::toProto(t[1], req.mutable_w1_m());
+    wire::toProto(t[2], req.mutable_w2_m());
+    wire::toProto(t[3], req.mutable_w3_m());
     grpc::ClientContext ctx;
     v1::QueryPrimitiveResponse resp;
     const auto t0 = Clock::now();

@@ -3,15 +3,13 @@
 #include <chrono>
 #include <cmath>
 
+#include "proto/wire/wire.hpp"
 #include "server/service/log.hpp"
 
 namespace mppi::service {
 namespace {
 
 bool finite(const v1::Vector3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
-core::Vec3 toVec3(const v1::Vector3& v) {
-  return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())};
-}
 
 void fillTrajectory(std::int64_t id, const std::string& model, float step, const std::vector<core::State>& states,
                     const std::vector<core::Control>& controls, const std::vector<db::RotorThrusts>& rotors,
@@ -64,7 +62,7 @@ grpc::ServerUnaryReactor* PrimitiveService::QueryPrimitive(grpc::CallbackServerC
   const auto index = index_.snapshot();
   if (!index->hasModel(req->model()))
     return finish(ctx, {grpc::StatusCode::NOT_FOUND, "model: no primitives for drone model '" + req->model() + "'"});
-  const db::QueryResult r = index->query(req->model(), toVec3(req->w1_m()), toVec3(req->w2_m()), toVec3(req->w3_m()),
+  const db::QueryResult r = index->query(req->model(), wire::fromProto(req->w1_m()), wire::fromProto(req->w2_m()), wire::fromProto(req->w3_m()),
                                          static_cast<float>(speed));
   resp->set_source(toProto(r.source));
   resp->set_rotation_rad(r.rotation_rad);
@@ -85,12 +83,7 @@ grpc::ServerUnaryReactor* PrimitiveService::GetPrimitive(grpc::CallbackServerCon
   }
   if (!p) return finish(ctx, {grpc::StatusCode::NOT_FOUND, "primitive_id " + std::to_string(req->primitive_id()) + " not found"});
   fillTrajectory(p->id, p->model, p->time_step_s, p->states, p->controls, p->rotor_thrusts, resp->mutable_trajectory());
-  for (const auto& w : p->waypoints) {
-    auto* v = resp->add_waypoints_m();
-    v->set_x(w.x);
-    v->set_y(w.y);
-    v->set_z(w.z);
-  }
+  for (const auto& w : p->waypoints) wire::toProto(w, resp->add_waypoints_m());
   resp->set_solver(p->provenance.solver);
   resp->set_tolerance_m(p->provenance.tolerance_m);
   resp->set_seed(p->provenance.seed);
