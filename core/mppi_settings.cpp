@@ -15,6 +15,11 @@ std::string fmt(double v) {
 
 std::string rangeText(const SettingSpec& spec) {
   if (spec.kind == SettingKind::kSeed) return "any";
+  if (spec.kind == SettingKind::kChoice) {
+    std::string names;
+    for (const char* c : spec.choices) names += std::string(names.empty() ? "" : ", ") + c;
+    return names;
+  }
   return std::string(spec.min_exclusive ? "(" : "[") + fmt(spec.min) + ", " + fmt(spec.max) + "]";
 }
 
@@ -37,6 +42,14 @@ SettingSpec real(const char* n, const char* sym, const char* unit, const char* d
                  bool open_min, Real get) {
   SettingSpec s{n, sym, unit, doc, SettingKind::kReal, lo, hi, open_min};
   s.real = get;
+  return s;
+}
+SettingSpec choice(const char* n, const char* doc, std::vector<const char*> names, int (*get)(const MppiSettings&),
+                   void (*set)(MppiSettings&, int)) {
+  SettingSpec s{n, "", "", doc, SettingKind::kChoice, 0, static_cast<double>(names.size()) - 1, false};
+  s.choices = std::move(names);
+  s.get_choice = get;
+  s.set_choice = set;
   return s;
 }
 SettingSpec diagonal(const char* n, const char* sym, const char* doc, double lo, double hi, Diag get) {
@@ -87,6 +100,20 @@ std::vector<SettingSpec> makeSpecs() {
       real("reference_max_lead_m", "", "m", "how far the reference may lead the drone", 0, 100, kOpen,
            [](M& m) { return &m.reference_max_lead_m; }),
       seed,
+      choice("reference", "what the rollouts track: linear waypoint reference or motion primitives", {"linear", "primitive"},
+             [](const M& m) { return static_cast<int>(m.reference); },
+             [](M& m, int v) { m.reference = static_cast<ReferenceKind>(v); }),
+      choice("input_init", "tail of the nominal after a shift (Alg. 2 line 17): primitive inputs or the last input",
+             {"primitive", "repeat_last"}, [](const M& m) { return static_cast<int>(m.input_init); },
+             [](M& m, int v) { m.input_init = static_cast<InputInit>(v); }),
+      real("primitive_position_weight", "c_p^π", "", "primitive position weight (Eq. 4.4, 4.9)", 0, kW, kClosed,
+           [](M& m) { return &m.costs.primitive.position; }),
+      real("primitive_orientation_weight", "c_q^π", "", "primitive attitude weight (Eq. 4.4, 4.9)", 0, kW, kClosed,
+           [](M& m) { return &m.costs.primitive.orientation; }),
+      real("primitive_velocity_weight", "c_v^π", "", "primitive velocity weight (Eq. 4.4, 4.9)", 0, kW, kClosed,
+           [](M& m) { return &m.costs.primitive.velocity; }),
+      real("primitive_body_rate_weight", "c_ω^π", "", "primitive body-rate weight (Eq. 4.4, 4.9)", 0, kW, kClosed,
+           [](M& m) { return &m.costs.primitive.body_rate; }),
   };
 }
 
@@ -134,6 +161,7 @@ std::string validateSettings(const MppiSettings& settings) {
         for (int i = 0; i < 4; ++i) ok = ok && inRange(spec, *entries(spec.diagonal(s), i));
         break;
       case SettingKind::kSeed: break;
+      case SettingKind::kChoice: ok = inRange(spec, spec.get_choice(s)); break;
     }
     if (!ok)
       return std::string("settings.") + spec.name + " must be in " +
@@ -152,6 +180,10 @@ std::string formatSetting(const MppiSettings& settings, const SettingSpec& spec)
     case SettingKind::kInteger: return fmt(*spec.integer(s));
     case SettingKind::kReal: return fmt(*spec.real(s));
     case SettingKind::kSeed: return std::to_string(*spec.seed(s));
+    case SettingKind::kChoice: {
+      const int v = spec.get_choice(s);
+      return v >= 0 && v < static_cast<int>(spec.choices.size()) ? spec.choices[v] : "?";
+    }
     case SettingKind::kDiagonal: {
       Control* c = spec.diagonal(s);
       return "diag(" + fmt(c->thrust) + ", " + fmt(c->body_rate.x) + ", " + fmt(c->body_rate.y) + ", " +

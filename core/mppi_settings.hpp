@@ -13,6 +13,17 @@
 
 namespace mppi::core {
 
+/// What the rollouts track (thesis 5.3 and 4.2-4.3).
+enum class ReferenceKind : int {
+  kLinear = 0,     ///< straight lines between the waypoints at reference_speed_m_s
+  kPrimitive = 1,  ///< time-optimal motion primitives from the database, linear as the fallback
+};
+/// How the tail of the nominal sequence is filled after a shift (Alg. 2 line 17).
+enum class InputInit : int {
+  kPrimitive = 0,   ///< the primitive's stored inputs at the matching time (Table 5.3)
+  kRepeatLast = 1,  ///< the last input again (Table 5.5; always so along the linear reference)
+};
+
 struct MppiSettings {
   int rollouts = 512;                  ///< K
   /// N. 40 steps (0.4 s) instead of the thesis's 20: a 0.2 s horizon is shorter than the time
@@ -31,12 +42,14 @@ struct MppiSettings {
   /// reference is purely time-indexed and leaves a drone that fell behind for good.
   float reference_max_lead_m = 1.5f;
   std::uint64_t seed = 1;              ///< noise seed: same seed, same flight
+  ReferenceKind reference = ReferenceKind::kLinear;
+  InputInit input_init = InputInit::kPrimitive;
 };
 
 /// The thesis's own Table 5.2 values (with the linear reference of 5.3), for comparisons.
 MppiSettings thesisTable52Settings();
 
-enum class SettingKind { kInteger, kReal, kDiagonal, kSeed };
+enum class SettingKind { kInteger, kReal, kDiagonal, kSeed, kChoice };
 
 /// One setting, declared once. Exactly the accessor that matches `kind` is set. Ranges are
 /// physical: they keep every cost and every state of a rollout finite in float (a weight of
@@ -53,6 +66,10 @@ struct SettingSpec {
   float* (*real)(MppiSettings&) = nullptr;
   Control* (*diagonal)(MppiSettings&) = nullptr;
   std::uint64_t* (*seed)(MppiSettings&) = nullptr;
+  /// kChoice: the names of the values (index = value), and the value as an index.
+  std::vector<const char*> choices = {};
+  int (*get_choice)(const MppiSettings&) = nullptr;
+  void (*set_choice)(MppiSettings&, int) = nullptr;
 };
 
 /// Every setting, in the order of the README table.

@@ -8,6 +8,7 @@
 #include "core/input_cost.hpp"
 #include "core/noise.hpp"
 #include "core/obstacle_cost.hpp"
+#include "core/start_state_cost.hpp"
 #include "core/tracking_cost.hpp"
 #include "core/waypoint_cost.hpp"
 
@@ -15,7 +16,11 @@ namespace mppi::core {
 
 struct CostWeights {
   InputCostWeights input;
+  /// The reference term's weights (Eq. 4.4): c^ref along the linear reference; the optimizer
+  /// puts the c^pi weights here while the reference is a motion primitive.
   TrackingWeights tracking;
+  /// c^pi (Table 5.2: 800, 5, 5, 5): tracking a motion primitive and its start state (Eq. 4.9).
+  TrackingWeights primitive{800.0f, 5.0f, 5.0f, 5.0f};
   WaypointReward waypoint;
   ObstacleCostParams obstacle;
 };
@@ -29,6 +34,7 @@ struct RolloutProblem {
   Control previous_control;       ///< last command sent, for the first input-change term
   const Control* nominal = nullptr;    ///< u_nom, horizon entries
   const State* reference = nullptr;    ///< x_ref at t + (j+1) dt, horizon entries
+  StartStateTarget start_target;       ///< Eq. 4.9, weighted by weights.primitive
   const Vec3* waypoints = nullptr;     ///< remaining waypoints in order, next first
   int waypoint_count = 0;
   const Cylinder* obstacles = nullptr;
@@ -62,6 +68,8 @@ MPPI_HD float rollout(const RolloutProblem& p, std::uint32_t k, Control* control
   float cost = 0.0f;
   int target = 0;  // next waypoint this rollout has not reached yet
   const int rewarded = p.waypoint_count < kRewardedWaypoints ? p.waypoint_count : kRewardedWaypoints;
+  NearestStartState nearest;  // Eq. 4.9 over j = 0..N, the measured state included
+  if (p.start_target.active) nearest.visit(p.weights.primitive, x, p.start_target.state);
   // The input is drawn in the step that applies it; drawing step j + 1's during step j was
   // slower (docs/gpu.md, "Input order"): the compiler already overlaps the two.
   for (int j = 0; j < p.horizon_steps; ++j) {
@@ -76,8 +84,9 @@ MPPI_HD float rollout(const RolloutProblem& p, std::uint32_t k, Control* control
       cost -= p.weights.waypoint.reward;  // Eq. 4.8, once per waypoint, in order
       ++target;
     }
+    if (p.start_target.active) nearest.visit(p.weights.primitive, x, p.start_target.state);
   }
-  return cost;
+  return cost + nearest.term;  // Eq. 4.9 (0 without a target)
 }
 
 }  // namespace mppi::core

@@ -4,6 +4,8 @@
 
 #include "core/input_cost.hpp"
 #include "core/obstacle_cost.hpp"
+#include "core/rollout.hpp"
+#include "core/start_state_cost.hpp"
 #include "core/tracking_cost.hpp"
 #include "core/waypoint_cost.hpp"
 #include "tests/support/test_factories.hpp"
@@ -12,6 +14,57 @@ namespace mppi {
 namespace {
 
 using core::Quat;
+
+// Eq. 4.9 by hand: three states, the middle one nearest in 3D to the target's position; the term
+// is rho_pi of that state, whatever the other states' (larger or smaller) rho_pi are.
+TEST(StartStateTerm, IsRhoPiAtTheStateNearestInPositionByHand) {
+  core::TrackingWeights w{800.0f, 5.0f, 5.0f, 5.0f};
+  core::State target = test::stateAt({2.0f, 0.0f, 1.0f});
+  target.velocity = {3.0f, 0.0f, 0.0f};
+  core::State a = test::stateAt({0.0f, 0.0f, 1.0f});  // 2 m away, but at the target's velocity
+  a.velocity = target.velocity;
+  core::State b = test::stateAt({1.9f, 0.0f, 1.0f});  // 0.1 m away, at rest
+  core::State c = test::stateAt({3.0f, 0.0f, 1.0f});  // 1 m away
+  core::NearestStartState nearest;
+  for (const auto& x : {a, b, c}) nearest.visit(w, x, target);
+  // rho_pi(b, target) = 800 * 0.1^2 + 5 * |0 - 3|^2 (same attitude, no rates) = 8 + 45
+  EXPECT_NEAR(nearest.term, 53.0f, 1e-3f);
+  EXPECT_NEAR(nearest.best_d2, 0.01f, 1e-6f);
+  core::NearestStartState tie;  // equal distances: the earlier state counts
+  tie.visit(w, a, target);
+  tie.visit(w, test::stateAt({4.0f, 0.0f, 1.0f}), target);
+  EXPECT_NEAR(tie.term, 800.0f * 4.0f, 1e-2f);
+}
+
+// The rollout adds exactly the Eq. 4.9 term of its own states, and nothing without a target.
+TEST(StartStateTerm, RolloutAddsTheTermOfItsNearestStateOnlyWithATarget) {
+  const auto model = test::thesisModel();
+  const int n = 30;
+  std::vector<core::Control> nominal(n, core::Control{model.hover_thrust + 2.0f, {0.0f, 0.5f, 0.0f}});
+  std::vector<core::State> reference(n, test::stateAt({0.0f, 0.0f, 1.0f}));
+  core::RolloutProblem p;
+  p.model = model;
+  p.initial_state = test::stateAt({0.0f, 0.0f, 1.0f});
+  p.previous_control = core::hoverControl(model);
+  p.nominal = nominal.data();
+  p.reference = reference.data();
+  p.horizon_steps = n;
+  p.rollouts = 1;
+  const float without = core::rollout(p, 0, nullptr);
+  p.start_target.active = true;
+  p.start_target.state = test::stateAt({0.05f, 0.0f, 1.1f});
+  p.start_target.state.velocity = {0.5f, 0.0f, 0.5f};
+  const float with = core::rollout(p, 0, nullptr);
+  core::NearestStartState expected;  // the same states, rolled out by hand
+  core::State x = p.initial_state;
+  expected.visit(p.weights.primitive, x, p.start_target.state);
+  for (int j = 0; j < n; ++j) {
+    x = core::step(model, x, core::clampToLimits(model, nominal[j]), p.dt);
+    expected.visit(p.weights.primitive, x, p.start_target.state);
+  }
+  EXPECT_GT(expected.term, 0.0f);
+  EXPECT_NEAR(with - without, expected.term, 1e-3f * (1.0f + expected.term));
+}
 
 TEST(QuaternionDistance, ZeroForSameRotationIncludingNegatedQuaternion) {
   const Quat q = core::normalized(Quat{0.3f, -0.5f, 0.7f, 0.1f});

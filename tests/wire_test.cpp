@@ -21,6 +21,9 @@ TEST(WireSettings, EverySettingRoundTripsThroughTheProto) {
       case core::SettingKind::kReal: *spec.real(changed) = v; break;
       case core::SettingKind::kSeed: *spec.seed(changed) = 0xfedcba9876543210ull; break;
       case core::SettingKind::kDiagonal: *spec.diagonal(changed) = {v, {v + 1.0f, v + 2.0f, v + 3.0f}}; break;
+      case core::SettingKind::kChoice:  // the last choice (never the default's first)
+        spec.set_choice(changed, static_cast<int>(spec.choices.size()) - 1);
+        break;
     }
   }
   v1::ControllerSettings message;
@@ -48,6 +51,10 @@ TEST(WireSettings, UnsetFieldsKeepTheDefaultsAndOnlyNamedSettingsAreWritten) {
   EXPECT_FLOAT_EQ(resolved.control_period_s, 0.02f);
   EXPECT_EQ(resolved.rollouts, 99);
   EXPECT_THROW(toProto(overrides, {"no_such_setting"}, &message), std::invalid_argument);
+  // An enum left UNSPECIFIED on purpose is refused by name, not taken as the default.
+  message.set_reference(v1::REFERENCE_KIND_UNSPECIFIED);
+  applyProto(message, &resolved);
+  EXPECT_NE(core::validateSettings(resolved).find("settings.reference"), std::string::npos);
 }
 
 TEST(WireTypes, StateDroneModelObstacleAndCommandRoundTrip) {

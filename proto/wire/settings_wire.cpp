@@ -22,6 +22,11 @@ const FieldDescriptor* fieldFor(const core::SettingSpec& spec) {
     case core::SettingKind::kSeed: return f->cpp_type() == FieldDescriptor::CPPTYPE_UINT64 ? f : nullptr;
     case core::SettingKind::kDiagonal:
       return f->message_type() == v1::ControlDiagonal::descriptor() ? f : nullptr;
+    case core::SettingKind::kChoice:  // enum value i + 1 is choice i (0 is UNSPECIFIED)
+      return f->cpp_type() == FieldDescriptor::CPPTYPE_ENUM &&
+                     f->enum_type()->value_count() == static_cast<int>(spec.choices.size()) + 1
+                 ? f
+                 : nullptr;
   }
   return nullptr;
 }
@@ -50,6 +55,7 @@ void setField(const core::MppiSettings& settings, const core::SettingSpec& spec,
     case core::SettingKind::kReal: r->SetDouble(out, &f, *spec.real(s)); break;
     case core::SettingKind::kSeed: r->SetUInt64(out, &f, *spec.seed(s)); break;
     case core::SettingKind::kDiagonal: r->MutableMessage(out, &f)->CopyFrom(diagonalMessage(*spec.diagonal(s))); break;
+    case core::SettingKind::kChoice: r->SetEnumValue(out, &f, spec.get_choice(s) + 1); break;
   }
 }
 
@@ -77,6 +83,12 @@ void applyProto(const v1::ControllerSettings& in, core::MppiSettings* s) {
       // A double beyond float's range becomes inf here and fails validation by name.
       case core::SettingKind::kReal: *spec.real(*s) = static_cast<float>(r->GetDouble(in, &f)); break;
       case core::SettingKind::kSeed: *spec.seed(*s) = r->GetUInt64(in, &f); break;
+      // UNSPECIFIED (or an unknown number) becomes -1 and fails validation by name.
+      case core::SettingKind::kChoice: {
+        const int v = r->GetEnumValue(in, &f);
+        spec.set_choice(*s, v >= 1 && v <= static_cast<int>(spec.choices.size()) ? v - 1 : -1);
+        break;
+      }
       case core::SettingKind::kDiagonal: {
         const auto& d = static_cast<const v1::ControlDiagonal&>(r->GetMessage(in, &f));
         *spec.diagonal(*s) = {static_cast<float>(d.thrust()),
