@@ -38,9 +38,11 @@ void flyDrone(const std::shared_ptr<grpc::Channel>& channel, int index, int roll
   config.mutable_settings()->set_rollouts(rollouts);
   config.mutable_settings()->set_horizon_steps(horizon);
   config.mutable_settings()->set_seed(static_cast<std::uint64_t>(index) + 1);
+  // Drones on a 2 m grid, 32 to a row, each hovering to a point above its own start.
+  const int column = index % 32, row = index / 32;
   auto* w = config.add_waypoints_m();
-  w->set_x(2.0 * (index % 32));
-  w->set_y(2.0 * (index / 32));
+  w->set_x(2.0 * column);
+  w->set_y(2.0 * row);
   w->set_z(5.0);
   v1::SessionAccepted accepted;
   grpc::Status status;
@@ -51,7 +53,7 @@ void flyDrone(const std::shared_ptr<grpc::Channel>& channel, int index, int roll
   }
   const auto model = core::makeDroneModel(*core::findDronePreset("thesis-sim"));
   core::State x0;
-  x0.position = {2.0f * static_cast<float>(index % 32), 2.0f * static_cast<float>(index / 32), 5.0f};
+  x0.position = {2.0f * static_cast<float>(column), 2.0f * static_cast<float>(row), 5.0f};
   sim::IdealSimulator drone(model, x0);
   std::mt19937 rng(static_cast<unsigned>(index));
   const auto period = std::chrono::microseconds(10000);

@@ -27,7 +27,6 @@ class ControlSession final : public grpc::ServerBidiReactor<v1::ControlRequest, 
   void finish(const grpc::Status& status);
 
   ControlService& service_;
-  grpc::CallbackServerContext* context_;
   std::string id_;
   std::string peer_;
   v1::ControlRequest request_;
