@@ -18,7 +18,7 @@ struct Timing {
   double median_us, p99_us;
 };
 
-Timing timeIteration(GpuBatcher& batcher, int rollouts, int horizon, int iterations) {
+Timing timeIteration(GpuBatcher& batcher, int rollouts, int horizon, int iterations, bool primitive_terms) {
   const auto model = core::makeDroneModel(*core::findDronePreset("thesis-sim"));
   core::MppiSettings s;
   s.rollouts = rollouts;
@@ -26,6 +26,7 @@ Timing timeIteration(GpuBatcher& batcher, int rollouts, int horizon, int iterati
   CudaRolloutBackend backend(batcher, {rollouts, {horizon, 2, 4}});
   MppiOptimizer opt(model, s, backend);
   bench::IterationScenario scenario(horizon);
+  scenario.primitive_terms = primitive_terms;
   std::vector<double> host;
   for (int i = 0; i < iterations + 100; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -46,6 +47,8 @@ int main(int argc, char** argv) {
   app.add_option("--iterations", iterations, "timed iterations per cell")->capture_default_str();
   app.add_option("--rollouts", ks, "K values");
   app.add_option("--horizons", ns, "N values");
+  bool primitive_terms = false;
+  app.add_flag("--primitive-terms", primitive_terms, "the primitive reference's terms in the rollouts (c^pi, Eq. 4.9)");
   CudaTuning tuning;
   app.add_option("--block-threads", tuning.block_threads, "CUDA threads per block")->capture_default_str()
       ->check(CLI::IsMember({32, 64, 128}));
@@ -72,7 +75,7 @@ int main(int argc, char** argv) {
     std::printf("| %d |", k);
     for (int n : ns) {
       timings.clear();
-      const Timing t = timeIteration(batcher, k, n, k >= 16384 ? iterations / 4 : iterations);
+      const Timing t = timeIteration(batcher, k, n, k >= 16384 ? iterations / 4 : iterations, primitive_terms);
       std::printf(" %.1f | %.1f |", t.median_us, t.p99_us);
       std::fflush(stdout);
     }
@@ -85,7 +88,7 @@ int main(int argc, char** argv) {
   const int bytes = static_cast<int>(sizeof(core::RolloutProblem) + n * (sizeof(core::Control) + sizeof(core::State)));
   const bench::CudaFloor f = bench::measureCudaFloor(model, n, bytes);
   timings.clear();
-  const Timing t = timeIteration(batcher, 512, n, iterations);
+  const Timing t = timeIteration(batcher, 512, n, iterations, primitive_terms);
   auto median_of = [&](double BatchTiming::*field) {
     std::vector<double> v;
     for (const auto& b : timings) v.push_back(b.*field * 1e6);

@@ -25,6 +25,7 @@ void BM_MppiIteration(benchmark::State& st) {
   CpuRolloutBackend backend(pool);
   MppiOptimizer opt(model, s, backend);
   bench::IterationScenario scenario(horizon);
+  scenario.primitive_terms = st.range(3) != 0;
   for (auto _ : st) benchmark::DoNotOptimize(scenario.step(opt));
   st.counters["threads"] = threads;
   st.counters["rollout_steps_per_s"] =
@@ -34,8 +35,9 @@ void BM_MppiIteration(benchmark::State& st) {
 void iterationArgs(benchmark::internal::Benchmark* b) {
   for (int threads : {1, 0})
     for (int k : {128, 512, 2048})
-      for (int n : {10, 20, 40}) b->Args({k, n, threads});
-  b->ArgNames({"K", "N", "all_threads"});
+      for (int n : {10, 20, 40}) b->Args({k, n, threads, 0});
+  b->Args({512, 20, 1, 1});  // the primitive reference's terms, against K:512/N:20/all_threads:1/primitive:0
+  b->ArgNames({"K", "N", "all_threads", "primitive"});
   b->Unit(benchmark::kMicrosecond);
   b->UseRealTime();
 }

@@ -3,4 +3,4 @@ add_library(mppi::client ALIAS mppi_client)
 target_link_libraries(mppi_client PUBLIC mppi::core mppi::wire mppi::proto gRPC::grpc++ Threads::Threads PRIVATE mppi_warnings)
 
 add_executable(mppi-replay replay_main.cpp)
-target_link_libraries(mppi-replay PRIVATE mppi::client CLI11::CLI11 mppi_warnings)
+target_link_libraries(mppi-replay PRIVATE mppi::client mppi::settings_flags CLI11::CLI11 mppi_warnings)

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "client/control_client.hpp"
+#include "core/settings_flags.hpp"
 #include "core/track.hpp"
 #include "proto/wire/wire.hpp"
 #include "client/latency_stats.hpp"
@@ -82,7 +83,13 @@ int main(int argc, char** argv) {
   app.add_option("--preset", preset, "drone preset of the recording")->capture_default_str();
   app.add_option("--seed", seed, "noise seed of the recording (its run number)")->capture_default_str();
   app.add_flag("--realtime", realtime, "send at the recorded rate instead of as fast as answered");
+  // The recording's settings, as mppi-sim was given them (--seed is the run number above).
+  core::MppiSettings settings;
+  const auto setting_flags = core::addSettingFlags(app, settings, "Controller settings of the recording", {"seed"});
   CLI11_PARSE(app, argc, argv);
+  std::vector<std::string> overrides;
+  for (const auto& [spec, option] : setting_flags)
+    if (option->count() > 0) overrides.push_back(spec->name);
 
   std::vector<Row> rows;
   v1::SessionConfig config;
@@ -95,6 +102,7 @@ int main(int argc, char** argv) {
   }
   config.set_preset(preset);
   config.set_client_name("mppi-replay");
+  wire::toProto(settings, overrides, config.mutable_settings());
   config.mutable_settings()->set_seed(seed);
   grpc::Status status;
   auto stream = client::ControlStream::open(client::connect(server), config, nullptr, &status);

@@ -16,6 +16,7 @@
 #include "core/version.hpp"
 #include "server/service/backend_registry.hpp"
 #include "server/service/control_service.hpp"
+#include "server/service/live_primitive_source.hpp"
 #include "server/service/log.hpp"
 #include "server/service/primitive_service.hpp"
 
@@ -121,6 +122,7 @@ int main(int argc, char** argv) {
   mppi::service::ControlService service(options, backends, executor, metrics);
 
   std::unique_ptr<mppi::service::PrimitiveService> primitives;
+  std::unique_ptr<mppi::service::LivePrimitiveSource> primitive_source;
   if (!primitive_db.empty()) {
     try {
       primitives = std::make_unique<mppi::service::PrimitiveService>(primitive_db, &metrics);
@@ -128,6 +130,9 @@ int main(int argc, char** argv) {
       std::cerr << "mppi-server: --primitive-db: " << e.what() << "\n";
       return 1;
     }
+    // Sessions with reference = primitive query the same live index (Alg. 6 in memory).
+    primitive_source = std::make_unique<mppi::service::LivePrimitiveSource>(primitives->index(), &metrics);
+    service.setPrimitiveSource(primitive_source.get());
   }
 
   grpc::EnableDefaultHealthCheckService(true);

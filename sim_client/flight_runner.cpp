@@ -106,6 +106,8 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
     bool failsafe = !cmd || rtt > cmd->valid_for_s();
     if (!failsafe) {
       u = wire::commandControl(*cmd);
+      if (cmd->tracking() == v1::TRACKED_REFERENCE_PRIMITIVE) ++result->primitive_steps;
+      if (cmd->tracking() == v1::TRACKED_REFERENCE_FALLBACK_LINEAR) ++result->fallback_steps;
       result->round_trip_s.push_back(rtt);
       result->solve_s.push_back(cmd->solve_duration_s());
       result->beyond_solve_s.push_back(rtt - cmd->solve_duration_s());

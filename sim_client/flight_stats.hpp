@@ -20,6 +20,8 @@ struct FlightResult {
   double speed_std_m_s = 0.0;
   double speed_max_m_s = 0.0;
   int failsafe_steps = 0;        ///< steps flown on the failsafe (stale commands)
+  int primitive_steps = 0;       ///< commands whose plan tracked a motion primitive
+  int fallback_steps = 0;        ///< commands on the primitive reference's linear fallback
   std::vector<double> round_trip_s;     ///< send -> command received, per step
   std::vector<double> beyond_solve_s;   ///< round trip minus the server's solve time
   std::vector<double> solve_s;

@@ -14,12 +14,13 @@ target_compile_definitions(core_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_
 mppi_test(wire_tests wire_test.cpp)
 target_link_libraries(wire_tests PRIVATE mppi::wire)
 
-mppi_test(mppi_tests optimizer_test.cpp reference_test.cpp gpu_batcher_test.cpp)
+mppi_test(mppi_tests optimizer_test.cpp reference_test.cpp primitive_reference_test.cpp gpu_batcher_test.cpp)
 target_link_libraries(mppi_tests PRIVATE mppi::optimizer)
 target_compile_definitions(mppi_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 mppi_test(service_tests service_test.cpp)
 target_link_libraries(service_tests PRIVATE mppi::service mppi::sim)
+target_compile_definitions(service_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_test(NAME flight_integration
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/flight_integration.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-sim>)
@@ -28,6 +29,7 @@ set_tests_properties(flight_integration PROPERTIES TIMEOUT 300 LABELS integratio
 # GPU tests build everywhere and skip themselves without a device.
 mppi_test(gpu_tests gpu_parity_test.cpp)
 target_link_libraries(gpu_tests PRIVATE mppi::service mppi::sim)
+target_compile_definitions(gpu_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 mppi_test(db_tests db_test.cpp)
 target_link_libraries(db_tests PRIVATE mppi::db)

@@ -3,6 +3,8 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include <cmath>
 #include <limits>
 #include <random>
@@ -13,6 +15,7 @@
 #include "server/mppi/cuda_batch_runner.hpp"
 #include "server/service/backend_registry.hpp"
 #include "server/service/control_service.hpp"
+#include "server/service/live_primitive_source.hpp"
 #include "tests/support/loopback_server.hpp"
 #include "tests/support/test_factories.hpp"
 
@@ -33,7 +36,8 @@ struct RandomProblem {
   std::vector<core::Cylinder> obstacles;
   core::RolloutProblem problem;
 
-  RandomProblem(std::mt19937& rng, int horizon, const core::DroneModel& model) {
+  /// `primitive`: the terms of the primitive reference too (c^pi tracking weights, Eq. 4.9 target).
+  RandomProblem(std::mt19937& rng, int horizon, const core::DroneModel& model, bool primitive = false) {
     std::uniform_real_distribution<float> u(-1.0f, 1.0f);
     problem.model = model;
     problem.horizon_steps = horizon;
@@ -62,6 +66,13 @@ struct RandomProblem {
     problem.waypoint_count = static_cast<int>(waypoints.size());
     problem.obstacles = obstacles.data();
     problem.obstacle_count = static_cast<int>(obstacles.size());
+    if (primitive) {
+      problem.weights.tracking = problem.weights.primitive;
+      problem.start_target.active = true;
+      problem.start_target.state.position = x.position + core::Vec3{0.6f + 0.2f * u(rng), 0.2f * u(rng), 0.1f};
+      problem.start_target.state.velocity = {4.0f, u(rng), 0.0f};
+      problem.start_target.state.orientation = core::normalized(core::Quat{1.0f, 0.0f, -0.2f, 0.0f});
+    }
   }
 };
 
@@ -102,8 +113,10 @@ TEST(GpuParity, RolloutCostsAndUpdatedNominalMatchTheCpuBackend) {
   SCOPED_TRACE(label);
   CudaBatchRunner gpu(tuning);
   for (const auto& [rollouts, horizon] : {std::pair{512, 20}, std::pair{1000, 33}, std::pair{4096, 40}}) {
-    for (float lambda : {1e-5f, 100.0f}) {
-      RandomProblem rp(rng, horizon, model);
+    for (const auto& [lambda, primitive] : {std::pair{1e-5f, false}, std::pair{100.0f, false}, std::pair{1e-5f, true},
+                                           std::pair{100.0f, true}}) {
+      SCOPED_TRACE(primitive ? "primitive terms" : "linear terms");
+      RandomProblem rp(rng, horizon, model, primitive);
       std::vector<core::Control> cpu_nominal(horizon), gpu_nominal(horizon, core::Control{kNaN, {kNaN, kNaN, kNaN}});
       std::vector<float> gpu_costs(rollouts, kNaN);
       rp.problem.rollouts = rollouts;
@@ -186,7 +199,7 @@ TEST(GpuParity, BatchedSessionsWithDifferentKAndNGetWhatTheyGetAlone) {
   const std::vector<std::pair<int, int>> shapes{{128, 10}, {512, 20}, {2048, 40}, {300, 17}};
   std::vector<RandomProblem> problems;
   for (size_t i = 0; i < shapes.size(); ++i)
-    problems.emplace_back(rng, shapes[i].second, i % 2 ? test::x500Model() : test::thesisModel());
+    problems.emplace_back(rng, shapes[i].second, i % 2 ? test::x500Model() : test::thesisModel(), i >= 2);
   std::vector<std::vector<core::Control>> alone(shapes.size()), together(shapes.size());
   std::vector<std::vector<float>> alone_costs(shapes.size()), together_costs(shapes.size());
   std::vector<IterationStats> stats(shapes.size());
@@ -232,6 +245,35 @@ TEST(GpuFlight, TheServerFliesTheIntegrationTrackOnTheGpu) {
   std::string error;
   ASSERT_TRUE(sim::flyTrack(channel, core::generateTrack(gen, 11), options, 1, &result, &error)) << error;
   EXPECT_TRUE(result.success) << result.waypoints_passed << "/" << result.waypoints_total;
+  EXPECT_EQ(result.failsafe_steps, 0);
+}
+
+TEST(GpuFlight, TheServerFliesAPrimitiveGuidedTrackOnTheGpu) {
+  SKIP_WITHOUT_GPU();
+  ThreadPool pool(4), executor(8);
+  service::BackendRegistry backends(pool, "auto");
+  service::ServiceMetrics metrics("test");
+  service::ControlService service(service::ServiceOptions{}, backends, executor, metrics);
+  // From the working directory when it holds the checkout (the GPU machine runs the bundled
+  // binary in a copy of it), else from the source tree it was built from.
+  const std::string db_path = std::ifstream("data/primitives.db") ? "data/primitives.db"
+                                                                   : std::string(MPPI_SOURCE_DIR) + "/data/primitives.db";
+  db::LivePrimitiveIndex index(db_path);
+  service::LivePrimitiveSource source(index, &metrics);
+  service.setPrimitiveSource(&source);
+  test::LoopbackServer server(&service);
+  core::TrackGeneratorParams gen;
+  gen.waypoints = 5;
+  sim::FlightOptions options;
+  options.backend = "cuda";
+  options.settings.reference = core::ReferenceKind::kPrimitive;
+  options.overrides = {"reference"};
+  sim::FlightResult result;
+  std::string error;
+  ASSERT_TRUE(sim::flyTrack(client::connect(server.address()), core::generateTrack(gen, 11), options, 1, &result, &error))
+      << error;
+  EXPECT_TRUE(result.success) << result.waypoints_passed << "/" << result.waypoints_total;
+  EXPECT_GT(result.primitive_steps, 0);
   EXPECT_EQ(result.failsafe_steps, 0);
 }
 

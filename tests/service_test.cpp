@@ -13,6 +13,7 @@
 #include "sim_client/flight_runner.hpp"
 #include "server/service/backend_registry.hpp"
 #include "server/service/control_service.hpp"
+#include "server/service/live_primitive_source.hpp"
 #include "tests/support/loopback_server.hpp"
 
 namespace mppi {
@@ -265,6 +266,54 @@ TEST_F(ControlServiceTest, ExtremeInputsNeverYieldANonFiniteCommand) {
   m->set_body_rate_xy_max_rad_s(15);
   m->set_body_rate_z_max_rad_s(0.3);
   expectStatus(exchange({c, state()}), grpc::StatusCode::INVALID_ARGUMENT, "config.model.inertia_kg_m2");
+}
+
+// Primitive guidance end to end on the CPU: the shipped database through the live index, a
+// 5-waypoint generated track, every waypoint passed, most commands on a primitive, queries timed.
+TEST_F(ControlServiceTest, FliesATrackGuidedByTheShippedPrimitives) {
+  db::LivePrimitiveIndex index(std::string(MPPI_SOURCE_DIR) + "/data/primitives.db");
+  service::LivePrimitiveSource source(index, &metrics_);
+  service_->setPrimitiveSource(&source);
+  core::TrackGeneratorParams gen;
+  gen.waypoints = 5;
+  sim::FlightOptions options;
+  options.settings.reference = core::ReferenceKind::kPrimitive;
+  options.overrides = {"reference"};
+  sim::FlightResult result;
+  std::string error;
+  ASSERT_TRUE(sim::flyTrack(channel_, core::generateTrack(gen, 11), options, 1, &result, &error)) << error;
+  EXPECT_TRUE(result.success) << result.waypoints_passed << "/" << result.waypoints_total;
+  EXPECT_GT(result.primitive_steps, 0);
+  double queries = 0.0;
+  for (const auto& family : metrics_.registry()->Collect())
+    if (family.name == "mppi_primitive_query_duration_seconds")
+      for (const auto& m : family.metric) queries += static_cast<double>(m.histogram.sample_count);
+  EXPECT_GE(queries, 3.0);  // one per triplet at least
+  EXPECT_EQ(result.failsafe_steps, 0);
+  service_->setPrimitiveSource(nullptr);
+}
+
+TEST_F(ControlServiceTest, APrimitiveSessionWithoutPrimitivesFliesTheFallbackAndSaysSo) {
+  auto c = config();
+  c.mutable_config()->mutable_settings()->set_reference(v1::REFERENCE_KIND_PRIMITIVE);
+  auto stub = v1::ControlService::NewStub(channel_);
+  grpc::ClientContext ctx;
+  auto stream = stub->Control(&ctx);
+  ASSERT_TRUE(stream->Write(c));
+  v1::ControlResponse r;
+  ASSERT_TRUE(stream->Read(&r));
+  ASSERT_TRUE(r.has_accepted());
+  EXPECT_EQ(r.accepted().primitives_available(), 0u);
+  EXPECT_NE(r.accepted().note().find("linear fallback"), std::string::npos) << r.accepted().note();
+  EXPECT_EQ(r.accepted().settings().reference(), v1::REFERENCE_KIND_PRIMITIVE);
+  ASSERT_TRUE(stream->Write(state()));
+  ASSERT_TRUE(stream->Read(&r));
+  ASSERT_TRUE(r.has_command());
+  EXPECT_EQ(r.command().tracking(), v1::TRACKED_REFERENCE_FALLBACK_LINEAR);
+  stream->WritesDone();
+  while (stream->Read(&r)) {
+  }
+  EXPECT_TRUE(stream->Finish().ok());
 }
 
 TEST_F(ControlServiceTest, EmptyRequestIsInvalid) {

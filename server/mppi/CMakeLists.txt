@@ -1,5 +1,6 @@
 add_library(mppi_optimizer STATIC
   linear_waypoint_reference.cpp
+  primitive_waypoint_reference.cpp
   thread_pool.cpp
   cpu_rollout_backend.cpp
   mppi_optimizer.cpp

@@ -18,7 +18,11 @@ class LinearWaypointReference final : public ReferenceTrajectory {
   void holdAtWaypoint(int index) override;
   void advance(const core::State& measured, float dt) override;
   void sample(float step, int count, core::State* out) const override;
-  float progress() const override { return s_; }
+  ReferenceStatus status() const override { return {status_kind_, 0}; }
+  /// Arc length travelled by the reference so far [m].
+  float progress() const { return s_; }
+  /// Reported as the primitive reference's fallback when it stands in for one.
+  void reportAsFallback() { status_kind_ = ReferenceStatus::Kind::kFallbackLinear; }
   float length() const { return cumulative_.back(); }
   /// The point of the path at arc length s (clamped to the path).
   core::Vec3 pointAt(float s) const;
@@ -37,6 +41,7 @@ class LinearWaypointReference final : public ReferenceTrajectory {
   /// distance to it. A far drone sees a reference that stops at the waypoint (no velocity pulling
   /// elsewhere), a close one a reference that runs on through it.
   float sample_allowance_ = 0.0f;
+  ReferenceStatus::Kind status_kind_ = ReferenceStatus::Kind::kLinear;
 };
 
 }  // namespace mppi

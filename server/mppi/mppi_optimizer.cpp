@@ -1,5 +1,6 @@
 #include "server/mppi/mppi_optimizer.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace mppi {
@@ -17,9 +18,20 @@ MppiOptimizer::MppiOptimizer(const core::DroneModel& model, const core::MppiSett
 MppiOptimizer::Output MppiOptimizer::iterate(const core::State& measured, const core::State* reference,
                                              const std::vector<core::Vec3>& waypoints, int first_waypoint,
                                              const std::vector<core::Cylinder>& obstacles) {
+  return iterate(measured, reference, settings_.costs.tracking, core::StartStateTarget{}, waypoints, first_waypoint,
+                 obstacles);
+}
+
+MppiOptimizer::Output MppiOptimizer::iterate(const core::State& measured, const core::State* reference,
+                                             const core::TrackingWeights& reference_weights,
+                                             const core::StartStateTarget& start_target,
+                                             const std::vector<core::Vec3>& waypoints, int first_waypoint,
+                                             const std::vector<core::Cylinder>& obstacles) {
   core::RolloutProblem p;
   p.model = model_;
   p.weights = settings_.costs;
+  p.weights.tracking = reference_weights;
+  p.start_target = start_target;
   p.initial_state = measured;
   p.previous_control = previous_;
   p.nominal = nominal_.data();
@@ -65,6 +77,7 @@ void MppiOptimizer::shiftNominal(float steps) {
   // Alg. 2 lines 15-17 for a shift of one step; fractional shifts interpolate linearly between
   // neighbouring controls (thesis 5.3). The tail repeats the last control.
   const int n = static_cast<int>(nominal_.size());
+  repeated_tail_ = std::min(n, static_cast<int>(std::ceil(steps)));
   if (steps == 1.0f) {
     for (int j = 0; j + 1 < n; ++j) nominal_[j] = nominal_[j + 1];
     return;

@@ -21,6 +21,7 @@ struct PrimitiveMatch {
   int w2_index = 0;  ///< sample nearest to w2
   int w3_index = 0;  ///< sample nearest to w3 after it
   std::vector<core::State> states;
+  std::vector<core::Control> controls;  ///< the stored (F_t, omega_d), one per state; may be empty
 };
 
 class PrimitiveSource {
@@ -31,6 +32,8 @@ class PrimitiveSource {
   /// the thesis does. Never touches SQLite on the caller's thread.
   virtual std::optional<PrimitiveMatch> find(const std::string& model, core::Vec3 w1, core::Vec3 w2,
                                              core::Vec3 w3) const = 0;
+  /// How many primitives drone model `model` has (0 for an unknown model).
+  virtual std::size_t primitiveCount(const std::string& model) const = 0;
 };
 
 }  // namespace mppi

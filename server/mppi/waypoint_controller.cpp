@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "server/mppi/linear_waypoint_reference.hpp"
+#include "server/mppi/primitive_waypoint_reference.hpp"
 
 namespace mppi {
 
@@ -17,6 +18,23 @@ ReferenceFactory linearReference() {
   return [](const core::State& start, const ControlTask& task, const core::MppiSettings& s) {
     return std::make_unique<LinearWaypointReference>(start.position, task.waypoints, s.reference_speed_m_s,
                                                      s.reference_max_lead_m);
+  };
+}
+
+ReferenceFactory linearFallbackReference() {
+  return [](const core::State& start, const ControlTask& task, const core::MppiSettings& s) {
+    auto r = std::make_unique<LinearWaypointReference>(start.position, task.waypoints, s.reference_speed_m_s,
+                                                       s.reference_max_lead_m);
+    r->reportAsFallback();
+    return r;
+  };
+}
+
+ReferenceFactory primitiveReference(const PrimitiveSource& source, std::string model) {
+  return [&source, model = std::move(model)](const core::State& start, const ControlTask& task,
+                                              const core::MppiSettings& s) {
+    return std::make_unique<PrimitiveWaypointReference>(start, task.waypoints, source, model, s.reference_speed_m_s,
+                                                        s.reference_max_lead_m);
   };
 }
 
@@ -38,16 +56,28 @@ ControlStep WaypointController::update(const core::State& measured, double stamp
   } else {
     const double elapsed = stamp_s - last_stamp_s_;
     // Stamps that go backwards or jump (a paused client) must not teleport the reference.
-    const float dt = elapsed > 0.0 && elapsed < 0.1 ? static_cast<float>(elapsed) : s.step_s;
+    const float dt = elapsed > 0.0 && elapsed < 0.1 ? static_cast<float>(elapsed) : s.control_period_s;
     reference_->holdAtWaypoint(progress_.next());
     reference_->advance(measured, dt);
   }
   last_stamp_s_ = stamp_s;
   reference_->sample(s.step_s, s.horizon_steps, reference_samples_.data());
 
+  // Along a primitive the reference term takes the c^pi weights (Eq. 4.4 with rho_pi).
   ControlStep step;
-  const auto out = optimizer_.iterate(measured, reference_samples_.data(), task_.waypoints,
-                                      progress_.next(), task_.obstacles);
+  step.reference = reference_->status();
+  const bool on_primitive = step.reference.kind == ReferenceStatus::Kind::kPrimitive;
+  const auto out = optimizer_.iterate(measured, reference_samples_.data(),
+                                      on_primitive ? s.costs.primitive : s.costs.tracking,
+                                      reference_->startStateTarget(), task_.waypoints, progress_.next(), task_.obstacles);
+  // Alg. 2 line 17: the shifted-in tail from the primitive's stored inputs at the matching time
+  // (the next iteration starts one control period later).
+  if (s.input_init == core::InputInit::kPrimitive) {
+    const int n = s.horizon_steps;
+    for (int j = n - optimizer_.repeatedTail(); j < n; ++j)
+      if (const auto u = reference_->inputAhead(s.control_period_s + s.step_s * static_cast<float>(j)))
+        optimizer_.overwriteNominal(j, *u);
+  }
   step.command = out.command;
   step.stats = out.stats;
   step.next_waypoint = progress_.next();

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "server/mppi/mppi_optimizer.hpp"
+#include "server/mppi/primitive_source.hpp"
 #include "server/mppi/problem_layout.hpp"
 #include "server/mppi/reference_trajectory.hpp"
 #include "core/waypoint_progress.hpp"
@@ -27,9 +28,15 @@ using ReferenceFactory = std::function<std::unique_ptr<ReferenceTrajectory>(
 
 /// The linear waypoint reference (linear_waypoint_reference.hpp).
 ReferenceFactory linearReference();
+/// The same, reported as the fallback of a primitive reference that has no primitives at all.
+ReferenceFactory linearFallbackReference();
+/// Motion primitives of drone model `model` from `source` (primitive_waypoint_reference.hpp);
+/// `source` must outlive every controller made with it.
+ReferenceFactory primitiveReference(const PrimitiveSource& source, std::string model);
 
 struct ControlStep {
   core::Control command;
+  ReferenceStatus reference;  ///< what the step tracked
   bool track_complete = false;
   int next_waypoint = 0;      ///< index into the task's waypoints
   int waypoints_passed = 0;

@@ -7,6 +7,7 @@
 #include "server/service/backend_registry.hpp"
 #include "core/mppi_settings.hpp"
 #include "core/version.hpp"
+#include "server/mppi/primitive_source.hpp"
 #include "server/mppi/thread_pool.hpp"
 #include "mppi/v1/control.grpc.pb.h"
 #include "server/service/request_validation.hpp"
@@ -32,6 +33,10 @@ class ControlService final : public v1::ControlService::CallbackService {
                                             v1::GetCapabilitiesResponse* response) override;
 
   const ServiceOptions& options() const { return options_; }
+  /// Primitives for sessions with reference = primitive (null: none; they fly the fallback).
+  /// Set before the server starts; must outlive the service.
+  void setPrimitiveSource(const PrimitiveSource* source) { primitives_ = source; }
+  const PrimitiveSource* primitiveSource() const { return primitives_; }
   BackendRegistry& backends() { return backends_; }
   ThreadPool& executor() { return executor_; }
   ServiceMetrics& metrics() { return metrics_; }
@@ -43,6 +48,7 @@ class ControlService final : public v1::ControlService::CallbackService {
   ThreadPool& executor_;
   ServiceMetrics& metrics_;
   std::atomic<unsigned long long> session_counter_{0};
+  const PrimitiveSource* primitives_ = nullptr;
 };
 
 }  // namespace mppi::service

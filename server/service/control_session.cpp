@@ -25,7 +25,7 @@ std::string codeName(grpc::StatusCode code) {
 }  // namespace
 
 ControlSession::ControlSession(ControlService& service, grpc::CallbackServerContext* context)
-    : service_(service), context_(context), id_(service.nextSessionId()), peer_(context->peer()) {
+    : service_(service), id_(service.nextSessionId()), peer_(context->peer()) {
   StartRead(&request_);
 }
 
@@ -64,18 +64,38 @@ void ControlSession::handleConfig(const v1::SessionConfig& config) {
   }
   drone_ = parsed.drone;
   const SessionShape shape = sessionShape(parsed.settings, parsed.task);
+  // The reference: primitives when asked for and the server has them for this model, else the
+  // linear reference, said in the acceptance and one log line (never an error mid-flight).
+  ReferenceFactory reference = linearReference();
+  std::string note;
+  std::size_t primitives = 0;
+  if (parsed.settings.reference == core::ReferenceKind::kPrimitive) {
+    const PrimitiveSource* source = service_.primitiveSource();
+    primitives = source != nullptr ? source->primitiveCount(drone_.name) : 0;
+    reference = source != nullptr ? primitiveReference(*source, drone_.name) : linearFallbackReference();
+    if (source == nullptr)
+      note = "reference primitive: this server has no primitive database (--primitive-db); flying the linear fallback";
+    else if (primitives == 0)
+      note = "reference primitive: no primitives for drone model '" + logValue(drone_.name) +
+             "' in the server's database; flying the linear fallback";
+  }
   controller_ = std::make_unique<WaypointController>(core::makeDroneModel(parsed.drone), parsed.settings,
-                                                     std::move(parsed.task), service_.backends().create(backend_name_, shape));
+                                                     std::move(parsed.task), service_.backends().create(backend_name_, shape),
+                                                     std::move(reference));
   service_.metrics().sessionStarted();
   logLine("session " + id_ + " start peer=" + logValue(peer_) + " client=\"" + logValue(config.client_name()) +
           "\" drone=\"" + logValue(drone_.name) + "\"" +
           " backend=" + backend_name_ + " K=" + std::to_string(parsed.settings.rollouts) +
-          " N=" + std::to_string(parsed.settings.horizon_steps) + " waypoints=" + std::to_string(config.waypoints_m_size()));
+          " N=" + std::to_string(parsed.settings.horizon_steps) + " waypoints=" + std::to_string(config.waypoints_m_size()) +
+          " reference=" + core::formatSetting(parsed.settings, core::settingSpec("reference")) +
+          (note.empty() ? "" : " (" + note + ")"));
   response_.Clear();
   auto* accepted = response_.mutable_accepted();
   accepted->set_session_id(id_);
   accepted->set_backend(backend_name_);
   wire::toProto(drone_, accepted->mutable_model());
+  accepted->set_primitives_available(static_cast<std::uint32_t>(primitives));
+  accepted->set_note(note);
   wire::toProto(controller_->optimizer().settings(), accepted->mutable_settings());
   writing_command_ = false;
   StartWrite(&response_);
@@ -131,6 +151,12 @@ void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64
   cmd->set_sequence(sequence);
   cmd->set_status(step.track_complete ? v1::COMMAND_STATUS_TRACK_COMPLETE : v1::COMMAND_STATUS_OK);
   wire::setCommandControl(step.command, cmd);
+  switch (step.reference.kind) {
+    case ReferenceStatus::Kind::kLinear: cmd->set_tracking(v1::TRACKED_REFERENCE_LINEAR); break;
+    case ReferenceStatus::Kind::kPrimitive: cmd->set_tracking(v1::TRACKED_REFERENCE_PRIMITIVE); break;
+    case ReferenceStatus::Kind::kFallbackLinear: cmd->set_tracking(v1::TRACKED_REFERENCE_FALLBACK_LINEAR); break;
+  }
+  cmd->set_primitive_id(step.reference.primitive_id);
   cmd->set_throttle(core::thrustToThrottle(drone_, step.command.thrust));
   cmd->set_solve_duration_s(solve_s);
   // The plan stays meaningful for a few steps; beyond that the client must fail safe.

@@ -19,10 +19,16 @@ std::optional<PrimitiveMatch> LivePrimitiveSource::find(const std::string& model
       match->w2_index = r.w2_index;
       match->w3_index = r.w3_index;
       match->states = std::move(r.states);
+      match->controls = std::move(r.controls);
     }
   }
   if (metrics_) metrics_->observePrimitiveQuery(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   return match;
+}
+
+std::size_t LivePrimitiveSource::primitiveCount(const std::string& model) const {
+  const auto snapshot = index_.snapshot();
+  return snapshot->hasModel(model) ? snapshot->primitives(model) : 0;
 }
 
 }  // namespace mppi::service

@@ -13,6 +13,7 @@ class LivePrimitiveSource final : public PrimitiveSource {
   LivePrimitiveSource(const db::LivePrimitiveIndex& index, ServiceMetrics* metrics) : index_(index), metrics_(metrics) {}
   std::optional<PrimitiveMatch> find(const std::string& model, core::Vec3 w1, core::Vec3 w2,
                                      core::Vec3 w3) const override;
+  std::size_t primitiveCount(const std::string& model) const override;
 
  private:
   const db::LivePrimitiveIndex& index_;
