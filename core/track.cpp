@@ -11,8 +11,10 @@ namespace {
 
 bool inside(core::Vec3 p, const TrackGeneratorParams& g) {
   return p.x >= g.box_min.x && p.x <= g.box_max.x && p.y >= g.box_min.y && p.y <= g.box_max.y &&
-         p.z >= g.box_min.z && p.z <= g.box_max.z;
+         p.z >= g.box_min.z + g.min_height_m && p.z <= g.box_max.z;
 }
+
+constexpr float kDefaultFileTrackMargin = 10.0f;
 
 core::Vec3 vec3From(const nlohmann::json& j, const std::string& what) {
   if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
@@ -27,7 +29,9 @@ core::Vec3 vec3From(const nlohmann::json& j, const std::string& what) {
 Track generateTrack(const TrackGeneratorParams& g, std::uint64_t seed) {
   if (g.waypoints < 1) throw std::invalid_argument("track: waypoints must be >= 1");
   if (!(g.r_min_m > 0.0f) || !(g.r_max_m >= g.r_min_m)) throw std::invalid_argument("track: need 0 < r_min <= r_max");
-  if (!inside(g.start, g)) throw std::invalid_argument("track: start must lie inside the bounding box");
+  if (!(g.min_height_m >= 0.0f) || g.box_min.z + g.min_height_m > g.box_max.z)
+    throw std::invalid_argument("track: min_height_m must be in [0, box height]");
+  if (!inside(g.start, g)) throw std::invalid_argument("track: start must lie inside the bounding box (min_height_m above its floor)");
   std::mt19937_64 rng(seed);
   std::normal_distribution<float> normal(0.0f, 1.0f);
   std::uniform_real_distribution<float> radius(g.r_min_m, g.r_max_m);
@@ -48,7 +52,25 @@ Track generateTrack(const TrackGeneratorParams& g, std::uint64_t seed) {
     t.waypoints.push_back(next);
     last = next;
   }
+  const Vec3 margin{g.box_margin_m, g.box_margin_m, g.box_margin_m};
+  t.bounds.ground_z = g.box_min.z;
+  t.bounds.box_min = g.box_min - margin;
+  t.bounds.box_max = g.box_max + margin;
   return t;
+}
+
+TrackBounds boundsAround(const Track& track, float margin_m, float ground_z) {
+  TrackBounds b;
+  b.ground_z = ground_z;
+  Vec3 lo = track.start, hi = track.start;
+  for (const Vec3& w : track.waypoints) {
+    lo = {std::fmin(lo.x, w.x), std::fmin(lo.y, w.y), std::fmin(lo.z, w.z)};
+    hi = {std::fmax(hi.x, w.x), std::fmax(hi.y, w.y), std::fmax(hi.z, w.z)};
+  }
+  const Vec3 m{margin_m, margin_m, margin_m};
+  b.box_min = lo - m;
+  b.box_max = hi + m;
+  return b;
 }
 
 Track loadTrack(const std::string& path) {
@@ -69,6 +91,19 @@ Track loadTrack(const std::string& path) {
       throw std::runtime_error("\"waypoints\" must be a non-empty array");
     for (size_t i = 0; i < j["waypoints"].size(); ++i)
       t.waypoints.push_back(vec3From(j["waypoints"][i], "\"waypoints\"[" + std::to_string(i) + "]"));
+    float ground = 0.0f;
+    if (j.contains("ground_z")) {
+      if (!j["ground_z"].is_number()) throw std::runtime_error("\"ground_z\" must be a number");
+      ground = j["ground_z"].get<float>();
+    }
+    t.bounds = boundsAround(t, kDefaultFileTrackMargin, ground);
+    if (j.contains("box")) {
+      if (!j["box"].is_array() || j["box"].size() != 2) throw std::runtime_error("\"box\" must be [[x, y, z], [x, y, z]]");
+      t.bounds.box_min = vec3From(j["box"][0], "\"box\"[0]");
+      t.bounds.box_max = vec3From(j["box"][1], "\"box\"[1]");
+    }
+    for (const Vec3& w : t.waypoints)
+      if (w.z <= t.bounds.ground_z) throw std::runtime_error("a waypoint lies at or below the ground (ground_z)");
     return t;
   } catch (const std::runtime_error& e) {
     throw std::runtime_error("track file " + path + ": " + e.what());
@@ -81,6 +116,9 @@ std::string trackToJson(const Track& t) {
   j["start"] = {t.start.x, t.start.y, t.start.z};
   j["waypoints"] = nlohmann::json::array();
   for (const auto& w : t.waypoints) j["waypoints"].push_back({w.x, w.y, w.z});
+  j["ground_z"] = t.bounds.ground_z;
+  j["box"] = {{t.bounds.box_min.x, t.bounds.box_min.y, t.bounds.box_min.z},
+              {t.bounds.box_max.x, t.bounds.box_max.y, t.bounds.box_max.z}};
   return j.dump(2);
 }
 

@@ -10,11 +10,24 @@
 
 namespace mppi::core {
 
+/// Where a flight of the track may go: above the ground and inside the box. A drone that leaves
+/// them has crashed (sim_client counts the run as failed, whatever it passed).
+struct TrackBounds {
+  float ground_z = 0.0f;                    ///< the ground's height [m]
+  Vec3 box_min{-1e4f, -1e4f, -1e4f};        ///< the flight box [m]
+  Vec3 box_max{1e4f, 1e4f, 1e4f};
+};
+
 struct Track {
   std::string name;
   Vec3 start;
   std::vector<Vec3> waypoints;
+  TrackBounds bounds;
 };
+
+/// The box around the start and the waypoints grown by `margin_m` on every side (for tracks
+/// that give none); the ground stays as it is.
+TrackBounds boundsAround(const Track& track, float margin_m, float ground_z = 0.0f);
 
 struct TrackGeneratorParams {
   int waypoints = 11;
@@ -23,12 +36,18 @@ struct TrackGeneratorParams {
   Vec3 box_min{-10.0f, -10.0f, 0.0f};  ///< 20 x 20 x 20 m box as in thesis 5.1
   Vec3 box_max{10.0f, 10.0f, 20.0f};
   Vec3 start{0.0f, 0.0f, 10.0f};
+  /// Waypoints stay this far above box_min.z (the ground): a waypoint 0.11 m above the ground
+  /// asks the drone to skim it. 0 reproduces the thesis's generator (the primitive generator).
+  float min_height_m = 1.0f;
+  /// Flights of a generated track may leave the box by this much before they count as crashed.
+  float box_margin_m = 5.0f;
 };
 
 /// Deterministic for a seed. Throws std::invalid_argument for impossible parameters.
 Track generateTrack(const TrackGeneratorParams& params, std::uint64_t seed);
 
-/// JSON: {"name": "...", "start": [x, y, z], "waypoints": [[x, y, z], ...]}.
+/// JSON: {"name": "...", "start": [x, y, z], "waypoints": [[x, y, z], ...], optionally
+/// "ground_z": z and "box": [[x, y, z], [x, y, z]] (default: 10 m around start and waypoints).
 /// Throws std::runtime_error naming the file and the problem.
 Track loadTrack(const std::string& path);
 void saveTrack(const Track& track, const std::string& path);

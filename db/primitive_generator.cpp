@@ -86,6 +86,9 @@ trajopt::TimeOptimalProblem trackProblem(const core::DroneParameters& drone, std
                                          const GeneratorParams& params) {
   core::TrackGeneratorParams tp = params.track;
   tp.waypoints = 3;
+  // Alg. 3's tracks exactly as the shipped database was generated (the same seed gives the same
+  // primitive): primitives are translation invariant, so their height above the ground is moot.
+  tp.min_height_m = 0.0f;
   const core::Track track = core::generateTrack(tp, seed);
   trajopt::TimeOptimalProblem problem;
   problem.drone = drone;

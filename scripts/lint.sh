@@ -95,13 +95,13 @@ fi
 tidy_findings=0
 tidy_failed=0
 skipped=()
+tidy=()
 if ((${#sources[@]} > 0)); then
   db="$build/compile_commands.json"
   if [[ ! -f $db ]]; then
     echo "lint: $db missing: configure and build first (cmake -S . -B $build -G Ninja && cmake --build $build)" >&2
     exit 1
   fi
-  tidy=()
   for f in "${sources[@]}"; do
     if grep -qF -e "\"file\": \"$root/$f\"" -e "\"file\": \"$root_physical/$f\"" "$db"; then
       tidy+=("$f")
@@ -149,7 +149,7 @@ fi
 
 echo "lint summary: clang-format $format_findings (in ${#format_files[@]} files$(
   ((format_strict == 1)) && echo ", strict" || echo ", not failing: LINT_FORMAT_STRICT=1 makes it fail"
-)); clang-tidy $tidy_findings (from $tidy_failed sources; ${#skipped[@]} skipped)"
+)); clang-tidy $tidy_findings findings in $tidy_failed of ${#tidy[@]} sources (${#skipped[@]} skipped)"
 if ((tidy_findings > 0 || tidy_failed > 0)) || ((format_strict == 1 && format_findings > 0)); then
   echo "lint: FAILED"
   exit 1

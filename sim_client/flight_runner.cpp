@@ -24,12 +24,19 @@ double pathLength(const core::Track& t) {
   return len;
 }
 
-bool finiteState(const core::State& x) {
-  return std::isfinite(x.position.x + x.position.y + x.position.z + x.velocity.x + x.velocity.y + x.velocity.z) &&
-         core::norm(x.position) < 1e4f;
-}
-
 }  // namespace
+
+std::string crashOf(const core::State& x, const core::TrackBounds& b) {
+  if (!std::isfinite(x.position.x + x.position.y + x.position.z + x.velocity.x + x.velocity.y + x.velocity.z))
+    return "non-finite";
+  if (x.position.z <= b.ground_z) return "ground";
+  if (core::bodyZAxis(x.orientation).z < std::cos(kCrashTiltRad)) return "tilt";
+  const core::Vec3 p = x.position;
+  if (p.x < b.box_min.x || p.y < b.box_min.y || p.z < b.box_min.z || p.x > b.box_max.x || p.y > b.box_max.y ||
+      p.z > b.box_max.z)
+    return "box";
+  return {};
+}
 
 bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& track, const FlightOptions& options,
               std::uint64_t seed, FlightResult* result, std::string* error) {
@@ -134,11 +141,12 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
           << (cmd ? cmd->solve_duration_s() * 1e6 : 0.0) << ',' << (failsafe ? 1 : 0) << ',' << progress.next()
           << '\n';
     }
-    if (progress.complete() || !finiteState(sim.state())) finished = true;
+    result->crash = crashOf(sim.state(), track.bounds);
+    if (progress.complete() || !result->crash.empty()) finished = true;
     if (options.realtime) std::this_thread::sleep_until(wall_start + std::chrono::duration<double>(t));
   }
   result->waypoints_passed = progress.passed();
-  result->success = progress.passed() == result->waypoints_total;
+  result->success = progress.passed() == result->waypoints_total && result->crash.empty();
   result->time_s = t;
   recorder.finish(result);
   const grpc::Status end = stream->close();

@@ -24,6 +24,13 @@ struct FlightOptions {
   std::string client_name = "mppi-sim";
 };
 
+/// The tilt past which a flight counts as crashed: body z more than this from world z.
+constexpr float kCrashTiltRad = 1.7453293f;  // 100 degrees: past level-inverted, no recovery in a waypoint flight
+
+/// Why a state is a crash for a track's bounds ("" when it is not): at or below the ground,
+/// tilted past kCrashTiltRad, outside the box, or non-finite.
+std::string crashOf(const core::State& x, const core::TrackBounds& bounds);
+
 /// Returns false with `error` set when the session could not run (server down, rejected config).
 bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& track, const FlightOptions& options,
               std::uint64_t seed, FlightResult* result, std::string* error);

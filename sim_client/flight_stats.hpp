@@ -13,7 +13,8 @@ struct FlightResult {
   std::uint64_t seed = 0;
   int waypoints_total = 0;
   int waypoints_passed = 0;
-  bool success = false;          ///< every waypoint passed, in order
+  bool success = false;          ///< every waypoint passed, in order, without a crash
+  std::string crash;             ///< "" or why the flight ended early: ground, tilt, box, non-finite
   double distance_m = 0.0;
   double time_s = 0.0;           ///< until the last waypoint (or the end of the flight)
   double speed_mean_m_s = 0.0;

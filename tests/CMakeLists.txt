@@ -57,3 +57,6 @@ set_tests_properties(prometheus_scrape PROPERTIES TIMEOUT 120 LABELS integration
 
 add_test(NAME generator_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/generator_resume.sh $<TARGET_FILE:mppi-db>)
 set_tests_properties(generator_resume PROPERTIES TIMEOUT 300 LABELS integration)
+
+mppi_test(sim_tests flight_crash_test.cpp)
+target_link_libraries(sim_tests PRIVATE mppi::sim)
