@@ -30,7 +30,6 @@ std::string crashOf(const core::State& x, const core::TrackBounds& b) {
   if (!std::isfinite(x.position.x + x.position.y + x.position.z + x.velocity.x + x.velocity.y + x.velocity.z))
     return "non-finite";
   if (x.position.z <= b.ground_z) return "ground";
-  if (core::bodyZAxis(x.orientation).z < std::cos(kCrashTiltRad)) return "tilt";
   const core::Vec3 p = x.position;
   if (p.x < b.box_min.x || p.y < b.box_min.y || p.z < b.box_min.z || p.x > b.box_max.x || p.y > b.box_max.y ||
       p.z > b.box_max.z)
@@ -72,6 +71,7 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
   IdealSimulator sim(model, initial);
   core::WaypointProgress progress(track.waypoints, radius);
   FlightRecorder recorder;
+  TumbleWatch tumble(options.max_tilt_deg, options.max_tilt_s);
   recorder.addSample(sim.state().position, sim.state().velocity, 0.0);
 
   std::ofstream csv;
@@ -142,6 +142,7 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
           << '\n';
     }
     result->crash = crashOf(sim.state(), track.bounds);
+    if (result->crash.empty() && tumble.update(sim.state(), dt)) result->crash = "tilt";
     if (progress.complete() || !result->crash.empty()) finished = true;
     if (options.realtime) std::this_thread::sleep_until(wall_start + std::chrono::duration<double>(t));
   }

@@ -2,6 +2,7 @@
 // Flies one track against the server in lockstep: send the state, receive the command that
 // answers it, integrate one control period, repeat. Stale or missing commands -> failsafe hover.
 #include <chrono>
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -22,14 +23,32 @@ struct FlightOptions {
   bool realtime = false;                   ///< pace the loop at the control period
   std::string csv_path;                    ///< per-step log (state sent, command received), empty for none
   std::string client_name = "mppi-sim";
+  /// A flight tilted past max_tilt_deg for longer than max_tilt_s has crashed (TumbleWatch).
+  float max_tilt_deg = 120.0f;
+  float max_tilt_s = 1.5f;
 };
 
-/// The tilt past which a flight counts as crashed: body z more than this from world z.
-constexpr float kCrashTiltRad = 1.7453293f;  // 100 degrees: past level-inverted, no recovery in a waypoint flight
-
 /// Why a state is a crash for a track's bounds ("" when it is not): at or below the ground,
-/// tilted past kCrashTiltRad, outside the box, or non-finite.
+/// outside the box, or non-finite.
 std::string crashOf(const core::State& x, const core::TrackBounds& bounds);
+
+/// Tumbling: tilted more than max_tilt_deg (body z from world z) for longer than max_s without
+/// a break. A tilt limit alone would fail good flights: the thesis drone (T/mg = 3.3) dives
+/// faster than g by rolling past inverted, up to 177 deg and 0.49 s beyond 120 deg in flights
+/// that pass every waypoint (dev VM, 3 generated tracks, linear reference).
+class TumbleWatch {
+ public:
+  TumbleWatch(float max_tilt_deg, float max_s) : cos_limit_(std::cos(max_tilt_deg * 3.14159265f / 180.0f)), max_s_(max_s) {}
+  /// True once the drone has been tilted past the limit for longer than max_s.
+  bool update(const core::State& x, float dt) {
+    beyond_s_ = core::bodyZAxis(x.orientation).z < cos_limit_ ? beyond_s_ + dt : 0.0f;
+    return beyond_s_ > max_s_;
+  }
+
+ private:
+  float cos_limit_, max_s_;
+  float beyond_s_ = 0.0f;
+};
 
 /// Returns false with `error` set when the session could not run (server down, rejected config).
 bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& track, const FlightOptions& options,

@@ -44,6 +44,10 @@ int main(int argc, char** argv) {
   app.add_flag("--realtime", options.realtime, "pace the loop at 100 Hz instead of as fast as the server answers");
   app.add_option("--csv-dir", csv_dir, "write one CSV log per flight into this folder");
   app.add_option("--save-track", save_track, "write the (first) track as JSON");
+  app.add_option("--max-tilt-deg", options.max_tilt_deg, "a flight tilted past this [deg] ...")
+      ->capture_default_str()->check(CLI::Range(1.0f, 180.0f));
+  app.add_option("--max-tilt-s", options.max_tilt_s, "... for longer than this [s] has crashed (tumbling)")
+      ->capture_default_str()->check(CLI::Range(0.0f, 1e4f));
   app.add_flag("--require-success", require_success, "exit 1 unless every run passes every waypoint");
   // The seed is per run (--noise-seed); every other setting can be sent to the server.
   const auto setting_flags = core::addSettingFlags(

@@ -21,14 +21,25 @@ TEST(FlightCrash, EachKindIsNamedAndANormalStateIsNone) {
   EXPECT_EQ(sim::crashOf(test::stateAt({0, 0, -76.0f}), b), "ground");  // the tumbler of issue 11
   EXPECT_EQ(sim::crashOf(test::stateAt({16.0f, 0, 5}), b), "box");
   EXPECT_EQ(sim::crashOf(test::stateAt({0, 0, 26.0f}), b), "box");
-  core::State tilted = test::stateAt({0, 0, 5});
-  tilted.orientation = core::Quat{std::cos(0.5f * 1.6f), std::sin(0.5f * 1.6f), 0.0f, 0.0f};  // 92 deg: still flying
-  EXPECT_EQ(sim::crashOf(tilted, b), "");
-  tilted.orientation = core::Quat{std::cos(0.5f * 1.8f), std::sin(0.5f * 1.8f), 0.0f, 0.0f};  // 103 deg
-  EXPECT_EQ(sim::crashOf(tilted, b), "tilt");
   core::State lost = test::stateAt({0, 0, 5});
   lost.velocity.x = NAN;
   EXPECT_EQ(sim::crashOf(lost, b), "non-finite");
+}
+
+TEST(FlightCrash, TumblingIsATiltPastTheLimitForLongerThanAllowedNotADive) {
+  auto tilted = [](float deg) {
+    core::State x = test::stateAt({0, 0, 5});
+    const float a = deg * 3.14159265f / 180.0f;
+    x.orientation = core::Quat{std::cos(0.5f * a), std::sin(0.5f * a), 0.0f, 0.0f};
+    return x;
+  };
+  sim::TumbleWatch watch(120.0f, 1.5f);
+  for (int i = 0; i < 100; ++i) EXPECT_FALSE(watch.update(tilted(170.0f), 0.01f));  // a 1 s dive
+  EXPECT_FALSE(watch.update(tilted(30.0f), 0.01f));                                 // level again: reset
+  for (int i = 0; i < 149; ++i) EXPECT_FALSE(watch.update(tilted(130.0f), 0.01f));
+  bool crashed = false;
+  for (int i = 0; i < 3; ++i) crashed = watch.update(tilted(130.0f), 0.01f) || crashed;  // past 1.5 s
+  EXPECT_TRUE(crashed);
 }
 
 TEST(GeneratedTrack, WaypointsStayAboveTheGroundAndTheBoxComesWithTheTrack) {
