@@ -7,27 +7,30 @@ tool=$1
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 db=$dir/primitives.db
+fail() { echo "FAIL: $*"; tail -n 5 "$dir"/*.log 2>/dev/null; exit 1; }
 "$tool" --db "$db" init --model thesis-sim >/dev/null
 count=16
 setsid "$tool" --db "$db" generate --count $count --jobs 2 --nodes 10 >"$dir/first.log" 2>&1 &
 pid=$!
-logged() { sqlite3 "$db" "SELECT count(*) FROM generation_log" 2>/dev/null || echo 0; }
+# A busy timeout: a read that meets a writer (or the recovery after the kill) waits instead of
+# reading as 0.
+logged() { sqlite3 -cmd ".timeout 10000" "$db" "SELECT count(*) FROM generation_log" 2>/dev/null || echo 0; }
 for _ in $(seq 600); do [[ $(logged) -ge 3 ]] && break; sleep 0.05; done
 kill -9 -- "-$pid" 2>/dev/null || true
 wait "$pid" 2>/dev/null || true
 first=$(logged)
 echo "killed after $first of $count seeds"
-if (( first >= count )); then echo "FAIL: the run finished before it could be killed"; exit 1; fi
+if (( first >= count )); then fail "the run finished before it could be killed"; fi
 "$tool" --db "$db" generate --count $count --jobs 2 --nodes 10 >"$dir/second.log" 2>&1
 cat "$dir/second.log" | tail -2
-grep -q "$first already done" "$dir/second.log" || { echo "FAIL: the rerun did not skip the $first finished seeds"; exit 1; }
+grep -q "$first already done" "$dir/second.log" || fail "the rerun did not skip the $first finished seeds"
 total=$(logged)
 dupes=$(sqlite3 "$db" "SELECT count(*) - count(DISTINCT seed) FROM primitive")
 stored=$(sqlite3 "$db" "SELECT count(*) FROM generation_log WHERE status = 'stored'")
 primitives=$(sqlite3 "$db" "SELECT count(*) FROM primitive")
 echo "seeds tried $total, stored $stored, primitives $primitives, duplicates $dupes"
-[[ $total -eq $count ]] || { echo "FAIL: $total of $count seeds tried"; exit 1; }
-[[ $dupes -eq 0 ]] || { echo "FAIL: $dupes primitives stored twice"; exit 1; }
-(( primitives >= stored )) || { echo "FAIL: logged primitives missing"; exit 1; }
+[[ $total -eq $count ]] || fail "$total of $count seeds tried"
+[[ $dupes -eq 0 ]] || fail "$dupes primitives stored twice"
+(( primitives >= stored )) || fail "logged primitives missing"
 "$tool" --db "$db" check | tail -1
 echo "PASS"
