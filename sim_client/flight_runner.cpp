@@ -84,7 +84,7 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
     }
     csv.precision(9);  // floats round-trip exactly, so mppi-replay can reproduce the commands
     csv << "t_s,sequence,px,py,pz,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,thrust_cmd_n,wx_cmd,wy_cmd,wz_cmd,"
-           "rotor1_n,rotor2_n,rotor3_n,rotor4_n,round_trip_us,solve_us,failsafe,next_waypoint\n";
+           "rotor1_n,rotor2_n,rotor3_n,rotor4_n,round_trip_us,solve_us,failsafe,next_waypoint,tracking,primitive_id\n";
   }
 
   *result = FlightResult{};
@@ -138,8 +138,9 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
           << x.body_rate.y << ',' << x.body_rate.z << ',' << u.thrust << ',' << u.body_rate.x << ','
           << u.body_rate.y << ',' << u.body_rate.z << ',' << in.rotor[0] << ',' << in.rotor[1] << ','
           << in.rotor[2] << ',' << in.rotor[3] << ',' << (failsafe ? 0.0 : rtt * 1e6) << ','
-          << (cmd ? cmd->solve_duration_s() * 1e6 : 0.0) << ',' << (failsafe ? 1 : 0) << ',' << progress.next()
-          << '\n';
+          << (cmd ? cmd->solve_duration_s() * 1e6 : 0.0) << ',' << (failsafe ? 1 : 0) << ',' << progress.next() << ','
+          << (cmd ? v1::TrackedReference_Name(cmd->tracking()) : std::string("none")) << ','
+          << (cmd ? cmd->primitive_id() : 0) << '\n';
     }
     result->crash = crashOf(sim.state(), track.bounds);
     if (result->crash.empty() && tumble.update(sim.state(), dt)) result->crash = "tilt";

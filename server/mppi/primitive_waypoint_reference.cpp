@@ -111,6 +111,11 @@ void PrimitiveWaypointReference::updateHold(Tracked& t, const core::State& measu
   const float speed = std::max(core::norm(t.match.states[j].velocity), 1.0f);
   const float left = std::max(0.0f, max_lead_ - core::norm(measured.position - waypoints_[next_]));
   t.sample_cap_s = std::min(end, t.hold_s + left / speed);
+  // A drone already beyond the waypoint along the primitive has missed it: no samples beyond it,
+  // so it is pulled back. Otherwise a drone standing max_lead / 2 past the waypoint would see the
+  // samples stop exactly where it stands (the allowance shrinks as it moves away), and hover
+  // there for good (seen: 0.77 m from the waypoint for 22 s).
+  if (t.nearest > j) t.sample_cap_s = t.hold_s;
 }
 
 void PrimitiveWaypointReference::advance(const core::State& measured, float dt) {
