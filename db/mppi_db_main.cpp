@@ -4,7 +4,9 @@
 #include <cstdio>
 #include <iostream>
 
+#include "core/track.hpp"
 #include "db/primitive_generator.hpp"
+#include "db/trajopt/solution_checks.hpp"
 #include "db/primitive_index.hpp"
 #include "db/primitive_json.hpp"
 #include "db/primitive_store.hpp"
@@ -94,6 +96,22 @@ int main(int argc, char** argv) {
   generate->add_option("--r-min", gen.track.r_min_m, "waypoint distance min [m]")->capture_default_str();
   generate->add_option("--r-max", gen.track.r_max_m, "waypoint distance max [m]")->capture_default_str();
   generate->add_option("--time-step", gen.time_step_s, "resample to this time step [s]")->capture_default_str();
+  // The time-optimal flight through a track of one's own (the baseline of a lap time).
+  auto* solve = app.add_subcommand("solve", "the time-optimal flight (Eq. 4.1) through a track's waypoints; needs no database");
+  std::string track_path, solve_model = "thesis-sim", solve_csv;
+  double solve_tolerance = 0.5;
+  bool end_at_rest = false;
+  trajopt::SolverOptions solve_options;
+  solve->add_option("--track", track_path, "track JSON {\"start\": [x,y,z], \"waypoints\": [[x,y,z], ...]} (mppi-sim --save-track)")
+      ->required()->check(CLI::ExistingFile);
+  solve->add_option("--model", solve_model, "drone preset")->capture_default_str();
+  solve->add_option("--tolerance", solve_tolerance, "waypoint tolerance [m] (the flights' d_w: 0.5)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  solve->add_option("--nodes", solve_options.nodes_per_segment, "shooting intervals per segment")->capture_default_str()
+      ->check(CLI::Range(2, 200));
+  solve->add_option("--max-seconds", solve_options.max_cpu_seconds, "IPOPT's CPU time limit per stage")->capture_default_str();
+  solve->add_flag("--end-at-rest", end_at_rest, "end at rest at the last waypoint (default: free end)");
+  solve->add_option("--csv", solve_csv, "write the flight (t, state, rotor thrusts) to this CSV");
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -154,6 +172,39 @@ int main(int argc, char** argv) {
       std::printf("generate: %d stored, %d failed, %d already done, %.1f s%s\n", r.stored, r.failed, r.skipped, r.wall_s,
                   r.crashed_workers ? (", " + std::to_string(r.crashed_workers) + " workers crashed (rerun to finish)").c_str() : "");
       return r.crashed_workers ? 1 : 0;
+    } else if (solve->parsed()) {
+      const core::Track track = core::loadTrack(track_path);
+      const auto preset = core::findDronePreset(solve_model);
+      if (!preset) throw std::runtime_error("unknown drone preset '" + solve_model + "'");
+      trajopt::TimeOptimalProblem problem;
+      problem.drone = *preset;
+      problem.start.position = core::castVec<double>(track.start);
+      for (const core::Vec3& w : track.waypoints) problem.waypoints.push_back(core::castVec<double>(w));
+      problem.tolerance_m = solve_tolerance;
+      if (end_at_rest) problem.end_velocity = trajopt::Vec3d{0.0, 0.0, 0.0};
+      std::fprintf(stderr, "solve: %s, %zu waypoints, %s, tolerance %.2f m ...\n", track.name.c_str(), track.waypoints.size(),
+                   solve_model.c_str(), solve_tolerance);
+      const trajopt::TimeOptimalSolution sol = trajopt::solveTimeOptimal(problem, solve_options);
+      const trajopt::SolutionReport report = trajopt::checkSolution(problem, sol);
+      std::printf("%s: time-optimal %.3f s (%s), checks %s, solved in %.1f s (point mass %.1f s + full model %.1f s)\n",
+                  track.name.c_str(), sol.total_time_s, sol.converged ? "converged" : sol.message.c_str(),
+                  report.summary().c_str(), sol.point_mass.wall_s + sol.full_model.wall_s, sol.point_mass.wall_s,
+                  sol.full_model.wall_s);
+      if (!solve_csv.empty()) {
+        std::FILE* f = std::fopen(solve_csv.c_str(), "w");
+        if (f == nullptr) throw std::runtime_error("cannot write " + solve_csv);
+        std::fprintf(f, "t_s,px,py,pz,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,rotor1_n,rotor2_n,rotor3_n,rotor4_n\n");
+        for (size_t k = 0; k < sol.states.size(); ++k) {
+          const auto& x = sol.states[k];
+          const auto& u = k < sol.rotor_thrusts.size() ? sol.rotor_thrusts[k] : sol.rotor_thrusts.back();
+          std::fprintf(f, "%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f\n",
+                       sol.times[k], x.position.x, x.position.y, x.position.z, x.orientation.w, x.orientation.x,
+                       x.orientation.y, x.orientation.z, x.velocity.x, x.velocity.y, x.velocity.z, x.body_rate.x,
+                       x.body_rate.y, x.body_rate.z, u[0], u[1], u[2], u[3]);
+        }
+        std::fclose(f);
+      }
+      return sol.converged && report.passed ? 0 : 1;
     } else if (check->parsed()) {
       db::PrimitiveStore store(path, db::OpenMode::kReadOnly);
       const auto problems = store.check();

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The primitive database through its tools: mppi-db init/import/stats/query/check/export/reindex,
+# The primitive database through its tools: mppi-db init/import/stats/query/check/export/reindex/solve,
 # the README's SQL curation in the sqlite3 shell (deletes cascade to bins), bad files refused,
 # and a curator deleting while mppi-server --primitive-db holds the file open.
 #   usage: db_integration.sh MPPI_DB MAKE_SYNTHETIC MPPI_SERVER
@@ -18,6 +18,13 @@ grep -q "import \[" "$work/progress.txt"                   # a progress bar was 
 "$mppi_db" --db "$db" check | grep -q ": ok"
 "$mppi_db" --db "$db" export "$work/out.json"
 "$mppi_db" --db "$db" reindex --model thesis-sim | grep -q "reindexed 200 primitives"
+# the time-optimal flight through a user's own track (no database needed), and its CSV
+echo '{"start": [0, 0, 5], "waypoints": [[3, 0, 5], [3, 3, 6], [0, 3, 5]]}' >"$work/track.json"
+"$mppi_db" solve --track "$work/track.json" --csv "$work/solved.csv" | tee "$work/solve.txt"
+grep -qE "time-optimal [0-9.]+ s \(converged\), checks passed" "$work/solve.txt"
+[[ $(wc -l <"$work/solved.csv") -gt 40 ]]
+if "$mppi_db" solve --track "$work/track.json" --model no-such-drone 2>"$work/err.txt"; then echo "unknown model accepted"; exit 1; fi
+grep -q "unknown drone preset" "$work/err.txt"
 
 # README curation: delete the ten slowest; their bins go with them.
 before=$(sqlite3 "$db" "SELECT count(*) FROM primitive_bin")
