@@ -101,8 +101,9 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
     const auto sent = Clock::now();
     if (!stream->send(msg)) break;
     std::optional<v1::Command> cmd;
+    const auto wait = options.realtime ? options.command_timeout : options.lockstep_timeout;
     for (;;) {  // discard answers to older states that arrived late
-      const auto left = options.command_timeout - std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - sent);
+      const auto left = wait - std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - sent);
       if (left.count() <= 0) break;
       cmd = stream->receive(left);
       if (!cmd || cmd->sequence() == static_cast<std::uint64_t>(step)) break;
@@ -110,7 +111,8 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
     }
     const double rtt = std::chrono::duration<double>(Clock::now() - sent).count();
     core::Control u;
-    bool failsafe = !cmd || rtt > cmd->valid_for_s();
+    // In lockstep the simulated drone waited for the command, so it is as fresh as it was sent.
+    bool failsafe = !cmd || (options.realtime && rtt > cmd->valid_for_s());
     if (!failsafe) {
       u = wire::commandControl(*cmd);
       if (cmd->tracking() == v1::TRACKED_REFERENCE_PRIMITIVE) ++result->primitive_steps;

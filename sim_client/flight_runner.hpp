@@ -19,7 +19,13 @@ struct FlightOptions {
   std::vector<std::string> overrides;      ///< settings sent to the server; the seed is set per run
   std::vector<core::Cylinder> obstacles;
   double max_time_s = 0.0;                 ///< 0: 2x the path at reference speed + 10 s
-  std::chrono::microseconds command_timeout{200000};  ///< wall-clock wait for a command
+  /// Realtime: the loop runs at the control period, and a command that takes longer than this
+  /// (or arrives after its valid_for_s) is stale: the failsafe flies. Not realtime (lockstep):
+  /// simulated time stands still while the server answers, so no command is stale for being
+  /// late; the wait is bounded by lockstep_timeout only, so that a dead server ends the flight.
+  /// Tests fly in lockstep and so never depend on the machine's speed.
+  std::chrono::microseconds command_timeout{200000};
+  std::chrono::microseconds lockstep_timeout{30000000};
   bool realtime = false;                   ///< pace the loop at the control period
   std::string csv_path;                    ///< per-step log (state sent, command received), empty for none
   std::string client_name = "mppi-sim";

@@ -39,9 +39,11 @@ int main(int argc, char** argv) {
   app.add_option("--preset", options.preset, "drone preset")->capture_default_str();
   app.add_option("--backend", options.backend, "server backend for these sessions (empty: server default)");
   app.add_option("--max-time", options.max_time_s, "flight time limit [s] (0: from the path length)");
-  app.add_option("--command-timeout-ms", command_timeout_ms, "wall-clock wait for a command before the failsafe")
+  app.add_option("--command-timeout-ms", command_timeout_ms,
+                 "with --realtime: wall-clock wait for a command before the failsafe (lockstep waits up to 30 s)")
       ->capture_default_str();
-  app.add_flag("--realtime", options.realtime, "pace the loop at 100 Hz instead of as fast as the server answers");
+  app.add_flag("--realtime", options.realtime,
+               "pace the loop at the control period, late commands are stale (default: lockstep, simulated time waits for each command)");
   app.add_option("--csv-dir", csv_dir, "write one CSV log per flight into this folder");
   app.add_option("--save-track", save_track, "write the (first) track as JSON");
   app.add_option("--max-tilt-deg", options.max_tilt_deg, "a flight tilted past this [deg] ...")
