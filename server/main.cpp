@@ -52,6 +52,9 @@ int main(int argc, char** argv) {
   app.add_option("--executor-threads", executor_threads,
                  "session solve threads: the most sessions that solve (or wait in a GPU batch) at once")
       ->capture_default_str()->check(CLI::Range(1, 65536));
+  int keepalive_s = 20;
+  app.add_option("--keepalive-s", keepalive_s, "HTTP/2 keepalive ping interval on client connections [s], 0 = off")
+      ->capture_default_str()->check(CLI::Range(0, 3600));
   app.add_option("--metrics", metrics_address, "Prometheus /metrics address, empty to disable")->capture_default_str();
   app.add_option("--primitive-db", primitive_db, "serve mppi.v1.PrimitiveService from this primitive database (mppi-db)")
       ->check(CLI::ExistingFile);
@@ -88,6 +91,7 @@ int main(int argc, char** argv) {
   sigemptyset(&signals);
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGHUP);  // logged, never fatal: there is no configuration file to reload
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   mppi::service::ServiceMetrics metrics(mppi::kVersion);
@@ -149,6 +153,13 @@ int main(int argc, char** argv) {
     }
   }
   grpc::ServerBuilder builder;
+  if (keepalive_s > 0) {
+    // HTTP/2 pings on idle connections: a client that vanished (power loss, SIGSTOP, a cut cable)
+    // is noticed and its sessions end instead of being held forever.
+    builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, keepalive_s * 1000);
+    builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, std::max(1, keepalive_s / 2) * 1000);
+    builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  }
   int bound_port = 0;
   builder.AddListeningPort(listen, creds, &bound_port);
   builder.RegisterService(&service);
@@ -161,8 +172,12 @@ int main(int argc, char** argv) {
 
   std::thread stopper([&] {
     int sig = 0;
-    sigwait(&signals, &sig);
-    logLine("signal " + std::to_string(sig) + ": shutting down");
+    for (;;) {
+      sigwait(&signals, &sig);
+      if (sig != SIGHUP) break;
+      logLine("SIGHUP: nothing to reload (settings come from the command line, the primitive database is followed live)");
+    }
+    logLine(std::string("signal ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ": shutting down");
     server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
   });
 

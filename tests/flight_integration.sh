@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # End to end through the real executables: start mppi-server on loopback, fly a 5-waypoint
-# generated track with mppi-sim (every waypoint must be passed), scrape /metrics, stop the
-# server with SIGTERM and check that it exits cleanly.
+# generated track with mppi-sim (every waypoint must be passed), scrape /metrics, SIGHUP it (logged,
+# survived), stop the server with SIGTERM and check that it exits cleanly.
 #   usage: flight_integration.sh SERVER_EXE SIM_EXE
 set -euo pipefail
 server_exe=$1 sim_exe=$2
@@ -32,6 +32,11 @@ for name in mppi_solve_duration_seconds_bucket mppi_commands_total mppi_active_s
             mppi_control_latency_seconds_count mppi_deadline_misses_total; do
   grep -q "^$name" <<<"$metrics" || { echo "missing metric $name"; exit 1; }
 done
+# SIGHUP is logged and survived (it killed the server silently before)
+kill -HUP $pid
+for _ in $(seq 50); do grep -q "SIGHUP" "$work/server.log" && break; sleep 0.1; done
+grep -q "SIGHUP: nothing to reload" "$work/server.log"
+kill -0 $pid
 kill -TERM $pid
 wait $pid
 grep -q "shutting down" "$work/server.log"

@@ -124,6 +124,9 @@ TEST_F(PrimitiveServiceTest, BadInputGetsInvalidArgumentOrNotFound) {
     return stub_->QueryPrimitive(&ctx, req, &resp).error_code();
   };
   EXPECT_EQ(query("thesis-sim", std::numeric_limits<double>::quiet_NaN()), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(query("thesis-sim", 1e5), grpc::StatusCode::INVALID_ARGUMENT);   // took 5.9 s and 170 MB
+  EXPECT_EQ(query("thesis-sim", 1e300), grpc::StatusCode::INVALID_ARGUMENT);  // gave NaN states
+  EXPECT_EQ(query("thesis-sim", 150.0), grpc::StatusCode::INVALID_ARGUMENT);  // a leg over 100 m
   EXPECT_EQ(query("no-such-drone", 4.0), grpc::StatusCode::NOT_FOUND);
   EXPECT_EQ(query("thesis-sim", 4.0), grpc::StatusCode::OK);
   {

@@ -9,6 +9,9 @@
 namespace mppi::service {
 namespace {
 
+constexpr float kMaxCoordinateM = 1e4f;  ///< as RequestLimits::max_abs_position_m
+constexpr float kMaxLegM = 100.0f;       ///< primitives span 3-6 m; the fallback samples every leg
+
 bool finite(const v1::Vector3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
 
 void fillTrajectory(std::int64_t id, const std::string& model, float step, const std::vector<core::State>& states,
@@ -41,7 +44,7 @@ PrimitiveService::PrimitiveService(const std::string& path, ServiceMetrics* metr
 grpc::ServerUnaryReactor* PrimitiveService::finish(grpc::CallbackServerContext* ctx, const grpc::Status& status) {
   if (!status.ok()) {
     if (metrics_) metrics_->countRejected(status.error_code() == grpc::StatusCode::NOT_FOUND ? "NOT_FOUND" : "INVALID_ARGUMENT");
-    logLine("primitive request rejected peer=" + ctx->peer() + ": " + status.error_message());
+    logLine("primitive request rejected peer=" + logValue(ctx->peer()) + ": " + logValue(status.error_message(), 256));
   }
   auto* reactor = ctx->DefaultReactor();
   reactor->Finish(status);
@@ -56,13 +59,21 @@ grpc::ServerUnaryReactor* PrimitiveService::QueryPrimitive(grpc::CallbackServerC
     return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m and w3_m are required"});
   if (!finite(req->w1_m()) || !finite(req->w2_m()) || !finite(req->w3_m()))
     return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m must be finite"});
+  // Bounded like the control session's waypoints, and the triplet short enough that the linear
+  // fallback stays small (w2 1e5 m away took 5.9 s and a 170 MB reply; 1e300 gave NaN states).
+  const core::Vec3 w1 = wire::fromProto(req->w1_m()), w2 = wire::fromProto(req->w2_m()), w3 = wire::fromProto(req->w3_m());
+  for (const core::Vec3& w : {w1, w2, w3})
+    if (std::abs(w.x) > kMaxCoordinateM || std::abs(w.y) > kMaxCoordinateM || std::abs(w.z) > kMaxCoordinateM)
+      return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m: coordinates must be within +-10000 m"});
+  if (core::norm(w2 - w1) > kMaxLegM || core::norm(w3 - w2) > kMaxLegM)
+    return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m: consecutive waypoints at most 100 m apart"});
   const double speed = req->fallback_speed_m_s() == 0.0 ? 4.0 : req->fallback_speed_m_s();
   if (!std::isfinite(speed) || speed <= 0.0 || speed > 50.0)
     return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "fallback_speed_m_s must be in (0, 50]"});
   const auto index = index_.snapshot();
   if (!index->hasModel(req->model()))
     return finish(ctx, {grpc::StatusCode::NOT_FOUND, "model: no primitives for drone model '" + req->model() + "'"});
-  const db::QueryResult r = index->query(req->model(), wire::fromProto(req->w1_m()), wire::fromProto(req->w2_m()), wire::fromProto(req->w3_m()),
+  const db::QueryResult r = index->query(req->model(), w1, w2, w3,
                                          static_cast<float>(speed));
   resp->set_source(toProto(r.source));
   resp->set_rotation_rad(r.rotation_rad);
