@@ -11,6 +11,9 @@
 int main(int argc, char** argv) {
   using namespace mppi;
   CLI::App app{"mppi-sim: fly a simulated drone through 3D waypoints, controlled by mppi-server"};
+  // A flag given twice takes its last value, so wrappers (scripts/demo.sh) can set defaults
+  // that a user's own flags override.
+  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   std::string server = "127.0.0.1:50051";
   std::vector<std::string> track_files;
   core::TrackGeneratorParams gen;
