@@ -22,6 +22,35 @@ std::string codeName(grpc::StatusCode code) {
   }
 }
 
+/// The reference a session tracks: primitives when asked for and the server has a database,
+/// else the linear reference; `note` says why a primitive session flies the fallback (reported
+/// in SessionAccepted and the start log line, never an error mid-flight).
+struct ReferenceChoice {
+  ReferenceFactory factory;
+  std::string note;
+  std::size_t primitives = 0;  ///< stored for the session's drone model
+};
+
+ReferenceChoice chooseReference(const core::MppiSettings& settings, const std::string& model,
+                                const PrimitiveSource* source) {
+  ReferenceChoice c;
+  if (settings.reference != core::ReferenceKind::kPrimitive) {
+    c.factory = linearReference();
+    return c;
+  }
+  if (source == nullptr) {
+    c.factory = linearFallbackReference();
+    c.note = "reference primitive: this server has no primitive database (--primitive-db); flying the linear fallback";
+    return c;
+  }
+  c.factory = primitiveReference(*source, model);
+  c.primitives = source->primitiveCount(model);
+  if (c.primitives == 0)
+    c.note = "reference primitive: no primitives for drone model '" + logValue(model) +
+             "' in the server's database; flying the linear fallback";
+  return c;
+}
+
 }  // namespace
 
 ControlSession::ControlSession(ControlService& service, grpc::CallbackServerContext* context)
@@ -64,24 +93,12 @@ void ControlSession::handleConfig(const v1::SessionConfig& config) {
   }
   drone_ = parsed.drone;
   const SessionShape shape = sessionShape(parsed.settings, parsed.task);
-  // The reference: primitives when asked for and the server has them for this model, else the
-  // linear reference, said in the acceptance and one log line (never an error mid-flight).
-  ReferenceFactory reference = linearReference();
-  std::string note;
-  std::size_t primitives = 0;
-  if (parsed.settings.reference == core::ReferenceKind::kPrimitive) {
-    const PrimitiveSource* source = service_.primitiveSource();
-    primitives = source != nullptr ? source->primitiveCount(drone_.name) : 0;
-    reference = source != nullptr ? primitiveReference(*source, drone_.name) : linearFallbackReference();
-    if (source == nullptr)
-      note = "reference primitive: this server has no primitive database (--primitive-db); flying the linear fallback";
-    else if (primitives == 0)
-      note = "reference primitive: no primitives for drone model '" + logValue(drone_.name) +
-             "' in the server's database; flying the linear fallback";
-  }
+  ReferenceChoice reference = chooseReference(parsed.settings, drone_.name, service_.primitiveSource());
+  const std::string& note = reference.note;
+  const std::size_t primitives = reference.primitives;
   controller_ = std::make_unique<WaypointController>(core::makeDroneModel(parsed.drone), parsed.settings,
                                                      std::move(parsed.task), service_.backends().create(backend_name_, shape),
-                                                     std::move(reference));
+                                                     std::move(reference.factory));
   service_.metrics().sessionStarted();
   logLine("session " + id_ + " start peer=" + logValue(peer_) + " client=\"" + logValue(config.client_name()) +
           "\" drone=\"" + logValue(drone_.name) + "\"" +
