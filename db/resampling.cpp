@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "core/dynamics.hpp"
+#include "core/state_interpolation.hpp"
 
 namespace mppi::db {
 
@@ -12,18 +13,6 @@ float Primitive::pathLength() const {
   float len = 0.0f;
   for (size_t i = 1; i < states.size(); ++i) len += core::norm(states[i].position - states[i - 1].position);
   return len;
-}
-
-core::Quat slerp(core::Quat a, core::Quat b, float t) {
-  float d = core::dot(a, b);
-  if (d < 0.0f) {  // the shorter way round
-    b = -1.0f * b;
-    d = -d;
-  }
-  if (d > 0.9995f) return core::normalized((1.0f - t) * a + t * b);
-  const float theta = std::acos(d);
-  const float s = std::sin(theta);
-  return (std::sin((1.0f - t) * theta) / s) * a + (std::sin(t * theta) / s) * b;
 }
 
 void resample(const std::vector<double>& times, Primitive* p, float step) {
@@ -42,14 +31,7 @@ void resample(const std::vector<double>& times, Primitive* p, float step) {
     const double t = t0 + static_cast<double>(k) * step;
     while (seg + 2 < n && times[seg + 1] <= t) ++seg;
     const float f = static_cast<float>(std::clamp((t - times[seg]) / (times[seg + 1] - times[seg]), 0.0, 1.0));
-    const core::State& a = p->states[seg];
-    const core::State& b = p->states[seg + 1];
-    core::State s;
-    s.position = a.position + f * (b.position - a.position);
-    s.orientation = slerp(a.orientation, b.orientation, f);
-    s.velocity = a.velocity + f * (b.velocity - a.velocity);
-    s.body_rate = a.body_rate + f * (b.body_rate - a.body_rate);
-    states[k] = s;
+    states[k] = core::interpolateState(p->states[seg], p->states[seg + 1], f);
     const size_t hold = f >= 1.0f ? seg + 1 : seg;
     if (!rotors.empty()) rotors[k] = p->rotor_thrusts[hold];
     if (!controls.empty()) controls[k] = p->controls[hold];

@@ -10,8 +10,6 @@
 
 namespace mppi::db {
 
-core::Quat slerp(core::Quat a, core::Quat b, float t);
-
 /// Resamples samples taken at `times` (strictly increasing) to `step`. Throws std::invalid_argument.
 void resample(const std::vector<double>& times, Primitive* p, float step);
 

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <utility>
 
+#include "core/state_interpolation.hpp"
+
 namespace mppi {
 
 using core::Vec3;
@@ -141,17 +143,7 @@ core::State PrimitiveWaypointReference::stateAt(const Tracked& t, float time_s) 
   const float f = std::max(time_s, 0.0f) / t.match.time_step_s;
   const int i = static_cast<int>(f);
   if (i + 1 >= static_cast<int>(s.size())) return s.back();
-  const float a = f - static_cast<float>(i);
-  const core::State& x0 = s[i];
-  const core::State& x1 = s[i + 1];
-  core::State x;
-  x.position = x0.position + a * (x1.position - x0.position);
-  // Neighbouring samples are 10 ms apart: a normalised lerp is as good as slerp here (thesis 4.2.2).
-  const core::Quat q1 = core::dot(x0.orientation, x1.orientation) < 0.0f ? -1.0f * x1.orientation : x1.orientation;
-  x.orientation = core::normalized((1.0f - a) * x0.orientation + a * q1);
-  x.velocity = x0.velocity + a * (x1.velocity - x0.velocity);
-  x.body_rate = x0.body_rate + a * (x1.body_rate - x0.body_rate);
-  return x;
+  return core::interpolateState(s[i], s[i + 1], f - static_cast<float>(i));
 }
 
 void PrimitiveWaypointReference::sample(float step, int count, core::State* out) const {
