@@ -87,9 +87,7 @@ int main(int argc, char** argv) {
   core::MppiSettings settings;
   const auto setting_flags = core::addSettingFlags(app, settings, "Controller settings of the recording", {"seed"});
   CLI11_PARSE(app, argc, argv);
-  std::vector<std::string> overrides;
-  for (const auto& [spec, option] : setting_flags)
-    if (option->count() > 0) overrides.push_back(spec->name);
+  const std::vector<std::string> overrides = core::givenSettings(setting_flags);
 
   std::vector<Row> rows;
   v1::SessionConfig config;

@@ -60,4 +60,11 @@ std::vector<std::pair<const SettingSpec*, CLI::Option*>> addSettingFlags(CLI::Ap
   return flags;
 }
 
+std::vector<std::string> givenSettings(const std::vector<std::pair<const SettingSpec*, CLI::Option*>>& flags) {
+  std::vector<std::string> names;
+  for (const auto& [spec, option] : flags)
+    if (option->count() > 0) names.push_back(spec->name);
+  return names;
+}
+
 }  // namespace mppi::core

@@ -20,4 +20,7 @@ std::vector<std::pair<const SettingSpec*, CLI::Option*>> addSettingFlags(CLI::Ap
                                                                          const std::string& group,
                                                                          const std::vector<std::string>& skip = {});
 
+/// The names of the settings whose flags were given on the command line (after parsing).
+std::vector<std::string> givenSettings(const std::vector<std::pair<const SettingSpec*, CLI::Option*>>& flags);
+
 }  // namespace mppi::core

@@ -59,8 +59,7 @@ int main(int argc, char** argv) {
       app, options.settings, "Controller settings for the sessions (unset: the server's defaults)", {"seed"});
   CLI11_PARSE(app, argc, argv);
 
-  for (const auto& [spec, option] : setting_flags)
-    if (option->count() > 0) options.overrides.push_back(spec->name);
+  options.overrides = core::givenSettings(setting_flags);
   options.command_timeout = std::chrono::microseconds(static_cast<long>(command_timeout_ms * 1000.0));
 
   std::vector<core::Track> all;

@@ -14,17 +14,21 @@ SessionShape sessionShape(const core::MppiSettings& settings, const ControlTask&
            static_cast<int>(task.obstacles.size())}};
 }
 
-ReferenceFactory linearReference() {
-  return [](const core::State& start, const ControlTask& task, const core::MppiSettings& s) {
-    return std::make_unique<LinearWaypointReference>(start.position, task.waypoints, s.reference_speed_m_s,
-                                                     s.reference_max_lead_m);
-  };
+namespace {
+
+std::unique_ptr<LinearWaypointReference> makeLinear(const core::State& start, const ControlTask& task,
+                                                    const core::MppiSettings& s) {
+  return std::make_unique<LinearWaypointReference>(start.position, task.waypoints, s.reference_speed_m_s,
+                                                   s.reference_max_lead_m);
 }
+
+}  // namespace
+
+ReferenceFactory linearReference() { return makeLinear; }
 
 ReferenceFactory linearFallbackReference() {
   return [](const core::State& start, const ControlTask& task, const core::MppiSettings& s) {
-    auto r = std::make_unique<LinearWaypointReference>(start.position, task.waypoints, s.reference_speed_m_s,
-                                                       s.reference_max_lead_m);
+    auto r = makeLinear(start, task, s);
     r->reportAsFallback();
     return r;
   };

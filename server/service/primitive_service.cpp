@@ -5,14 +5,13 @@
 
 #include "proto/wire/wire.hpp"
 #include "server/service/log.hpp"
+#include "server/service/request_validation.hpp"
 
 namespace mppi::service {
 namespace {
 
-constexpr float kMaxCoordinateM = 1e4f;  ///< as RequestLimits::max_abs_position_m
-constexpr float kMaxLegM = 100.0f;       ///< primitives span 3-6 m; the fallback samples every leg
+constexpr float kMaxLegM = 100.0f;  ///< primitives span 3-6 m; the fallback samples every leg
 
-bool finite(const v1::Vector3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
 
 void fillTrajectory(std::int64_t id, const std::string& model, float step, const std::vector<core::State>& states,
                     const std::vector<core::Control>& controls, const std::vector<db::RotorThrusts>& rotors,
@@ -57,14 +56,13 @@ grpc::ServerUnaryReactor* PrimitiveService::QueryPrimitive(grpc::CallbackServerC
   const auto t0 = std::chrono::steady_clock::now();
   if (!req->has_w1_m() || !req->has_w2_m() || !req->has_w3_m())
     return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m and w3_m are required"});
-  if (!finite(req->w1_m()) || !finite(req->w2_m()) || !finite(req->w3_m()))
-    return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m must be finite"});
   // Bounded like the control session's waypoints, and the triplet short enough that the linear
   // fallback stays small (w2 1e5 m away took 5.9 s and a 170 MB reply; 1e300 gave NaN states).
+  const double bound = RequestLimits{}.max_abs_position_m;
+  if (!finiteWithin(req->w1_m(), bound) || !finiteWithin(req->w2_m(), bound) || !finiteWithin(req->w3_m(), bound))
+    return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT,
+                        "w1_m, w2_m, w3_m must be finite with coordinates within +-" + std::to_string(static_cast<int>(bound)) + " m"});
   const core::Vec3 w1 = wire::fromProto(req->w1_m()), w2 = wire::fromProto(req->w2_m()), w3 = wire::fromProto(req->w3_m());
-  for (const core::Vec3& w : {w1, w2, w3})
-    if (std::abs(w.x) > kMaxCoordinateM || std::abs(w.y) > kMaxCoordinateM || std::abs(w.z) > kMaxCoordinateM)
-      return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m: coordinates must be within +-10000 m"});
   if (core::norm(w2 - w1) > kMaxLegM || core::norm(w3 - w2) > kMaxLegM)
     return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m: consecutive waypoints at most 100 m apart"});
   const double speed = req->fallback_speed_m_s() == 0.0 ? 4.0 : req->fallback_speed_m_s();

@@ -11,9 +11,6 @@ grpc::Status invalid(const std::string& message) { return {grpc::StatusCode::INV
 
 bool finite(const v1::Vector3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
 double norm(const v1::Vector3& v) { return std::sqrt(v.x() * v.x() + v.y() * v.y() + v.z() * v.z()); }
-bool within(const v1::Vector3& v, double bound) {
-  return finite(v) && std::abs(v.x()) <= bound && std::abs(v.y()) <= bound && std::abs(v.z()) <= bound;
-}
 std::string number(double v) {
   std::string s = std::to_string(v);
   return s.size() > 24 ? s.substr(0, 24) + "..." : s;
@@ -44,6 +41,10 @@ grpc::Status parseDrone(const v1::SessionConfig& config, core::DroneParameters* 
 
 }  // namespace
 
+bool finiteWithin(const v1::Vector3& v, double bound) {
+  return finite(v) && std::abs(v.x()) <= bound && std::abs(v.y()) <= bound && std::abs(v.z()) <= bound;
+}
+
 grpc::Status parseSessionConfig(const v1::SessionConfig& config, const core::MppiSettings& defaults,
                                 const RequestLimits& limits, ParsedSession* out) {
   grpc::Status st = parseDrone(config, &out->drone);
@@ -57,7 +58,7 @@ grpc::Status parseSessionConfig(const v1::SessionConfig& config, const core::Mpp
   const std::string bound = number(limits.max_abs_position_m);
   out->task = {};
   for (int i = 0; i < config.waypoints_m_size(); ++i) {
-    if (!within(config.waypoints_m(i), limits.max_abs_position_m))
+    if (!finiteWithin(config.waypoints_m(i), limits.max_abs_position_m))
       return invalid("config.waypoints_m[" + std::to_string(i) + "] must be finite with coordinates within +-" + bound + " m");
     out->task.waypoints.push_back(wire::fromProto(config.waypoints_m(i)));
   }
@@ -82,7 +83,7 @@ grpc::Status parseSessionConfig(const v1::SessionConfig& config, const core::Mpp
 grpc::Status parseDroneState(const v1::DroneState& s, const RequestLimits& limits, core::State* out) {
   if (!s.has_position_m() || !s.has_orientation() || !s.has_velocity_m_s() || !s.has_body_rate_rad_s())
     return invalid("state: position_m, orientation, velocity_m_s and body_rate_rad_s are required");
-  if (!within(s.position_m(), limits.max_abs_position_m))
+  if (!finiteWithin(s.position_m(), limits.max_abs_position_m))
     return invalid("state.position_m must be finite with coordinates within +-" + number(limits.max_abs_position_m) + " m");
   if (!finite(s.velocity_m_s()) || norm(s.velocity_m_s()) > limits.max_speed_m_s)
     return invalid("state.velocity_m_s must be finite with a norm of at most " + number(limits.max_speed_m_s) + " m/s");

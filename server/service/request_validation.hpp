@@ -34,6 +34,9 @@ struct ParsedSession {
   std::string backend;
 };
 
+/// Every coordinate finite and within +-bound (the check of waypoints, positions, primitive queries).
+bool finiteWithin(const v1::Vector3& v, double bound);
+
 /// Validates a SessionConfig and resolves it against the server defaults.
 grpc::Status parseSessionConfig(const v1::SessionConfig& config, const core::MppiSettings& defaults,
                                 const RequestLimits& limits, ParsedSession* out);
