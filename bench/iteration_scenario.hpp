@@ -12,14 +12,14 @@ namespace mppi::bench {
 
 struct IterationScenario {
   std::vector<core::Vec3> waypoints{{0.8f, 0.2f, 5.0f}, {3.0f, 2.0f, 6.0f}, {6.0f, 0.0f, 5.0f}};
-  std::vector<core::Cylinder> obstacles;
+  std::vector<core::Obstacle> obstacles;
   LinearWaypointReference reference{{0.0f, 0.0f, 5.0f}, waypoints, 6.0f, 1.5f};
   std::vector<core::State> samples;
   core::State state;
   bool primitive_terms = false;
 
   explicit IterationScenario(int horizon) : samples(static_cast<size_t>(horizon)) {
-    for (int i = 0; i < 4; ++i) obstacles.push_back({1.5f * static_cast<float>(i), 3.0f, 0.4f, 0.0f, 10.0f});
+    for (int i = 0; i < 4; ++i) obstacles.push_back(core::Obstacle::cylinder(1.5f * static_cast<float>(i), 3.0f, 0.4f, 0.0f, 10.0f));
     state.position = {0.0f, 0.0f, 5.0f};
     state.velocity = {2.0f, 0.5f, 0.0f};
   }

@@ -12,7 +12,7 @@ v1::SessionConfig sessionConfig(const SessionRequest& r) {
     config.set_preset(r.preset);
   wire::toProto(r.settings, r.overrides, config.mutable_settings());
   for (const core::Vec3& w : r.waypoints) wire::toProto(w, config.add_waypoints_m());
-  for (const core::Cylinder& o : r.obstacles) wire::toProto(o, config.add_obstacles());
+  for (const core::Obstacle& o : r.obstacles) wire::addObstacle(o, &config);
   config.set_backend(r.backend);
   config.set_client_name(r.client_name);
   return config;

@@ -32,7 +32,7 @@ struct SessionRequest {
   core::MppiSettings settings;                 ///< the values of the settings named in `overrides`
   std::vector<std::string> overrides;          ///< settings sent; the rest keep the server's defaults
   std::vector<core::Vec3> waypoints;
-  std::vector<core::Cylinder> obstacles;
+  std::vector<core::Obstacle> obstacles;
   std::string backend;                         ///< "" lets the server choose
   std::string client_name;
 };

@@ -37,7 +37,7 @@ struct RolloutProblem {
   StartStateTarget start_target;       ///< Eq. 4.9, weighted by weights.primitive
   const Vec3* waypoints = nullptr;     ///< remaining waypoints in order, next first
   int waypoint_count = 0;
-  const Cylinder* obstacles = nullptr;
+  const Obstacle* obstacles = nullptr;
   int obstacle_count = 0;
   int horizon_steps = 0;          ///< N
   float dt = 0.01f;               ///< Delta t

@@ -24,6 +24,60 @@ core::Vec3 vec3From(const nlohmann::json& j, const std::string& what) {
   return v;
 }
 
+float positiveNumber(const nlohmann::json& j, const char* key, const std::string& what) {
+  if (!j.contains(key) || !j[key].is_number() || !(j[key].get<float>() > 0.0f) || !std::isfinite(j[key].get<float>()))
+    throw std::runtime_error(what + "." + key + " must be a positive number");
+  return j[key].get<float>();
+}
+
+Obstacle obstacleFrom(const nlohmann::json& j, const std::string& what) {
+  if (!j.is_object() || !j.contains("shape") || !j["shape"].is_string())
+    throw std::runtime_error(what + " must be an object with \"shape\": \"cylinder\", \"sphere\" or \"box\"");
+  const std::string shape = j["shape"].get<std::string>();
+  if (shape == "cylinder") {
+    if (!j.contains("center") || !j["center"].is_array() || j["center"].size() != 2 || !j["center"][0].is_number() ||
+        !j["center"][1].is_number())
+      throw std::runtime_error(what + ".center must be [x, y] (a vertical axis)");
+    Obstacle o = Obstacle::cylinder(j["center"][0].get<float>(), j["center"][1].get<float>(), positiveNumber(j, "radius", what));
+    if (j.contains("z_range")) {
+      if (!j["z_range"].is_array() || j["z_range"].size() != 2 || !j["z_range"][0].is_number() || !j["z_range"][1].is_number() ||
+          j["z_range"][0].get<float>() > j["z_range"][1].get<float>())
+        throw std::runtime_error(what + ".z_range must be [z_min, z_max] with z_min <= z_max");
+      o.z_min = j["z_range"][0].get<float>();
+      o.z_max = j["z_range"][1].get<float>();
+    }
+    return o;
+  }
+  if (shape == "sphere") {
+    if (!j.contains("center")) throw std::runtime_error(what + ".center is missing");
+    return Obstacle::sphere(vec3From(j["center"], what + ".center"), positiveNumber(j, "radius", what));
+  }
+  if (shape == "box") {
+    if (!j.contains("min") || !j.contains("max")) throw std::runtime_error(what + " needs \"min\" and \"max\" corners");
+    const Vec3 lo = vec3From(j["min"], what + ".min"), hi = vec3From(j["max"], what + ".max");
+    if (!(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z)) throw std::runtime_error(what + ": min must be below max on every axis");
+    return Obstacle::box(lo, hi);
+  }
+  throw std::runtime_error(what + ".shape \"" + shape + "\" is not cylinder, sphere or box");
+}
+
+nlohmann::json obstacleToJson(const Obstacle& o) {
+  switch (o.shape) {
+    case ObstacleShape::kCylinder: {
+      nlohmann::json j{{"shape", "cylinder"}, {"center", {o.center.x, o.center.y}}, {"radius", o.radius}};
+      if (o.z_min > Obstacle{}.z_min || o.z_max < Obstacle{}.z_max) j["z_range"] = {o.z_min, o.z_max};
+      return j;
+    }
+    case ObstacleShape::kSphere:
+      return {{"shape", "sphere"}, {"center", {o.center.x, o.center.y, o.center.z}}, {"radius", o.radius}};
+    case ObstacleShape::kBox: {
+      const Vec3 lo = o.center - o.half_size, hi = o.center + o.half_size;
+      return {{"shape", "box"}, {"min", {lo.x, lo.y, lo.z}}, {"max", {hi.x, hi.y, hi.z}}};
+    }
+  }
+  return {};
+}
+
 }  // namespace
 
 Track generateTrack(const TrackGeneratorParams& g, std::uint64_t seed) {
@@ -102,6 +156,11 @@ Track loadTrack(const std::string& path) {
       t.bounds.box_min = vec3From(j["box"][0], "\"box\"[0]");
       t.bounds.box_max = vec3From(j["box"][1], "\"box\"[1]");
     }
+    if (j.contains("obstacles")) {
+      if (!j["obstacles"].is_array()) throw std::runtime_error("\"obstacles\" must be an array");
+      for (size_t i = 0; i < j["obstacles"].size(); ++i)
+        t.obstacles.push_back(obstacleFrom(j["obstacles"][i], "\"obstacles\"[" + std::to_string(i) + "]"));
+    }
     for (const Vec3& w : t.waypoints)
       if (w.z <= t.bounds.ground_z) throw std::runtime_error("a waypoint lies at or below the ground (ground_z)");
     return t;
@@ -119,6 +178,10 @@ std::string trackToJson(const Track& t) {
   j["ground_z"] = t.bounds.ground_z;
   j["box"] = {{t.bounds.box_min.x, t.bounds.box_min.y, t.bounds.box_min.z},
               {t.bounds.box_max.x, t.bounds.box_max.y, t.bounds.box_max.z}};
+  if (!t.obstacles.empty()) {
+    j["obstacles"] = nlohmann::json::array();
+    for (const Obstacle& o : t.obstacles) j["obstacles"].push_back(obstacleToJson(o));
+  }
   return j.dump(2);
 }
 

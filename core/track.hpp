@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/obstacle_cost.hpp"
 #include "core/vec_math.hpp"
 
 namespace mppi::core {
@@ -23,6 +24,7 @@ struct Track {
   Vec3 start;
   std::vector<Vec3> waypoints;
   TrackBounds bounds;
+  std::vector<Obstacle> obstacles;  ///< costed by the controller (Eq. 5.1), collisions counted by the simulator
 };
 
 /// The box around the start and the waypoints grown by `margin_m` on every side (for tracks
@@ -47,7 +49,10 @@ struct TrackGeneratorParams {
 Track generateTrack(const TrackGeneratorParams& params, std::uint64_t seed);
 
 /// JSON: {"name": "...", "start": [x, y, z], "waypoints": [[x, y, z], ...], optionally
-/// "ground_z": z and "box": [[x, y, z], [x, y, z]] (default: 10 m around start and waypoints).
+/// "ground_z": z, "box": [[x, y, z], [x, y, z]] (default: 10 m around start and waypoints) and
+/// "obstacles": [{"shape": "cylinder", "center": [x, y], "radius": r, "z_range": [z0, z1]},
+/// {"shape": "sphere", "center": [x, y, z], "radius": r}, {"shape": "box", "min": [..], "max": [..]}]
+/// (a cylinder without z_range is unbounded in z).
 /// Throws std::runtime_error naming the file and the problem.
 Track loadTrack(const std::string& path);
 void saveTrack(const Track& track, const std::string& path);

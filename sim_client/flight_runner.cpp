@@ -37,6 +37,12 @@ std::string crashOf(const core::State& x, const core::TrackBounds& b) {
   return {};
 }
 
+bool insideObstacle(const std::vector<core::Obstacle>& obstacles, core::Vec3 p) {
+  for (const core::Obstacle& o : obstacles)
+    if (core::inCollision(o, p, 0.0f)) return true;
+  return false;
+}
+
 bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& track, const FlightOptions& options,
               std::uint64_t seed, FlightResult* result, std::string* error) {
   client::SessionRequest request;
@@ -48,7 +54,7 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
   request.overrides = options.overrides;
   request.overrides.push_back("seed");
   request.waypoints = track.waypoints;
-  request.obstacles = options.obstacles;
+  request.obstacles = track.obstacles;
   const v1::SessionConfig config = client::sessionConfig(request);
 
   v1::SessionAccepted accepted;
@@ -95,6 +101,8 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
   const auto wall_start = Clock::now();
   double t = 0.0;
   bool finished = false;
+  bool was_inside = false;
+  std::int64_t last_primitive = 0;
   for (long step = 0; step < max_steps && !finished; ++step) {
     const v1::DroneState msg =
         wire::stateMessage(sim.state(), static_cast<std::uint64_t>(step), static_cast<std::int64_t>(std::llround(t * 1e9)));
@@ -115,7 +123,11 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
     bool failsafe = !cmd || (options.realtime && rtt > cmd->valid_for_s());
     if (!failsafe) {
       u = wire::commandControl(*cmd);
-      if (cmd->tracking() == v1::TRACKED_REFERENCE_PRIMITIVE) ++result->primitive_steps;
+      if (cmd->tracking() == v1::TRACKED_REFERENCE_PRIMITIVE) {
+        ++result->primitive_steps;
+        if (cmd->primitive_id() != last_primitive) result->query_step_solve_s.push_back(cmd->solve_duration_s());
+        last_primitive = cmd->primitive_id();
+      }
       if (cmd->tracking() == v1::TRACKED_REFERENCE_FALLBACK_LINEAR) ++result->fallback_steps;
       result->round_trip_s.push_back(rtt);
       result->solve_s.push_back(cmd->solve_duration_s());
@@ -144,13 +156,16 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
           << (cmd ? v1::TrackedReference_Name(cmd->tracking()) : std::string("none")) << ','
           << (cmd ? cmd->primitive_id() : 0) << '\n';
     }
+    const bool inside = insideObstacle(track.obstacles, sim.state().position);
+    if (inside && !was_inside) ++result->collisions;  // entries, not steps inside
+    was_inside = inside;
     result->crash = crashOf(sim.state(), track.bounds);
     if (result->crash.empty() && tumble.update(sim.state(), dt)) result->crash = "tilt";
     if (progress.complete() || !result->crash.empty()) finished = true;
     if (options.realtime) std::this_thread::sleep_until(wall_start + std::chrono::duration<double>(t));
   }
   result->waypoints_passed = progress.passed();
-  result->success = progress.passed() == result->waypoints_total && result->crash.empty();
+  result->success = progress.passed() == result->waypoints_total && result->crash.empty() && result->collisions == 0;
   result->time_s = t;
   recorder.finish(result);
   const grpc::Status end = stream->close();

@@ -17,7 +17,6 @@ struct FlightOptions {
   std::string backend;                     ///< "" lets the server choose
   core::MppiSettings settings;             ///< values of the settings named in `overrides`
   std::vector<std::string> overrides;      ///< settings sent to the server; the seed is set per run
-  std::vector<core::Cylinder> obstacles;
   double max_time_s = 0.0;                 ///< 0: 2x the path at reference speed + 10 s
   /// Realtime: the loop runs at the control period, and a command that takes longer than this
   /// (or arrives after its valid_for_s) is stale: the failsafe flies. Not realtime (lockstep):
@@ -55,6 +54,9 @@ class TumbleWatch {
   float cos_limit_, max_s_;
   float beyond_s_ = 0.0f;
 };
+
+/// Whether `p` is inside any of the obstacles (exact shapes, no clearance).
+bool insideObstacle(const std::vector<core::Obstacle>& obstacles, core::Vec3 p);
 
 /// Returns false with `error` set when the session could not run (server down, rejected config).
 bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& track, const FlightOptions& options,

@@ -38,15 +38,17 @@ MeanStd meanStd(const std::vector<double>& v) {
 }
 
 std::string summaryHeader() {
-  return "| track | runs | successful [%] | waypoints passed | distance [m] | time [s] | speed [m/s] | max speed [m/s] |\n"
-         "| --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  return "| track | runs | successful [%] | waypoints passed | distance [m] | time [s] | speed [m/s] | max speed [m/s] | "
+         "collisions |\n"
+         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
 }
 
 std::string summaryRow(const std::string& track, const std::vector<FlightResult>& runs) {
   std::vector<double> dist, time, speed, passed;
   double max_speed = 0.0;
-  int success = 0, total = 0;
+  int success = 0, total = 0, collisions = 0;
   for (const auto& r : runs) {
+    collisions += r.collisions;
     dist.push_back(r.distance_m);
     time.push_back(r.time_s);
     speed.push_back(r.speed_mean_m_s);
@@ -61,15 +63,16 @@ std::string summaryRow(const std::string& track, const std::vector<FlightResult>
   pooled_var = runs.empty() ? 0.0 : pooled_var / static_cast<double>(runs.size());
   const MeanStd d = meanStd(dist), t = meanStd(time), s = meanStd(speed), p = meanStd(passed);
   char buf[512];
-  std::snprintf(buf, sizeof buf, "| %s | %zu | %.0f | %.2f / %d | %.2f ± %.2f | %.2f ± %.2f | %.2f ± %.2f | %.2f |\n",
+  std::snprintf(buf, sizeof buf, "| %s | %zu | %.0f | %.2f / %d | %.2f ± %.2f | %.2f ± %.2f | %.2f ± %.2f | %.2f | %d |\n",
                 track.c_str(), runs.size(), runs.empty() ? 0.0 : 100.0 * success / static_cast<double>(runs.size()),
-                p.mean, total, d.mean, d.std, t.mean, t.std, s.mean, std::sqrt(pooled_var + s.std * s.std), max_speed);
+                p.mean, total, d.mean, d.std, t.mean, t.std, s.mean, std::sqrt(pooled_var + s.std * s.std), max_speed, collisions);
   return buf;
 }
 
 std::string latencyLine(const std::vector<FlightResult>& runs) {
-  std::vector<double> rtt, beyond, solve;
+  std::vector<double> rtt, beyond, solve, query;
   for (const auto& r : runs) {
+    query.insert(query.end(), r.query_step_solve_s.begin(), r.query_step_solve_s.end());
     rtt.insert(rtt.end(), r.round_trip_s.begin(), r.round_trip_s.end());
     beyond.insert(beyond.end(), r.beyond_solve_s.begin(), r.beyond_solve_s.end());
     solve.insert(solve.end(), r.solve_s.begin(), r.solve_s.end());
@@ -80,7 +83,13 @@ std::string latencyLine(const std::vector<FlightResult>& runs) {
                 "beyond solve p50 %.0f us p99 %.0f us",
                 rtt.size(), 1e6 * percentile(rtt, 50), 1e6 * percentile(rtt, 99), 1e6 * percentile(solve, 50),
                 1e6 * percentile(solve, 99), 1e6 * percentile(beyond, 50), 1e6 * percentile(beyond, 99));
-  return buf;
+  std::string line = buf;
+  if (!query.empty()) {
+    std::snprintf(buf, sizeof buf, " | steps that queried the database (%zu): solve p50 %.0f us p99 %.0f us", query.size(),
+                  1e6 * percentile(query, 50), 1e6 * percentile(query, 99));
+    line += buf;
+  }
+  return line;
 }
 
 }  // namespace mppi::sim

@@ -110,19 +110,50 @@ TEST(WaypointReward, NeighbourhoodIsABallOfRadiusDw) {
 
 TEST(ObstacleCost, VerticalCylinderIndicatorCountsOverlapsOnce) {
   const core::ObstacleCostParams params;
-  core::Cylinder a;
-  a.center_x = 1.0f;
-  a.radius = 0.5f;
-  a.z_min = 0.0f;
-  a.z_max = 5.0f;
-  core::Cylinder b = a;  // same place: the indicator of Eq. 5.1 is still 1
-  const core::Cylinder obstacles[] = {a, b};
+  const core::Obstacle a = core::Obstacle::cylinder(1.0f, 0.0f, 0.5f, 0.0f, 5.0f);
+  const core::Obstacle b = a;  // same place: the indicator of Eq. 5.1 is still 1
+  const core::Obstacle obstacles[] = {a, b};
   EXPECT_FLOAT_EQ(core::obstacleCost(params, obstacles, 2, {1.2f, 0.2f, 2.0f}), params.collision_cost);
   EXPECT_FLOAT_EQ(core::obstacleCost(params, obstacles, 2, {1.2f, 0.2f, 5.5f}), 0.0f);  // above
   EXPECT_FLOAT_EQ(core::obstacleCost(params, obstacles, 2, {1.6f, 0.0f, 2.0f}), 0.0f);  // beside
   core::ObstacleCostParams padded = params;
   padded.clearance_m = 0.2f;
   EXPECT_FLOAT_EQ(core::obstacleCost(padded, obstacles, 2, {1.6f, 0.0f, 2.0f}), params.collision_cost);
+}
+
+TEST(ObstacleCost, SphereIsABallAroundItsCentre) {
+  const core::ObstacleCostParams params;
+  const core::Obstacle s = core::Obstacle::sphere({1.0f, 2.0f, 3.0f}, 0.5f);
+  EXPECT_FLOAT_EQ(core::obstacleCost(params, &s, 1, {1.0f, 2.0f, 3.49f}), params.collision_cost);
+  // Inside the cylinder a sphere's outline would give (horizontal distance 0), outside the ball.
+  EXPECT_FLOAT_EQ(core::obstacleCost(params, &s, 1, {1.0f, 2.0f, 3.51f}), 0.0f);
+  EXPECT_FLOAT_EQ(core::obstacleCost(params, &s, 1, {1.3f, 2.3f, 3.3f}), 0.0f);  // 0.52 m away
+  core::ObstacleCostParams padded = params;
+  padded.clearance_m = 0.05f;
+  EXPECT_FLOAT_EQ(core::obstacleCost(padded, &s, 1, {1.3f, 2.3f, 3.3f}), params.collision_cost);
+}
+
+TEST(ObstacleCost, BoxIsAxisAlignedBetweenItsCorners) {
+  const core::ObstacleCostParams params;
+  const core::Obstacle b = core::Obstacle::box({0.0f, 0.0f, 0.0f}, {2.0f, 1.0f, 4.0f});
+  EXPECT_FLOAT_EQ(core::obstacleCost(params, &b, 1, {1.9f, 0.9f, 3.9f}), params.collision_cost);  // corner
+  EXPECT_FLOAT_EQ(core::obstacleCost(params, &b, 1, {2.1f, 0.5f, 2.0f}), 0.0f);
+  EXPECT_FLOAT_EQ(core::obstacleCost(params, &b, 1, {1.0f, 1.1f, 2.0f}), 0.0f);
+  EXPECT_FLOAT_EQ(core::obstacleCost(params, &b, 1, {1.0f, 0.5f, 4.1f}), 0.0f);
+  core::ObstacleCostParams padded = params;
+  padded.clearance_m = 0.2f;
+  EXPECT_FLOAT_EQ(core::obstacleCost(padded, &b, 1, {2.1f, 0.5f, 2.0f}), params.collision_cost);
+}
+
+TEST(ObstacleCost, MixedShapesEachUseTheirOwnTest) {
+  const core::ObstacleCostParams params;
+  // A point inside the box's extent but far from the cylinder's axis and the sphere's centre.
+  const core::Obstacle shapes[] = {core::Obstacle::cylinder(10.0f, 10.0f, 0.5f),
+                                   core::Obstacle::sphere({-10.0f, 0.0f, 0.0f}, 0.5f),
+                                   core::Obstacle::box({0.0f, 0.0f, 0.0f}, {1.0f, 1.0f, 1.0f})};
+  EXPECT_FLOAT_EQ(core::obstacleCost(params, shapes, 3, {0.5f, 0.5f, 0.5f}), params.collision_cost);
+  EXPECT_FLOAT_EQ(core::obstacleCost(params, shapes, 2, {0.5f, 0.5f, 0.5f}), 0.0f);
+  EXPECT_FLOAT_EQ(core::obstacleCost(params, shapes, 3, {10.2f, 10.2f, -50.0f}), params.collision_cost);
 }
 
 }  // namespace

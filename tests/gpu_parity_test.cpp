@@ -33,7 +33,7 @@ struct RandomProblem {
   std::vector<core::Control> nominal;
   std::vector<core::State> reference;
   std::vector<core::Vec3> waypoints;
-  std::vector<core::Cylinder> obstacles;
+  std::vector<core::Obstacle> obstacles;
   core::RolloutProblem problem;
 
   /// `primitive`: the terms of the primitive reference too (c^pi tracking weights, Eq. 4.9 target).
@@ -59,7 +59,10 @@ struct RandomProblem {
       reference.push_back(r);
     }
     waypoints = {x.position + core::Vec3{0.4f, 0.0f, 0.0f}, x.position + core::Vec3{1.0f, 0.3f, 0.0f}};
-    obstacles = {{x.position.x + 0.8f, x.position.y + 0.6f, 0.5f, 0.0f, 20.0f}};
+    // One obstacle of every shape where the rollouts go, so each shape's test decides costs.
+    obstacles = {core::Obstacle::cylinder(x.position.x + 0.8f, x.position.y + 0.6f, 0.5f, 0.0f, 20.0f),
+                 core::Obstacle::sphere(x.position + core::Vec3{0.6f, -0.5f, 0.1f}, 0.35f),
+                 core::Obstacle::box(x.position + core::Vec3{0.3f, -0.2f, -0.6f}, x.position + core::Vec3{0.9f, 0.2f, -0.2f})};
     problem.nominal = nominal.data();
     problem.reference = reference.data();
     problem.waypoints = waypoints.data();

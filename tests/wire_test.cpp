@@ -82,17 +82,29 @@ TEST(WireTypes, StateDroneModelObstacleAndCommandRoundTrip) {
   m.set_gravity_m_s2(0.0);  // 0 on the wire: the default
   EXPECT_EQ(fromProto(m).gravity_m_s2, core::DroneParameters{}.gravity_m_s2);
 
-  core::Cylinder unbounded;
-  unbounded.center_x = 2.0f;
-  unbounded.radius = 0.5f;
-  v1::CylinderObstacle o;
-  toProto(unbounded, &o);
-  EXPECT_EQ(o.z_min_m(), 0.0);
+  v1::SessionConfig config;
+  addObstacle(core::Obstacle::cylinder(2.0f, 0.0f, 0.5f), &config);
+  addObstacle(core::Obstacle::sphere({1.0f, 2.0f, 3.0f}, 0.25f), &config);
+  addObstacle(core::Obstacle::box({-1.0f, -2.0f, 0.0f}, {1.0f, 2.0f, 5.0f}), &config);
+  ASSERT_EQ(config.obstacles_size(), 1);
+  ASSERT_EQ(config.sphere_obstacles_size(), 1);
+  ASSERT_EQ(config.box_obstacles_size(), 1);
+  v1::CylinderObstacle o = config.obstacles(0);
+  EXPECT_EQ(o.z_min_m(), 0.0);  // unbounded in z
   EXPECT_EQ(o.z_max_m(), 0.0);
-  EXPECT_EQ(fromProto(o).z_max, unbounded.z_max);
+  EXPECT_EQ(fromProto(o).z_max, core::Obstacle{}.z_max);
   o.set_z_min_m(1.0);
   o.set_z_max_m(4.0);
   EXPECT_EQ(fromProto(o).z_min, 1.0f);
+  const core::Obstacle sphere = fromProto(config.sphere_obstacles(0));
+  EXPECT_EQ(sphere.shape, core::ObstacleShape::kSphere);
+  EXPECT_EQ(sphere.center.z, 3.0f);
+  EXPECT_EQ(sphere.radius, 0.25f);
+  const core::Obstacle box = fromProto(config.box_obstacles(0));
+  EXPECT_EQ(box.shape, core::ObstacleShape::kBox);
+  EXPECT_EQ(box.center.z, 2.5f);
+  EXPECT_EQ(box.half_size.y, 2.0f);
+  EXPECT_EQ(config.box_obstacles(0).max_m().z(), 5.0);
 
   v1::Command c;
   setCommandControl({7.5f, {0.5f, -0.25f, 0.125f}}, &c);

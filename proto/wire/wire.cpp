@@ -72,24 +72,48 @@ void toProto(const core::DroneParameters& p, v1::DroneModel* out) {
   out->set_gravity_m_s2(p.gravity_m_s2);
 }
 
-core::Cylinder fromProto(const v1::CylinderObstacle& o) {
-  core::Cylinder c;
-  c.center_x = static_cast<float>(o.center_x_m());
-  c.center_y = static_cast<float>(o.center_y_m());
-  c.radius = static_cast<float>(o.radius_m());
+core::Obstacle fromProto(const v1::CylinderObstacle& o) {
+  core::Obstacle c = core::Obstacle::cylinder(static_cast<float>(o.center_x_m()), static_cast<float>(o.center_y_m()),
+                                              static_cast<float>(o.radius_m()));
   if (o.z_min_m() != 0.0 || o.z_max_m() != 0.0) {
     c.z_min = static_cast<float>(o.z_min_m());
     c.z_max = static_cast<float>(o.z_max_m());
   }
   return c;
 }
-void toProto(const core::Cylinder& c, v1::CylinderObstacle* out) {
-  out->set_center_x_m(c.center_x);
-  out->set_center_y_m(c.center_y);
-  out->set_radius_m(c.radius);
-  const bool unbounded = c.z_min <= core::Cylinder{}.z_min && c.z_max >= core::Cylinder{}.z_max;
-  out->set_z_min_m(unbounded ? 0.0 : c.z_min);
-  out->set_z_max_m(unbounded ? 0.0 : c.z_max);
+core::Obstacle fromProto(const v1::SphereObstacle& o) {
+  return core::Obstacle::sphere(fromProto(o.center_m()), static_cast<float>(o.radius_m()));
+}
+core::Obstacle fromProto(const v1::BoxObstacle& o) {
+  return core::Obstacle::box(fromProto(o.min_m()), fromProto(o.max_m()));
+}
+
+void addObstacle(const core::Obstacle& o, v1::SessionConfig* out) {
+  switch (o.shape) {
+    case core::ObstacleShape::kCylinder: {
+      v1::CylinderObstacle* c = out->add_obstacles();
+      c->set_center_x_m(o.center.x);
+      c->set_center_y_m(o.center.y);
+      c->set_radius_m(o.radius);
+      const core::Obstacle unbounded_z;
+      const bool unbounded = o.z_min <= unbounded_z.z_min && o.z_max >= unbounded_z.z_max;
+      c->set_z_min_m(unbounded ? 0.0 : o.z_min);
+      c->set_z_max_m(unbounded ? 0.0 : o.z_max);
+      return;
+    }
+    case core::ObstacleShape::kSphere: {
+      v1::SphereObstacle* s = out->add_sphere_obstacles();
+      toProto(o.center, s->mutable_center_m());
+      s->set_radius_m(o.radius);
+      return;
+    }
+    case core::ObstacleShape::kBox: {
+      v1::BoxObstacle* b = out->add_box_obstacles();
+      toProto(o.center - o.half_size, b->mutable_min_m());
+      toProto(o.center + o.half_size, b->mutable_max_m());
+      return;
+    }
+  }
 }
 
 core::Control commandControl(const v1::Command& c) {

@@ -29,8 +29,11 @@ core::DroneParameters fromProto(const v1::DroneModel& m);
 void toProto(const core::DroneParameters& p, v1::DroneModel* out);
 
 /// z_min_m = z_max_m = 0 on the wire means unbounded in z.
-core::Cylinder fromProto(const v1::CylinderObstacle& o);
-void toProto(const core::Cylinder& c, v1::CylinderObstacle* out);
+core::Obstacle fromProto(const v1::CylinderObstacle& o);
+core::Obstacle fromProto(const v1::SphereObstacle& o);
+core::Obstacle fromProto(const v1::BoxObstacle& o);
+/// Appends `o` to the config's list of its shape (obstacles, sphere_obstacles, box_obstacles).
+void addObstacle(const core::Obstacle& o, v1::SessionConfig* out);
 
 /// The (collective thrust, body rates) a command carries.
 core::Control commandControl(const v1::Command& c);

@@ -17,7 +17,7 @@ MppiOptimizer::MppiOptimizer(const core::DroneModel& model, const core::MppiSett
 
 MppiOptimizer::Output MppiOptimizer::iterate(const core::State& measured, const core::State* reference,
                                              const std::vector<core::Vec3>& waypoints, int first_waypoint,
-                                             const std::vector<core::Cylinder>& obstacles) {
+                                             const std::vector<core::Obstacle>& obstacles) {
   return iterate(measured, reference, settings_.costs.tracking, core::StartStateTarget{}, waypoints, first_waypoint,
                  obstacles);
 }
@@ -26,7 +26,7 @@ MppiOptimizer::Output MppiOptimizer::iterate(const core::State& measured, const 
                                              const core::TrackingWeights& reference_weights,
                                              const core::StartStateTarget& start_target,
                                              const std::vector<core::Vec3>& waypoints, int first_waypoint,
-                                             const std::vector<core::Cylinder>& obstacles) {
+                                             const std::vector<core::Obstacle>& obstacles) {
   core::RolloutProblem p;
   p.model = model_;
   p.weights = settings_.costs;

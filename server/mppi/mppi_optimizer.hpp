@@ -28,11 +28,11 @@ class MppiOptimizer {
   /// tracked with the c^ref weights; `waypoints` are the remaining ones, next first.
   Output iterate(const core::State& measured, const core::State* reference,
                  const std::vector<core::Vec3>& waypoints, int first_waypoint,
-                 const std::vector<core::Cylinder>& obstacles);
+                 const std::vector<core::Obstacle>& obstacles);
   /// The same with the reference term's weights (c^pi along a primitive) and the Eq. 4.9 target.
   Output iterate(const core::State& measured, const core::State* reference, const core::TrackingWeights& reference_weights,
                  const core::StartStateTarget& start_target, const std::vector<core::Vec3>& waypoints,
-                 int first_waypoint, const std::vector<core::Cylinder>& obstacles);
+                 int first_waypoint, const std::vector<core::Obstacle>& obstacles);
 
   /// The entries at the end of the nominal that the last shift filled by repeating the last
   /// input (Alg. 2 line 17); the caller may overwrite them (e.g. with a primitive's inputs).

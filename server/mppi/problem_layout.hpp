@@ -46,7 +46,7 @@ MPPI_HD ProblemArrays problemArrays(const ProblemDims& d) {
   a.reference = align16(a.nominal + static_cast<int>(sizeof(core::Control)) * d.horizon_steps);
   a.waypoints = align16(a.reference + static_cast<int>(sizeof(core::State)) * d.horizon_steps);
   a.obstacles = align16(a.waypoints + static_cast<int>(sizeof(core::Vec3)) * d.waypoints);
-  a.bytes = align16(a.obstacles + static_cast<int>(sizeof(core::Cylinder)) * d.obstacles);
+  a.bytes = align16(a.obstacles + static_cast<int>(sizeof(core::Obstacle)) * d.obstacles);
   return a;
 }
 
@@ -71,7 +71,7 @@ inline void packProblemArrays(const core::RolloutProblem& p, const ProblemArrays
   std::memcpy(block + a.nominal, p.nominal, sizeof(core::Control) * d.horizon_steps);
   std::memcpy(block + a.reference, p.reference, sizeof(core::State) * d.horizon_steps);
   if (d.waypoints > 0) std::memcpy(block + a.waypoints, p.waypoints, sizeof(core::Vec3) * d.waypoints);
-  if (d.obstacles > 0) std::memcpy(block + a.obstacles, p.obstacles, sizeof(core::Cylinder) * d.obstacles);
+  if (d.obstacles > 0) std::memcpy(block + a.obstacles, p.obstacles, sizeof(core::Obstacle) * d.obstacles);
 }
 
 /// Points the problem's arrays into an array block laid out by `a` (host or device memory).
@@ -79,7 +79,7 @@ MPPI_HD void bindProblemArrays(core::RolloutProblem& p, const ProblemArrays& a, 
   p.nominal = reinterpret_cast<const core::Control*>(block + a.nominal);
   p.reference = reinterpret_cast<const core::State*>(block + a.reference);
   p.waypoints = reinterpret_cast<const core::Vec3*>(block + a.waypoints);
-  p.obstacles = reinterpret_cast<const core::Cylinder*>(block + a.obstacles);
+  p.obstacles = reinterpret_cast<const core::Obstacle*>(block + a.obstacles);
 }
 
 }  // namespace mppi

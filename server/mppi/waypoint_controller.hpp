@@ -15,7 +15,7 @@ namespace mppi {
 
 struct ControlTask {
   std::vector<core::Vec3> waypoints;
-  std::vector<core::Cylinder> obstacles;
+  std::vector<core::Obstacle> obstacles;
 };
 
 /// What a session of these settings and this task needs room for (device memory).

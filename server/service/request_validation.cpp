@@ -62,18 +62,39 @@ grpc::Status parseSessionConfig(const v1::SessionConfig& config, const core::Mpp
       return invalid("config.waypoints_m[" + std::to_string(i) + "] must be finite with coordinates within +-" + bound + " m");
     out->task.waypoints.push_back(wire::fromProto(config.waypoints_m(i)));
   }
-  if (config.obstacles_size() > limits.max_obstacles)
-    return invalid("config.obstacles: at most " + std::to_string(limits.max_obstacles) + " obstacles");
+  const int obstacle_count = config.obstacles_size() + config.sphere_obstacles_size() + config.box_obstacles_size();
+  if (obstacle_count > limits.max_obstacles)
+    return invalid("config.obstacles, sphere_obstacles and box_obstacles: at most " +
+                   std::to_string(limits.max_obstacles) + " obstacles together");
+  const double b = limits.max_abs_position_m;
+  auto coordinateOk = [b](double v) { return std::isfinite(v) && std::abs(v) <= b; };
+  auto radiusOk = [&limits](double r) { return std::isfinite(r) && r > 0.0 && r <= limits.max_obstacle_radius_m; };
+  const std::string radius_range = "(0, " + number(limits.max_obstacle_radius_m) + "]";
   for (int i = 0; i < config.obstacles_size(); ++i) {
     const auto& o = config.obstacles(i);
     const std::string field = "config.obstacles[" + std::to_string(i) + "]";
-    const double b = limits.max_abs_position_m;
-    auto ok = [b](double v) { return std::isfinite(v) && std::abs(v) <= b; };
-    if (!ok(o.center_x_m()) || !ok(o.center_y_m()) || !ok(o.z_min_m()) || !ok(o.z_max_m()))
+    if (!coordinateOk(o.center_x_m()) || !coordinateOk(o.center_y_m()) || !coordinateOk(o.z_min_m()) ||
+        !coordinateOk(o.z_max_m()))
       return invalid(field + " must be finite with coordinates within +-" + bound + " m");
-    if (!std::isfinite(o.radius_m()) || o.radius_m() <= 0.0 || o.radius_m() > limits.max_obstacle_radius_m)
-      return invalid(field + ".radius_m must be in (0, " + number(limits.max_obstacle_radius_m) + "]");
+    if (!radiusOk(o.radius_m())) return invalid(field + ".radius_m must be in " + radius_range);
     if (o.z_max_m() < o.z_min_m()) return invalid(field + ".z_max_m must be >= z_min_m");
+    out->task.obstacles.push_back(wire::fromProto(o));
+  }
+  for (int i = 0; i < config.sphere_obstacles_size(); ++i) {
+    const auto& o = config.sphere_obstacles(i);
+    const std::string field = "config.sphere_obstacles[" + std::to_string(i) + "]";
+    if (!o.has_center_m() || !finiteWithin(o.center_m(), b))
+      return invalid(field + ".center_m is required, finite with coordinates within +-" + bound + " m");
+    if (!radiusOk(o.radius_m())) return invalid(field + ".radius_m must be in " + radius_range);
+    out->task.obstacles.push_back(wire::fromProto(o));
+  }
+  for (int i = 0; i < config.box_obstacles_size(); ++i) {
+    const auto& o = config.box_obstacles(i);
+    const std::string field = "config.box_obstacles[" + std::to_string(i) + "]";
+    if (!o.has_min_m() || !o.has_max_m() || !finiteWithin(o.min_m(), b) || !finiteWithin(o.max_m(), b))
+      return invalid(field + ".min_m and max_m are required, finite with coordinates within +-" + bound + " m");
+    if (!(o.min_m().x() < o.max_m().x() && o.min_m().y() < o.max_m().y() && o.min_m().z() < o.max_m().z()))
+      return invalid(field + ": min_m must be below max_m on every axis");
     out->task.obstacles.push_back(wire::fromProto(o));
   }
   out->backend = config.backend().empty() ? "auto" : config.backend();
