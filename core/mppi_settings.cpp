@@ -93,7 +93,7 @@ std::vector<SettingSpec> makeSpecs() {
            [](M& m) { return &m.costs.waypoint.radius_m; }),
       real("collision_cost", "c_obs", "", "cost per state in an obstacle (Eq. 5.1)", 0, kW, kClosed,
            [](M& m) { return &m.costs.obstacle.collision_cost; }),
-      real("obstacle_clearance_m", "", "m", "added to every obstacle radius", 0, 100, kClosed,
+      real("obstacle_clearance_m", "", "m", "added to every obstacle radius and half size (the drone's size and a margin)", 0, 100, kClosed,
            [](M& m) { return &m.costs.obstacle.clearance_m; }),
       real("reference_speed_m_s", "", "m/s", "speed of the linear waypoint reference", 0, 50, kOpen,
            [](M& m) { return &m.reference_speed_m_s; }),

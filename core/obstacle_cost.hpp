@@ -43,7 +43,10 @@ struct Obstacle {
 
 struct ObstacleCostParams {
   float collision_cost = 10000.0f;  ///< c_obs
-  float clearance_m = 0.0f;         ///< added to every radius and half size (the drone's own size)
+  /// Added to every radius and half size: the drone is not a point, and the rollouts see it only
+  /// every Δt. With 0 the slalom track (data/tracks/obstacles-slalom.json) had 1 collision in 4
+  /// runs, with 0.1 m a missed waypoint in 8, with 0.2 m 8 of 8 clean (dev VM, CPU).
+  float clearance_m = 0.2f;
 };
 
 /// Whether `p` is inside `o` grown by `clearance`. All three shapes' tests are computed and the

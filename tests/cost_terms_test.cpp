@@ -109,7 +109,7 @@ TEST(WaypointReward, NeighbourhoodIsABallOfRadiusDw) {
 }
 
 TEST(ObstacleCost, VerticalCylinderIndicatorCountsOverlapsOnce) {
-  const core::ObstacleCostParams params;
+  const core::ObstacleCostParams params{10000.0f, 0.0f};  // exact shapes, no clearance
   const core::Obstacle a = core::Obstacle::cylinder(1.0f, 0.0f, 0.5f, 0.0f, 5.0f);
   const core::Obstacle b = a;  // same place: the indicator of Eq. 5.1 is still 1
   const core::Obstacle obstacles[] = {a, b};
@@ -122,7 +122,7 @@ TEST(ObstacleCost, VerticalCylinderIndicatorCountsOverlapsOnce) {
 }
 
 TEST(ObstacleCost, SphereIsABallAroundItsCentre) {
-  const core::ObstacleCostParams params;
+  const core::ObstacleCostParams params{10000.0f, 0.0f};  // exact shapes, no clearance
   const core::Obstacle s = core::Obstacle::sphere({1.0f, 2.0f, 3.0f}, 0.5f);
   EXPECT_FLOAT_EQ(core::obstacleCost(params, &s, 1, {1.0f, 2.0f, 3.49f}), params.collision_cost);
   // Inside the cylinder a sphere's outline would give (horizontal distance 0), outside the ball.
@@ -134,7 +134,7 @@ TEST(ObstacleCost, SphereIsABallAroundItsCentre) {
 }
 
 TEST(ObstacleCost, BoxIsAxisAlignedBetweenItsCorners) {
-  const core::ObstacleCostParams params;
+  const core::ObstacleCostParams params{10000.0f, 0.0f};  // exact shapes, no clearance
   const core::Obstacle b = core::Obstacle::box({0.0f, 0.0f, 0.0f}, {2.0f, 1.0f, 4.0f});
   EXPECT_FLOAT_EQ(core::obstacleCost(params, &b, 1, {1.9f, 0.9f, 3.9f}), params.collision_cost);  // corner
   EXPECT_FLOAT_EQ(core::obstacleCost(params, &b, 1, {2.1f, 0.5f, 2.0f}), 0.0f);
@@ -146,7 +146,7 @@ TEST(ObstacleCost, BoxIsAxisAlignedBetweenItsCorners) {
 }
 
 TEST(ObstacleCost, MixedShapesEachUseTheirOwnTest) {
-  const core::ObstacleCostParams params;
+  const core::ObstacleCostParams params{10000.0f, 0.0f};  // exact shapes, no clearance
   // A point inside the box's extent but far from the cylinder's axis and the sphere's centre.
   const core::Obstacle shapes[] = {core::Obstacle::cylinder(10.0f, 10.0f, 0.5f),
                                    core::Obstacle::sphere({-10.0f, 0.0f, 0.0f}, 0.5f),

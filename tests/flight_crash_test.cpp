@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 
 #include "core/track.hpp"
 #include "sim_client/flight_runner.hpp"
@@ -69,6 +70,51 @@ TEST(TrackFile, GroundAndBoxRoundTripAndAWaypointBelowTheGroundIsRefused) {
   t.waypoints.push_back({1, 1, -2});
   core::saveTrack(t, path);
   EXPECT_THROW(core::loadTrack(path), std::runtime_error);
+}
+
+TEST(TrackFile, ObstaclesOfEveryShapeRoundTripAndBadOnesAreNamed) {
+  core::Track t;
+  t.name = "obstacles";
+  t.start = {0, 0, 3};
+  t.waypoints = {{4, 0, 3}};
+  t.bounds = core::boundsAround(t, 10.0f);
+  t.obstacles = {core::Obstacle::cylinder(2, 0, 0.5f), core::Obstacle::cylinder(2, 1, 0.5f, 0, 4),
+                 core::Obstacle::sphere({1, 2, 3}, 0.25f), core::Obstacle::box({1, -1, 0}, {3, 1, 2})};
+  const std::string path = testing::TempDir() + "/obstacles.json";
+  core::saveTrack(t, path);
+  const core::Track back = core::loadTrack(path);
+  ASSERT_EQ(back.obstacles.size(), 4u);
+  EXPECT_EQ(back.obstacles[0].shape, core::ObstacleShape::kCylinder);
+  EXPECT_EQ(back.obstacles[0].z_max, core::Obstacle{}.z_max);  // no z_range: unbounded
+  EXPECT_EQ(back.obstacles[1].z_max, 4.0f);
+  EXPECT_EQ(back.obstacles[2].shape, core::ObstacleShape::kSphere);
+  EXPECT_EQ(back.obstacles[2].center.z, 3.0f);
+  EXPECT_EQ(back.obstacles[3].shape, core::ObstacleShape::kBox);
+  EXPECT_EQ(back.obstacles[3].half_size.x, 1.0f);
+  EXPECT_EQ(back.obstacles[3].center.z, 1.0f);
+
+  auto refused = [&](const std::string& obstacle) {
+    std::ofstream(path) << R"({"start": [0, 0, 3], "waypoints": [[4, 0, 3]], "obstacles": [)" << obstacle << "]}";
+    try {
+      core::loadTrack(path);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(refused(R"({"shape": "cone", "center": [0, 0]})").find("cone"), std::string::npos);
+  EXPECT_NE(refused(R"({"shape": "sphere", "center": [0, 0, 1], "radius": -1})").find("radius"), std::string::npos);
+  EXPECT_NE(refused(R"({"shape": "box", "min": [1, 0, 0], "max": [0, 1, 1]})").find("below max"), std::string::npos);
+  EXPECT_NE(refused(R"({"shape": "cylinder", "center": [0, 0, 1], "radius": 1})").find("[x, y]"), std::string::npos);
+}
+
+TEST(Collision, TheSimulatorTestsTheExactShapes) {
+  const std::vector<core::Obstacle> obstacles = {core::Obstacle::sphere({0, 0, 5}, 1.0f),
+                                                 core::Obstacle::box({3, 3, 0}, {4, 4, 1})};
+  EXPECT_TRUE(sim::insideObstacle(obstacles, {0, 0.9f, 5}));
+  EXPECT_FALSE(sim::insideObstacle(obstacles, {0.6f, 0.6f, 5.6f}));  // inside the sphere's cylinder, not the ball
+  EXPECT_TRUE(sim::insideObstacle(obstacles, {3.9f, 3.1f, 0.5f}));
+  EXPECT_FALSE(sim::insideObstacle(obstacles, {4.1f, 3.5f, 0.5f}));  // no clearance in the simulator
 }
 
 }  // namespace

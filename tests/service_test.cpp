@@ -293,6 +293,28 @@ TEST_F(ControlServiceTest, FliesATrackGuidedByTheShippedPrimitives) {
   service_->setPrimitiveSource(nullptr);
 }
 
+// Eq. 5.1 end to end on the CPU (thesis Fig. 5.8 and 5.9): the shipped obstacle tracks, with a
+// cylinder, sphere and box each across the straight line between waypoints. With the collision
+// cost the drone passes every waypoint without touching one; without it the simulator counts
+// the drone flying through them, so the collision count measures something.
+TEST_F(ControlServiceTest, ObstaclesOfEveryShapeAreAvoidedAndCollisionsCounted) {
+  for (const char* name : {"obstacles-slalom", "obstacles-pillar"}) {
+    const core::Track track = core::loadTrack(std::string(MPPI_SOURCE_DIR) + "/data/tracks/" + name + ".json");
+    ASSERT_FALSE(track.obstacles.empty());
+    sim::FlightResult avoided, ignored;
+    std::string error;
+    ASSERT_TRUE(sim::flyTrack(channel_, track, sim::FlightOptions{}, 1, &avoided, &error)) << error;
+    EXPECT_EQ(avoided.collisions, 0) << name;
+    EXPECT_TRUE(avoided.success) << name << ": " << avoided.waypoints_passed << "/" << avoided.waypoints_total;
+    sim::FlightOptions blind;
+    blind.settings.costs.obstacle.collision_cost = 0.0f;
+    blind.overrides = {"collision_cost"};
+    ASSERT_TRUE(sim::flyTrack(channel_, track, blind, 1, &ignored, &error)) << error;
+    EXPECT_GT(ignored.collisions, 0) << name;
+    EXPECT_FALSE(ignored.success) << name;
+  }
+}
+
 TEST_F(ControlServiceTest, APrimitiveSessionWithoutPrimitivesFliesTheFallbackAndSaysSo) {
   auto c = config();
   c.mutable_config()->mutable_settings()->set_reference(v1::REFERENCE_KIND_PRIMITIVE);
