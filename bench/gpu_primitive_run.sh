@@ -4,7 +4,8 @@
 # primitive-guided flight), K=512 N=20 with and without the primitive terms interleaved, and
 # primitive-guided flights of the evaluation tracks through mppi-server on the cuda backend with
 # per-step CSV logs (the steps that queried the database are the rows whose primitive_id changed).
-#   usage: bench/gpu_primitive_run.sh [OUT_DIR]     (expects .gpu/ from scripts/gpu_bundle.sh)
+#   usage: [RUNS=100] bench/gpu_primitive_run.sh [OUT_DIR]   (expects .gpu/ from scripts/gpu_bundle.sh;
+#          RUNS also runs mppi-experiment with that many runs per track and variant)
 set -uo pipefail
 out=${1:-${OUT:-/tmp/gpu-out}}
 mkdir -p "$out"
@@ -33,6 +34,11 @@ for reference in linear primitive; do
     --track data/tracks/eval-1.json data/tracks/eval-2.json data/tracks/eval-3.json data/tracks/eval-4.json \
     --runs 3 --csv-dir "$out/flights-$reference" 2>&1 | tee "$out/sim-$reference.txt" | tail -12
 done
+if [[ -n ${RUNS:-} ]]; then
+  echo "== mppi-experiment, $RUNS runs per track and variant, cuda backend"
+  timeout ${EXPERIMENT_TIMEOUT:-300} $bin/mppi-experiment --server 127.0.0.1:50061 --backend cuda --runs "$RUNS" \
+    --parallel ${PARALLEL:-16} --out "$out/experiment" 2>&1 | tail -40
+fi
 kill $server; wait $server 2>/dev/null
 echo "== steps that queried the database (primitive_id changed) vs all steps, solve_us"
 python3 - "$out" <<'PY'

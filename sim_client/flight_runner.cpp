@@ -142,6 +142,7 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
     sim.step(u, dt);
     t += dt;
     recorder.addSample(sim.state().position, sim.state().velocity, dt);
+    if (options.record_path) result->path.push_back({t, sim.state().position, cmd ? cmd->primitive_id() : 0});
     progress.update(sim.state().position);
     if (csv.is_open()) {
       const auto& x = sent_state;

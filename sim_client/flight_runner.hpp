@@ -27,6 +27,7 @@ struct FlightOptions {
   std::chrono::microseconds lockstep_timeout{30000000};
   bool realtime = false;                   ///< pace the loop at the control period
   std::string csv_path;                    ///< per-step log (state sent, command received), empty for none
+  bool record_path = false;                ///< keep every step's position in FlightResult::path
   std::string client_name = "mppi-sim";
   /// A flight tilted past max_tilt_deg for longer than max_tilt_s has crashed (TumbleWatch).
   float max_tilt_deg = 120.0f;

@@ -1,5 +1,6 @@
 #pragma once
 // Per-flight and per-experiment statistics: the columns of thesis Table 5.3 plus latency.
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -7,6 +8,13 @@
 #include "client/latency_stats.hpp"
 
 namespace mppi::sim {
+
+/// One step of a flight as the plots draw it.
+struct PathSample {
+  double t_s = 0.0;
+  core::Vec3 position;
+  std::int64_t primitive_id = 0;  ///< the primitive the step's command tracked, 0 for none
+};
 
 struct FlightResult {
   std::string track;
@@ -30,6 +38,7 @@ struct FlightResult {
   /// Solve times of the steps whose command tracked a primitive other than the step before's:
   /// the steps in which the server queried the database.
   std::vector<double> query_step_solve_s;
+  std::vector<PathSample> path;  ///< every step, when FlightOptions::record_path is set
 };
 
 /// Accumulates one flight sample by sample.
