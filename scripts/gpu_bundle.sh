@@ -1,12 +1,24 @@
 #!/usr/bin/env bash
 # Builds the GPU executables for sm_90 (H100/H200) and bundles them with their shared libraries
 # into .gpu/ (git-ignored), for a GPU machine that has CUDA's driver but no gRPC or Protobuf.
+#   usage: [GPU_TARGETS="gpu_tests mppi-server ..."] scripts/gpu_bundle.sh
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$root/build}
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CUDA_ARCHITECTURES=90 >/dev/null
-cmake --build "$build" --target gpu_tests cuda_iteration_bench fleet_bench mppi-server mppi-sim mppi-experiment
+targets=${GPU_TARGETS:-"gpu_tests cuda_iteration_bench fleet_bench mppi-server mppi-sim mppi-experiment"}
+cmake --build "$build" --target $targets
 rm -rf "$root/.gpu"
-"$root/../shared/tools/gpu-bundle" "$root/.gpu" "$build/tests/gpu_tests" "$build/bench/cuda_iteration_bench" \
-  "$build/bench/fleet_bench" "$build/server/mppi-server" "$build/sim_client/mppi-sim" "$build/sim_client/mppi-experiment"
+declare -A where=([gpu_tests]=tests [cuda_iteration_bench]=bench [fleet_bench]=bench [mppi-server]=server
+                  [mppi-sim]=sim_client [mppi-experiment]=sim_client)
+executables=()
+for t in $targets; do executables+=("$build/${where[$t]}/$t"); done
+"$root/../shared/tools/gpu-bundle" "$root/.gpu" "${executables[@]}"
+# The device call carries at most 64 MiB with the working tree (data/primitives.db is 24 MB):
+# symbols are not needed there.
+strip --strip-unneeded "$root"/.gpu/bin/* "$root"/.gpu/lib/* 2>/dev/null || true
+du -sh "$root/.gpu"
 
+# Compressed, the bundle travels beside the tree: carry [".gpu.tar.xz"], then `tar -xJf .gpu.tar.xz`.
+tar -cJf "$root/.gpu.tar.xz" -C "$root" .gpu
+ls -la "$root/.gpu.tar.xz"
