@@ -1,4 +1,5 @@
 // The control service on loopback: flights through the real client, bad input, several sessions.
+#include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
@@ -336,6 +337,41 @@ TEST_F(ControlServiceTest, APrimitiveSessionWithoutPrimitivesFliesTheFallbackAnd
   while (stream->Read(&r)) {
   }
   EXPECT_TRUE(stream->Finish().ok());
+}
+
+// Issue 12, finding 8: bytes that are no ControlRequest (cut short, or garbage) end the stream
+// with INVALID_ARGUMENT, counted as a rejection, instead of OK as if the client had closed.
+TEST_F(ControlServiceTest, TruncatedOrGarbageRequestBytesAreInvalidArgument) {
+  std::string valid;
+  ASSERT_TRUE(config().SerializeToString(&valid));
+  for (const std::string& bytes : {valid.substr(0, valid.size() / 2), std::string("\xff\xff\xff\xff garbage", 13)}) {
+    grpc::GenericStub stub(channel_);
+    grpc::CompletionQueue cq;
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+    auto call = stub.PrepareCall(&ctx, "/mppi.v1.ControlService/Control", &cq);
+    auto await = [&cq](std::intptr_t expected) {
+      void* tag = nullptr;
+      bool ok = false;
+      ASSERT_TRUE(cq.Next(&tag, &ok));
+      EXPECT_EQ(reinterpret_cast<std::intptr_t>(tag), expected);
+    };
+    call->StartCall(reinterpret_cast<void*>(1));
+    await(1);
+    grpc::Slice slice(bytes);
+    call->Write(grpc::ByteBuffer(&slice, 1), reinterpret_cast<void*>(2));
+    await(2);
+    grpc::Status status;
+    call->Finish(&status, reinterpret_cast<void*>(3));
+    await(3);
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << status.error_message();
+    EXPECT_NE(status.error_message().find("not a valid mppi.v1.ControlRequest"), std::string::npos);
+    cq.Shutdown();
+    void* tag = nullptr;
+    bool ok = false;
+    while (cq.Next(&tag, &ok)) {
+    }
+  }
 }
 
 TEST_F(ControlServiceTest, EmptyRequestIsInvalid) {

@@ -13,7 +13,7 @@ ControlService::ControlService(ServiceOptions options, BackendRegistry& backends
 
 std::string ControlService::nextSessionId() { return "s" + std::to_string(++session_counter_); }
 
-grpc::ServerBidiReactor<v1::ControlRequest, v1::ControlResponse>* ControlService::Control(
+grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* ControlService::Control(
     grpc::CallbackServerContext* context) {
   return new ControlSession(*this, context);
 }

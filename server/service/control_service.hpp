@@ -21,13 +21,19 @@ struct ServiceOptions {
   std::string version = kVersion;
 };
 
-class ControlService final : public v1::ControlService::CallbackService {
+/// Control is registered raw (bytes in, bytes out): the session parses each message itself, so
+/// a truncated or garbage ControlRequest is an INVALID_ARGUMENT naming it. With the typed API a
+/// message that fails to parse reaches the reactor exactly like the client's half-close, and the
+/// stream ended OK, unlogged (issue 12, finding 8).
+using ControlServiceBase = v1::ControlService::WithRawCallbackMethod_Control<
+    v1::ControlService::WithCallbackMethod_GetCapabilities<v1::ControlService::Service>>;
+
+class ControlService final : public ControlServiceBase {
  public:
   ControlService(ServiceOptions options, BackendRegistry& backends, ThreadPool& executor,
                  ServiceMetrics& metrics);
 
-  grpc::ServerBidiReactor<v1::ControlRequest, v1::ControlResponse>* Control(
-      grpc::CallbackServerContext* context) override;
+  grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* Control(grpc::CallbackServerContext* context) override;
   grpc::ServerUnaryReactor* GetCapabilities(grpc::CallbackServerContext* context,
                                             const v1::GetCapabilitiesRequest* request,
                                             v1::GetCapabilitiesResponse* response) override;

@@ -55,12 +55,17 @@ ReferenceChoice chooseReference(const core::MppiSettings& settings, const std::s
 
 ControlSession::ControlSession(ControlService& service, grpc::CallbackServerContext* context)
     : service_(service), id_(service.nextSessionId()), peer_(context->peer()) {
-  StartRead(&request_);
+  StartRead(&in_);
 }
 
 void ControlSession::OnReadDone(bool ok) {
   if (!ok) {  // the client closed its side: a normal end of session
     finish(grpc::Status::OK);
+    return;
+  }
+  request_.Clear();
+  if (!grpc::SerializationTraits<v1::ControlRequest>::Deserialize(&in_, &request_).ok()) {
+    reject({grpc::StatusCode::INVALID_ARGUMENT, "request: not a valid mppi.v1.ControlRequest (truncated or garbage bytes)"});
     return;
   }
   switch (request_.request_case()) {
@@ -115,7 +120,7 @@ void ControlSession::handleConfig(const v1::SessionConfig& config) {
   accepted->set_note(note);
   wire::toProto(controller_->optimizer().settings(), accepted->mutable_settings());
   writing_command_ = false;
-  StartWrite(&response_);
+  write();
 }
 
 void ControlSession::handleState(const v1::DroneState& state) {
@@ -184,7 +189,7 @@ void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64
   cmd->set_effective_samples(step.stats.weights.effective_samples);
   writing_command_ = true;
   ++commands_;
-  StartWrite(&response_);
+  write();
 }
 
 void ControlSession::OnWriteDone(bool ok) {
@@ -193,7 +198,16 @@ void ControlSession::OnWriteDone(bool ok) {
     return;
   }
   if (writing_command_) service_.metrics().observeControlLatency(secondsSince(state_received_));
-  StartRead(&request_);
+  StartRead(&in_);
+}
+
+void ControlSession::write() {
+  bool own_buffer = false;
+  if (!grpc::SerializationTraits<v1::ControlResponse>::Serialize(response_, &out_, &own_buffer).ok()) {
+    finish({grpc::StatusCode::INTERNAL, "response: cannot serialize"});
+    return;
+  }
+  StartWrite(&out_);
 }
 
 void ControlSession::reject(const grpc::Status& status) {

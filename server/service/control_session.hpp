@@ -10,7 +10,8 @@
 
 namespace mppi::service {
 
-class ControlSession final : public grpc::ServerBidiReactor<v1::ControlRequest, v1::ControlResponse> {
+/// Raw bytes on the stream (see ControlServiceBase): parsed into request_, response_ serialized.
+class ControlSession final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
  public:
   ControlSession(ControlService& service, grpc::CallbackServerContext* context);
 
@@ -25,10 +26,13 @@ class ControlSession final : public grpc::ServerBidiReactor<v1::ControlRequest, 
   void solve(core::State state, std::uint64_t sequence, std::int64_t stamp_ns);
   void reject(const grpc::Status& status);
   void finish(const grpc::Status& status);
+  void write();  ///< serializes response_ and starts its write
 
   ControlService& service_;
   std::string id_;
   std::string peer_;
+  grpc::ByteBuffer in_;
+  grpc::ByteBuffer out_;
   v1::ControlRequest request_;
   v1::ControlResponse response_;
   std::unique_ptr<WaypointController> controller_;
