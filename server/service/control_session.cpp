@@ -203,6 +203,7 @@ void ControlSession::OnWriteDone(bool ok) {
 
 void ControlSession::write() {
   bool own_buffer = false;
+  out_.Clear();  // the serializer writes into an empty buffer only (the last write is done)
   if (!grpc::SerializationTraits<v1::ControlResponse>::Serialize(response_, &out_, &own_buffer).ok()) {
     finish({grpc::StatusCode::INTERNAL, "response: cannot serialize"});
     return;
