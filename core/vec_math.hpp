@@ -128,6 +128,14 @@ MPPI_HD QuatT<T> castQuat(const QuatT<S>& q) {
 /// Rotation about the world z axis by yaw [rad].
 MPPI_HD Quat yawQuat(float yaw) { return {cosf(0.5f * yaw), 0.0f, 0.0f, sinf(0.5f * yaw)}; }
 
+/// The rotation about world z closest to q (its swing removed; the swing-twist split about z):
+/// the level attitude that keeps q's heading. Identity when q is a pure 180-degree tilt.
+MPPI_HD Quat yawOnly(const Quat& q) {
+  const float n = sqrtf(q.w * q.w + q.z * q.z);
+  if (n < 1e-6f) return {1.0f, 0.0f, 0.0f, 0.0f};
+  return {q.w / n, 0.0f, 0.0f, q.z / n};
+}
+
 // Eq. 4.7: d_q(q1, q2) = 1 - <q1, q2>^2, zero for q and -q (same rotation), 1 at 180 degrees.
 MPPI_HD float quaternionDistance(Quat a, Quat b) {
   const float d = dot(a, b);

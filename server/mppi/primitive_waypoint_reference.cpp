@@ -152,13 +152,18 @@ void PrimitiveWaypointReference::sample(float step, int count, core::State* out)
     return;
   }
   const Tracked& t = *current_;
-  const float end = static_cast<float>(t.match.states.size() - 1) * t.match.time_step_s;
   for (int j = 0; j < count; ++j) {
     const float time = t.clock_s + step * static_cast<float>(j + 1);
     out[j] = stateAt(t, std::min(time, t.sample_cap_s));
-    if (time >= t.sample_cap_s && t.sample_cap_s < end) {  // where the reference waits: at rest, as the linear one
+    // Where the samples stop (waiting at a waypoint not yet passed, or the primitive's end, which
+    // is w3 itself: Alg. 3's flights end free there) the reference is at rest and level, as the
+    // linear one waits. The primitive's own state there asks for its speed and tilt at a point
+    // that stands still; the drone cannot have both and hovered 1.6 m beside w3 for 17 s with
+    // the rates chattering (eval-2, seed 1, before this).
+    if (time >= t.sample_cap_s) {
       out[j].velocity = {};
       out[j].body_rate = {};
+      out[j].orientation = core::yawOnly(out[j].orientation);
     }
   }
 }
