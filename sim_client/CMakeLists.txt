@@ -8,6 +8,7 @@ target_link_libraries(mppi-sim PRIVATE mppi::sim mppi::settings_flags CLI11::CLI
 # The thesis's experiments (Tables 5.3-5.5) as one command; the time-optimal column comes from
 # db/trajopt, the same solver as the primitive generator.
 add_library(mppi_experiment STATIC experiment.cpp)
+add_library(mppi::experiment ALIAS mppi_experiment)
 target_link_libraries(mppi_experiment PUBLIC mppi::sim PRIVATE mppi_warnings)
 add_executable(mppi-experiment experiment_main.cpp)
 target_link_libraries(mppi-experiment PRIVATE mppi_experiment mppi::trajopt mppi::settings_flags CLI11::CLI11 mppi_warnings)
