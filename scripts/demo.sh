@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
-# The main job: set up, build, start mppi-server (CPU backend when no GPU is present), fly
-# generated 11-waypoint tracks through it with the ideal simulator and print the result table.
-#   usage: scripts/demo.sh [extra mppi-sim flags, e.g. --runs 10 --tracks 3]
+# The main job: set up, build, start mppi-server (CPU backend when no GPU is present) with the
+# shipped primitive database, fly the four evaluation tracks and the two obstacle scenarios with
+# the linear and the primitive reference (mppi-experiment, ideal simulator, lockstep) and print
+# the linear-vs-primitive table with each track's time-optimal flight time.
+#   usage: scripts/demo.sh [extra mppi-experiment flags, e.g. --runs 10 --variants linear,primitive,primitive-position]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$root/build}
 bash "$root/scripts/setup.sh"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build "$build" --target mppi-server mppi-sim mppi-db
+cmake --build "$build" --target mppi-server mppi-sim mppi-db mppi-experiment
 # The primitive database the server serves: shipped in data/; regenerated (progress bar, a few
 # minutes on two cores, resumable) when it is missing.
 db=${MPPI_DEMO_DB:-$root/data/primitives.db}
@@ -22,5 +24,7 @@ log=$(mktemp /tmp/mppi-server.XXXXXX.log)
 server=$!
 trap 'kill $server 2>/dev/null; wait $server 2>/dev/null || true' EXIT
 for _ in $(seq 50); do grep -q listening "$log" && break; kill -0 $server 2>/dev/null || { cat "$log"; exit 1; }; sleep 0.1; done
-echo "demo: mppi-server running (log $log); flying generated tracks"
-"$build/sim_client/mppi-sim" --server "127.0.0.1:$port" --waypoints 11 --tracks 3 --runs 2 "$@"
+echo "demo: mppi-server running (log $log); flying data/tracks/ (eval-1..4, obstacles-slalom, obstacles-pillar)"
+cd "$root"
+"$build/sim_client/mppi-experiment" --server "127.0.0.1:$port" --variants linear,primitive --runs 2 \
+  --out "${MPPI_DEMO_OUT:-$root/experiment-out}" "$@"
