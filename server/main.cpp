@@ -55,6 +55,21 @@ int main(int argc, char** argv) {
   int keepalive_s = 20;
   app.add_option("--keepalive-s", keepalive_s, "HTTP/2 keepalive ping interval on client connections [s], 0 = off")
       ->capture_default_str()->check(CLI::Range(0, 3600));
+  mppi::service::AdmissionLimits admission;
+  int max_message_bytes = 4 * 1024 * 1024;
+  auto* limits = app.add_option_group("Admission and quotas (0: no cap); a session over one is refused with RESOURCE_EXHAUSTED");
+  limits->add_option("--max-sessions", admission.max_sessions, "control sessions at once")->capture_default_str()
+      ->check(CLI::Range(0, 1000000));
+  limits->add_option("--max-sessions-per-peer", admission.max_sessions_per_peer, "sessions per client host")
+      ->capture_default_str()->check(CLI::Range(0, 1000000));
+  limits->add_option("--max-work-per-session", admission.max_work_per_session,
+                     "rollout work of one iteration, K * N * (1 + obstacles)")->capture_default_str()->check(CLI::Range(0.0, 1e15));
+  limits->add_option("--max-total-work", admission.max_total_work, "the sum of that over all sessions")
+      ->capture_default_str()->check(CLI::Range(0.0, 1e18));
+  limits->add_option("--idle-timeout-s", admission.idle_timeout_s, "close a session that sends no state for this long [s]")
+      ->capture_default_str()->check(CLI::Range(0.0, 1e6));
+  limits->add_option("--max-message-bytes", max_message_bytes, "largest request message accepted")
+      ->capture_default_str()->check(CLI::Range(1024, 1 << 30));
   app.add_option("--metrics", metrics_address, "Prometheus /metrics address, empty to disable")->capture_default_str();
   app.add_option("--primitive-db", primitive_db, "serve mppi.v1.PrimitiveService from this primitive database (mppi-db)")
       ->check(CLI::ExistingFile);
@@ -123,6 +138,7 @@ int main(int argc, char** argv) {
 
   mppi::service::ServiceOptions options;
   options.defaults = defaults;
+  options.admission = admission;
   mppi::service::ControlService service(options, backends, executor, metrics);
 
   std::unique_ptr<mppi::service::PrimitiveService> primitives;
@@ -153,6 +169,7 @@ int main(int argc, char** argv) {
     }
   }
   grpc::ServerBuilder builder;
+  builder.SetMaxReceiveMessageSize(max_message_bytes);
   if (keepalive_s > 0) {
     // HTTP/2 pings on idle connections: a client that vanished (power loss, SIGSTOP, a cut cable)
     // is noticed and its sessions end instead of being held forever.

@@ -18,7 +18,7 @@ mppi_test(mppi_tests optimizer_test.cpp reference_test.cpp primitive_reference_t
 target_link_libraries(mppi_tests PRIVATE mppi::optimizer)
 target_compile_definitions(mppi_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-mppi_test(service_tests service_test.cpp experiment_test.cpp)
+mppi_test(service_tests service_test.cpp experiment_test.cpp admission_test.cpp)
 target_link_libraries(service_tests PRIVATE mppi::service mppi::sim mppi::experiment)
 target_compile_definitions(service_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

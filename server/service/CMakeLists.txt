@@ -1,4 +1,4 @@
-add_library(mppi_service STATIC
+add_library(mppi_service STATIC admission.cpp
   log.cpp
   request_validation.cpp
   service_metrics.cpp

@@ -1,15 +1,42 @@
 #include "server/service/control_service.hpp"
 
+#include <algorithm>
+#include <chrono>
 #include <utility>
 
 #include "proto/wire/wire.hpp"
 #include "server/service/control_session.hpp"
+#include "server/service/log.hpp"
 
 namespace mppi::service {
 
 ControlService::ControlService(ServiceOptions options, BackendRegistry& backends, ThreadPool& executor,
                                ServiceMetrics& metrics)
-    : options_(std::move(options)), backends_(backends), executor_(executor), metrics_(metrics) {}
+    : options_(std::move(options)), backends_(backends), executor_(executor), metrics_(metrics),
+      admission_(options_.admission) {
+  if (options_.admission.idle_timeout_s <= 0.0) return;
+  const auto period = std::chrono::duration<double>(std::clamp(options_.admission.idle_timeout_s / 4.0, 0.01, 1.0));
+  reaper_ = std::thread([this, period] {
+    std::unique_lock<std::mutex> lock(reaper_mutex_);
+    while (!reaper_wake_.wait_for(lock, period, [this] { return stopping_; })) {
+      const int closed = admission_.cancelIdle(Admission::Clock::now());
+      if (closed > 0) {
+        metrics_.countIdleClosed(closed);
+        logLine("closed " + std::to_string(closed) + " idle session(s): no state for " +
+                std::to_string(options_.admission.idle_timeout_s) + " s");
+      }
+    }
+  });
+}
+
+ControlService::~ControlService() {
+  {
+    std::lock_guard<std::mutex> lock(reaper_mutex_);
+    stopping_ = true;
+  }
+  reaper_wake_.notify_all();
+  if (reaper_.joinable()) reaper_.join();
+}
 
 std::string ControlService::nextSessionId() { return "s" + std::to_string(++session_counter_); }
 

@@ -2,8 +2,12 @@
 // The mppi.v1.ControlService on gRPC's callback API: one reactor per control session, unary
 // GetCapabilities. Sessions solve on a shared executor so gRPC's own threads never block.
 #include <atomic>
+#include <condition_variable>
+#include <mutex>
 #include <string>
+#include <thread>
 
+#include "server/service/admission.hpp"
 #include "server/service/backend_registry.hpp"
 #include "core/mppi_settings.hpp"
 #include "core/version.hpp"
@@ -18,6 +22,7 @@ namespace mppi::service {
 struct ServiceOptions {
   core::MppiSettings defaults;  ///< settings for every field a session leaves unset
   RequestLimits limits;
+  AdmissionLimits admission;
   std::string version = kVersion;
 };
 
@@ -32,6 +37,9 @@ class ControlService final : public ControlServiceBase {
  public:
   ControlService(ServiceOptions options, BackendRegistry& backends, ThreadPool& executor,
                  ServiceMetrics& metrics);
+  ~ControlService() override;
+  ControlService(const ControlService&) = delete;
+  ControlService& operator=(const ControlService&) = delete;
 
   grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* Control(grpc::CallbackServerContext* context) override;
   grpc::ServerUnaryReactor* GetCapabilities(grpc::CallbackServerContext* context,
@@ -46,6 +54,7 @@ class ControlService final : public ControlServiceBase {
   BackendRegistry& backends() { return backends_; }
   ThreadPool& executor() { return executor_; }
   ServiceMetrics& metrics() { return metrics_; }
+  Admission& admission() { return admission_; }
   std::string nextSessionId();
 
  private:
@@ -55,6 +64,12 @@ class ControlService final : public ControlServiceBase {
   ServiceMetrics& metrics_;
   std::atomic<unsigned long long> session_counter_{0};
   const PrimitiveSource* primitives_ = nullptr;
+  Admission admission_;
+  // Closes idle sessions: wakes every idle_timeout / 4 (at most 1 s, at least 10 ms).
+  std::mutex reaper_mutex_;
+  std::condition_variable reaper_wake_;
+  bool stopping_ = false;
+  std::thread reaper_;
 };
 
 }  // namespace mppi::service

@@ -54,7 +54,7 @@ ReferenceChoice chooseReference(const core::MppiSettings& settings, const std::s
 }  // namespace
 
 ControlSession::ControlSession(ControlService& service, grpc::CallbackServerContext* context)
-    : service_(service), id_(service.nextSessionId()), peer_(context->peer()) {
+    : service_(service), context_(context), id_(service.nextSessionId()), peer_(context->peer()) {
   StartRead(&in_);
 }
 
@@ -73,6 +73,7 @@ void ControlSession::OnReadDone(bool ok) {
       handleConfig(request_.config());
       break;
     case v1::ControlRequest::kState:
+      if (admission_id_ != 0) service_.admission().touch(admission_id_);
       handleState(request_.state());
       break;
     default:
@@ -94,6 +95,13 @@ void ControlSession::handleConfig(const v1::SessionConfig& config) {
   backend_name_ = service_.backends().resolve(parsed.backend);
   if (backend_name_.empty()) {
     reject({grpc::StatusCode::INVALID_ARGUMENT, "config.backend: '" + logValue(parsed.backend, 32) + "' is not available on this server (GetCapabilities lists them)"});
+    return;
+  }
+  const double work = sessionWork(parsed.settings.rollouts, parsed.settings.horizon_steps,
+                                  static_cast<int>(parsed.task.obstacles.size()));
+  st = service_.admission().admit(peer_, work, context_, &admission_id_);
+  if (!st.ok()) {
+    reject(st);
     return;
   }
   drone_ = parsed.drone;
@@ -225,6 +233,7 @@ void ControlSession::finish(const grpc::Status& status) {
 }
 
 void ControlSession::OnDone() {
+  if (admission_id_ != 0) service_.admission().release(admission_id_);
   if (controller_) {
     service_.metrics().sessionEnded();
     logLine("session " + id_ + " end commands=" + std::to_string(commands_) +

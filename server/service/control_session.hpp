@@ -29,6 +29,8 @@ class ControlSession final : public grpc::ServerBidiReactor<grpc::ByteBuffer, gr
   void write();  ///< serializes response_ and starts its write
 
   ControlService& service_;
+  grpc::CallbackServerContext* context_;
+  std::uint64_t admission_id_ = 0;  ///< 0: not admitted (yet)
   std::string id_;
   std::string peer_;
   grpc::ByteBuffer in_;

@@ -34,6 +34,11 @@ ServiceMetrics::ServiceMetrics(const std::string& version)
                     .Name("mppi_rejected_requests_total")
                     .Help("Requests rejected at the boundary, by gRPC status code")
                     .Register(*registry_)),
+      idle_closed_(prometheus::BuildCounter()
+                       .Name("mppi_sessions_closed_idle_total")
+                       .Help("Sessions cancelled for sending no state within the idle timeout")
+                       .Register(*registry_)
+                       .Add({})),
       active_sessions_(prometheus::BuildGauge()
                            .Name("mppi_active_sessions")
                            .Help("Control sessions currently open")

@@ -25,6 +25,7 @@ class ServiceMetrics {
   void countRejected(const std::string& code);
   void observeGpuBatch(int drones, double gpu_seconds);
   void observePrimitiveQuery(double seconds) { primitive_query_.Observe(seconds); }
+  void countIdleClosed(int sessions) { idle_closed_.Increment(sessions); }
   void sessionStarted() { active_sessions_.Increment(); }
   void sessionEnded() { active_sessions_.Decrement(); }
 
@@ -35,6 +36,7 @@ class ServiceMetrics {
   prometheus::Family<prometheus::Counter>& commands_;
   prometheus::Counter& deadline_misses_;
   prometheus::Family<prometheus::Counter>& rejected_;
+  prometheus::Counter& idle_closed_;
   prometheus::Gauge& active_sessions_;
   prometheus::Histogram& gpu_batch_duration_;
   prometheus::Histogram& gpu_batch_size_;

@@ -1,0 +1,67 @@
+#pragma once
+// Admission control and idle sessions (issue 12): the operator caps sessions, sessions per peer
+// and rollout work per session and in total; a session over a cap is refused with
+// RESOURCE_EXHAUSTED naming it. Every admitted session is registered with its last activity, so
+// one that sends no state for longer than the idle timeout is cancelled (and counted).
+#include <grpcpp/grpcpp.h>
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <string>
+
+namespace mppi::service {
+
+struct AdmissionLimits {
+  int max_sessions = 1024;          ///< sessions at once (0: no cap)
+  int max_sessions_per_peer = 256;  ///< per client host (the peer address without its port)
+  /// Rollout work of one iteration, K * N * (1 + obstacles): the cost of a step grows with all
+  /// three. 2^22 allows K=4096, N=100, 9 obstacles (defaults: 512 * 40 = 20480).
+  double max_work_per_session = 4194304.0;
+  double max_total_work = 268435456.0;  ///< the sum over admitted sessions (2^28)
+  double idle_timeout_s = 30.0;         ///< no state for this long closes a session (0: never)
+};
+
+/// K * N * (1 + obstacles).
+double sessionWork(int rollouts, int horizon_steps, int obstacles);
+/// "ipv4:10.0.0.2:51234" -> "ipv4:10.0.0.2", "ipv6:[::1]:5" -> "ipv6:[::1]".
+std::string peerHost(const std::string& peer);
+
+class Admission {
+ public:
+  using Clock = std::chrono::steady_clock;
+  explicit Admission(AdmissionLimits limits) : limits_(limits) {}
+  Admission(const Admission&) = delete;
+  Admission& operator=(const Admission&) = delete;
+
+  /// Registers a session, or returns a RESOURCE_EXHAUSTED status naming the limit (id untouched).
+  grpc::Status admit(const std::string& peer, double work, grpc::CallbackServerContext* context, std::uint64_t* id);
+  /// The session sent something: its idle clock starts again.
+  void touch(std::uint64_t id);
+  /// Forgets a session (from its reactor's OnDone, before the context goes away).
+  void release(std::uint64_t id);
+  /// Cancels every session idle for longer than the timeout; returns how many.
+  int cancelIdle(Clock::time_point now);
+
+  const AdmissionLimits& limits() const { return limits_; }
+  int sessions() const;
+  double totalWork() const;
+
+ private:
+  struct Entry {
+    std::string peer;
+    double work = 0.0;
+    Clock::time_point last_activity;
+    grpc::CallbackServerContext* context = nullptr;
+    bool cancelled = false;
+  };
+  AdmissionLimits limits_;
+  mutable std::mutex mutex_;
+  std::map<std::uint64_t, Entry> sessions_;
+  std::map<std::string, int> per_peer_;
+  double total_work_ = 0.0;
+  std::uint64_t next_id_ = 0;
+};
+
+}  // namespace mppi::service
