@@ -4,6 +4,8 @@
 #include <SQLiteCpp/Statement.h>
 #include <SQLiteCpp/Transaction.h>
 
+#include <sys/stat.h>
+
 #include <cmath>
 #include <stdexcept>
 
@@ -212,8 +214,15 @@ QueryResult PrimitiveIndex::query(const std::string& model, core::Vec3 w1, core:
   return r;
 }
 
-LivePrimitiveIndex::LivePrimitiveIndex(const std::string& path, std::chrono::milliseconds poll)
-    : db_(std::make_unique<SQLite::Database>(openPrimitiveDatabase(path, OpenMode::kReadOnly))) {
+FileIdentity fileIdentityOf(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return {};
+  return {true, static_cast<std::uint64_t>(st.st_ino), static_cast<std::uint64_t>(st.st_dev)};
+}
+
+LivePrimitiveIndex::LivePrimitiveIndex(const std::string& path, std::chrono::milliseconds poll) : path_(path) {
+  opened_ = fileIdentityOf(path_);
+  db_ = std::make_unique<SQLite::Database>(openPrimitiveDatabase(path_, OpenMode::kReadOnly));
   refresh();
   poller_ = std::thread([this, poll] { pollLoop(poll); });
 }
@@ -227,14 +236,42 @@ LivePrimitiveIndex::~LivePrimitiveIndex() {
   poller_.join();
 }
 
+std::string LivePrimitiveIndex::lastError() const {
+  std::lock_guard<std::mutex> lock(error_mutex_);
+  return last_error_;
+}
+
+void LivePrimitiveIndex::reopenIfReplaced() {
+  const FileIdentity now = fileIdentityOf(path_);
+  if (!now.exists) throw std::runtime_error("primitive database " + path_ + ": the file is gone (serving the last snapshot)");
+  if (now == opened_) return;
+  // Open the new file first: if it is no primitive database, the old connection stays.
+  auto fresh = std::make_unique<SQLite::Database>(openPrimitiveDatabase(path_, OpenMode::kReadOnly));
+  db_ = std::move(fresh);
+  opened_ = now;
+  seen_version_ = -1;  // data_version is per connection: load the new file whatever it says
+  reopens_.fetch_add(1);
+}
+
 void LivePrimitiveIndex::refresh() {
   std::lock_guard<std::mutex> lock(refresh_mutex_);
-  const std::int64_t version = db_->execAndGet("PRAGMA data_version").getInt64();
-  if (version == seen_version_ && current_) return;
-  auto fresh = PrimitiveIndex::load(*db_);
-  seen_version_ = version;
-  std::atomic_store(&current_, fresh);
-  reloads_.fetch_add(1);
+  try {
+    reopenIfReplaced();
+    const std::int64_t version = db_->execAndGet("PRAGMA data_version").getInt64();
+    if (version != seen_version_ || !current_) {
+      auto fresh = PrimitiveIndex::load(*db_);
+      seen_version_ = version;
+      std::atomic_store(&current_, fresh);
+      reloads_.fetch_add(1);
+    }
+  } catch (const std::exception& e) {
+    errors_.fetch_add(1);
+    std::lock_guard<std::mutex> error_lock(error_mutex_);
+    last_error_ = e.what();
+    throw;
+  }
+  std::lock_guard<std::mutex> error_lock(error_mutex_);
+  last_error_.clear();
 }
 
 void LivePrimitiveIndex::pollLoop(std::chrono::milliseconds poll) {
@@ -244,7 +281,8 @@ void LivePrimitiveIndex::pollLoop(std::chrono::milliseconds poll) {
     try {
       refresh();
     } catch (const std::exception&) {
-      // A writer holding the file past the busy timeout: keep serving the last snapshot.
+      // A writer holding the file past the busy timeout, a file gone or corrupt: the last
+      // snapshot keeps serving; lastError() says why (PrimitiveService reports it).
     }
     lock.lock();
   }

@@ -78,8 +78,19 @@ class PrimitiveIndex {
   std::int64_t data_version_ = 0;
 };
 
+/// Which file a path names now (inode and device; exists = false when it names none).
+struct FileIdentity {
+  bool exists = false;
+  std::uint64_t inode = 0, device = 0;
+  bool operator==(const FileIdentity& o) const { return exists == o.exists && inode == o.inode && device == o.device; }
+  bool operator!=(const FileIdentity& o) const { return !(*this == o); }
+};
+FileIdentity fileIdentityOf(const std::string& path);
+
 /// A PrimitiveIndex that follows the file: a background thread polls PRAGMA data_version on its
-/// own read-only connection and reloads when another connection committed.
+/// own read-only connection and reloads when another connection committed. A file replaced under
+/// the same path (`mv new.db primitives.db`: another inode) is reopened and loaded; a file that
+/// cannot be read keeps the last good snapshot serving and reports the error (lastError()).
 class LivePrimitiveIndex {
  public:
   LivePrimitiveIndex(const std::string& path, std::chrono::milliseconds poll = std::chrono::milliseconds(200));
@@ -89,17 +100,32 @@ class LivePrimitiveIndex {
 
   std::shared_ptr<const PrimitiveIndex> snapshot() const { return std::atomic_load(&current_); }
   std::uint64_t reloads() const { return reloads_.load(); }
+  /// How often the file at the path was found replaced and reopened.
+  std::uint64_t reopens() const { return reopens_.load(); }
+  /// Failed checks or loads so far, and the last one's message ("" while the file reads well).
+  std::uint64_t errors() const { return errors_.load(); }
+  std::string lastError() const;
+  const std::string& path() const { return path_; }
   /// Checks the file now and reloads when it changed (tests; the poller does this itself).
+  /// Throws when the file cannot be read; the last snapshot stays.
   void refresh();
 
  private:
   void pollLoop(std::chrono::milliseconds poll);
+  /// Reopens the connection when the path names another file than the one open.
+  void reopenIfReplaced();
 
+  std::string path_;
+  FileIdentity opened_;
   std::unique_ptr<SQLite::Database> db_;
   std::shared_ptr<const PrimitiveIndex> current_;
   std::mutex refresh_mutex_;
   std::int64_t seen_version_ = -1;
   std::atomic<std::uint64_t> reloads_{0};
+  std::atomic<std::uint64_t> reopens_{0};
+  std::atomic<std::uint64_t> errors_{0};
+  mutable std::mutex error_mutex_;
+  std::string last_error_;
   std::mutex stop_mutex_;
   std::condition_variable stop_cv_;
   bool stopping_ = false;

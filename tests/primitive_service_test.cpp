@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <random>
 
@@ -163,6 +164,85 @@ TEST_F(PrimitiveServiceTest, ARunningServerSeesACuratorsDeleteWithoutARestart) {
   for (int i = 0; i < 50 && service_->index().snapshot()->primitives("thesis-sim") == before; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   EXPECT_EQ(service_->index().snapshot()->primitives("thesis-sim"), before - 5);
+}
+
+// Issue 12, finding 9: a file replaced by `mv` is picked up (another inode: reopened), and a
+// file that cannot be read gives DATA_LOSS naming it on Get, List and Stats, while Query keeps
+// answering from the last snapshot that loaded.
+TEST_F(PrimitiveServiceTest, AReplacedFileIsReopenedAndACorruptOneIsDataLossNotUnimplemented) {
+  const std::string replacement = path_ + ".new";
+  {
+    db::PrimitiveStore store(replacement, db::OpenMode::kCreate);
+    store.putModel(*core::findDronePreset("thesis-sim"), db::BinParams{});
+    std::mt19937 rng(7);
+    std::vector<db::RawPrimitive> raws;
+    for (int i = 0; i < 4; ++i) raws.push_back(test::syntheticPrimitive(test::randomTrack(rng), test::thesisModel(), "thesis-sim"));
+    store.importAll(std::move(raws), 0.01f);
+  }
+  fs::rename(replacement, path_);
+  service_->index().refresh();  // what the poller does within 200 ms
+  EXPECT_EQ(service_->index().reopens(), 1u);
+  EXPECT_EQ(service_->index().snapshot()->primitives("thesis-sim"), 4u);
+  {
+    grpc::ClientContext ctx;
+    v1::GetPrimitiveStatsRequest req;
+    v1::GetPrimitiveStatsResponse resp;
+    ASSERT_TRUE(stub_->GetPrimitiveStats(&ctx, req, &resp).ok());
+    ASSERT_EQ(resp.models_size(), 1);
+    EXPECT_EQ(resp.models(0).primitives(), 4u);  // the store reopened with the index
+  }
+
+  // A corrupt file moved over it (the header intact, every page after it garbage). In-place
+  // damage that SQLite does not read (its page cache) stays unseen, as for any SQLite reader.
+  const std::string good = path_ + ".good";
+  fs::copy_file(path_, good);
+  {
+    std::ofstream corrupt(replacement, std::ios::binary);
+    std::ifstream original(path_, std::ios::binary);
+    std::string header(100, '\0');
+    original.read(header.data(), 100);
+    corrupt << header << std::string(static_cast<size_t>(fs::file_size(path_)) - 100, '\x5a');
+  }
+  fs::rename(replacement, path_);
+  auto expectDataLoss = [&](const grpc::Status& st, const char* rpc) {
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::DATA_LOSS) << rpc << ": " << st.error_message();
+    EXPECT_NE(st.error_message().find(path_), std::string::npos) << rpc;
+  };
+  {
+    grpc::ClientContext ctx;
+    v1::GetPrimitiveStatsResponse resp;
+    expectDataLoss(stub_->GetPrimitiveStats(&ctx, v1::GetPrimitiveStatsRequest{}, &resp), "Stats");
+  }
+  {
+    grpc::ClientContext ctx;
+    v1::ListPrimitivesResponse resp;
+    expectDataLoss(stub_->ListPrimitives(&ctx, v1::ListPrimitivesRequest{}, &resp), "List");
+  }
+  {
+    grpc::ClientContext ctx;
+    v1::GetPrimitiveRequest req;
+    req.set_primitive_id(1);
+    v1::GetPrimitiveResponse resp;
+    expectDataLoss(stub_->GetPrimitive(&ctx, req, &resp), "Get");
+  }
+  EXPECT_THROW(service_->index().refresh(), std::exception);
+  EXPECT_FALSE(service_->index().lastError().empty());
+  EXPECT_EQ(service_->index().snapshot()->primitives("thesis-sim"), 4u);  // the last good snapshot
+  grpc::ClientContext ctx;
+  v1::QueryPrimitiveRequest q;
+  q.set_model("thesis-sim");
+  set(q.mutable_w1_m(), 0, 0, 0);
+  set(q.mutable_w2_m(), 3, 1, 0);
+  set(q.mutable_w3_m(), 5, 4, 1);
+  v1::QueryPrimitiveResponse qr;
+  EXPECT_TRUE(stub_->QueryPrimitive(&ctx, q, &qr).ok());
+
+  fs::rename(good, path_);  // the operator puts a good file back: everything answers again
+  service_->index().refresh();
+  EXPECT_TRUE(service_->index().lastError().empty());
+  grpc::ClientContext again;
+  v1::GetPrimitiveStatsResponse resp;
+  EXPECT_TRUE(stub_->GetPrimitiveStats(&again, v1::GetPrimitiveStatsRequest{}, &resp).ok());
 }
 
 }  // namespace

@@ -38,11 +38,32 @@ v1::PrimitiveSource toProto(db::QuerySource s) {
 }  // namespace
 
 PrimitiveService::PrimitiveService(const std::string& path, ServiceMetrics* metrics)
-    : index_(path), store_(path, db::OpenMode::kReadOnly), metrics_(metrics) {}
+    : index_(path), store_(std::make_unique<db::PrimitiveStore>(path, db::OpenMode::kReadOnly)),
+      store_file_(db::fileIdentityOf(path)), metrics_(metrics) {}
+
+grpc::Status PrimitiveService::readStore(const std::function<grpc::Status(db::PrimitiveStore&)>& read) {
+  std::lock_guard<std::mutex> lock(store_mutex_);
+  try {
+    const db::FileIdentity now = db::fileIdentityOf(index_.path());
+    if (!now.exists) throw std::runtime_error("the file is gone");
+    if (now != store_file_) {  // replaced (mv): open the new file; a bad one fails every call until fixed
+      store_ = std::make_unique<db::PrimitiveStore>(index_.path(), db::OpenMode::kReadOnly);
+      store_file_ = now;
+      logLine("primitive database " + index_.path() + " was replaced; reopened");
+    }
+    return read(*store_);
+  } catch (const std::exception& e) {
+    return {grpc::StatusCode::DATA_LOSS, "primitive database " + index_.path() + " cannot be read: " + e.what()};
+  }
+}
 
 grpc::ServerUnaryReactor* PrimitiveService::finish(grpc::CallbackServerContext* ctx, const grpc::Status& status) {
   if (!status.ok()) {
-    if (metrics_) metrics_->countRejected(status.error_code() == grpc::StatusCode::NOT_FOUND ? "NOT_FOUND" : "INVALID_ARGUMENT");
+    const grpc::StatusCode code = status.error_code();
+    if (metrics_)
+      metrics_->countRejected(code == grpc::StatusCode::NOT_FOUND   ? "NOT_FOUND"
+                              : code == grpc::StatusCode::DATA_LOSS ? "DATA_LOSS"
+                                                                    : "INVALID_ARGUMENT");
     logLine("primitive request rejected peer=" + logValue(ctx->peer()) + ": " + logValue(status.error_message(), 256));
   }
   auto* reactor = ctx->DefaultReactor();
@@ -86,10 +107,11 @@ grpc::ServerUnaryReactor* PrimitiveService::QueryPrimitive(grpc::CallbackServerC
 grpc::ServerUnaryReactor* PrimitiveService::GetPrimitive(grpc::CallbackServerContext* ctx,
                                                          const v1::GetPrimitiveRequest* req, v1::GetPrimitiveResponse* resp) {
   std::optional<db::Primitive> p;
-  {
-    std::lock_guard<std::mutex> lock(store_mutex_);
-    p = store_.get(req->primitive_id());
-  }
+  const grpc::Status read = readStore([&](db::PrimitiveStore& store) {
+    p = store.get(req->primitive_id());
+    return grpc::Status::OK;
+  });
+  if (!read.ok()) return finish(ctx, read);
   if (!p) return finish(ctx, {grpc::StatusCode::NOT_FOUND, "primitive_id " + std::to_string(req->primitive_id()) + " not found"});
   fillTrajectory(p->id, p->model, p->time_step_s, p->states, p->controls, p->rotor_thrusts, resp->mutable_trajectory());
   for (const auto& w : p->waypoints) wire::toProto(w, resp->add_waypoints_m());
@@ -123,10 +145,11 @@ grpc::ServerUnaryReactor* PrimitiveService::ListPrimitives(grpc::CallbackServerC
     }
   }
   std::vector<db::PrimitiveSummary> rows;
-  {
-    std::lock_guard<std::mutex> lock(store_mutex_);
-    rows = store_.list(f);
-  }
+  const grpc::Status read = readStore([&](db::PrimitiveStore& store) {
+    rows = store.list(f);
+    return grpc::Status::OK;
+  });
+  if (!read.ok()) return finish(ctx, read);
   for (const auto& r : rows) {
     auto* s = resp->add_primitives();
     s->set_primitive_id(r.id);
@@ -142,24 +165,27 @@ grpc::ServerUnaryReactor* PrimitiveService::ListPrimitives(grpc::CallbackServerC
 grpc::ServerUnaryReactor* PrimitiveService::GetPrimitiveStats(grpc::CallbackServerContext* ctx,
                                                               const v1::GetPrimitiveStatsRequest* req,
                                                               v1::GetPrimitiveStatsResponse* resp) {
-  std::lock_guard<std::mutex> lock(store_mutex_);
   bool found = req->model().empty();
-  for (const auto& m : store_.models()) {
-    if (!req->model().empty() && m.drone.name != req->model()) continue;
-    found = true;
-    const auto s = store_.stats(m.drone.name);
-    auto* out = resp->add_models();
-    out->set_model(s.model);
-    out->set_primitives(s.primitives);
-    out->set_samples(s.states);
-    out->set_bins_filled(s.bins_filled);
-    out->set_bin_rows(s.bin_rows);
-    out->set_alpha_xy_m(s.bins.alpha_xy_m);
-    out->set_alpha_z_m(s.bins.alpha_z_m);
-    out->set_range_xy_max_m(s.range_xy_max_m);
-    out->set_range_z_min_m(s.range_z_min_m);
-    out->set_range_z_max_m(s.range_z_max_m);
-  }
+  const grpc::Status read = readStore([&](db::PrimitiveStore& store) {
+    for (const auto& m : store.models()) {
+      if (!req->model().empty() && m.drone.name != req->model()) continue;
+      found = true;
+      const auto s = store.stats(m.drone.name);
+      auto* out = resp->add_models();
+      out->set_model(s.model);
+      out->set_primitives(s.primitives);
+      out->set_samples(s.states);
+      out->set_bins_filled(s.bins_filled);
+      out->set_bin_rows(s.bin_rows);
+      out->set_alpha_xy_m(s.bins.alpha_xy_m);
+      out->set_alpha_z_m(s.bins.alpha_z_m);
+      out->set_range_xy_max_m(s.range_xy_max_m);
+      out->set_range_z_min_m(s.range_z_min_m);
+      out->set_range_z_max_m(s.range_z_max_m);
+    }
+    return grpc::Status::OK;
+  });
+  if (!read.ok()) return finish(ctx, read);
   resp->set_index_data_version(index_.snapshot()->dataVersion());
   if (!found) return finish(ctx, {grpc::StatusCode::NOT_FOUND, "model '" + req->model() + "' not found"});
   return finish(ctx, grpc::Status::OK);

@@ -1,8 +1,12 @@
 #pragma once
 // mppi.v1.PrimitiveService: Query answers from the live in-memory index (never waits for a
-// curator); Get, List and Stats read the file through one read-only connection.
+// curator); Get, List and Stats read the file through one read-only connection, reopened when
+// the index finds the file replaced. A file that cannot be read gives DATA_LOSS naming the
+// file and SQLite's error on Get, List and Stats (logged, counted); Query keeps answering from
+// the last snapshot that loaded, so drones in flight keep their guidance.
 #include <SQLiteCpp/Database.h>
 
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -33,10 +37,14 @@ class PrimitiveService final : public v1::PrimitiveService::CallbackService {
 
  private:
   grpc::ServerUnaryReactor* finish(grpc::CallbackServerContext* ctx, const grpc::Status& status);
+  /// Runs `read` on the store under its lock, reopening it first when the path names another file;
+  /// an exception from SQLite becomes DATA_LOSS.
+  grpc::Status readStore(const std::function<grpc::Status(db::PrimitiveStore&)>& read);
 
   db::LivePrimitiveIndex index_;
   std::mutex store_mutex_;
-  db::PrimitiveStore store_;
+  std::unique_ptr<db::PrimitiveStore> store_;
+  db::FileIdentity store_file_;  ///< the file store_ has open
   ServiceMetrics* metrics_;
 };
 
