@@ -185,6 +185,15 @@ std::string experimentMarkdown(const ExperimentPlan& plan, const std::vector<Run
     }
   }
   if (any_obstacles) md += obstacle_md;
+  md += "\nStep latency per variant (client round trip, server solve; the steps that queried the database):\n\n";
+  for (int v = 0; v < variants; ++v) {
+    std::vector<FlightResult> all;
+    for (int t = 0; t < tracks; ++t) {
+      auto runs = resultsOf(records, t, v);
+      all.insert(all.end(), runs.begin(), runs.end());
+    }
+    md += "- " + plan.variants[static_cast<size_t>(v)].name + ": " + latencyLine(all) + "\n";
+  }
   int failed_sessions = 0;
   for (const auto& r : records) failed_sessions += r.ran ? 0 : 1;
   if (failed_sessions > 0) md += "\n" + std::to_string(failed_sessions) + " sessions could not run (see the CSV's error column).\n";

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# One device call for issue 11's GPU figures: GPU tests (parity of the primitive terms and of
+# every obstacle shape on every kernel configuration, mixed batches, primitive-guided flight),
+# K=512 N=20 with and without the primitive terms interleaved, and mppi-experiment on the cuda
+# backend: A = the defaults (all four variants), B = the tuned primitive weights (linear vs
+# primitive). Expects .gpu/ (scripts/gpu_bundle.sh).   usage: [RUNS=100] bench/gpu_experiment_run.sh OUT
+set -uo pipefail
+out=${1:-${OUT:-/tmp/gpu-out}}
+runs=${RUNS:-100}
+mkdir -p "$out"
+export LD_LIBRARY_PATH=$PWD/.gpu/lib
+bin=.gpu/bin
+nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv 2>&1 | tee "$out/device.txt"
+echo "== gpu_tests"
+timeout 150 $bin/gpu_tests 2>&1 | grep -vE "^20[0-9-]+T" > "$out/gpu_tests.txt"
+grep -E "^\[  (PASSED|FAILED)|FAILED|Failure|tolerance|max " "$out/gpu_tests.txt" | head -30
+echo "== K=512 N=20, linear vs primitive terms, interleaved (median us)"
+for round in 1 2; do
+  for variant in linear primitive; do
+    flag=""; [[ $variant == primitive ]] && flag="--primitive-terms"
+    timeout 60 $bin/cuda_iteration_bench --iterations 3000 --rollouts 512 --horizons 20 $flag > "$out/iteration-$variant-$round.txt" 2>&1
+    grep -E "^\| 512" "$out/iteration-$variant-$round.txt" | sed "s/^/$variant $round /"
+  done
+done
+$bin/mppi-server --backend cuda --primitive-db data/primitives.db --listen 127.0.0.1:50061 --metrics "" \
+  --executor-threads 64 >"$out/server.log" 2>&1 &
+server=$!
+sleep 3
+echo "== experiment A: defaults, $runs runs"
+timeout ${TIMEOUT_A:-200} $bin/mppi-experiment --server 127.0.0.1:50061 --backend cuda --runs "$runs" --parallel 32 \
+  --out "$out/experiment-defaults" > "$out/experiment-defaults.txt" 2>"$out/experiment-defaults.err"
+tail -30 "$out/experiment-defaults.txt"; tail -2 "$out/experiment-defaults.err"
+echo "== experiment B: tuned, $runs runs"
+timeout ${TIMEOUT_B:-150} $bin/mppi-experiment --server 127.0.0.1:50061 --backend cuda --runs "$runs" --parallel 32 \
+  --variants linear,primitive ${TUNED:-} --out "$out/experiment-tuned" > "$out/experiment-tuned.txt" 2>"$out/experiment-tuned.err"
+tail -20 "$out/experiment-tuned.txt"; tail -2 "$out/experiment-tuned.err"
+kill $server; wait $server 2>/dev/null
+rm -f "$out"/experiment-*/paths.csv.gz; gzip -f "$out"/experiment-*/paths.csv 2>/dev/null
