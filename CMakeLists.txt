@@ -8,6 +8,7 @@ set_property(CACHE MPPI_WITH_CUDA PROPERTY STRINGS AUTO ON OFF)
 # set to "" for a portable baseline build.
 set(MPPI_CPU_ARCH "x86-64-v3" CACHE STRING "-march value for the project's own targets (empty: compiler default)")
 option(MPPI_WARNINGS_AS_ERRORS "Treat warnings in the project's own targets as errors" OFF)
+option(MPPI_FUZZ "Build the libFuzzer targets in fuzz/ (clang; everything with ASan + UBSan)" OFF)
 include(CTest)  # defines BUILD_TESTING
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -66,6 +67,15 @@ if(MPPI_CPU_ARCH)
   target_compile_options(mppi_cpu_arch INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-march=${MPPI_CPU_ARCH}>)
 endif()
 
+if(MPPI_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "MPPI_FUZZ needs clang (CXX=clang++): libFuzzer is part of clang")
+  endif()
+  # Everything built here is instrumented, so a finding anywhere below the fuzz entry shows.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_subdirectory(core)
 add_subdirectory(proto)
 add_subdirectory(server)
@@ -76,6 +86,9 @@ add_subdirectory(tests/support)
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+if(MPPI_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 find_package(benchmark QUIET)
 if(benchmark_FOUND)

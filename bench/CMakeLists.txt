@@ -26,3 +26,7 @@ target_link_libraries(db_bench PRIVATE mppi::test_support mppi::service mppi::cl
 # Time-optimal solver (issue 5): primitive solve-time distribution and the split-S reference.
 add_executable(trajopt_bench trajopt_bench.cpp)
 target_link_libraries(trajopt_bench PRIVATE mppi_generator CLI11::CLI11 mppi_warnings)
+
+# Issue 11's density study: Alg. 6's miss at w3 and query latency against the number of primitives.
+add_executable(db_density_bench db_density_bench.cpp)
+target_link_libraries(db_density_bench PRIVATE mppi::db mppi::client CLI11::CLI11 mppi_warnings)

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <sstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
@@ -71,24 +72,34 @@ RawPrimitive parseOne(const json& j, const std::string& where) {
 std::vector<RawPrimitive> readPrimitivesJson(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open");
+  std::stringstream text;
+  text << in.rdbuf();
+  return parsePrimitivesJson(text.str(), path);
+}
+
+std::vector<RawPrimitive> parsePrimitivesJson(const std::string& text, const std::string& name) {
   json j;
   try {
-    in >> j;
+    j = json::parse(text);
   } catch (const json::exception& e) {
-    throw std::runtime_error(path + ": not valid JSON (" + e.what() + ")");
+    throw std::runtime_error(name + ": not valid JSON (" + e.what() + ")");
   }
-  if (j.value("format", "") != "mppi-primitives") throw std::runtime_error(path + ": \"format\" must be \"mppi-primitives\"");
-  if (j.value("version", 0) != 1) throw std::runtime_error(path + ": unsupported version (expected 1)");
+  if (!j.is_object()) throw std::runtime_error(name + ": the top level must be an object");
+  if (!j.contains("format") || j["format"] != "mppi-primitives")
+    throw std::runtime_error(name + ": \"format\" must be \"mppi-primitives\"");
+  if (!j.contains("version") || j["version"] != 1) throw std::runtime_error(name + ": unsupported version (expected 1)");
+  if (!j.contains("primitives") || !j["primitives"].is_array())
+    throw std::runtime_error(name + ": \"primitives\" must be an array");
   std::vector<RawPrimitive> out;
-  const json& list = j.at("primitives");
+  const json& list = j["primitives"];
   for (size_t i = 0; i < list.size(); ++i) {
     const std::string where = "primitives[" + std::to_string(i) + "]";
     try {
       out.push_back(parseOne(list[i], where));
     } catch (const json::exception& e) {
-      throw std::runtime_error(path + ": " + where + ": " + e.what());
+      throw std::runtime_error(name + ": " + where + ": " + e.what());
     } catch (const std::runtime_error& e) {
-      throw std::runtime_error(path + ": " + e.what());
+      throw std::runtime_error(name + ": " + e.what());
     }
   }
   return out;

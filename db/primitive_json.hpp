@@ -22,6 +22,8 @@ namespace mppi::db {
 
 /// Throws std::runtime_error naming the primitive and field for malformed input.
 std::vector<RawPrimitive> readPrimitivesJson(const std::string& path);
+/// The same from text; `name` stands for the file in messages.
+std::vector<RawPrimitive> parsePrimitivesJson(const std::string& text, const std::string& name);
 void writePrimitivesJson(const std::vector<Primitive>& primitives, const std::string& path);
 
 }  // namespace mppi::db

@@ -1,0 +1,94 @@
+// libFuzzer target (issue 12): bytes -> a PrimitiveService request (Query, Get or List, by the
+// first byte) -> the service over loopback gRPC, against a synthetic database made once.
+// Crashes, sanitizer reports and non-finite states in an OK answer are findings.
+#include <grpcpp/grpcpp.h>
+#include <unistd.h>
+
+#include <google/protobuf/stubs/logging.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <random>
+
+#include "client/control_client.hpp"
+#include "db/primitive_store.hpp"
+#include "mppi/v1/primitives.grpc.pb.h"
+#include "server/service/primitive_service.hpp"
+#include "tests/support/loopback_server.hpp"
+#include "tests/support/synthetic_primitives.hpp"
+#include "tests/support/test_factories.hpp"
+
+using namespace mppi;
+
+namespace {
+
+struct Fixture {
+  Fixture() {
+    path = (std::filesystem::temp_directory_path() / ("mppi-fuzz-" + std::to_string(::getpid()) + ".db")).string();
+    std::filesystem::remove(path);
+    {
+      db::PrimitiveStore store(path, db::OpenMode::kCreate);
+      store.putModel(*core::findDronePreset("thesis-sim"), db::BinParams{});
+      std::mt19937 rng(1);
+      std::vector<db::RawPrimitive> raws;
+      for (int i = 0; i < 20; ++i) raws.push_back(test::syntheticPrimitive(test::randomTrack(rng), test::thesisModel(), "thesis-sim"));
+      store.importAll(std::move(raws), 0.01f);
+    }
+    service = std::make_unique<service::PrimitiveService>(path, nullptr);
+    server = std::make_unique<test::LoopbackServer>(service.get());
+    stub = v1::PrimitiveService::NewStub(client::connect(server->address()));
+  }
+  std::string path;
+  std::unique_ptr<service::PrimitiveService> service;
+  std::unique_ptr<test::LoopbackServer> server;
+  std::unique_ptr<v1::PrimitiveService::Stub> stub;
+};
+
+Fixture& fixture() {
+  static Fixture* f = new Fixture();  // lives for the process: libFuzzer exits without unwinding
+  return *f;
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerInitialize(int* /*argc*/, char*** /*argv*/) {
+  google::protobuf::SetLogHandler(nullptr);  // invalid UTF-8 in string fields is refused, not news
+  return 0;
+}
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size < 1) return 0;
+  Fixture& f = fixture();
+  const void* body = data + 1;
+  const int body_size = static_cast<int>(size - 1);
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  switch (data[0] % 3) {
+    case 0: {
+      v1::QueryPrimitiveRequest req;
+      if (!req.ParseFromArray(body, body_size)) return 0;
+      v1::QueryPrimitiveResponse resp;
+      if (f.stub->QueryPrimitive(&ctx, req, &resp).ok())
+        for (float v : resp.trajectory().states())
+          if (!std::isfinite(v)) std::abort();  // an OK answer with NaN states
+      return 0;
+    }
+    case 1: {
+      v1::GetPrimitiveRequest req;
+      if (!req.ParseFromArray(body, body_size)) return 0;
+      v1::GetPrimitiveResponse resp;
+      f.stub->GetPrimitive(&ctx, req, &resp);
+      return 0;
+    }
+    default: {
+      v1::ListPrimitivesRequest req;
+      if (!req.ParseFromArray(body, body_size)) return 0;
+      v1::ListPrimitivesResponse resp;
+      f.stub->ListPrimitives(&ctx, req, &resp);
+      return 0;
+    }
+  }
+}
