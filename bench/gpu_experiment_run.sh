@@ -26,8 +26,7 @@ $bin/mppi-server --backend cuda --primitive-db data/primitives.db --listen 127.0
   --executor-threads 64 >"$out/server.log" 2>&1 &
 server=$!
 sleep 3
-echo "== experiment A: defaults, $runs runs"
-timeout ${TIMEOUT_A:-200} $bin/mppi-experiment --server 127.0.0.1:50061 --backend cuda --runs "$runs" --parallel 32 \
+[[ -z ${SKIP_A:-} ]] && echo "== experiment A: defaults, $runs runs" && timeout ${TIMEOUT_A:-200} $bin/mppi-experiment --server 127.0.0.1:50061 --backend cuda --runs "$runs" --parallel 32 \
   --out "$out/experiment-defaults" > "$out/experiment-defaults.txt" 2>"$out/experiment-defaults.err"
 tail -30 "$out/experiment-defaults.txt"; tail -2 "$out/experiment-defaults.err"
 echo "== experiment B: tuned, $runs runs"

@@ -106,6 +106,8 @@ def main():
             references[r["track"]][int(r["first_waypoint"])].append((float(r["t_s"]), float(r["x"]), float(r["y"])))
     written = []
     for name, by_variant in paths.items():
+        if ARGS.only and name not in ARGS.only:
+            continue
         track_file = os.path.join(ARGS.out, "tracks", name + ".json")
         if not os.path.exists(track_file):
             print(f"plot_experiment.py: no {track_file}, skipping {name}", file=sys.stderr)
@@ -124,5 +126,6 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("out", help="the --out folder of mppi-experiment")
     parser.add_argument("--dpi", type=int, default=110)
+    parser.add_argument("--only", nargs="*", help="tracks to draw (default: all)")
     ARGS = parser.parse_args()
     main()
