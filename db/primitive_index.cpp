@@ -6,6 +6,7 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -28,7 +29,9 @@ QueryResult linearInterpolation(core::Vec3 w1, core::Vec3 w2, core::Vec3 w3, flo
   for (int seg = 0; seg < 2; ++seg) {
     const core::Vec3 d = pts[seg + 1] - pts[seg];
     const float len = core::norm(d);
-    const int n = std::max(1, static_cast<int>(std::ceil(len / (speed * step))));
+    // In double and capped: a speed or step near zero must not make the count infinite (UB).
+    const double samples = std::ceil(static_cast<double>(len) / (static_cast<double>(speed) * static_cast<double>(step)));
+    const int n = std::isfinite(samples) ? static_cast<int>(std::clamp(samples, 1.0, 1e6)) : 1;
     const core::Vec3 v = len > 0.0f ? (speed / len) * d : core::Vec3{};
     for (int i = 0; i < n; ++i) {
       core::State s;

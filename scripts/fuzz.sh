@@ -15,7 +15,7 @@ for target in control_request primitive_request primitive_json; do
   work="$build/corpus/$target"
   mkdir -p "$work"
   echo "== $target: $runs runs"
-  if ! "$build/fuzz/${target}_fuzz" -runs="$runs" -max_len=4096 -timeout=10 -rss_limit_mb=4096 \
+  if ! "$build/fuzz/${target}_fuzz" -runs="$runs" -max_len=4096 -timeout=10 -rss_limit_mb=4096 -artifact_prefix="$build/" \
       -print_final_stats=1 "$work" "$root/fuzz/corpus/$target" 2>"$build/$target.log"; then
     status=1
     tail -40 "$build/$target.log"

@@ -130,6 +130,19 @@ TEST_F(PrimitiveServiceTest, BadInputGetsInvalidArgumentOrNotFound) {
   EXPECT_EQ(query("thesis-sim", 150.0), grpc::StatusCode::INVALID_ARGUMENT);  // a leg over 100 m
   EXPECT_EQ(query("no-such-drone", 4.0), grpc::StatusCode::NOT_FOUND);
   EXPECT_EQ(query("thesis-sim", 4.0), grpc::StatusCode::OK);
+  // Found by primitive_request_fuzz: a positive speed below float's range (1e-300) became 0 and
+  // the fallback's sample count infinite (UB). Now refused, as is any below 0.5 m/s.
+  for (double speed : {1e-300, 0.1, -1.0, 51.0}) {
+    v1::QueryPrimitiveRequest req;
+    req.set_model("thesis-sim");
+    set(req.mutable_w1_m(), 0, 0, 0);
+    set(req.mutable_w2_m(), 4, 0, 0);
+    set(req.mutable_w3_m(), 4, 3, 0);
+    req.set_fallback_speed_m_s(speed);
+    grpc::ClientContext ctx;
+    v1::QueryPrimitiveResponse resp;
+    EXPECT_EQ(stub_->QueryPrimitive(&ctx, req, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT) << speed;
+  }
   {
     grpc::ClientContext ctx;
     v1::QueryPrimitiveRequest req;  // no waypoints at all

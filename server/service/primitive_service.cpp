@@ -11,6 +11,7 @@ namespace mppi::service {
 namespace {
 
 constexpr float kMaxLegM = 100.0f;  ///< primitives span 3-6 m; the fallback samples every leg
+constexpr double kMinFallbackSpeed = 0.5;  ///< m/s
 
 
 void fillTrajectory(std::int64_t id, const std::string& model, float step, const std::vector<core::State>& states,
@@ -87,8 +88,10 @@ grpc::ServerUnaryReactor* PrimitiveService::QueryPrimitive(grpc::CallbackServerC
   if (core::norm(w2 - w1) > kMaxLegM || core::norm(w3 - w2) > kMaxLegM)
     return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m: consecutive waypoints at most 100 m apart"});
   const double speed = req->fallback_speed_m_s() == 0.0 ? 4.0 : req->fallback_speed_m_s();
-  if (!std::isfinite(speed) || speed <= 0.0 || speed > 50.0)
-    return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "fallback_speed_m_s must be in (0, 50]"});
+  // At least 0.5 m/s: a 100 m leg is then at most 20000 samples. A positive double below float's
+  // range (the fuzzer's 1e-300) became 0 and the sample count infinite (UBSan: inf to int).
+  if (!std::isfinite(speed) || speed < kMinFallbackSpeed || speed > 50.0)
+    return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "fallback_speed_m_s must be in [0.5, 50] (0: 4 m/s)"});
   const auto index = index_.snapshot();
   if (!index->hasModel(req->model()))
     return finish(ctx, {grpc::StatusCode::NOT_FOUND, "model: no primitives for drone model '" + req->model() + "'"});
