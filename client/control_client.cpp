@@ -1,5 +1,9 @@
 #include "client/control_client.hpp"
 
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
 #include "proto/wire/wire.hpp"
 
 namespace mppi::client {
@@ -30,12 +34,49 @@ CommandReply commandReply(const v1::Command& c) {
   return r;
 }
 
-std::shared_ptr<grpc::Channel> connect(const std::string& address, bool own_connection) {
+namespace {
+std::string readText(const std::string& path, const char* what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(std::string(what) + " " + path + ": cannot read");
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+}  // namespace
+
+ChannelSecurity loadChannelSecurity(const std::string& ca_file, const std::string& cert_file,
+                                    const std::string& key_file, const std::string& token_file) {
+  ChannelSecurity s;
+  if (!ca_file.empty()) s.ca_pem = readText(ca_file, "--tls-ca");
+  if (cert_file.empty() != key_file.empty()) throw std::runtime_error("--tls-cert and --tls-key go together");
+  if (!cert_file.empty()) {
+    s.cert_pem = readText(cert_file, "--tls-cert");
+    s.key_pem = readText(key_file, "--tls-key");
+  }
+  if (!token_file.empty()) {
+    std::string token = readText(token_file, "--token-file");
+    s.token = token.substr(0, token.find_first_of("\r\n"));
+    if (s.token.empty()) throw std::runtime_error("--token-file " + token_file + ": empty");
+  }
+  if ((!s.cert_pem.empty() || !s.token.empty()) && s.ca_pem.empty())
+    throw std::runtime_error("a client certificate or token needs TLS: give --tls-ca");
+  return s;
+}
+
+std::shared_ptr<grpc::Channel> connect(const std::string& address, bool own_connection, const ChannelSecurity& security) {
   grpc::ChannelArguments args;
   // Control traffic is latency critical and tiny: never batch writes.
   args.SetInt(GRPC_ARG_MINIMAL_STACK, 0);
   if (own_connection) args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
-  return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
+  if (!security.enabled()) return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
+  grpc::SslCredentialsOptions ssl;
+  ssl.pem_root_certs = security.ca_pem;
+  ssl.pem_cert_chain = security.cert_pem;
+  ssl.pem_private_key = security.key_pem;
+  std::shared_ptr<grpc::ChannelCredentials> creds = grpc::SslCredentials(ssl);
+  if (!security.token.empty())
+    creds = grpc::CompositeChannelCredentials(creds, grpc::AccessTokenCredentials(security.token));
+  return grpc::CreateCustomChannel(address, creds, args);
 }
 
 grpc::Status getCapabilities(grpc::Channel& channel, v1::GetCapabilitiesResponse* out,

@@ -50,10 +50,26 @@ struct CommandReply {
 };
 CommandReply commandReply(const v1::Command& command);
 
+/// How a client proves itself and checks the server: TLS with the server's CA, optionally a
+/// client certificate (mTLS) and a bearer token sent with every call. All empty: plaintext.
+struct ChannelSecurity {
+  std::string ca_pem;     ///< verifies the server; non-empty turns TLS on
+  std::string cert_pem;   ///< client certificate chain (mTLS), with key_pem
+  std::string key_pem;
+  std::string token;      ///< "authorization: Bearer <token>" on every call (needs TLS)
+  bool enabled() const { return !ca_pem.empty(); }
+};
+
+/// Reads the PEM files and the token file (its first line) named; throws std::runtime_error
+/// naming a file that cannot be read, or a token without a CA (it would travel in the clear).
+ChannelSecurity loadChannelSecurity(const std::string& ca_file, const std::string& cert_file,
+                                    const std::string& key_file, const std::string& token_file);
+
 /// A channel to the server. gRPC lets channels with the same arguments share one TCP connection;
 /// `own_connection` gives this one its own (a fleet of drones on one host would otherwise
 /// multiplex every control stream over a single HTTP/2 connection).
-std::shared_ptr<grpc::Channel> connect(const std::string& address, bool own_connection = false);
+std::shared_ptr<grpc::Channel> connect(const std::string& address, bool own_connection = false,
+                                       const ChannelSecurity& security = {});
 
 /// Unary GetCapabilities with a deadline.
 grpc::Status getCapabilities(grpc::Channel& channel, v1::GetCapabilitiesResponse* out,

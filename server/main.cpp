@@ -1,5 +1,6 @@
 // mppi-server: the MPPI drone control service (gRPC), with health, reflection and /metrics.
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <sys/resource.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <prometheus/exposer.h>
@@ -17,6 +18,7 @@
 #include "server/service/backend_registry.hpp"
 #include "server/service/control_service.hpp"
 #include "server/service/live_primitive_source.hpp"
+#include "server/service/token_auth.hpp"
 #include "server/service/log.hpp"
 #include "server/service/primitive_service.hpp"
 
@@ -74,6 +76,13 @@ int main(int argc, char** argv) {
   app.add_option("--primitive-db", primitive_db, "serve mppi.v1.PrimitiveService from this primitive database (mppi-db)")
       ->check(CLI::ExistingFile);
   app.add_option("--tls-cert", tls_cert, "PEM certificate chain: serve TLS instead of plaintext");
+  std::string tls_client_ca, token_file;
+  bool no_reflection = false;
+  app.add_option("--tls-client-ca", tls_client_ca, "PEM CA: require and verify client certificates signed by it (mTLS)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--token-file", token_file, "file whose first line is the bearer token every call must carry (needs TLS)")
+      ->check(CLI::ExistingFile);
+  app.add_flag("--no-reflection", no_reflection, "do not serve gRPC server reflection");
   app.add_option("--tls-key", tls_key, "PEM private key for --tls-cert");
   app.add_flag("--print-settings-table", print_settings, "print the controller defaults as a markdown table and exit");
   mppi::CudaTuning cuda_tuning;
@@ -99,6 +108,18 @@ int main(int argc, char** argv) {
   if (tls_cert.empty() != tls_key.empty()) {
     std::cerr << "mppi-server: --tls-cert and --tls-key go together\n";
     return 2;
+  }
+  if (tls_cert.empty() && (!tls_client_ca.empty() || !token_file.empty())) {
+    std::cerr << "mppi-server: --tls-client-ca and --token-file need --tls-cert/--tls-key (a token in plaintext is readable on the path)\n";
+    return 2;
+  }
+
+  // Every connection is a descriptor, and gRPC 1.51's listener stops for good when accept4 fails
+  // with EMFILE (issue 12, finding 3): take the hard limit (the unit sets LimitNOFILE=65536), so
+  // the session caps (--max-sessions) run out long before the descriptors do.
+  if (rlimit files{}; getrlimit(RLIMIT_NOFILE, &files) == 0 && files.rlim_cur < files.rlim_max) {
+    files.rlim_cur = files.rlim_max;
+    setrlimit(RLIMIT_NOFILE, &files);
   }
 
   // Blocked before any thread starts, so only the stopper thread sees them. Stop cleanly on SIGINT/SIGTERM: open sessions get a short grace period.
@@ -156,13 +177,23 @@ int main(int argc, char** argv) {
   }
 
   grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  if (!no_reflection) grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   std::shared_ptr<grpc::ServerCredentials> creds = grpc::InsecureServerCredentials();
   if (!tls_cert.empty()) {
     try {
       grpc::SslServerCredentialsOptions ssl;
       ssl.pem_key_cert_pairs.push_back({readFile(tls_key), readFile(tls_cert)});
+      if (!tls_client_ca.empty()) {
+        ssl.pem_root_certs = readFile(tls_client_ca);
+        ssl.client_certificate_request = GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;
+      }
       creds = grpc::SslServerCredentials(ssl);
+      if (!token_file.empty()) {
+        std::string token = readFile(token_file);
+        token = token.substr(0, token.find_first_of("\r\n"));
+        if (token.empty()) throw std::runtime_error("--token-file " + token_file + ": empty");
+        creds->SetAuthMetadataProcessor(std::make_shared<mppi::service::TokenAuthProcessor>(token));
+      }
     } catch (const std::exception& e) {
       std::cerr << "mppi-server: " << e.what() << "\n";
       return 1;
@@ -198,8 +229,12 @@ int main(int argc, char** argv) {
     server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
   });
 
+  const std::string host = listen.substr(0, listen.rfind(':'));
+  if (tls_cert.empty() && host != "127.0.0.1" && host != "localhost" && host != "[::1]")
+    logLine("WARNING: listening on " + listen + " beyond loopback without TLS: anyone on the network can fly these "
+            "drones; give --tls-cert/--tls-key (and --tls-client-ca or --token-file)");
   logLine("mppi-server listening on " + listen + " (port " + std::to_string(bound_port) + ")" +
-          (tls_cert.empty() ? " plaintext" : " TLS") + ", backend " + backends.defaultBackend() + ", " +
+          (tls_cert.empty() ? " plaintext" : tls_client_ca.empty() ? " TLS" : " mTLS") + (token_file.empty() ? "" : " +token") + ", backend " + backends.defaultBackend() + ", " +
           std::to_string(threads) + " threads" + (exposer ? ", metrics on http://" + metrics_address + "/metrics" : "") +
           (primitives ? ", primitives from " + primitive_db : ""));
   server->Wait();

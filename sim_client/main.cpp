@@ -54,6 +54,12 @@ int main(int argc, char** argv) {
   app.add_option("--max-tilt-s", options.max_tilt_s, "... for longer than this [s] has crashed (tumbling)")
       ->capture_default_str()->check(CLI::Range(0.0f, 1e4f));
   app.add_flag("--require-success", require_success, "exit 1 unless every run passes every waypoint");
+  std::string tls_ca, tls_cert, tls_key, token_file;
+  app.add_option("--tls-ca", tls_ca, "PEM CA that signed the server's certificate: connect with TLS")->check(CLI::ExistingFile);
+  app.add_option("--tls-cert", tls_cert, "PEM client certificate chain (mTLS), with --tls-key")->check(CLI::ExistingFile);
+  app.add_option("--tls-key", tls_key, "PEM client private key")->check(CLI::ExistingFile);
+  app.add_option("--token-file", token_file, "file whose first line is the bearer token sent with every call (needs --tls-ca)")
+      ->check(CLI::ExistingFile);
   // The seed is per run (--noise-seed); every other setting can be sent to the server.
   const auto setting_flags = core::addSettingFlags(
       app, options.settings, "Controller settings for the sessions (unset: the server's defaults)", {"seed"});
@@ -74,7 +80,14 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  auto channel = client::connect(server);
+  client::ChannelSecurity security;
+  try {
+    security = client::loadChannelSecurity(tls_ca, tls_cert, tls_key, token_file);
+  } catch (const std::exception& e) {
+    std::cerr << "mppi-sim: " << e.what() << "\n";
+    return 2;
+  }
+  auto channel = client::connect(server, false, security);
   std::string table = sim::summaryHeader();
   std::vector<sim::FlightResult> everything;
   bool all_ok = true;

@@ -1,4 +1,4 @@
-add_library(mppi_service STATIC admission.cpp
+add_library(mppi_service STATIC admission.cpp token_auth.cpp
   log.cpp
   request_validation.cpp
   service_metrics.cpp
