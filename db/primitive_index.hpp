@@ -72,7 +72,12 @@ class PrimitiveIndex {
     std::vector<Positions> positions;
     std::unordered_map<std::int64_t, std::vector<Run>> cells;  ///< key(bin_xy, bin_z)
   };
-  static std::int64_t key(BinKey b) { return (static_cast<std::int64_t>(b.xy) << 32) ^ static_cast<std::uint32_t>(b.z); }
+  /// Unsigned shifts: a query outside the data's range has negative bins, and shifting a negative
+  /// int is undefined (found by primitive_request_fuzz). Same keys as before for every stored bin.
+  static std::int64_t key(BinKey b) {
+    return static_cast<std::int64_t>((static_cast<std::uint64_t>(static_cast<std::uint32_t>(b.xy)) << 32) |
+                                     static_cast<std::uint32_t>(b.z));
+  }
 
   std::unordered_map<std::string, ModelIndex> models_;
   std::int64_t data_version_ = 0;
