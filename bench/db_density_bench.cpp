@@ -4,9 +4,9 @@
 // N, so one database with the most primitives answers every row).
 #include <unistd.h>
 
-#include <CLI/CLI.hpp>
 #include <SQLiteCpp/Database.h>
 #include <SQLiteCpp/Statement.h>
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -25,17 +25,20 @@ int main(int argc, char** argv) {
   CLI::App app{"db_density_bench: Alg. 6's miss at w3 and query latency against the number of primitives"};
   std::string path = "data/primitives.db", model = "thesis-sim";
   std::vector<int> counts = {250, 500, 1000};
-  std::vector<std::string> track_files = {"data/tracks/eval-1.json", "data/tracks/eval-2.json", "data/tracks/eval-3.json",
-                                          "data/tracks/eval-4.json"};
+  std::vector<std::string> track_files = {"data/tracks/eval-1.json", "data/tracks/eval-2.json",
+                                          "data/tracks/eval-3.json", "data/tracks/eval-4.json"};
   int generated = 4, repeats = 200;
   app.add_option("--db", path, "primitive database")->capture_default_str()->check(CLI::ExistingFile);
   app.add_option("--model", model, "drone model")->capture_default_str();
   app.add_option("--counts", counts, "primitive counts to measure (the first N by id)")->capture_default_str();
-  app.add_option("--track", track_files, "tracks whose consecutive triplets are queried")->capture_default_str()
+  app.add_option("--track", track_files, "tracks whose consecutive triplets are queried")
+      ->capture_default_str()
       ->check(CLI::ExistingFile);
   app.add_option("--generated-tracks", generated, "plus this many generated 11-waypoint tracks (seeds 201, 202, ...)")
       ->capture_default_str();
-  app.add_option("--repeats", repeats, "timed queries per triplet")->capture_default_str()->check(CLI::Range(1, 100000));
+  app.add_option("--repeats", repeats, "timed queries per triplet")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
   CLI11_PARSE(app, argc, argv);
 
   std::vector<std::array<core::Vec3, 3>> triplets;
@@ -43,13 +46,17 @@ int main(int argc, char** argv) {
   for (const auto& f : track_files) tracks.push_back(core::loadTrack(f));
   for (int i = 0; i < generated; ++i) tracks.push_back(core::generateTrack(core::TrackGeneratorParams{}, 201 + i));
   for (const auto& t : tracks)
-    for (size_t i = 0; i + 2 < t.waypoints.size(); ++i) triplets.push_back({t.waypoints[i], t.waypoints[i + 1], t.waypoints[i + 2]});
+    for (size_t i = 0; i + 2 < t.waypoints.size(); ++i)
+      triplets.push_back({t.waypoints[i], t.waypoints[i + 1], t.waypoints[i + 2]});
 
   std::printf("%s, model %s, %zu triplets of %zu unseen tracks, %d timed queries each\n\n", path.c_str(), model.c_str(),
               triplets.size(), tracks.size(), repeats);
-  std::printf("| primitives | from a bin | neighbour bin | fallback | miss at w3 median [m] | p90 [m] | query p50 [us] | p99 [us] |\n");
+  std::printf(
+      "| primitives | from a bin | neighbour bin | fallback | miss at w3 median [m] | p90 [m] | query p50 [us] | p99 "
+      "[us] |\n");
   std::printf("| --- | --- | --- | --- | --- | --- | --- | --- |\n");
-  const std::string copy = (fs::temp_directory_path() / ("mppi-density-" + std::to_string(::getpid()) + ".db")).string();
+  const std::string copy =
+      (fs::temp_directory_path() / ("mppi-density-" + std::to_string(::getpid()) + ".db")).string();
   for (int n : counts) {
     fs::remove(copy);
     {
@@ -60,14 +67,16 @@ int main(int argc, char** argv) {
     {
       SQLite::Database db(copy, SQLite::OPEN_READWRITE);
       db.exec("PRAGMA foreign_keys = ON");
-      SQLite::Statement cut(db,
-                            "DELETE FROM primitive WHERE model_id = (SELECT id FROM drone_model WHERE name = ?1) AND id NOT IN "
-                            "(SELECT p.id FROM primitive p JOIN drone_model m ON p.model_id = m.id WHERE m.name = ?1 "
-                            "ORDER BY p.id LIMIT ?2)");
+      SQLite::Statement cut(
+          db,
+          "DELETE FROM primitive WHERE model_id = (SELECT id FROM drone_model WHERE name = ?1) AND id NOT IN "
+          "(SELECT p.id FROM primitive p JOIN drone_model m ON p.model_id = m.id WHERE m.name = ?1 "
+          "ORDER BY p.id LIMIT ?2)");
       cut.bind(1, model);
       cut.bind(2, n);
       cut.exec();
-      SQLite::Statement count(db, "SELECT COUNT(*) FROM primitive p JOIN drone_model m ON p.model_id = m.id WHERE m.name = ?");
+      SQLite::Statement count(
+          db, "SELECT COUNT(*) FROM primitive p JOIN drone_model m ON p.model_id = m.id WHERE m.name = ?");
       count.bind(1, model);
       if (count.executeStep()) kept = count.getColumn(0).getInt();
     }

@@ -19,7 +19,8 @@ struct IterationScenario {
   bool primitive_terms = false;
 
   explicit IterationScenario(int horizon) : samples(static_cast<size_t>(horizon)) {
-    for (int i = 0; i < 4; ++i) obstacles.push_back(core::Obstacle::cylinder(1.5f * static_cast<float>(i), 3.0f, 0.4f, 0.0f, 10.0f));
+    for (int i = 0; i < 4; ++i)
+      obstacles.push_back(core::Obstacle::cylinder(1.5f * static_cast<float>(i), 3.0f, 0.4f, 0.0f, 10.0f));
     state.position = {0.0f, 0.0f, 5.0f};
     state.velocity = {2.0f, 0.5f, 0.0f};
   }

@@ -63,7 +63,8 @@ ChannelSecurity loadChannelSecurity(const std::string& ca_file, const std::strin
   return s;
 }
 
-std::shared_ptr<grpc::Channel> connect(const std::string& address, bool own_connection, const ChannelSecurity& security) {
+std::shared_ptr<grpc::Channel> connect(const std::string& address, bool own_connection,
+                                       const ChannelSecurity& security) {
   grpc::ChannelArguments args;
   // Control traffic is latency critical and tiny: never batch writes.
   args.SetInt(GRPC_ARG_MINIMAL_STACK, 0);

@@ -27,13 +27,13 @@ namespace mppi::client {
 
 /// A session in the model's types; sessionConfig() turns it into the first message.
 struct SessionRequest {
-  std::string preset = "thesis-sim";          ///< used when `model` is empty
+  std::string preset = "thesis-sim";           ///< used when `model` is empty
   std::optional<core::DroneParameters> model;  ///< a drone given by its parameters
   core::MppiSettings settings;                 ///< the values of the settings named in `overrides`
   std::vector<std::string> overrides;          ///< settings sent; the rest keep the server's defaults
   std::vector<core::Vec3> waypoints;
   std::vector<core::Obstacle> obstacles;
-  std::string backend;                         ///< "" lets the server choose
+  std::string backend;  ///< "" lets the server choose
   std::string client_name;
 };
 v1::SessionConfig sessionConfig(const SessionRequest& request);
@@ -42,8 +42,8 @@ v1::SessionConfig sessionConfig(const SessionRequest& request);
 struct CommandReply {
   std::uint64_t sequence = 0;  ///< of the state it answers
   bool track_complete = false;
-  core::Control control;       ///< collective thrust [N], body rates [rad/s]
-  double valid_for_s = 0.0;    ///< after the state's stamp plus this, fly the failsafe
+  core::Control control;     ///< collective thrust [N], body rates [rad/s]
+  double valid_for_s = 0.0;  ///< after the state's stamp plus this, fly the failsafe
   double solve_s = 0.0;
   int next_waypoint = 0;
   int waypoints_passed = 0;
@@ -53,10 +53,10 @@ CommandReply commandReply(const v1::Command& command);
 /// How a client proves itself and checks the server: TLS with the server's CA, optionally a
 /// client certificate (mTLS) and a bearer token sent with every call. All empty: plaintext.
 struct ChannelSecurity {
-  std::string ca_pem;     ///< verifies the server; non-empty turns TLS on
-  std::string cert_pem;   ///< client certificate chain (mTLS), with key_pem
+  std::string ca_pem;    ///< verifies the server; non-empty turns TLS on
+  std::string cert_pem;  ///< client certificate chain (mTLS), with key_pem
   std::string key_pem;
-  std::string token;      ///< "authorization: Bearer <token>" on every call (needs TLS)
+  std::string token;  ///< "authorization: Bearer <token>" on every call (needs TLS)
   bool enabled() const { return !ca_pem.empty(); }
 };
 

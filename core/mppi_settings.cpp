@@ -38,8 +38,8 @@ SettingSpec integer(const char* n, const char* sym, const char* doc, double lo, 
   return s;
 }
 /// `open_min`: the range is (lo, hi] instead of [lo, hi].
-SettingSpec real(const char* n, const char* sym, const char* unit, const char* doc, double lo, double hi,
-                 bool open_min, Real get) {
+SettingSpec real(const char* n, const char* sym, const char* unit, const char* doc, double lo, double hi, bool open_min,
+                 Real get) {
   SettingSpec s{n, sym, unit, doc, SettingKind::kReal, lo, hi, open_min};
   s.real = get;
   return s;
@@ -70,8 +70,8 @@ std::vector<SettingSpec> makeSpecs() {
       integer("rollouts", "K", "rollouts per iteration", 1, 65536, [](M& m) { return &m.rollouts; }),
       integer("horizon_steps", "N", "prediction steps", 1, 200, [](M& m) { return &m.horizon_steps; }),
       real("step_s", "Δt", "s", "prediction step", 1e-3, 0.1, kClosed, [](M& m) { return &m.step_s; }),
-      real("control_period_s", "", "s", "time between iterations; the nominal shifts by this much (at most N Δt)",
-           1e-3, 1.0, kClosed, [](M& m) { return &m.control_period_s; }),
+      real("control_period_s", "", "s", "time between iterations; the nominal shifts by this much (at most N Δt)", 1e-3,
+           1.0, kClosed, [](M& m) { return &m.control_period_s; }),
       real("lambda", "λ", "", "softmax temperature (Eq. 2.7)", 0, 1e3, kOpen, [](M& m) { return &m.lambda; }),
       diagonal("noise_variance", "Σ", "noise covariance of (F_t, ω_x, ω_y, ω_z)", 0, 1e3,
                [](M& m) { return &m.noise_variance; }),
@@ -93,19 +93,22 @@ std::vector<SettingSpec> makeSpecs() {
            [](M& m) { return &m.costs.waypoint.radius_m; }),
       real("collision_cost", "c_obs", "", "cost per state in an obstacle (Eq. 5.1)", 0, kW, kClosed,
            [](M& m) { return &m.costs.obstacle.collision_cost; }),
-      real("obstacle_clearance_m", "", "m", "added to every obstacle radius and half size (the drone's size and a margin)", 0, 100, kClosed,
+      real("obstacle_clearance_m", "", "m",
+           "added to every obstacle radius and half size (the drone's size and a margin)", 0, 100, kClosed,
            [](M& m) { return &m.costs.obstacle.clearance_m; }),
       real("reference_speed_m_s", "", "m/s", "speed of the linear waypoint reference", 0, 50, kOpen,
            [](M& m) { return &m.reference_speed_m_s; }),
       real("reference_max_lead_m", "", "m", "how far the reference may lead the drone", 0, 100, kOpen,
            [](M& m) { return &m.reference_max_lead_m; }),
       seed,
-      choice("reference", "what the rollouts track: linear waypoint reference or motion primitives", {"linear", "primitive"},
-             [](const M& m) { return static_cast<int>(m.reference); },
-             [](M& m, int v) { m.reference = static_cast<ReferenceKind>(v); }),
-      choice("input_init", "tail of the nominal after a shift (Alg. 2 line 17): primitive inputs or the last input",
-             {"primitive", "repeat_last"}, [](const M& m) { return static_cast<int>(m.input_init); },
-             [](M& m, int v) { m.input_init = static_cast<InputInit>(v); }),
+      choice(
+          "reference", "what the rollouts track: linear waypoint reference or motion primitives",
+          {"linear", "primitive"}, [](const M& m) { return static_cast<int>(m.reference); },
+          [](M& m, int v) { m.reference = static_cast<ReferenceKind>(v); }),
+      choice(
+          "input_init", "tail of the nominal after a shift (Alg. 2 line 17): primitive inputs or the last input",
+          {"primitive", "repeat_last"}, [](const M& m) { return static_cast<int>(m.input_init); },
+          [](M& m, int v) { m.input_init = static_cast<InputInit>(v); }),
       real("primitive_position_weight", "c_p^π", "", "primitive position weight (Eq. 4.4, 4.9)", 0, kW, kClosed,
            [](M& m) { return &m.costs.primitive.position; }),
       real("primitive_orientation_weight", "c_q^π", "", "primitive attitude weight (Eq. 4.4, 4.9)", 0, kW, kClosed,
@@ -155,17 +158,24 @@ std::string validateSettings(const MppiSettings& settings) {
   for (const SettingSpec& spec : settingSpecs()) {
     bool ok = true;
     switch (spec.kind) {
-      case SettingKind::kInteger: ok = inRange(spec, *spec.integer(s)); break;
-      case SettingKind::kReal: ok = inRange(spec, *spec.real(s)); break;
+      case SettingKind::kInteger:
+        ok = inRange(spec, *spec.integer(s));
+        break;
+      case SettingKind::kReal:
+        ok = inRange(spec, *spec.real(s));
+        break;
       case SettingKind::kDiagonal:
         for (int i = 0; i < 4; ++i) ok = ok && inRange(spec, *entries(spec.diagonal(s), i));
         break;
-      case SettingKind::kSeed: break;
-      case SettingKind::kChoice: ok = inRange(spec, spec.get_choice(s)); break;
+      case SettingKind::kSeed:
+        break;
+      case SettingKind::kChoice:
+        ok = inRange(spec, spec.get_choice(s));
+        break;
     }
     if (!ok)
-      return std::string("settings.") + spec.name + " must be in " +
-             rangeText(spec) + (spec.kind == SettingKind::kDiagonal ? " (every entry)" : "");
+      return std::string("settings.") + spec.name + " must be in " + rangeText(spec) +
+             (spec.kind == SettingKind::kDiagonal ? " (every entry)" : "");
   }
   // The one rule across settings: a shift longer than the horizon would leave no plan.
   if (s.control_period_s > s.step_s * static_cast<float>(s.horizon_steps) * (1.0f + 1e-6f))
@@ -177,9 +187,12 @@ std::string validateSettings(const MppiSettings& settings) {
 std::string formatSetting(const MppiSettings& settings, const SettingSpec& spec) {
   auto& s = const_cast<MppiSettings&>(settings);
   switch (spec.kind) {
-    case SettingKind::kInteger: return fmt(*spec.integer(s));
-    case SettingKind::kReal: return fmt(*spec.real(s));
-    case SettingKind::kSeed: return std::to_string(*spec.seed(s));
+    case SettingKind::kInteger:
+      return fmt(*spec.integer(s));
+    case SettingKind::kReal:
+      return fmt(*spec.real(s));
+    case SettingKind::kSeed:
+      return std::to_string(*spec.seed(s));
     case SettingKind::kChoice: {
       const int v = spec.get_choice(s);
       return v >= 0 && v < static_cast<int>(spec.choices.size()) ? spec.choices[v] : "?";

@@ -69,8 +69,7 @@ MPPI_HD bool inCollision(const Obstacle& o, Vec3 p, float clearance) {
 /// c_obs * 1[x in C_obs] for one state: the indicator of Eq. 5.1 (overlapping obstacles count once).
 /// Every obstacle is tested, without an early exit: on the GPU a data-dependent exit split the
 /// rollout loop into blocks the compiler could not overlap with the dynamics.
-MPPI_HD float obstacleCost(const ObstacleCostParams& params, const Obstacle* obstacles, int count,
-                           Vec3 p) {
+MPPI_HD float obstacleCost(const ObstacleCostParams& params, const Obstacle* obstacles, int count, Vec3 p) {
   bool inside = false;
   for (int i = 0; i < count; ++i) inside |= inCollision(obstacles[i], p, params.clearance_m);
   return inside ? params.collision_cost : 0.0f;

@@ -30,21 +30,21 @@ struct CostWeights {
 struct RolloutProblem {
   DroneModel model;
   CostWeights weights;
-  State initial_state;            ///< x-hat
-  Control previous_control;       ///< last command sent, for the first input-change term
-  const Control* nominal = nullptr;    ///< u_nom, horizon entries
-  const State* reference = nullptr;    ///< x_ref at t + (j+1) dt, horizon entries
-  StartStateTarget start_target;       ///< Eq. 4.9, weighted by weights.primitive
-  const Vec3* waypoints = nullptr;     ///< remaining waypoints in order, next first
+  State initial_state;               ///< x-hat
+  Control previous_control;          ///< last command sent, for the first input-change term
+  const Control* nominal = nullptr;  ///< u_nom, horizon entries
+  const State* reference = nullptr;  ///< x_ref at t + (j+1) dt, horizon entries
+  StartStateTarget start_target;     ///< Eq. 4.9, weighted by weights.primitive
+  const Vec3* waypoints = nullptr;   ///< remaining waypoints in order, next first
   int waypoint_count = 0;
   const Obstacle* obstacles = nullptr;
   int obstacle_count = 0;
-  int horizon_steps = 0;          ///< N
-  float dt = 0.01f;               ///< Delta t
-  int rollouts = 0;               ///< K (rollout 0 is the noise-free nominal)
-  float lambda = 1.0f;            ///< temperature of the weights (Eq. 2.7)
-  Control noise_std;              ///< sqrt(diag Sigma)
-  std::uint64_t noise_key = 0;    ///< noiseKey(seed, iteration)
+  int horizon_steps = 0;        ///< N
+  float dt = 0.01f;             ///< Delta t
+  int rollouts = 0;             ///< K (rollout 0 is the noise-free nominal)
+  float lambda = 1.0f;          ///< temperature of the weights (Eq. 2.7)
+  Control noise_std;            ///< sqrt(diag Sigma)
+  std::uint64_t noise_key = 0;  ///< noiseKey(seed, iteration)
 };
 
 /// At most this many upcoming waypoints can earn the Eq. 4.8 reward within one rollout.
@@ -78,7 +78,7 @@ MPPI_HD float rollout(const RolloutProblem& p, std::uint32_t k, Control* control
     cost += inputCost(p.weights.input, u, u_prev, p.model.hover_thrust);  // Eq. 4.2
     u_prev = u;
     x = step(p.model, x, u, p.dt);
-    cost += trackingCost(p.weights.tracking, x, p.reference[j]);  // Eq. 4.3-4.4
+    cost += trackingCost(p.weights.tracking, x, p.reference[j]);                          // Eq. 4.3-4.4
     cost += obstacleCost(p.weights.obstacle, p.obstacles, p.obstacle_count, x.position);  // Eq. 5.1
     if (target < rewarded && inWaypointNeighbourhood(p.weights.waypoint, x.position, p.waypoints[target])) {
       cost -= p.weights.waypoint.reward;  // Eq. 4.8, once per waypoint, in order

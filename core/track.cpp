@@ -20,7 +20,8 @@ core::Vec3 vec3From(const nlohmann::json& j, const std::string& what) {
   if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
     throw std::runtime_error(what + " must be an array of three numbers");
   const core::Vec3 v{j[0].get<float>(), j[1].get<float>(), j[2].get<float>()};
-  if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) throw std::runtime_error(what + " must be finite");
+  if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
+    throw std::runtime_error(what + " must be finite");
   return v;
 }
 
@@ -38,10 +39,11 @@ Obstacle obstacleFrom(const nlohmann::json& j, const std::string& what) {
     if (!j.contains("center") || !j["center"].is_array() || j["center"].size() != 2 || !j["center"][0].is_number() ||
         !j["center"][1].is_number())
       throw std::runtime_error(what + ".center must be [x, y] (a vertical axis)");
-    Obstacle o = Obstacle::cylinder(j["center"][0].get<float>(), j["center"][1].get<float>(), positiveNumber(j, "radius", what));
+    Obstacle o =
+        Obstacle::cylinder(j["center"][0].get<float>(), j["center"][1].get<float>(), positiveNumber(j, "radius", what));
     if (j.contains("z_range")) {
-      if (!j["z_range"].is_array() || j["z_range"].size() != 2 || !j["z_range"][0].is_number() || !j["z_range"][1].is_number() ||
-          j["z_range"][0].get<float>() > j["z_range"][1].get<float>())
+      if (!j["z_range"].is_array() || j["z_range"].size() != 2 || !j["z_range"][0].is_number() ||
+          !j["z_range"][1].is_number() || j["z_range"][0].get<float>() > j["z_range"][1].get<float>())
         throw std::runtime_error(what + ".z_range must be [z_min, z_max] with z_min <= z_max");
       o.z_min = j["z_range"][0].get<float>();
       o.z_max = j["z_range"][1].get<float>();
@@ -55,7 +57,8 @@ Obstacle obstacleFrom(const nlohmann::json& j, const std::string& what) {
   if (shape == "box") {
     if (!j.contains("min") || !j.contains("max")) throw std::runtime_error(what + " needs \"min\" and \"max\" corners");
     const Vec3 lo = vec3From(j["min"], what + ".min"), hi = vec3From(j["max"], what + ".max");
-    if (!(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z)) throw std::runtime_error(what + ": min must be below max on every axis");
+    if (!(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z))
+      throw std::runtime_error(what + ": min must be below max on every axis");
     return Obstacle::box(lo, hi);
   }
   throw std::runtime_error(what + ".shape \"" + shape + "\" is not cylinder, sphere or box");
@@ -85,7 +88,8 @@ Track generateTrack(const TrackGeneratorParams& g, std::uint64_t seed) {
   if (!(g.r_min_m > 0.0f) || !(g.r_max_m >= g.r_min_m)) throw std::invalid_argument("track: need 0 < r_min <= r_max");
   if (!(g.min_height_m >= 0.0f) || g.box_min.z + g.min_height_m > g.box_max.z)
     throw std::invalid_argument("track: min_height_m must be in [0, box height]");
-  if (!inside(g.start, g)) throw std::invalid_argument("track: start must lie inside the bounding box (min_height_m above its floor)");
+  if (!inside(g.start, g))
+    throw std::invalid_argument("track: start must lie inside the bounding box (min_height_m above its floor)");
   std::mt19937_64 rng(seed);
   std::normal_distribution<float> normal(0.0f, 1.0f);
   std::uniform_real_distribution<float> radius(g.r_min_m, g.r_max_m);
@@ -152,7 +156,8 @@ Track loadTrack(const std::string& path) {
     }
     t.bounds = boundsAround(t, kDefaultFileTrackMargin, ground);
     if (j.contains("box")) {
-      if (!j["box"].is_array() || j["box"].size() != 2) throw std::runtime_error("\"box\" must be [[x, y, z], [x, y, z]]");
+      if (!j["box"].is_array() || j["box"].size() != 2)
+        throw std::runtime_error("\"box\" must be [[x, y, z], [x, y, z]]");
       t.bounds.box_min = vec3From(j["box"][0], "\"box\"[0]");
       t.bounds.box_max = vec3From(j["box"][1], "\"box\"[1]");
     }

@@ -14,8 +14,8 @@ namespace mppi::core {
 /// Where a flight of the track may go: above the ground and inside the box. A drone that leaves
 /// them has crashed (sim_client counts the run as failed, whatever it passed).
 struct TrackBounds {
-  float ground_z = 0.0f;                    ///< the ground's height [m]
-  Vec3 box_min{-1e4f, -1e4f, -1e4f};        ///< the flight box [m]
+  float ground_z = 0.0f;              ///< the ground's height [m]
+  Vec3 box_min{-1e4f, -1e4f, -1e4f};  ///< the flight box [m]
   Vec3 box_max{1e4f, 1e4f, 1e4f};
 };
 

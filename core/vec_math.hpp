@@ -87,10 +87,8 @@ MPPI_HD T dot(const QuatT<T>& a, const QuatT<T>& b) {
 /// Hamilton product a (x) b.
 template <class T>
 MPPI_HD QuatT<T> multiply(const QuatT<T>& a, const QuatT<T>& b) {
-  return {a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
-          a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
-          a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
-          a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
+  return {a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z, a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+          a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x, a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
 }
 
 template <class T>
@@ -102,8 +100,7 @@ MPPI_HD QuatT<T> normalized(const QuatT<T>& q) {
 /// R(q) e_z: the body z axis in the world frame (third column of the rotation matrix).
 template <class T>
 MPPI_HD Vec3T<T> bodyZAxis(const QuatT<T>& q) {
-  return {T(2) * (q.x * q.z + q.w * q.y), T(2) * (q.y * q.z - q.w * q.x),
-          T(1) - T(2) * (q.x * q.x + q.y * q.y)};
+  return {T(2) * (q.x * q.z + q.w * q.y), T(2) * (q.y * q.z - q.w * q.x), T(1) - T(2) * (q.x * q.x + q.y * q.y)};
 }
 
 /// R(q) v: rotate a body-frame vector into the world frame.

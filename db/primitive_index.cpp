@@ -30,7 +30,8 @@ QueryResult linearInterpolation(core::Vec3 w1, core::Vec3 w2, core::Vec3 w3, flo
     const core::Vec3 d = pts[seg + 1] - pts[seg];
     const float len = core::norm(d);
     // In double and capped: a speed or step near zero must not make the count infinite (UB).
-    const double samples = std::ceil(static_cast<double>(len) / (static_cast<double>(speed) * static_cast<double>(step)));
+    const double samples =
+        std::ceil(static_cast<double>(len) / (static_cast<double>(speed) * static_cast<double>(step)));
     const int n = std::isfinite(samples) ? static_cast<int>(std::clamp(samples, 1.0, 1e6)) : 1;
     const core::Vec3 v = len > 0.0f ? (speed / len) * d : core::Vec3{};
     for (int i = 0; i < n; ++i) {
@@ -53,9 +54,12 @@ QueryResult linearInterpolation(core::Vec3 w1, core::Vec3 w2, core::Vec3 w3, flo
 
 const char* toString(QuerySource s) {
   switch (s) {
-    case QuerySource::kBin: return "bin";
-    case QuerySource::kNeighbourBin: return "neighbour_bin";
-    default: return "linear_interpolation";
+    case QuerySource::kBin:
+      return "bin";
+    case QuerySource::kNeighbourBin:
+      return "neighbour_bin";
+    default:
+      return "linear_interpolation";
   }
 }
 
@@ -71,9 +75,10 @@ std::shared_ptr<const PrimitiveIndex> PrimitiveIndex::load(SQLite::Database& db)
     m.bins = {static_cast<float>(models.getColumn(2).getDouble()), static_cast<float>(models.getColumn(3).getDouble()),
               static_cast<float>(models.getColumn(4).getDouble())};
   }
-  SQLite::Statement rows(db,
-                         "SELECT id, model_id, time_step_s, states, rotor_thrusts, controls, w1_x, w1_y, w1_z, w2_x, w2_y, w2_z, "
-                         "w3_x, w3_y, w3_z FROM primitive ORDER BY id");
+  SQLite::Statement rows(
+      db,
+      "SELECT id, model_id, time_step_s, states, rotor_thrusts, controls, w1_x, w1_y, w1_z, w2_x, w2_y, w2_z, "
+      "w3_x, w3_y, w3_z FROM primitive ORDER BY id");
   while (rows.executeStep()) {
     auto& m = index->models_[names.at(rows.getColumn(1).getInt64())];
     Primitive p;
@@ -246,7 +251,8 @@ std::string LivePrimitiveIndex::lastError() const {
 
 void LivePrimitiveIndex::reopenIfReplaced() {
   const FileIdentity now = fileIdentityOf(path_);
-  if (!now.exists) throw std::runtime_error("primitive database " + path_ + ": the file is gone (serving the last snapshot)");
+  if (!now.exists)
+    throw std::runtime_error("primitive database " + path_ + ": the file is gone (serving the last snapshot)");
   if (now == opened_) return;
   // Open the new file first: if it is no primitive database, the old connection stays.
   auto fresh = std::make_unique<SQLite::Database>(openPrimitiveDatabase(path_, OpenMode::kReadOnly));

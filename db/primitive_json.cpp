@@ -2,8 +2,8 @@
 
 #include <cmath>
 #include <fstream>
-#include <sstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <stdexcept>
 
 namespace mppi::db {
@@ -12,7 +12,8 @@ namespace {
 using nlohmann::json;
 
 std::vector<float> numbers(const json& j, size_t n, const std::string& what) {
-  if (!j.is_array() || j.size() != n) throw std::runtime_error(what + " must be an array of " + std::to_string(n) + " numbers");
+  if (!j.is_array() || j.size() != n)
+    throw std::runtime_error(what + " must be an array of " + std::to_string(n) + " numbers");
   std::vector<float> out;
   for (const auto& v : j) {
     if (!v.is_number()) throw std::runtime_error(what + " must hold numbers");
@@ -39,7 +40,8 @@ RawPrimitive parseOne(const json& j, const std::string& where) {
     s.position = {v[0], v[1], v[2]};
     s.orientation = {v[3], v[4], v[5], v[6]};
     const float n = std::sqrt(core::dot(s.orientation, s.orientation));
-    if (!(std::abs(n - 1.0f) < 1e-3f)) throw std::runtime_error(where + ".states[" + std::to_string(i) + "]: quaternion is not unit");
+    if (!(std::abs(n - 1.0f) < 1e-3f))
+      throw std::runtime_error(where + ".states[" + std::to_string(i) + "]: quaternion is not unit");
     s.orientation = core::normalized(s.orientation);
     s.velocity = {v[7], v[8], v[9]};
     s.body_rate = {v[10], v[11], v[12]};
@@ -55,8 +57,10 @@ RawPrimitive parseOne(const json& j, const std::string& where) {
       const auto v = numbers(j["controls"][i], 4, where + ".controls[" + std::to_string(i) + "]");
       p.controls.push_back({v[0], {v[1], v[2], v[3]}});
     }
-  if (j.contains("times_s")) raw.times = j["times_s"].get<std::vector<double>>();
-  else p.time_step_s = j.at("time_step_s").get<float>();
+  if (j.contains("times_s"))
+    raw.times = j["times_s"].get<std::vector<double>>();
+  else
+    p.time_step_s = j.at("time_step_s").get<float>();
   if (j.contains("provenance")) {
     const json& pr = j["provenance"];
     p.provenance.solver = pr.value("solver", "");
@@ -87,7 +91,8 @@ std::vector<RawPrimitive> parsePrimitivesJson(const std::string& text, const std
   if (!j.is_object()) throw std::runtime_error(name + ": the top level must be an object");
   if (!j.contains("format") || j["format"] != "mppi-primitives")
     throw std::runtime_error(name + ": \"format\" must be \"mppi-primitives\"");
-  if (!j.contains("version") || j["version"] != 1) throw std::runtime_error(name + ": unsupported version (expected 1)");
+  if (!j.contains("version") || j["version"] != 1)
+    throw std::runtime_error(name + ": unsupported version (expected 1)");
   if (!j.contains("primitives") || !j["primitives"].is_array())
     throw std::runtime_error(name + ": \"primitives\" must be an array");
   std::vector<RawPrimitive> out;
@@ -118,9 +123,9 @@ void writePrimitivesJson(const std::vector<Primitive>& primitives, const std::st
     e["time_step_s"] = p.time_step_s;
     e["states"] = json::array();
     for (const auto& s : p.states)
-      e["states"].push_back({s.position.x, s.position.y, s.position.z, s.orientation.w, s.orientation.x, s.orientation.y,
-                             s.orientation.z, s.velocity.x, s.velocity.y, s.velocity.z, s.body_rate.x, s.body_rate.y,
-                             s.body_rate.z});
+      e["states"].push_back({s.position.x, s.position.y, s.position.z, s.orientation.w, s.orientation.x,
+                             s.orientation.y, s.orientation.z, s.velocity.x, s.velocity.y, s.velocity.z, s.body_rate.x,
+                             s.body_rate.y, s.body_rate.z});
     e["rotor_thrusts_n"] = json::array();
     for (const auto& t : p.rotor_thrusts) e["rotor_thrusts_n"].push_back({t[0], t[1], t[2], t[3]});
     e["controls"] = json::array();

@@ -34,7 +34,8 @@ struct Fixture {
       store.putModel(*core::findDronePreset("thesis-sim"), db::BinParams{});
       std::mt19937 rng(1);
       std::vector<db::RawPrimitive> raws;
-      for (int i = 0; i < 20; ++i) raws.push_back(test::syntheticPrimitive(test::randomTrack(rng), test::thesisModel(), "thesis-sim"));
+      for (int i = 0; i < 20; ++i)
+        raws.push_back(test::syntheticPrimitive(test::randomTrack(rng), test::thesisModel(), "thesis-sim"));
       store.importAll(std::move(raws), 0.01f);
     }
     service = std::make_unique<service::PrimitiveService>(path, nullptr);

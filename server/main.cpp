@@ -1,9 +1,9 @@
 // mppi-server: the MPPI drone control service (gRPC), with health, reflection and /metrics.
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
-#include <sys/resource.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <prometheus/exposer.h>
+#include <sys/resource.h>
 
 #include <CLI/CLI.hpp>
 #include <csignal>
@@ -18,9 +18,9 @@
 #include "server/service/backend_registry.hpp"
 #include "server/service/control_service.hpp"
 #include "server/service/live_primitive_source.hpp"
-#include "server/service/token_auth.hpp"
 #include "server/service/log.hpp"
 #include "server/service/primitive_service.hpp"
+#include "server/service/token_auth.hpp"
 
 namespace {
 
@@ -47,51 +47,71 @@ int main(int argc, char** argv) {
   bool print_settings = false;
   std::string primitive_db;
   app.add_option("--listen", listen, "gRPC listen address (host:port)")->capture_default_str();
-  app.add_option("--backend", backend, "rollout backend: auto (cuda when a usable GPU is present, else cpu), cpu, cuda")->capture_default_str()
+  app.add_option("--backend", backend, "rollout backend: auto (cuda when a usable GPU is present, else cpu), cpu, cuda")
+      ->capture_default_str()
       ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
   app.add_option("--threads", threads, "CPU rollout threads (all cores by default)")
-      ->capture_default_str()->check(CLI::Range(1, 1024));
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1024));
   app.add_option("--executor-threads", executor_threads,
                  "session solve threads: the most sessions that solve (or wait in a GPU batch) at once")
-      ->capture_default_str()->check(CLI::Range(1, 65536));
+      ->capture_default_str()
+      ->check(CLI::Range(1, 65536));
   int keepalive_s = 20;
   app.add_option("--keepalive-s", keepalive_s, "HTTP/2 keepalive ping interval on client connections [s], 0 = off")
-      ->capture_default_str()->check(CLI::Range(0, 3600));
+      ->capture_default_str()
+      ->check(CLI::Range(0, 3600));
   mppi::service::AdmissionLimits admission;
   int max_message_bytes = 4 * 1024 * 1024;
-  auto* limits = app.add_option_group("Admission and quotas (0: no cap); a session over one is refused with RESOURCE_EXHAUSTED");
-  limits->add_option("--max-sessions", admission.max_sessions, "control sessions at once")->capture_default_str()
+  auto* limits =
+      app.add_option_group("Admission and quotas (0: no cap); a session over one is refused with RESOURCE_EXHAUSTED");
+  limits->add_option("--max-sessions", admission.max_sessions, "control sessions at once")
+      ->capture_default_str()
       ->check(CLI::Range(0, 1000000));
   limits->add_option("--max-sessions-per-peer", admission.max_sessions_per_peer, "sessions per client host")
-      ->capture_default_str()->check(CLI::Range(0, 1000000));
-  limits->add_option("--max-work-per-session", admission.max_work_per_session,
-                     "rollout work of one iteration, K * N * (1 + obstacles)")->capture_default_str()->check(CLI::Range(0.0, 1e15));
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000000));
+  limits
+      ->add_option("--max-work-per-session", admission.max_work_per_session,
+                   "rollout work of one iteration, K * N * (1 + obstacles)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e15));
   limits->add_option("--max-total-work", admission.max_total_work, "the sum of that over all sessions")
-      ->capture_default_str()->check(CLI::Range(0.0, 1e18));
-  limits->add_option("--idle-timeout-s", admission.idle_timeout_s, "close a session that sends no state for this long [s]")
-      ->capture_default_str()->check(CLI::Range(0.0, 1e6));
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e18));
+  limits
+      ->add_option("--idle-timeout-s", admission.idle_timeout_s,
+                   "close a session that sends no state for this long [s]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e6));
   limits->add_option("--max-message-bytes", max_message_bytes, "largest request message accepted")
-      ->capture_default_str()->check(CLI::Range(1024, 1 << 30));
+      ->capture_default_str()
+      ->check(CLI::Range(1024, 1 << 30));
   app.add_option("--metrics", metrics_address, "Prometheus /metrics address, empty to disable")->capture_default_str();
-  app.add_option("--primitive-db", primitive_db, "serve mppi.v1.PrimitiveService from this primitive database (mppi-db)")
+  app.add_option("--primitive-db", primitive_db,
+                 "serve mppi.v1.PrimitiveService from this primitive database (mppi-db)")
       ->check(CLI::ExistingFile);
   app.add_option("--tls-cert", tls_cert, "PEM certificate chain: serve TLS instead of plaintext");
   std::string tls_client_ca, token_file;
   bool no_reflection = false;
   app.add_option("--tls-client-ca", tls_client_ca, "PEM CA: require and verify client certificates signed by it (mTLS)")
       ->check(CLI::ExistingFile);
-  app.add_option("--token-file", token_file, "file whose first line is the bearer token every call must carry (needs TLS)")
+  app.add_option("--token-file", token_file,
+                 "file whose first line is the bearer token every call must carry (needs TLS)")
       ->check(CLI::ExistingFile);
   app.add_flag("--no-reflection", no_reflection, "do not serve gRPC server reflection");
   app.add_option("--tls-key", tls_key, "PEM private key for --tls-cert");
   app.add_flag("--print-settings-table", print_settings, "print the controller defaults as a markdown table and exit");
   mppi::CudaTuning cuda_tuning;
   app.add_option("--cuda-block-threads", cuda_tuning.block_threads, "CUDA threads per block (docs/gpu.md, block size)")
-      ->capture_default_str()->check(CLI::IsMember({32, 64, 128}));
+      ->capture_default_str()
+      ->check(CLI::IsMember({32, 64, 128}));
   app.add_option("--cuda-input", cuda_tuning.input_path,
                  "how the drones' data reach the kernel: auto (in the launch when small, else one copy), copy, mapped")
-      ->transform(CLI::CheckedTransformer(std::map<std::string, mppi::CudaInputPath>{
-          {"auto", mppi::CudaInputPath::kAuto}, {"copy", mppi::CudaInputPath::kCopy}, {"mapped", mppi::CudaInputPath::kMapped}}))
+      ->transform(
+          CLI::CheckedTransformer(std::map<std::string, mppi::CudaInputPath>{{"auto", mppi::CudaInputPath::kAuto},
+                                                                             {"copy", mppi::CudaInputPath::kCopy},
+                                                                             {"mapped", mppi::CudaInputPath::kMapped}}))
       ->default_str("auto");
   mppi::core::addSettingFlags(app, defaults, "Session defaults (for every setting a session leaves unset)");
   app.set_version_flag("--version", std::string("mppi-server ") + mppi::kVersion);
@@ -110,7 +130,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (tls_cert.empty() && (!tls_client_ca.empty() || !token_file.empty())) {
-    std::cerr << "mppi-server: --tls-client-ca and --token-file need --tls-cert/--tls-key (a token in plaintext is readable on the path)\n";
+    std::cerr << "mppi-server: --tls-client-ca and --token-file need --tls-cert/--tls-key (a token in plaintext is "
+                 "readable on the path)\n";
     return 2;
   }
 
@@ -122,7 +143,8 @@ int main(int argc, char** argv) {
     setrlimit(RLIMIT_NOFILE, &files);
   }
 
-  // Blocked before any thread starts, so only the stopper thread sees them. Stop cleanly on SIGINT/SIGTERM: open sessions get a short grace period.
+  // Blocked before any thread starts, so only the stopper thread sees them. Stop cleanly on SIGINT/SIGTERM: open
+  // sessions get a short grace period.
   sigset_t signals;
   sigemptyset(&signals);
   sigaddset(&signals, SIGINT);
@@ -223,7 +245,8 @@ int main(int argc, char** argv) {
     for (;;) {
       sigwait(&signals, &sig);
       if (sig != SIGHUP) break;
-      logLine("SIGHUP: nothing to reload (settings come from the command line, the primitive database is followed live)");
+      logLine(
+          "SIGHUP: nothing to reload (settings come from the command line, the primitive database is followed live)");
     }
     logLine(std::string("signal ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ": shutting down");
     server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
@@ -231,11 +254,16 @@ int main(int argc, char** argv) {
 
   const std::string host = listen.substr(0, listen.rfind(':'));
   if (tls_cert.empty() && host != "127.0.0.1" && host != "localhost" && host != "[::1]")
-    logLine("WARNING: listening on " + listen + " beyond loopback without TLS: anyone on the network can fly these "
+    logLine("WARNING: listening on " + listen +
+            " beyond loopback without TLS: anyone on the network can fly these "
             "drones; give --tls-cert/--tls-key (and --tls-client-ca or --token-file)");
   logLine("mppi-server listening on " + listen + " (port " + std::to_string(bound_port) + ")" +
-          (tls_cert.empty() ? " plaintext" : tls_client_ca.empty() ? " TLS" : " mTLS") + (token_file.empty() ? "" : " +token") + ", backend " + backends.defaultBackend() + ", " +
-          std::to_string(threads) + " threads" + (exposer ? ", metrics on http://" + metrics_address + "/metrics" : "") +
+          (tls_cert.empty()        ? " plaintext"
+           : tls_client_ca.empty() ? " TLS"
+                                   : " mTLS") +
+          (token_file.empty() ? "" : " +token") + ", backend " + backends.defaultBackend() + ", " +
+          std::to_string(threads) + " threads" +
+          (exposer ? ", metrics on http://" + metrics_address + "/metrics" : "") +
           (primitives ? ", primitives from " + primitive_db : ""));
   server->Wait();
   stopper.join();

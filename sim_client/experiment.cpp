@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cinttypes>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
@@ -14,17 +15,23 @@ namespace mppi::sim {
 std::vector<Variant> standardVariants() {
   using core::MppiSettings;
   return {
-      {"linear", "linear waypoint reference (thesis 5.3)",
-       [](MppiSettings& s) { s.reference = core::ReferenceKind::kLinear; }, {"reference"}},
-      {"primitive", "primitive reference, full state (Table 5.3)",
-       [](MppiSettings& s) { s.reference = core::ReferenceKind::kPrimitive; }, {"reference"}},
-      {"primitive-position", "primitive reference, position only (Table 5.4)",
+      {"linear",
+       "linear waypoint reference (thesis 5.3)",
+       [](MppiSettings& s) { s.reference = core::ReferenceKind::kLinear; },
+       {"reference"}},
+      {"primitive",
+       "primitive reference, full state (Table 5.3)",
+       [](MppiSettings& s) { s.reference = core::ReferenceKind::kPrimitive; },
+       {"reference"}},
+      {"primitive-position",
+       "primitive reference, position only (Table 5.4)",
        [](MppiSettings& s) {
          s.reference = core::ReferenceKind::kPrimitive;
          s.costs.primitive.orientation = s.costs.primitive.velocity = s.costs.primitive.body_rate = 0.0f;
        },
        {"reference", "primitive_orientation_weight", "primitive_velocity_weight", "primitive_body_rate_weight"}},
-      {"primitive-repeat-last", "primitive reference without database inputs (Table 5.5)",
+      {"primitive-repeat-last",
+       "primitive reference without database inputs (Table 5.5)",
        [](MppiSettings& s) {
          s.reference = core::ReferenceKind::kPrimitive;
          s.input_init = core::InputInit::kRepeatLast;
@@ -113,9 +120,10 @@ std::string experimentMarkdown(const ExperimentPlan& plan, const std::vector<Run
   char buf[768];
   const int tracks = static_cast<int>(plan.tracks.size());
   const int variants = static_cast<int>(plan.variants.size());
-  md += "| track | variant | runs | successful [%] | waypoints passed | distance [m] | time [s] | speed [m/s] | "
-        "max speed [m/s] | collisions | time-optimal [s] | lap / time-optimal |\n"
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  md +=
+      "| track | variant | runs | successful [%] | waypoints passed | distance [m] | time [s] | speed [m/s] | "
+      "max speed [m/s] | collisions | time-optimal [s] | lap / time-optimal |\n"
+      "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (int t = 0; t < tracks; ++t) {
     for (int v = 0; v < variants; ++v) {
       const auto runs = resultsOf(records, t, v);
@@ -134,11 +142,13 @@ std::string experimentMarkdown(const ExperimentPlan& plan, const std::vector<Run
   }
   // Per variant: the free tracks (those with a time-optimal flight) for speed, the obstacle
   // tracks for collisions and waypoints passed, as issue 11 states its targets.
-  md += "\nPer variant, over the tracks with a time-optimal flight (a track's lap time: the mean of its runs):\n\n"
-        "| variant | successful [%] | worst track [%] | mean lap / time-optimal | lap time vs " +
-        plan.variants.front().name + " |\n| --- | --- | --- | --- | --- |\n";
-  std::string obstacle_md = "\nPer variant, over the tracks with obstacles:\n\n"
-                            "| variant | successful [%] | collisions | waypoints passed [%] |\n| --- | --- | --- | --- |\n";
+  md +=
+      "\nPer variant, over the tracks with a time-optimal flight (a track's lap time: the mean of its runs):\n\n"
+      "| variant | successful [%] | worst track [%] | mean lap / time-optimal | lap time vs " +
+      plan.variants.front().name + " |\n| --- | --- | --- | --- | --- |\n";
+  std::string obstacle_md =
+      "\nPer variant, over the tracks with obstacles:\n\n"
+      "| variant | successful [%] | collisions | waypoints passed [%] |\n| --- | --- | --- | --- |\n";
   bool any_obstacles = false;
   for (int v = 0; v < variants; ++v) {
     double ratio_sum = 0.0, vs_first_sum = 0.0, success_sum = 0.0, worst = 1.0;
@@ -173,13 +183,15 @@ std::string experimentMarkdown(const ExperimentPlan& plan, const std::vector<Run
     const char* name = plan.variants[static_cast<size_t>(v)].name.c_str();
     if (free_tracks > 0) {
       char vs_first[32] = "-";
-      if (vs_first_count) std::snprintf(vs_first, sizeof vs_first, "%+.1f %%", 100.0 * (vs_first_sum / vs_first_count - 1.0));
+      if (vs_first_count)
+        std::snprintf(vs_first, sizeof vs_first, "%+.1f %%", 100.0 * (vs_first_sum / vs_first_count - 1.0));
       std::snprintf(buf, sizeof buf, "| %s | %.1f | %.0f | %.2fx | %s |\n", name, 100.0 * success_sum / free_tracks,
                     100.0 * worst, ratio_sum / free_tracks, vs_first);
       md += buf;
     }
     if (obstacle_runs > 0) {
-      std::snprintf(buf, sizeof buf, "| %s | %.1f | %d | %.1f |\n", name, 100.0 * obstacle_success / obstacle_runs, collisions,
+      std::snprintf(buf, sizeof buf, "| %s | %.1f | %d | %.1f |\n", name, 100.0 * obstacle_success / obstacle_runs,
+                    collisions,
                     total_waypoints ? 100.0 * static_cast<double>(passed) / static_cast<double>(total_waypoints) : 0.0);
       obstacle_md += buf;
     }
@@ -196,7 +208,8 @@ std::string experimentMarkdown(const ExperimentPlan& plan, const std::vector<Run
   }
   int failed_sessions = 0;
   for (const auto& r : records) failed_sessions += r.ran ? 0 : 1;
-  if (failed_sessions > 0) md += "\n" + std::to_string(failed_sessions) + " sessions could not run (see the CSV's error column).\n";
+  if (failed_sessions > 0)
+    md += "\n" + std::to_string(failed_sessions) + " sessions could not run (see the CSV's error column).\n";
   return md;
 }
 
@@ -210,11 +223,13 @@ std::string experimentRunsCsv(const ExperimentPlan& plan, const std::vector<RunR
     std::string error = r.error;
     std::replace(error.begin(), error.end(), ',', ';');
     std::replace(error.begin(), error.end(), '\n', ' ');
-    std::snprintf(buf, sizeof buf, "%s,%s,%d,%llu,%d,%d,%s,%d,%d,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%d,%d,%d,",
-                  plan.tracks[static_cast<size_t>(r.track)].name.c_str(), plan.variants[static_cast<size_t>(r.variant)].name.c_str(),
-                  r.run, static_cast<unsigned long long>(plan.first_seed + static_cast<std::uint64_t>(r.run)), r.ran ? 1 : 0,
-                  f.success ? 1 : 0, f.crash.c_str(), f.collisions, f.waypoints_passed, f.waypoints_total, f.distance_m, f.time_s,
-                  f.speed_mean_m_s, f.speed_std_m_s, f.speed_max_m_s, f.failsafe_steps, f.primitive_steps, f.fallback_steps);
+    const std::uint64_t seed = plan.first_seed + static_cast<std::uint64_t>(r.run);
+    std::snprintf(buf, sizeof buf, "%s,%s,%d,%" PRIu64 ",%d,%d,%s,%d,%d,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%d,%d,%d,",
+                  plan.tracks[static_cast<size_t>(r.track)].name.c_str(),
+                  plan.variants[static_cast<size_t>(r.variant)].name.c_str(), r.run, seed, r.ran ? 1 : 0,
+                  f.success ? 1 : 0, f.crash.c_str(), f.collisions, f.waypoints_passed, f.waypoints_total, f.distance_m,
+                  f.time_s, f.speed_mean_m_s, f.speed_std_m_s, f.speed_max_m_s, f.failsafe_steps, f.primitive_steps,
+                  f.fallback_steps);
     csv += buf + error + "\n";
   }
   return csv;
@@ -229,9 +244,10 @@ std::string experimentPathsCsv(const ExperimentPlan& plan, const std::vector<Run
     for (size_t k = 0; k < path.size(); ++k) {
       if (k % stride != 0 && k + 1 != path.size()) continue;
       const PathSample& s = path[k];
-      std::snprintf(buf, sizeof buf, "%s,%s,%d,%.3f,%.3f,%.3f,%.3f,%lld\n", plan.tracks[static_cast<size_t>(r.track)].name.c_str(),
-                    plan.variants[static_cast<size_t>(r.variant)].name.c_str(), r.run, s.t_s, s.position.x, s.position.y,
-                    s.position.z, static_cast<long long>(s.primitive_id));
+      std::snprintf(buf, sizeof buf, "%s,%s,%d,%.3f,%.3f,%.3f,%.3f,%lld\n",
+                    plan.tracks[static_cast<size_t>(r.track)].name.c_str(),
+                    plan.variants[static_cast<size_t>(r.variant)].name.c_str(), r.run, s.t_s, s.position.x,
+                    s.position.y, s.position.z, static_cast<long long>(s.primitive_id));
       csv += buf;
     }
   }

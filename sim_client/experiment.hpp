@@ -31,17 +31,17 @@ std::vector<Variant> selectVariants(const std::string& names);
 struct ExperimentPlan {
   std::vector<core::Track> tracks;
   std::vector<Variant> variants;
-  int runs = 10;                 ///< per track and variant, noise seeds first_seed, first_seed + 1, ...
+  int runs = 10;  ///< per track and variant, noise seeds first_seed, first_seed + 1, ...
   std::uint64_t first_seed = 1;
-  int parallel = 2;              ///< sessions in flight at once
-  FlightOptions base;            ///< settings and overrides shared by every variant
+  int parallel = 2;    ///< sessions in flight at once
+  FlightOptions base;  ///< settings and overrides shared by every variant
 };
 
 struct RunRecord {
-  int track = 0;                 ///< index into the plan's tracks
-  int variant = 0;               ///< index into the plan's variants
+  int track = 0;    ///< index into the plan's tracks
+  int variant = 0;  ///< index into the plan's variants
   int run = 0;
-  bool ran = false;              ///< false: the session could not run (error says why)
+  bool ran = false;  ///< false: the session could not run (error says why)
   std::string error;
   FlightResult result;
 };

@@ -65,8 +65,8 @@ sim::TimeOptimal solveTrack(const core::Track& track, const core::DroneParameter
 
 /// Figure 5.5's data: the primitive the server's index returns for every waypoint triplet of the
 /// track (what the primitive reference queries as the drone passes w_i), in the world frame.
-std::string referencesCsv(const std::shared_ptr<grpc::Channel>& channel, const core::Track& track, const std::string& model,
-                          std::string* note) {
+std::string referencesCsv(const std::shared_ptr<grpc::Channel>& channel, const core::Track& track,
+                          const std::string& model, std::string* note) {
   auto stub = v1::PrimitiveService::NewStub(channel);
   std::string csv;
   char buf[256];
@@ -88,8 +88,9 @@ std::string referencesCsv(const std::shared_ptr<grpc::Channel>& channel, const c
     for (unsigned k = 0; k < traj.sample_count(); ++k) {
       std::snprintf(buf, sizeof buf, "%s,%zu,%s,%lld,%.3f,%.3f,%.3f,%.3f,%.3f\n", track.name.c_str(), i,
                     v1::PrimitiveSource_Name(response.source()).c_str(), static_cast<long long>(traj.primitive_id()),
-                    k * traj.time_step_s(), traj.states(13 * static_cast<int>(k)), traj.states(13 * static_cast<int>(k) + 1),
-                    traj.states(13 * static_cast<int>(k) + 2), response.w3_distance_m());
+                    k * traj.time_step_s(), traj.states(13 * static_cast<int>(k)),
+                    traj.states(13 * static_cast<int>(k) + 1), traj.states(13 * static_cast<int>(k) + 2),
+                    response.w3_distance_m());
       csv += buf;
     }
   }
@@ -106,16 +107,17 @@ void writeFile(const fs::path& path, const std::string& text) {
 
 int main(int argc, char** argv) {
   CLI::App app{
-      "mppi-experiment: the thesis's flight experiments (Tables 5.3-5.5, Fig. 5.5, 5.6, 5.8, 5.9) against mppi-server.\n"
+      "mppi-experiment: the thesis's flight experiments (Tables 5.3-5.5, Fig. 5.5, 5.6, 5.8, 5.9) against "
+      "mppi-server.\n"
       "Flies every track under every variant --runs times (parallel sessions, lockstep), and writes the Table 5.3\n"
       "columns with the time-optimal flight time and lap ratio to OUT/experiment.md (and stdout), per-run rows to\n"
       "OUT/runs.csv, paths and retrieved primitives for scripts/plot_experiment.py. The server needs --primitive-db."};
   app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   std::string server = "127.0.0.1:50051", variants = "linear,primitive,primitive-position,primitive-repeat-last";
   std::string out_dir = "experiment-out";
-  std::vector<std::string> track_files = {"data/tracks/eval-1.json", "data/tracks/eval-2.json", "data/tracks/eval-3.json",
-                                          "data/tracks/eval-4.json", "data/tracks/obstacles-slalom.json",
-                                          "data/tracks/obstacles-pillar.json"};
+  std::vector<std::string> track_files = {"data/tracks/eval-1.json",           "data/tracks/eval-2.json",
+                                          "data/tracks/eval-3.json",           "data/tracks/eval-4.json",
+                                          "data/tracks/obstacles-slalom.json", "data/tracks/obstacles-pillar.json"};
   sim::ExperimentPlan plan;
   plan.parallel = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   bool skip_time_optimal = false;
@@ -123,21 +125,27 @@ int main(int argc, char** argv) {
   int path_stride = 2;
   app.add_option("--server", server, "mppi-server address")->capture_default_str();
   app.add_option("--track", track_files, "track JSON files (obstacles in a file are flown and counted)")
-      ->capture_default_str()->check(CLI::ExistingFile);
-  app.add_option("--variants", variants, "comma-separated: linear, primitive, primitive-position, primitive-repeat-last")
+      ->capture_default_str()
+      ->check(CLI::ExistingFile);
+  app.add_option("--variants", variants,
+                 "comma-separated: linear, primitive, primitive-position, primitive-repeat-last")
       ->capture_default_str();
-  app.add_option("--runs", plan.runs, "runs per track and variant (the thesis: 100)")->capture_default_str()
+  app.add_option("--runs", plan.runs, "runs per track and variant (the thesis: 100)")
+      ->capture_default_str()
       ->check(CLI::Range(1, 100000));
   app.add_option("--noise-seed", plan.first_seed, "noise seed of the first run")->capture_default_str();
   app.add_option("--parallel", plan.parallel, "sessions in flight at once (default: this machine's threads)")
-      ->capture_default_str()->check(CLI::Range(1, 4096));
+      ->capture_default_str()
+      ->check(CLI::Range(1, 4096));
   app.add_option("--preset", plan.base.preset, "drone preset")->capture_default_str();
   app.add_option("--backend", plan.base.backend, "server backend for these sessions (empty: server default)");
-  app.add_option("--out", out_dir, "folder for experiment.md, runs.csv, paths.csv, references.csv")->capture_default_str();
+  app.add_option("--out", out_dir, "folder for experiment.md, runs.csv, paths.csv, references.csv")
+      ->capture_default_str();
   app.add_flag("--no-time-optimal", skip_time_optimal, "skip the time-optimal solves (db/trajopt, a few s per track)");
   app.add_option("--solver-max-seconds", solver_max_s, "IPOPT's CPU limit per stage of a time-optimal solve")
       ->capture_default_str();
-  app.add_option("--path-stride", path_stride, "paths.csv keeps every n-th step")->capture_default_str()
+  app.add_option("--path-stride", path_stride, "paths.csv keeps every n-th step")
+      ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   const auto setting_flags = core::addSettingFlags(
       app, plan.base.settings, "Controller settings for every variant (a variant's own changes win)", {"seed"});
@@ -192,12 +200,14 @@ int main(int argc, char** argv) {
     writeFile(fs::path(out_dir) / "references.csv", references);
     writeFile(fs::path(out_dir) / "time_optimal.csv", optimal_csv);
     fs::create_directories(fs::path(out_dir) / "tracks");  // the plots draw waypoints and obstacles from these
-    for (const auto& track : plan.tracks) core::saveTrack(track, (fs::path(out_dir) / "tracks" / (track.name + ".json")).string());
+    for (const auto& track : plan.tracks)
+      core::saveTrack(track, (fs::path(out_dir) / "tracks" / (track.name + ".json")).string());
   } catch (const std::exception& e) {
     std::cerr << "mppi-experiment: " << e.what() << "\n";
     return 1;
   }
   std::printf("%s", md.c_str());
-  std::fprintf(stderr, "wrote %s/{experiment.md,runs.csv,paths.csv,references.csv,time_optimal.csv}\n", out_dir.c_str());
+  std::fprintf(stderr, "wrote %s/{experiment.md,runs.csv,paths.csv,references.csv,time_optimal.csv}\n",
+               out_dir.c_str());
   return failed ? 1 : 0;
 }

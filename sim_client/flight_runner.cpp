@@ -4,8 +4,8 @@
 #include <fstream>
 #include <thread>
 
-#include "core/waypoint_progress.hpp"
 #include "client/failsafe.hpp"
+#include "core/waypoint_progress.hpp"
 #include "proto/wire/wire.hpp"
 #include "sim_client/ideal_simulator.hpp"
 
@@ -104,8 +104,8 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
   bool was_inside = false;
   std::int64_t last_primitive = 0;
   for (long step = 0; step < max_steps && !finished; ++step) {
-    const v1::DroneState msg =
-        wire::stateMessage(sim.state(), static_cast<std::uint64_t>(step), static_cast<std::int64_t>(std::llround(t * 1e9)));
+    const v1::DroneState msg = wire::stateMessage(sim.state(), static_cast<std::uint64_t>(step),
+                                                  static_cast<std::int64_t>(std::llround(t * 1e9)));
     const auto sent = Clock::now();
     if (!stream->send(msg)) break;
     std::optional<v1::Command> cmd;
@@ -149,11 +149,11 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
       const auto& in = sim.lastInput();
       csv << t_sent << ',' << step << ',' << x.position.x << ',' << x.position.y << ',' << x.position.z << ','
           << x.orientation.w << ',' << x.orientation.x << ',' << x.orientation.y << ',' << x.orientation.z << ','
-          << x.velocity.x << ',' << x.velocity.y << ',' << x.velocity.z << ',' << x.body_rate.x << ','
-          << x.body_rate.y << ',' << x.body_rate.z << ',' << u.thrust << ',' << u.body_rate.x << ','
-          << u.body_rate.y << ',' << u.body_rate.z << ',' << in.rotor[0] << ',' << in.rotor[1] << ','
-          << in.rotor[2] << ',' << in.rotor[3] << ',' << (failsafe ? 0.0 : rtt * 1e6) << ','
-          << (cmd ? cmd->solve_duration_s() * 1e6 : 0.0) << ',' << (failsafe ? 1 : 0) << ',' << progress.next() << ','
+          << x.velocity.x << ',' << x.velocity.y << ',' << x.velocity.z << ',' << x.body_rate.x << ',' << x.body_rate.y
+          << ',' << x.body_rate.z << ',' << u.thrust << ',' << u.body_rate.x << ',' << u.body_rate.y << ','
+          << u.body_rate.z << ',' << in.rotor[0] << ',' << in.rotor[1] << ',' << in.rotor[2] << ',' << in.rotor[3]
+          << ',' << (failsafe ? 0.0 : rtt * 1e6) << ',' << (cmd ? cmd->solve_duration_s() * 1e6 : 0.0) << ','
+          << (failsafe ? 1 : 0) << ',' << progress.next() << ','
           << (cmd ? v1::TrackedReference_Name(cmd->tracking()) : std::string("none")) << ','
           << (cmd ? cmd->primitive_id() : 0) << '\n';
     }

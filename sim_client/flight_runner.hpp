@@ -7,17 +7,17 @@
 #include <string>
 
 #include "client/control_client.hpp"
-#include "sim_client/flight_stats.hpp"
 #include "core/track.hpp"
+#include "sim_client/flight_stats.hpp"
 
 namespace mppi::sim {
 
 struct FlightOptions {
   std::string preset = "thesis-sim";
-  std::string backend;                     ///< "" lets the server choose
-  core::MppiSettings settings;             ///< values of the settings named in `overrides`
-  std::vector<std::string> overrides;      ///< settings sent to the server; the seed is set per run
-  double max_time_s = 0.0;                 ///< 0: 2x the path at reference speed + 10 s
+  std::string backend;                 ///< "" lets the server choose
+  core::MppiSettings settings;         ///< values of the settings named in `overrides`
+  std::vector<std::string> overrides;  ///< settings sent to the server; the seed is set per run
+  double max_time_s = 0.0;             ///< 0: 2x the path at reference speed + 10 s
   /// Realtime: the loop runs at the control period, and a command that takes longer than this
   /// (or arrives after its valid_for_s) is stale: the failsafe flies. Not realtime (lockstep):
   /// simulated time stands still while the server answers, so no command is stale for being
@@ -25,9 +25,9 @@ struct FlightOptions {
   /// Tests fly in lockstep and so never depend on the machine's speed.
   std::chrono::microseconds command_timeout{200000};
   std::chrono::microseconds lockstep_timeout{30000000};
-  bool realtime = false;                   ///< pace the loop at the control period
-  std::string csv_path;                    ///< per-step log (state sent, command received), empty for none
-  bool record_path = false;                ///< keep every step's position in FlightResult::path
+  bool realtime = false;     ///< pace the loop at the control period
+  std::string csv_path;      ///< per-step log (state sent, command received), empty for none
+  bool record_path = false;  ///< keep every step's position in FlightResult::path
   std::string client_name = "mppi-sim";
   /// A flight tilted past max_tilt_deg for longer than max_tilt_s has crashed (TumbleWatch).
   float max_tilt_deg = 120.0f;
@@ -44,7 +44,8 @@ std::string crashOf(const core::State& x, const core::TrackBounds& bounds);
 /// that pass every waypoint (dev VM, 3 generated tracks, linear reference).
 class TumbleWatch {
  public:
-  TumbleWatch(float max_tilt_deg, float max_s) : cos_limit_(std::cos(max_tilt_deg * 3.14159265f / 180.0f)), max_s_(max_s) {}
+  TumbleWatch(float max_tilt_deg, float max_s)
+      : cos_limit_(std::cos(max_tilt_deg * 3.14159265f / 180.0f)), max_s_(max_s) {}
   /// True once the drone has been tilted past the limit for longer than max_s.
   bool update(const core::State& x, float dt) {
     beyond_s_ = core::bodyZAxis(x.orientation).z < cos_limit_ ? beyond_s_ + dt : 0.0f;

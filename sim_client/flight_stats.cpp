@@ -38,7 +38,8 @@ MeanStd meanStd(const std::vector<double>& v) {
 }
 
 std::string summaryHeader() {
-  return "| track | runs | successful [%] | waypoints passed | distance [m] | time [s] | speed [m/s] | max speed [m/s] | "
+  return "| track | runs | successful [%] | waypoints passed | distance [m] | time [s] | speed [m/s] | max speed [m/s] "
+         "| "
          "collisions |\n"
          "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
 }
@@ -63,9 +64,10 @@ std::string summaryRow(const std::string& track, const std::vector<FlightResult>
   pooled_var = runs.empty() ? 0.0 : pooled_var / static_cast<double>(runs.size());
   const MeanStd d = meanStd(dist), t = meanStd(time), s = meanStd(speed), p = meanStd(passed);
   char buf[512];
-  std::snprintf(buf, sizeof buf, "| %s | %zu | %.0f | %.2f / %d | %.2f ± %.2f | %.2f ± %.2f | %.2f ± %.2f | %.2f | %d |\n",
-                track.c_str(), runs.size(), runs.empty() ? 0.0 : 100.0 * success / static_cast<double>(runs.size()),
-                p.mean, total, d.mean, d.std, t.mean, t.std, s.mean, std::sqrt(pooled_var + s.std * s.std), max_speed, collisions);
+  std::snprintf(
+      buf, sizeof buf, "| %s | %zu | %.0f | %.2f / %d | %.2f ± %.2f | %.2f ± %.2f | %.2f ± %.2f | %.2f | %d |\n",
+      track.c_str(), runs.size(), runs.empty() ? 0.0 : 100.0 * success / static_cast<double>(runs.size()), p.mean,
+      total, d.mean, d.std, t.mean, t.std, s.mean, std::sqrt(pooled_var + s.std * s.std), max_speed, collisions);
   return buf;
 }
 
@@ -85,8 +87,8 @@ std::string latencyLine(const std::vector<FlightResult>& runs) {
                 1e6 * percentile(solve, 99), 1e6 * percentile(beyond, 50), 1e6 * percentile(beyond, 99));
   std::string line = buf;
   if (!query.empty()) {
-    std::snprintf(buf, sizeof buf, " | steps that queried the database (%zu): solve p50 %.0f us p99 %.0f us", query.size(),
-                  1e6 * percentile(query, 50), 1e6 * percentile(query, 99));
+    std::snprintf(buf, sizeof buf, " | steps that queried the database (%zu): solve p50 %.0f us p99 %.0f us",
+                  query.size(), 1e6 * percentile(query, 50), 1e6 * percentile(query, 99));
     line += buf;
   }
   return line;

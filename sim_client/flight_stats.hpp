@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "core/vec_math.hpp"
 #include "client/latency_stats.hpp"
+#include "core/vec_math.hpp"
 
 namespace mppi::sim {
 
@@ -21,19 +21,19 @@ struct FlightResult {
   std::uint64_t seed = 0;
   int waypoints_total = 0;
   int waypoints_passed = 0;
-  bool success = false;          ///< every waypoint passed, in order, without a crash or collision
-  std::string crash;             ///< "" or why the flight ended early: ground, tilt, box, non-finite
-  int collisions = 0;            ///< times the drone entered an obstacle (its centre, no clearance)
+  bool success = false;  ///< every waypoint passed, in order, without a crash or collision
+  std::string crash;     ///< "" or why the flight ended early: ground, tilt, box, non-finite
+  int collisions = 0;    ///< times the drone entered an obstacle (its centre, no clearance)
   double distance_m = 0.0;
-  double time_s = 0.0;           ///< until the last waypoint (or the end of the flight)
+  double time_s = 0.0;  ///< until the last waypoint (or the end of the flight)
   double speed_mean_m_s = 0.0;
   double speed_std_m_s = 0.0;
   double speed_max_m_s = 0.0;
-  int failsafe_steps = 0;        ///< steps flown on the failsafe (stale commands)
-  int primitive_steps = 0;       ///< commands whose plan tracked a motion primitive
-  int fallback_steps = 0;        ///< commands on the primitive reference's linear fallback
-  std::vector<double> round_trip_s;     ///< send -> command received, per step
-  std::vector<double> beyond_solve_s;   ///< round trip minus the server's solve time
+  int failsafe_steps = 0;              ///< steps flown on the failsafe (stale commands)
+  int primitive_steps = 0;             ///< commands whose plan tracked a motion primitive
+  int fallback_steps = 0;              ///< commands on the primitive reference's linear fallback
+  std::vector<double> round_trip_s;    ///< send -> command received, per step
+  std::vector<double> beyond_solve_s;  ///< round trip minus the server's solve time
   std::vector<double> solve_s;
   /// Solve times of the steps whose command tracked a primitive other than the step before's:
   /// the steps in which the server queried the database.

@@ -29,14 +29,17 @@ int main(int argc, char** argv) {
   app.add_option("--server", server, "mppi-server address")->capture_default_str();
   app.add_option("--track", track_files, "track JSON file(s) {\"start\": [x,y,z], \"waypoints\": [[x,y,z],...]}")
       ->check(CLI::ExistingFile);
-  app.add_option("--waypoints", gen.waypoints, "generated track: number of waypoints")->capture_default_str()
+  app.add_option("--waypoints", gen.waypoints, "generated track: number of waypoints")
+      ->capture_default_str()
       ->check(CLI::Range(1, 10000));
   app.add_option("--r-min", gen.r_min_m, "generated track: min distance between waypoints [m]")->capture_default_str();
   app.add_option("--r-max", gen.r_max_m, "generated track: max distance between waypoints [m]")->capture_default_str();
   app.add_option("--track-seed", track_seed, "generated track: seed of the first track")->capture_default_str();
   app.add_option("--tracks", tracks, "generated tracks to fly (seeds track-seed, track-seed+1, ...)")
-      ->capture_default_str()->check(CLI::Range(1, 100000));
-  app.add_option("--runs", runs, "flights per track, each with a different noise seed")->capture_default_str()
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--runs", runs, "flights per track, each with a different noise seed")
+      ->capture_default_str()
       ->check(CLI::Range(1, 100000));
   app.add_option("--noise-seed", first_noise_seed, "noise seed of the first run")->capture_default_str();
   app.add_option("--preset", options.preset, "drone preset")->capture_default_str();
@@ -46,19 +49,25 @@ int main(int argc, char** argv) {
                  "with --realtime: wall-clock wait for a command before the failsafe (lockstep waits up to 30 s)")
       ->capture_default_str();
   app.add_flag("--realtime", options.realtime,
-               "pace the loop at the control period, late commands are stale (default: lockstep, simulated time waits for each command)");
+               "pace the loop at the control period, late commands are stale (default: lockstep, simulated time waits "
+               "for each command)");
   app.add_option("--csv-dir", csv_dir, "write one CSV log per flight into this folder");
   app.add_option("--save-track", save_track, "write the (first) track as JSON");
   app.add_option("--max-tilt-deg", options.max_tilt_deg, "a flight tilted past this [deg] ...")
-      ->capture_default_str()->check(CLI::Range(1.0f, 180.0f));
+      ->capture_default_str()
+      ->check(CLI::Range(1.0f, 180.0f));
   app.add_option("--max-tilt-s", options.max_tilt_s, "... for longer than this [s] has crashed (tumbling)")
-      ->capture_default_str()->check(CLI::Range(0.0f, 1e4f));
+      ->capture_default_str()
+      ->check(CLI::Range(0.0f, 1e4f));
   app.add_flag("--require-success", require_success, "exit 1 unless every run passes every waypoint");
   std::string tls_ca, tls_cert, tls_key, token_file;
-  app.add_option("--tls-ca", tls_ca, "PEM CA that signed the server's certificate: connect with TLS")->check(CLI::ExistingFile);
-  app.add_option("--tls-cert", tls_cert, "PEM client certificate chain (mTLS), with --tls-key")->check(CLI::ExistingFile);
+  app.add_option("--tls-ca", tls_ca, "PEM CA that signed the server's certificate: connect with TLS")
+      ->check(CLI::ExistingFile);
+  app.add_option("--tls-cert", tls_cert, "PEM client certificate chain (mTLS), with --tls-key")
+      ->check(CLI::ExistingFile);
   app.add_option("--tls-key", tls_key, "PEM client private key")->check(CLI::ExistingFile);
-  app.add_option("--token-file", token_file, "file whose first line is the bearer token sent with every call (needs --tls-ca)")
+  app.add_option("--token-file", token_file,
+                 "file whose first line is the bearer token sent with every call (needs --tls-ca)")
       ->check(CLI::ExistingFile);
   // The seed is per run (--noise-seed); every other setting can be sent to the server.
   const auto setting_flags = core::addSettingFlags(
@@ -72,7 +81,8 @@ int main(int argc, char** argv) {
   try {
     for (const auto& f : track_files) all.push_back(core::loadTrack(f));
     if (track_files.empty())
-      for (int i = 0; i < tracks; ++i) all.push_back(core::generateTrack(gen, track_seed + static_cast<std::uint64_t>(i)));
+      for (int i = 0; i < tracks; ++i)
+        all.push_back(core::generateTrack(gen, track_seed + static_cast<std::uint64_t>(i)));
     if (!csv_dir.empty()) std::filesystem::create_directories(csv_dir);
     if (!save_track.empty()) core::saveTrack(all.front(), save_track);
   } catch (const std::exception& e) {
@@ -103,8 +113,8 @@ int main(int argc, char** argv) {
         return 1;
       }
       std::fprintf(stderr, "%s run %llu: %d/%d waypoints, %.2f m in %.2f s, speed %.2f (max %.2f) m/s%s%s\n",
-                   track.name.c_str(), static_cast<unsigned long long>(seed), res.waypoints_passed,
-                   res.waypoints_total, res.distance_m, res.time_s, res.speed_mean_m_s, res.speed_max_m_s,
+                   track.name.c_str(), static_cast<unsigned long long>(seed), res.waypoints_passed, res.waypoints_total,
+                   res.distance_m, res.time_s, res.speed_mean_m_s, res.speed_max_m_s,
                    res.failsafe_steps ? (" failsafe steps " + std::to_string(res.failsafe_steps)).c_str() : "",
                    res.crash.empty() ? "" : (" CRASHED (" + res.crash + ")").c_str());
       all_ok = all_ok && res.success;

@@ -121,7 +121,8 @@ TEST_F(AdmissionServiceTest, ASilentSessionIsClosedAfterTheIdleTimeoutAndCounted
   EXPECT_FALSE(stream->Read(&r));
   EXPECT_EQ(stream->Finish().error_code(), grpc::StatusCode::CANCELLED);
   // The count and OnDone's release follow the cancellation the client already saw.
-  for (int i = 0; i < 1000 && (service_->admission().sessions() != 0 || counter("mppi_sessions_closed_idle_total") < 1.0); ++i)
+  for (int i = 0;
+       i < 1000 && (service_->admission().sessions() != 0 || counter("mppi_sessions_closed_idle_total") < 1.0); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   EXPECT_EQ(counter("mppi_sessions_closed_idle_total"), 1.0);
   EXPECT_EQ(service_->admission().sessions(), 0);

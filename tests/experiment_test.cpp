@@ -54,8 +54,8 @@ TEST(ExperimentReport, RatiosAndComparisonsComeFromTheRuns) {
   const std::vector<sim::TimeOptimal> optimal = {{5.0, "solved"}, {std::nullopt, "n/a (obstacles)"}};
   const std::string md = sim::experimentMarkdown(plan, records, optimal);
   EXPECT_NE(md.find("| free | linear | 2 | 100 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| 5.000 | 1.60 |"), std::string::npos) << md;   // linear 8 / 5
-  EXPECT_NE(md.find("| 5.000 | 1.30 |"), std::string::npos) << md;   // primitive 6.5 / 5
+  EXPECT_NE(md.find("| 5.000 | 1.60 |"), std::string::npos) << md;                             // linear 8 / 5
+  EXPECT_NE(md.find("| 5.000 | 1.30 |"), std::string::npos) << md;                             // primitive 6.5 / 5
   EXPECT_NE(md.find("| primitive | 50.0 | 50 | 1.30x | -18.8 % |"), std::string::npos) << md;  // 6.5 / 8
   EXPECT_NE(md.find("n/a (obstacles) | - |"), std::string::npos) << md;
   EXPECT_NE(md.find("| primitive | 0.0 | 1 | 75.0 |"), std::string::npos) << md;  // the obstacle summary

@@ -10,22 +10,22 @@
 #include <random>
 #include <vector>
 
-#include "sim_client/flight_runner.hpp"
 #include "server/mppi/cpu_rollout_backend.hpp"
 #include "server/mppi/cuda_batch_runner.hpp"
 #include "server/service/backend_registry.hpp"
 #include "server/service/control_service.hpp"
 #include "server/service/live_primitive_source.hpp"
+#include "sim_client/flight_runner.hpp"
 #include "tests/support/loopback_server.hpp"
 #include "tests/support/test_factories.hpp"
 
 namespace mppi {
 namespace {
 
-#define SKIP_WITHOUT_GPU()                                                    \
-  do {                                                                        \
-    const CudaDeviceInfo info = probeCudaDevice();                            \
-    if (!info.available) GTEST_SKIP() << "no GPU: " << info.description;      \
+#define SKIP_WITHOUT_GPU()                                               \
+  do {                                                                   \
+    const CudaDeviceInfo info = probeCudaDevice();                       \
+    if (!info.available) GTEST_SKIP() << "no GPU: " << info.description; \
   } while (0)
 
 /// A random but flyable problem: its own arrays, so the RolloutProblem's pointers stay valid.
@@ -52,7 +52,8 @@ struct RandomProblem {
     problem.initial_state = x;
     problem.previous_control = {model.hover_thrust + 2.0f * u(rng), {u(rng), u(rng), 0.1f * u(rng)}};
     for (int j = 0; j < horizon; ++j) {
-      nominal.push_back(core::clampToLimits(model, {model.hover_thrust + 4.0f * u(rng), {3.0f * u(rng), 3.0f * u(rng), 0.3f * u(rng)}}));
+      nominal.push_back(core::clampToLimits(
+          model, {model.hover_thrust + 4.0f * u(rng), {3.0f * u(rng), 3.0f * u(rng), 0.3f * u(rng)}}));
       core::State r;
       r.position = x.position + core::Vec3{0.05f * static_cast<float>(j), 0.5f * u(rng), 0.0f};
       r.velocity = {5.0f, 0.0f, 0.0f};
@@ -60,9 +61,10 @@ struct RandomProblem {
     }
     waypoints = {x.position + core::Vec3{0.4f, 0.0f, 0.0f}, x.position + core::Vec3{1.0f, 0.3f, 0.0f}};
     // One obstacle of every shape where the rollouts go, so each shape's test decides costs.
-    obstacles = {core::Obstacle::cylinder(x.position.x + 0.8f, x.position.y + 0.6f, 0.5f, 0.0f, 20.0f),
-                 core::Obstacle::sphere(x.position + core::Vec3{0.6f, -0.5f, 0.1f}, 0.35f),
-                 core::Obstacle::box(x.position + core::Vec3{0.3f, -0.2f, -0.6f}, x.position + core::Vec3{0.9f, 0.2f, -0.2f})};
+    obstacles = {
+        core::Obstacle::cylinder(x.position.x + 0.8f, x.position.y + 0.6f, 0.5f, 0.0f, 20.0f),
+        core::Obstacle::sphere(x.position + core::Vec3{0.6f, -0.5f, 0.1f}, 0.35f),
+        core::Obstacle::box(x.position + core::Vec3{0.3f, -0.2f, -0.6f}, x.position + core::Vec3{0.9f, 0.2f, -0.2f})};
     problem.nominal = nominal.data();
     problem.reference = reference.data();
     problem.waypoints = waypoints.data();
@@ -113,83 +115,85 @@ TEST(GpuParity, RolloutCostsAndUpdatedNominalMatchTheCpuBackend) {
   ThreadPool pool(4);
   CpuRolloutBackend cpu(pool);
   for (const auto& [label, tuning] : kernelConfigurations()) {  // every configuration computes the same
-  SCOPED_TRACE(label);
-  CudaBatchRunner gpu(tuning);
-  for (const auto& [rollouts, horizon] : {std::pair{512, 20}, std::pair{1000, 33}, std::pair{4096, 40}}) {
-    for (const auto& [lambda, primitive] : {std::pair{1e-5f, false}, std::pair{100.0f, false}, std::pair{1e-5f, true},
-                                           std::pair{100.0f, true}}) {
-      SCOPED_TRACE(primitive ? "primitive terms" : "linear terms");
-      RandomProblem rp(rng, horizon, model, primitive);
-      std::vector<core::Control> cpu_nominal(horizon), gpu_nominal(horizon, core::Control{kNaN, {kNaN, kNaN, kNaN}});
-      std::vector<float> gpu_costs(rollouts, kNaN);
-      rp.problem.rollouts = rollouts;
-      rp.problem.lambda = lambda;
-      const IterationStats cpu_stats = cpu.improve(rp.problem, cpu_nominal.data());
-      IterationStats stats;
-      stats.weights.min_cost = kNaN;
-      BatchItem item{&rp.problem, gpu_nominal.data(), &stats, gpu_costs.data()};
-      gpu.run(&item, 1);
-      // Every cost written and close: norm-wise within 1e-4, and each one within 1e-4 of the
-      // scale of its terms. A cost is a float sum of terms up to the 10000 waypoint reward, so one
-      // that lands near zero keeps the absolute rounding of those terms: on the CPU alone, inputs
-      // perturbed by 1e-7 moved such costs by up to 1.7e-4 of their own value. The obstacle and
-      // waypoint terms are indicators: a rollout that grazes a boundary within rounding may count
-      // it on one side and not the other, a difference of whole multiples of c_obs / c_w. Such
-      // flips are allowed for one rollout in a thousand and left out of the comparison.
-      const std::vector<float> cpu_costs(cpu.lastCosts().begin(), cpu.lastCosts().begin() + rollouts);
-      const float term_scale = rp.problem.weights.waypoint.reward;
-      const float indicator = rp.problem.weights.obstacle.collision_cost;
-      ASSERT_EQ(indicator, term_scale);  // one quantum for both indicator terms
-      std::vector<float> kept_gpu, kept_cpu;
-      int flips = 0, not_a_number = 0;  // NaN: an unwritten (poisoned) cost, or one side diverged
-      float worst = 0.0f;
-      for (int k = 0; k < rollouts; ++k) {
-        const float diff = gpu_costs[k] == cpu_costs[k] ? 0.0f : std::abs(gpu_costs[k] - cpu_costs[k]);  // inf == inf
-        if (std::isnan(diff)) {
-          ++not_a_number;
-          continue;
+    SCOPED_TRACE(label);
+    CudaBatchRunner gpu(tuning);
+    for (const auto& [rollouts, horizon] : {std::pair{512, 20}, std::pair{1000, 33}, std::pair{4096, 40}}) {
+      for (const auto& [lambda, primitive] :
+           {std::pair{1e-5f, false}, std::pair{100.0f, false}, std::pair{1e-5f, true}, std::pair{100.0f, true}}) {
+        SCOPED_TRACE(primitive ? "primitive terms" : "linear terms");
+        RandomProblem rp(rng, horizon, model, primitive);
+        std::vector<core::Control> cpu_nominal(horizon), gpu_nominal(horizon, core::Control{kNaN, {kNaN, kNaN, kNaN}});
+        std::vector<float> gpu_costs(rollouts, kNaN);
+        rp.problem.rollouts = rollouts;
+        rp.problem.lambda = lambda;
+        const IterationStats cpu_stats = cpu.improve(rp.problem, cpu_nominal.data());
+        IterationStats stats;
+        stats.weights.min_cost = kNaN;
+        BatchItem item{&rp.problem, gpu_nominal.data(), &stats, gpu_costs.data()};
+        gpu.run(&item, 1);
+        // Every cost written and close: norm-wise within 1e-4, and each one within 1e-4 of the
+        // scale of its terms. A cost is a float sum of terms up to the 10000 waypoint reward, so one
+        // that lands near zero keeps the absolute rounding of those terms: on the CPU alone, inputs
+        // perturbed by 1e-7 moved such costs by up to 1.7e-4 of their own value. The obstacle and
+        // waypoint terms are indicators: a rollout that grazes a boundary within rounding may count
+        // it on one side and not the other, a difference of whole multiples of c_obs / c_w. Such
+        // flips are allowed for one rollout in a thousand and left out of the comparison.
+        const std::vector<float> cpu_costs(cpu.lastCosts().begin(), cpu.lastCosts().begin() + rollouts);
+        const float term_scale = rp.problem.weights.waypoint.reward;
+        const float indicator = rp.problem.weights.obstacle.collision_cost;
+        ASSERT_EQ(indicator, term_scale);  // one quantum for both indicator terms
+        std::vector<float> kept_gpu, kept_cpu;
+        int flips = 0, not_a_number = 0;  // NaN: an unwritten (poisoned) cost, or one side diverged
+        float worst = 0.0f;
+        for (int k = 0; k < rollouts; ++k) {
+          const float diff = gpu_costs[k] == cpu_costs[k] ? 0.0f : std::abs(gpu_costs[k] - cpu_costs[k]);  // inf == inf
+          if (std::isnan(diff)) {
+            ++not_a_number;
+            continue;
+          }
+          const float scale = std::max(term_scale, std::abs(cpu_costs[k]));
+          const float quanta = std::round(diff / indicator);
+          if (diff > 1e-4f * scale && quanta >= 1.0f && std::abs(diff - quanta * indicator) <= 1e-4f * scale) {
+            ++flips;
+            continue;
+          }
+          worst = std::max(worst, diff / scale);
+          kept_gpu.push_back(gpu_costs[k]);
+          kept_cpu.push_back(cpu_costs[k]);
         }
-        const float scale = std::max(term_scale, std::abs(cpu_costs[k]));
-        const float quanta = std::round(diff / indicator);
-        if (diff > 1e-4f * scale && quanta >= 1.0f && std::abs(diff - quanta * indicator) <= 1e-4f * scale) {
-          ++flips;
-          continue;
+        EXPECT_EQ(not_a_number, 0) << "K=" << rollouts << " N=" << horizon << " seed " << seed;
+        EXPECT_LE(flips, std::max(1, rollouts / 1000)) << "K=" << rollouts << " N=" << horizon << " seed " << seed;
+        EXPECT_LT(normRelativeError(kept_gpu, kept_cpu), 1e-4)
+            << "K=" << rollouts << " N=" << horizon << " seed " << seed;
+        EXPECT_LT(worst, 1e-4f) << "K=" << rollouts << " N=" << horizon << " seed " << seed;
+        EXPECT_TRUE(std::isfinite(stats.weights.min_cost));
+        EXPECT_LT(relativeError(stats.weights.min_cost, cpu_stats.weights.min_cost), 1e-4f) << "seed " << seed;
+        EXPECT_LT(relativeError(stats.nominal_cost, cpu.lastCosts()[0]), 1e-4f) << "seed " << seed;
+        // With lambda -> 0 the update is the best rollout's inputs; both must pick the same one
+        // unless two costs tie within the float error.
+        const auto& c = cpu.lastCosts();
+        std::vector<float> sorted(c.begin(), c.end());
+        std::sort(sorted.begin(), sorted.end());
+        const bool clear_best = sorted[1] - sorted[0] > 1e-3f * std::max(1.0f, std::abs(sorted[0]));
+        if (clear_best) {
+          EXPECT_EQ(stats.weights.best_rollout, cpu_stats.weights.best_rollout) << "seed " << seed;
         }
-        worst = std::max(worst, diff / scale);
-        kept_gpu.push_back(gpu_costs[k]);
-        kept_cpu.push_back(cpu_costs[k]);
-      }
-      EXPECT_EQ(not_a_number, 0) << "K=" << rollouts << " N=" << horizon << " seed " << seed;
-      EXPECT_LE(flips, std::max(1, rollouts / 1000)) << "K=" << rollouts << " N=" << horizon << " seed " << seed;
-      EXPECT_LT(normRelativeError(kept_gpu, kept_cpu), 1e-4) << "K=" << rollouts << " N=" << horizon << " seed " << seed;
-      EXPECT_LT(worst, 1e-4f) << "K=" << rollouts << " N=" << horizon << " seed " << seed;
-      EXPECT_TRUE(std::isfinite(stats.weights.min_cost));
-      EXPECT_LT(relativeError(stats.weights.min_cost, cpu_stats.weights.min_cost), 1e-4f) << "seed " << seed;
-      EXPECT_LT(relativeError(stats.nominal_cost, cpu.lastCosts()[0]), 1e-4f) << "seed " << seed;
-      // With lambda -> 0 the update is the best rollout's inputs; both must pick the same one
-      // unless two costs tie within the float error.
-      const auto& c = cpu.lastCosts();
-      std::vector<float> sorted(c.begin(), c.end());
-      std::sort(sorted.begin(), sorted.end());
-      const bool clear_best = sorted[1] - sorted[0] > 1e-3f * std::max(1.0f, std::abs(sorted[0]));
-      if (clear_best) {
-        EXPECT_EQ(stats.weights.best_rollout, cpu_stats.weights.best_rollout) << "seed " << seed;
-      }
-      if (lambda > 1.0f) {  // many rollouts share the weight: the sample counts must agree
-        EXPECT_NEAR(stats.weights.effective_samples, cpu_stats.weights.effective_samples,
-                    1e-3f * cpu_stats.weights.effective_samples) << "seed " << seed;
-      }
-      if (lambda > 1.0f || clear_best) {
-        for (int j = 0; j < horizon; ++j) {
-          const core::Control a = gpu_nominal[j], b = cpu_nominal[j];
-          EXPECT_NEAR(a.thrust, b.thrust, 1e-3f * (1.0f + std::abs(b.thrust))) << "j=" << j << " seed " << seed;
-          EXPECT_NEAR(a.body_rate.x, b.body_rate.x, 1e-3f * (1.0f + std::abs(b.body_rate.x))) << "j=" << j;
-          EXPECT_NEAR(a.body_rate.y, b.body_rate.y, 1e-3f * (1.0f + std::abs(b.body_rate.y))) << "j=" << j;
-          EXPECT_NEAR(a.body_rate.z, b.body_rate.z, 1e-3f * (1.0f + std::abs(b.body_rate.z))) << "j=" << j;
+        if (lambda > 1.0f) {  // many rollouts share the weight: the sample counts must agree
+          EXPECT_NEAR(stats.weights.effective_samples, cpu_stats.weights.effective_samples,
+                      1e-3f * cpu_stats.weights.effective_samples)
+              << "seed " << seed;
+        }
+        if (lambda > 1.0f || clear_best) {
+          for (int j = 0; j < horizon; ++j) {
+            const core::Control a = gpu_nominal[j], b = cpu_nominal[j];
+            EXPECT_NEAR(a.thrust, b.thrust, 1e-3f * (1.0f + std::abs(b.thrust))) << "j=" << j << " seed " << seed;
+            EXPECT_NEAR(a.body_rate.x, b.body_rate.x, 1e-3f * (1.0f + std::abs(b.body_rate.x))) << "j=" << j;
+            EXPECT_NEAR(a.body_rate.y, b.body_rate.y, 1e-3f * (1.0f + std::abs(b.body_rate.y))) << "j=" << j;
+            EXPECT_NEAR(a.body_rate.z, b.body_rate.z, 1e-3f * (1.0f + std::abs(b.body_rate.z))) << "j=" << j;
+          }
         }
       }
     }
-  }
   }
 }
 
@@ -197,36 +201,36 @@ TEST(GpuParity, BatchedSessionsWithDifferentKAndNGetWhatTheyGetAlone) {
   SKIP_WITHOUT_GPU();
   std::mt19937 rng(std::random_device{}());
   for (const auto& [label, tuning] : kernelConfigurations()) {
-  SCOPED_TRACE(label);
-  CudaBatchRunner gpu(tuning);
-  const std::vector<std::pair<int, int>> shapes{{128, 10}, {512, 20}, {2048, 40}, {300, 17}};
-  std::vector<RandomProblem> problems;
-  for (size_t i = 0; i < shapes.size(); ++i)
-    problems.emplace_back(rng, shapes[i].second, i % 2 ? test::x500Model() : test::thesisModel(), i >= 2);
-  std::vector<std::vector<core::Control>> alone(shapes.size()), together(shapes.size());
-  std::vector<std::vector<float>> alone_costs(shapes.size()), together_costs(shapes.size());
-  std::vector<IterationStats> stats(shapes.size());
-  std::vector<BatchItem> batch;
-  for (size_t i = 0; i < shapes.size(); ++i) {
-    const auto [k, n] = shapes[i];
-    alone[i].assign(n, core::Control{kNaN, {}});
-    together[i].assign(n, core::Control{kNaN, {}});
-    alone_costs[i].assign(k, kNaN);
-    together_costs[i].assign(k, kNaN);
-    problems[i].problem.rollouts = k;
-    problems[i].problem.lambda = 1e-3f;
-    BatchItem single{&problems[i].problem, alone[i].data(), &stats[i], alone_costs[i].data()};
-    gpu.run(&single, 1);
-    batch.push_back({&problems[i].problem, together[i].data(), &stats[i], together_costs[i].data()});
-  }
-  gpu.run(batch.data(), static_cast<int>(batch.size()));
-  for (size_t i = 0; i < shapes.size(); ++i) {
-    EXPECT_EQ(alone_costs[i], together_costs[i]) << "session " << i;  // bitwise: same kernels, same inputs
-    for (int j = 0; j < shapes[i].second; ++j) {
-      EXPECT_EQ(alone[i][j].thrust, together[i][j].thrust) << "session " << i << " j " << j;
-      EXPECT_EQ(alone[i][j].body_rate.y, together[i][j].body_rate.y);
+    SCOPED_TRACE(label);
+    CudaBatchRunner gpu(tuning);
+    const std::vector<std::pair<int, int>> shapes{{128, 10}, {512, 20}, {2048, 40}, {300, 17}};
+    std::vector<RandomProblem> problems;
+    for (size_t i = 0; i < shapes.size(); ++i)
+      problems.emplace_back(rng, shapes[i].second, i % 2 ? test::x500Model() : test::thesisModel(), i >= 2);
+    std::vector<std::vector<core::Control>> alone(shapes.size()), together(shapes.size());
+    std::vector<std::vector<float>> alone_costs(shapes.size()), together_costs(shapes.size());
+    std::vector<IterationStats> stats(shapes.size());
+    std::vector<BatchItem> batch;
+    for (size_t i = 0; i < shapes.size(); ++i) {
+      const auto [k, n] = shapes[i];
+      alone[i].assign(n, core::Control{kNaN, {}});
+      together[i].assign(n, core::Control{kNaN, {}});
+      alone_costs[i].assign(k, kNaN);
+      together_costs[i].assign(k, kNaN);
+      problems[i].problem.rollouts = k;
+      problems[i].problem.lambda = 1e-3f;
+      BatchItem single{&problems[i].problem, alone[i].data(), &stats[i], alone_costs[i].data()};
+      gpu.run(&single, 1);
+      batch.push_back({&problems[i].problem, together[i].data(), &stats[i], together_costs[i].data()});
     }
-  }
+    gpu.run(batch.data(), static_cast<int>(batch.size()));
+    for (size_t i = 0; i < shapes.size(); ++i) {
+      EXPECT_EQ(alone_costs[i], together_costs[i]) << "session " << i;  // bitwise: same kernels, same inputs
+      for (int j = 0; j < shapes[i].second; ++j) {
+        EXPECT_EQ(alone[i][j].thrust, together[i][j].thrust) << "session " << i << " j " << j;
+        EXPECT_EQ(alone[i][j].body_rate.y, together[i][j].body_rate.y);
+      }
+    }
   }
 }
 
@@ -259,8 +263,8 @@ TEST(GpuFlight, TheServerFliesAPrimitiveGuidedTrackOnTheGpu) {
   service::ControlService service(service::ServiceOptions{}, backends, executor, metrics);
   // From the working directory when it holds the checkout (the GPU machine runs the bundled
   // binary in a copy of it), else from the source tree it was built from.
-  const std::string db_path = std::ifstream("data/primitives.db") ? "data/primitives.db"
-                                                                   : std::string(MPPI_SOURCE_DIR) + "/data/primitives.db";
+  const std::string db_path =
+      std::ifstream("data/primitives.db") ? "data/primitives.db" : std::string(MPPI_SOURCE_DIR) + "/data/primitives.db";
   db::LivePrimitiveIndex index(db_path);
   service::LivePrimitiveSource source(index, &metrics);
   service.setPrimitiveSource(&source);
@@ -273,7 +277,8 @@ TEST(GpuFlight, TheServerFliesAPrimitiveGuidedTrackOnTheGpu) {
   options.overrides = {"reference"};
   sim::FlightResult result;
   std::string error;
-  ASSERT_TRUE(sim::flyTrack(client::connect(server.address()), core::generateTrack(gen, 11), options, 1, &result, &error))
+  ASSERT_TRUE(
+      sim::flyTrack(client::connect(server.address()), core::generateTrack(gen, 11), options, 1, &result, &error))
       << error;
   EXPECT_TRUE(result.success) << result.waypoints_passed << "/" << result.waypoints_total;
   EXPECT_GT(result.primitive_steps, 0);

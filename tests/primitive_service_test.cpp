@@ -9,8 +9,8 @@
 
 #include "client/control_client.hpp"
 #include "mppi/v1/primitives.grpc.pb.h"
-#include "tests/support/loopback_server.hpp"
 #include "server/service/primitive_service.hpp"
+#include "tests/support/loopback_server.hpp"
 #include "tests/support/synthetic_primitives.hpp"
 #include "tests/support/test_factories.hpp"
 
@@ -29,7 +29,8 @@ class PrimitiveServiceTest : public ::testing::Test {
       store.putModel(*core::findDronePreset("thesis-sim"), db::BinParams{});
       std::mt19937 rng(1);
       std::vector<db::RawPrimitive> raws;
-      for (int i = 0; i < 30; ++i) raws.push_back(test::syntheticPrimitive(test::randomTrack(rng), test::thesisModel(), "thesis-sim"));
+      for (int i = 0; i < 30; ++i)
+        raws.push_back(test::syntheticPrimitive(test::randomTrack(rng), test::thesisModel(), "thesis-sim"));
       ids_ = store.importAll(std::move(raws), 0.01f);
     }
     service_ = std::make_unique<service::PrimitiveService>(path_, &metrics_);
@@ -125,7 +126,7 @@ TEST_F(PrimitiveServiceTest, BadInputGetsInvalidArgumentOrNotFound) {
     return stub_->QueryPrimitive(&ctx, req, &resp).error_code();
   };
   EXPECT_EQ(query("thesis-sim", std::numeric_limits<double>::quiet_NaN()), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_EQ(query("thesis-sim", 1e5), grpc::StatusCode::INVALID_ARGUMENT);   // took 5.9 s and 170 MB
+  EXPECT_EQ(query("thesis-sim", 1e5), grpc::StatusCode::INVALID_ARGUMENT);    // took 5.9 s and 170 MB
   EXPECT_EQ(query("thesis-sim", 1e300), grpc::StatusCode::INVALID_ARGUMENT);  // gave NaN states
   EXPECT_EQ(query("thesis-sim", 150.0), grpc::StatusCode::INVALID_ARGUMENT);  // a leg over 100 m
   EXPECT_EQ(query("no-such-drone", 4.0), grpc::StatusCode::NOT_FOUND);
@@ -189,7 +190,8 @@ TEST_F(PrimitiveServiceTest, AReplacedFileIsReopenedAndACorruptOneIsDataLossNotU
     store.putModel(*core::findDronePreset("thesis-sim"), db::BinParams{});
     std::mt19937 rng(7);
     std::vector<db::RawPrimitive> raws;
-    for (int i = 0; i < 4; ++i) raws.push_back(test::syntheticPrimitive(test::randomTrack(rng), test::thesisModel(), "thesis-sim"));
+    for (int i = 0; i < 4; ++i)
+      raws.push_back(test::syntheticPrimitive(test::randomTrack(rng), test::thesisModel(), "thesis-sim"));
     store.importAll(std::move(raws), 0.01f);
   }
   fs::rename(replacement, path_);

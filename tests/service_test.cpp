@@ -11,10 +11,10 @@
 #include <thread>
 
 #include "client/control_client.hpp"
-#include "sim_client/flight_runner.hpp"
 #include "server/service/backend_registry.hpp"
 #include "server/service/control_service.hpp"
 #include "server/service/live_primitive_source.hpp"
+#include "sim_client/flight_runner.hpp"
 #include "tests/support/loopback_server.hpp"
 
 namespace mppi {
@@ -232,7 +232,8 @@ TEST_F(ControlServiceTest, ExtremeInputsNeverYieldANonFiniteCommand) {
   };
   auto finiteCommand = [](const v1::Command& c) {
     return std::isfinite(c.collective_thrust_n()) && std::isfinite(c.body_rate_rad_s().x()) &&
-           std::isfinite(c.body_rate_rad_s().y()) && std::isfinite(c.body_rate_rad_s().z()) && std::isfinite(c.throttle());
+           std::isfinite(c.body_rate_rad_s().y()) && std::isfinite(c.body_rate_rad_s().z()) &&
+           std::isfinite(c.throttle());
   };
   for (const auto& [name, set] : fields) {
     for (double v : values) {
@@ -344,7 +345,7 @@ TEST_F(ControlServiceTest, APrimitiveSessionWithoutPrimitivesFliesTheFallbackAnd
 TEST_F(ControlServiceTest, TruncatedOrGarbageRequestBytesAreInvalidArgument) {
   std::string valid;
   ASSERT_TRUE(config().SerializeToString(&valid));
-  for (const std::string& bytes : {valid.substr(0, valid.size() / 2), std::string("\xff\xff\xff\xff garbage", 13)}) {
+  for (const std::string& bytes : {valid.substr(0, valid.size() / 2), std::string("\xff\xff\xff\xff garbage")}) {
     grpc::GenericStub stub(channel_);
     grpc::CompletionQueue cq;
     grpc::ClientContext ctx;
@@ -384,7 +385,8 @@ TEST_F(ControlServiceTest, MetricsCountCommandsAndRejections) {
   auto collect = [&] {
     std::map<std::string, double> sums;
     for (const auto& family : metrics_.registry()->Collect())
-      for (const auto& m : family.metric) sums[family.name] += m.counter.value + m.gauge.value + static_cast<double>(m.histogram.sample_count);
+      for (const auto& m : family.metric)
+        sums[family.name] += m.counter.value + m.gauge.value + static_cast<double>(m.histogram.sample_count);
     return sums;
   };
   // The server ends a session (and lowers the gauge) in OnDone, which may run just after the

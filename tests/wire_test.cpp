@@ -17,10 +17,18 @@ TEST(WireSettings, EverySettingRoundTripsThroughTheProto) {
   for (const core::SettingSpec& spec : core::settingSpecs()) {
     v += 0.25f;
     switch (spec.kind) {
-      case core::SettingKind::kInteger: *spec.integer(changed) += 3; break;
-      case core::SettingKind::kReal: *spec.real(changed) = v; break;
-      case core::SettingKind::kSeed: *spec.seed(changed) = 0xfedcba9876543210ull; break;
-      case core::SettingKind::kDiagonal: *spec.diagonal(changed) = {v, {v + 1.0f, v + 2.0f, v + 3.0f}}; break;
+      case core::SettingKind::kInteger:
+        *spec.integer(changed) += 3;
+        break;
+      case core::SettingKind::kReal:
+        *spec.real(changed) = v;
+        break;
+      case core::SettingKind::kSeed:
+        *spec.seed(changed) = 0xfedcba9876543210ull;
+        break;
+      case core::SettingKind::kDiagonal:
+        *spec.diagonal(changed) = {v, {v + 1.0f, v + 2.0f, v + 3.0f}};
+        break;
       case core::SettingKind::kChoice:  // the last choice (never the default's first)
         spec.set_choice(changed, static_cast<int>(spec.choices.size()) - 1);
         break;

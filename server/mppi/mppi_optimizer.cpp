@@ -5,8 +5,7 @@
 
 namespace mppi {
 
-MppiOptimizer::MppiOptimizer(const core::DroneModel& model, const core::MppiSettings& settings,
-                             RolloutBackend& backend)
+MppiOptimizer::MppiOptimizer(const core::DroneModel& model, const core::MppiSettings& settings, RolloutBackend& backend)
     : model_(model), settings_(settings), backend_(backend) {
   const core::Control& v = settings.noise_variance;
   noise_std_ = {std::sqrt(v.thrust), {std::sqrt(v.body_rate.x), std::sqrt(v.body_rate.y), std::sqrt(v.body_rate.z)}};

@@ -26,18 +26,20 @@ class MppiOptimizer {
 
   /// One iteration from the measured state. `reference` holds horizon states (t + dt .. t + N dt),
   /// tracked with the c^ref weights; `waypoints` are the remaining ones, next first.
+  Output iterate(const core::State& measured, const core::State* reference, const std::vector<core::Vec3>& waypoints,
+                 int first_waypoint, const std::vector<core::Obstacle>& obstacles);
+  /// The same with the reference term's weights (c^pi along a primitive) and the Eq. 4.9 target.
   Output iterate(const core::State& measured, const core::State* reference,
+                 const core::TrackingWeights& reference_weights, const core::StartStateTarget& start_target,
                  const std::vector<core::Vec3>& waypoints, int first_waypoint,
                  const std::vector<core::Obstacle>& obstacles);
-  /// The same with the reference term's weights (c^pi along a primitive) and the Eq. 4.9 target.
-  Output iterate(const core::State& measured, const core::State* reference, const core::TrackingWeights& reference_weights,
-                 const core::StartStateTarget& start_target, const std::vector<core::Vec3>& waypoints,
-                 int first_waypoint, const std::vector<core::Obstacle>& obstacles);
 
   /// The entries at the end of the nominal that the last shift filled by repeating the last
   /// input (Alg. 2 line 17); the caller may overwrite them (e.g. with a primitive's inputs).
   int repeatedTail() const { return repeated_tail_; }
-  void overwriteNominal(int j, const core::Control& u) { nominal_[static_cast<size_t>(j)] = core::clampToLimits(model_, u); }
+  void overwriteNominal(int j, const core::Control& u) {
+    nominal_[static_cast<size_t>(j)] = core::clampToLimits(model_, u);
+  }
 
   const std::vector<core::Control>& nominal() const { return nominal_; }
   std::uint64_t iterations() const { return iteration_; }

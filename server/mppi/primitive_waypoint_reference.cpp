@@ -13,7 +13,10 @@ using core::Vec3;
 PrimitiveWaypointReference::PrimitiveWaypointReference(const core::State& start, std::vector<Vec3> waypoints,
                                                        const PrimitiveSource& source, std::string model,
                                                        float speed_m_s, float max_lead_m)
-    : waypoints_(std::move(waypoints)), source_(source), model_(std::move(model)), speed_(speed_m_s),
+    : waypoints_(std::move(waypoints)),
+      source_(source),
+      model_(std::move(model)),
+      speed_(speed_m_s),
       max_lead_(max_lead_m) {
   startLinear(start);  // the first leg: no waypoint passed yet
   upcoming_ = query(0);
@@ -57,7 +60,7 @@ int PrimitiveWaypointReference::nearestSample(const Tracked& t, Vec3 p, int from
 void PrimitiveWaypointReference::passWaypoints(const core::State& measured) {
   handled_ = next_;
   const int passed = next_ - 1;
-  const float ts_window = 1.0f;  // where the drone may be along a primitive that just took over [s]
+  const float ts_window = 1.0f;                  // where the drone may be along a primitive that just took over [s]
   if (upcoming_ && upcoming_first_ == passed) {  // the primitive from the passed waypoint takes over
     Tracked t;
     t.match = std::move(*upcoming_);

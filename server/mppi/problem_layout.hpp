@@ -54,7 +54,7 @@ MPPI_HD ProblemArrays problemArrays(const ProblemDims& d) {
 struct RegionLayout {
   int arrays_at = 0;  ///< offset of the array block
   ProblemArrays arrays;
-  int bytes = 0;      ///< the whole region, a multiple of 16
+  int bytes = 0;  ///< the whole region, a multiple of 16
 };
 
 MPPI_HD RegionLayout regionLayout(int header_bytes, const ProblemDims& d) {

@@ -5,11 +5,11 @@
 #include <memory>
 #include <vector>
 
+#include "core/waypoint_progress.hpp"
 #include "server/mppi/mppi_optimizer.hpp"
 #include "server/mppi/primitive_source.hpp"
 #include "server/mppi/problem_layout.hpp"
 #include "server/mppi/reference_trajectory.hpp"
-#include "core/waypoint_progress.hpp"
 
 namespace mppi {
 
@@ -38,7 +38,7 @@ struct ControlStep {
   core::Control command;
   ReferenceStatus reference;  ///< what the step tracked
   bool track_complete = false;
-  int next_waypoint = 0;      ///< index into the task's waypoints
+  int next_waypoint = 0;  ///< index into the task's waypoints
   int waypoints_passed = 0;
   IterationStats stats;
 };

@@ -29,14 +29,17 @@ grpc::Status Admission::admit(const std::string& peer, double work, grpc::Callba
   const std::string host = peerHost(peer);
   std::lock_guard<std::mutex> lock(mutex_);
   if (limits_.max_work_per_session > 0.0 && work > limits_.max_work_per_session)
-    return exhausted("max_work_per_session: K * N * (1 + obstacles) = " + number(work) + " is over the server's limit of " +
-                     number(limits_.max_work_per_session) + " (lower rollouts, horizon_steps or obstacles)");
+    return exhausted("max_work_per_session: K * N * (1 + obstacles) = " + number(work) +
+                     " is over the server's limit of " + number(limits_.max_work_per_session) +
+                     " (lower rollouts, horizon_steps or obstacles)");
   if (limits_.max_sessions > 0 && static_cast<int>(sessions_.size()) >= limits_.max_sessions)
-    return exhausted("max_sessions: the server runs its limit of " + std::to_string(limits_.max_sessions) + " sessions");
+    return exhausted("max_sessions: the server runs its limit of " + std::to_string(limits_.max_sessions) +
+                     " sessions");
   const auto peer_count = per_peer_.find(host);
   if (limits_.max_sessions_per_peer > 0 && peer_count != per_peer_.end() &&
       peer_count->second >= limits_.max_sessions_per_peer)
-    return exhausted("max_sessions_per_peer: " + host + " already runs " + std::to_string(peer_count->second) + " sessions");
+    return exhausted("max_sessions_per_peer: " + host + " already runs " + std::to_string(peer_count->second) +
+                     " sessions");
   if (limits_.max_total_work > 0.0 && total_work_ + work > limits_.max_total_work)
     return exhausted("max_total_work: the admitted sessions use " + number(total_work_) + " of " +
                      number(limits_.max_total_work) + "; this one needs " + number(work));

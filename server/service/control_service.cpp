@@ -12,7 +12,10 @@ namespace mppi::service {
 
 ControlService::ControlService(ServiceOptions options, BackendRegistry& backends, ThreadPool& executor,
                                ServiceMetrics& metrics)
-    : options_(std::move(options)), backends_(backends), executor_(executor), metrics_(metrics),
+    : options_(std::move(options)),
+      backends_(backends),
+      executor_(executor),
+      metrics_(metrics),
       admission_(options_.admission) {
   if (options_.admission.idle_timeout_s <= 0.0) return;
   const auto period = std::chrono::duration<double>(std::clamp(options_.admission.idle_timeout_s / 4.0, 0.01, 1.0));

@@ -7,13 +7,13 @@
 #include <string>
 #include <thread>
 
-#include "server/service/admission.hpp"
-#include "server/service/backend_registry.hpp"
 #include "core/mppi_settings.hpp"
 #include "core/version.hpp"
+#include "mppi/v1/control.grpc.pb.h"
 #include "server/mppi/primitive_source.hpp"
 #include "server/mppi/thread_pool.hpp"
-#include "mppi/v1/control.grpc.pb.h"
+#include "server/service/admission.hpp"
+#include "server/service/backend_registry.hpp"
 #include "server/service/request_validation.hpp"
 #include "server/service/service_metrics.hpp"
 
@@ -35,8 +35,7 @@ using ControlServiceBase = v1::ControlService::WithRawCallbackMethod_Control<
 
 class ControlService final : public ControlServiceBase {
  public:
-  ControlService(ServiceOptions options, BackendRegistry& backends, ThreadPool& executor,
-                 ServiceMetrics& metrics);
+  ControlService(ServiceOptions options, BackendRegistry& backends, ThreadPool& executor, ServiceMetrics& metrics);
   ~ControlService() override;
   ControlService(const ControlService&) = delete;
   ControlService& operator=(const ControlService&) = delete;

@@ -14,11 +14,16 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
 
 std::string codeName(grpc::StatusCode code) {
   switch (code) {
-    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
-    case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
-    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
-    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
-    default: return std::to_string(static_cast<int>(code));
+    case grpc::StatusCode::INVALID_ARGUMENT:
+      return "INVALID_ARGUMENT";
+    case grpc::StatusCode::FAILED_PRECONDITION:
+      return "FAILED_PRECONDITION";
+    case grpc::StatusCode::UNAVAILABLE:
+      return "UNAVAILABLE";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      return "RESOURCE_EXHAUSTED";
+    default:
+      return std::to_string(static_cast<int>(code));
   }
 }
 
@@ -65,7 +70,8 @@ void ControlSession::OnReadDone(bool ok) {
   }
   request_.Clear();
   if (!grpc::SerializationTraits<v1::ControlRequest>::Deserialize(&in_, &request_).ok()) {
-    reject({grpc::StatusCode::INVALID_ARGUMENT, "request: not a valid mppi.v1.ControlRequest (truncated or garbage bytes)"});
+    reject({grpc::StatusCode::INVALID_ARGUMENT,
+            "request: not a valid mppi.v1.ControlRequest (truncated or garbage bytes)"});
     return;
   }
   switch (request_.request_case()) {
@@ -94,7 +100,8 @@ void ControlSession::handleConfig(const v1::SessionConfig& config) {
   }
   backend_name_ = service_.backends().resolve(parsed.backend);
   if (backend_name_.empty()) {
-    reject({grpc::StatusCode::INVALID_ARGUMENT, "config.backend: '" + logValue(parsed.backend, 32) + "' is not available on this server (GetCapabilities lists them)"});
+    reject({grpc::StatusCode::INVALID_ARGUMENT, "config.backend: '" + logValue(parsed.backend, 32) +
+                                                    "' is not available on this server (GetCapabilities lists them)"});
     return;
   }
   const double work = sessionWork(parsed.settings.rollouts, parsed.settings.horizon_steps,
@@ -109,14 +116,14 @@ void ControlSession::handleConfig(const v1::SessionConfig& config) {
   ReferenceChoice reference = chooseReference(parsed.settings, drone_.name, service_.primitiveSource());
   const std::string& note = reference.note;
   const std::size_t primitives = reference.primitives;
-  controller_ = std::make_unique<WaypointController>(core::makeDroneModel(parsed.drone), parsed.settings,
-                                                     std::move(parsed.task), service_.backends().create(backend_name_, shape),
-                                                     std::move(reference.factory));
+  controller_ = std::make_unique<WaypointController>(
+      core::makeDroneModel(parsed.drone), parsed.settings, std::move(parsed.task),
+      service_.backends().create(backend_name_, shape), std::move(reference.factory));
   service_.metrics().sessionStarted();
   logLine("session " + id_ + " start peer=" + logValue(peer_) + " client=\"" + logValue(config.client_name()) +
-          "\" drone=\"" + logValue(drone_.name) + "\"" +
-          " backend=" + backend_name_ + " K=" + std::to_string(parsed.settings.rollouts) +
-          " N=" + std::to_string(parsed.settings.horizon_steps) + " waypoints=" + std::to_string(config.waypoints_m_size()) +
+          "\" drone=\"" + logValue(drone_.name) + "\"" + " backend=" + backend_name_ +
+          " K=" + std::to_string(parsed.settings.rollouts) + " N=" + std::to_string(parsed.settings.horizon_steps) +
+          " waypoints=" + std::to_string(config.waypoints_m_size()) +
           " reference=" + core::formatSetting(parsed.settings, core::settingSpec("reference")) +
           (note.empty() ? "" : " (" + note + ")"));
   response_.Clear();
@@ -182,9 +189,15 @@ void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64
   cmd->set_status(step.track_complete ? v1::COMMAND_STATUS_TRACK_COMPLETE : v1::COMMAND_STATUS_OK);
   wire::setCommandControl(step.command, cmd);
   switch (step.reference.kind) {
-    case ReferenceStatus::Kind::kLinear: cmd->set_tracking(v1::TRACKED_REFERENCE_LINEAR); break;
-    case ReferenceStatus::Kind::kPrimitive: cmd->set_tracking(v1::TRACKED_REFERENCE_PRIMITIVE); break;
-    case ReferenceStatus::Kind::kFallbackLinear: cmd->set_tracking(v1::TRACKED_REFERENCE_FALLBACK_LINEAR); break;
+    case ReferenceStatus::Kind::kLinear:
+      cmd->set_tracking(v1::TRACKED_REFERENCE_LINEAR);
+      break;
+    case ReferenceStatus::Kind::kPrimitive:
+      cmd->set_tracking(v1::TRACKED_REFERENCE_PRIMITIVE);
+      break;
+    case ReferenceStatus::Kind::kFallbackLinear:
+      cmd->set_tracking(v1::TRACKED_REFERENCE_FALLBACK_LINEAR);
+      break;
   }
   cmd->set_primitive_id(step.reference.primitive_id);
   cmd->set_throttle(core::thrustToThrottle(drone_, step.command.thrust));

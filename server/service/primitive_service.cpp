@@ -10,9 +10,8 @@
 namespace mppi::service {
 namespace {
 
-constexpr float kMaxLegM = 100.0f;  ///< primitives span 3-6 m; the fallback samples every leg
+constexpr float kMaxLegM = 100.0f;         ///< primitives span 3-6 m; the fallback samples every leg
 constexpr double kMinFallbackSpeed = 0.5;  ///< m/s
-
 
 void fillTrajectory(std::int64_t id, const std::string& model, float step, const std::vector<core::State>& states,
                     const std::vector<core::Control>& controls, const std::vector<db::RotorThrusts>& rotors,
@@ -30,17 +29,22 @@ void fillTrajectory(std::int64_t id, const std::string& model, float step, const
 
 v1::PrimitiveSource toProto(db::QuerySource s) {
   switch (s) {
-    case db::QuerySource::kBin: return v1::PRIMITIVE_SOURCE_BIN;
-    case db::QuerySource::kNeighbourBin: return v1::PRIMITIVE_SOURCE_NEIGHBOUR_BIN;
-    default: return v1::PRIMITIVE_SOURCE_LINEAR_INTERPOLATION;
+    case db::QuerySource::kBin:
+      return v1::PRIMITIVE_SOURCE_BIN;
+    case db::QuerySource::kNeighbourBin:
+      return v1::PRIMITIVE_SOURCE_NEIGHBOUR_BIN;
+    default:
+      return v1::PRIMITIVE_SOURCE_LINEAR_INTERPOLATION;
   }
 }
 
 }  // namespace
 
 PrimitiveService::PrimitiveService(const std::string& path, ServiceMetrics* metrics)
-    : index_(path), store_(std::make_unique<db::PrimitiveStore>(path, db::OpenMode::kReadOnly)),
-      store_file_(db::fileIdentityOf(path)), metrics_(metrics) {}
+    : index_(path),
+      store_(std::make_unique<db::PrimitiveStore>(path, db::OpenMode::kReadOnly)),
+      store_file_(db::fileIdentityOf(path)),
+      metrics_(metrics) {}
 
 grpc::Status PrimitiveService::readStore(const std::function<grpc::Status(db::PrimitiveStore&)>& read) {
   std::lock_guard<std::mutex> lock(store_mutex_);
@@ -82,11 +86,14 @@ grpc::ServerUnaryReactor* PrimitiveService::QueryPrimitive(grpc::CallbackServerC
   // fallback stays small (w2 1e5 m away took 5.9 s and a 170 MB reply; 1e300 gave NaN states).
   const double bound = RequestLimits{}.max_abs_position_m;
   if (!finiteWithin(req->w1_m(), bound) || !finiteWithin(req->w2_m(), bound) || !finiteWithin(req->w3_m(), bound))
-    return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT,
-                        "w1_m, w2_m, w3_m must be finite with coordinates within +-" + std::to_string(static_cast<int>(bound)) + " m"});
-  const core::Vec3 w1 = wire::fromProto(req->w1_m()), w2 = wire::fromProto(req->w2_m()), w3 = wire::fromProto(req->w3_m());
+    return finish(ctx,
+                  {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m must be finite with coordinates within +-" +
+                                                           std::to_string(static_cast<int>(bound)) + " m"});
+  const core::Vec3 w1 = wire::fromProto(req->w1_m()), w2 = wire::fromProto(req->w2_m()),
+                   w3 = wire::fromProto(req->w3_m());
   if (core::norm(w2 - w1) > kMaxLegM || core::norm(w3 - w2) > kMaxLegM)
-    return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m: consecutive waypoints at most 100 m apart"});
+    return finish(ctx,
+                  {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m: consecutive waypoints at most 100 m apart"});
   const double speed = req->fallback_speed_m_s() == 0.0 ? 4.0 : req->fallback_speed_m_s();
   // At least 0.5 m/s: a 100 m leg is then at most 20000 samples. A positive double below float's
   // range (the fuzzer's 1e-300) became 0 and the sample count infinite (UBSan: inf to int).
@@ -95,27 +102,31 @@ grpc::ServerUnaryReactor* PrimitiveService::QueryPrimitive(grpc::CallbackServerC
   const auto index = index_.snapshot();
   if (!index->hasModel(req->model()))
     return finish(ctx, {grpc::StatusCode::NOT_FOUND, "model: no primitives for drone model '" + req->model() + "'"});
-  const db::QueryResult r = index->query(req->model(), w1, w2, w3,
-                                         static_cast<float>(speed));
+  const db::QueryResult r = index->query(req->model(), w1, w2, w3, static_cast<float>(speed));
   resp->set_source(toProto(r.source));
   resp->set_rotation_rad(r.rotation_rad);
   resp->set_w3_distance_m(r.w3_distance_m);
   resp->set_w2_index(static_cast<std::uint32_t>(r.w2_index));
   resp->set_w3_index(static_cast<std::uint32_t>(r.w3_index));
-  fillTrajectory(r.primitive_id, req->model(), r.time_step_s, r.states, r.controls, r.rotor_thrusts, resp->mutable_trajectory());
-  if (metrics_) metrics_->observePrimitiveQuery(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  fillTrajectory(r.primitive_id, req->model(), r.time_step_s, r.states, r.controls, r.rotor_thrusts,
+                 resp->mutable_trajectory());
+  if (metrics_)
+    metrics_->observePrimitiveQuery(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   return finish(ctx, grpc::Status::OK);
 }
 
 grpc::ServerUnaryReactor* PrimitiveService::GetPrimitive(grpc::CallbackServerContext* ctx,
-                                                         const v1::GetPrimitiveRequest* req, v1::GetPrimitiveResponse* resp) {
+                                                         const v1::GetPrimitiveRequest* req,
+                                                         v1::GetPrimitiveResponse* resp) {
   std::optional<db::Primitive> p;
   const grpc::Status read = readStore([&](db::PrimitiveStore& store) {
     p = store.get(req->primitive_id());
     return grpc::Status::OK;
   });
   if (!read.ok()) return finish(ctx, read);
-  if (!p) return finish(ctx, {grpc::StatusCode::NOT_FOUND, "primitive_id " + std::to_string(req->primitive_id()) + " not found"});
+  if (!p)
+    return finish(ctx,
+                  {grpc::StatusCode::NOT_FOUND, "primitive_id " + std::to_string(req->primitive_id()) + " not found"});
   fillTrajectory(p->id, p->model, p->time_step_s, p->states, p->controls, p->rotor_thrusts, resp->mutable_trajectory());
   for (const auto& w : p->waypoints) wire::toProto(w, resp->add_waypoints_m());
   resp->set_solver(p->provenance.solver);
@@ -131,9 +142,11 @@ grpc::ServerUnaryReactor* PrimitiveService::ListPrimitives(grpc::CallbackServerC
   db::ListFilter f;
   f.model = req->model();
   f.limit = req->page_size() == 0 ? 100 : req->page_size();
-  if (f.limit < 1 || f.limit > 1000) return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "page_size must be in [1, 1000]"});
+  if (f.limit < 1 || f.limit > 1000)
+    return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "page_size must be in [1, 1000]"});
   for (double v : {req->min_duration_s(), req->max_duration_s(), req->min_length_m(), req->max_length_m()})
-    if (!std::isfinite(v) || v < 0.0) return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "duration and length filters must be finite and >= 0"});
+    if (!std::isfinite(v) || v < 0.0)
+      return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "duration and length filters must be finite and >= 0"});
   f.min_duration_s = static_cast<float>(req->min_duration_s());
   if (req->max_duration_s() > 0.0) f.max_duration_s = static_cast<float>(req->max_duration_s());
   f.min_length_m = static_cast<float>(req->min_length_m());

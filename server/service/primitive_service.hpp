@@ -11,9 +11,9 @@
 #include <mutex>
 #include <string>
 
-#include "mppi/v1/primitives.grpc.pb.h"
 #include "db/primitive_index.hpp"
 #include "db/primitive_store.hpp"
+#include "mppi/v1/primitives.grpc.pb.h"
 #include "server/service/service_metrics.hpp"
 
 namespace mppi::service {

@@ -59,7 +59,8 @@ grpc::Status parseSessionConfig(const v1::SessionConfig& config, const core::Mpp
   out->task = {};
   for (int i = 0; i < config.waypoints_m_size(); ++i) {
     if (!finiteWithin(config.waypoints_m(i), limits.max_abs_position_m))
-      return invalid("config.waypoints_m[" + std::to_string(i) + "] must be finite with coordinates within +-" + bound + " m");
+      return invalid("config.waypoints_m[" + std::to_string(i) + "] must be finite with coordinates within +-" + bound +
+                     " m");
     out->task.waypoints.push_back(wire::fromProto(config.waypoints_m(i)));
   }
   const int obstacle_count = config.obstacles_size() + config.sphere_obstacles_size() + config.box_obstacles_size();
@@ -105,7 +106,8 @@ grpc::Status parseDroneState(const v1::DroneState& s, const RequestLimits& limit
   if (!s.has_position_m() || !s.has_orientation() || !s.has_velocity_m_s() || !s.has_body_rate_rad_s())
     return invalid("state: position_m, orientation, velocity_m_s and body_rate_rad_s are required");
   if (!finiteWithin(s.position_m(), limits.max_abs_position_m))
-    return invalid("state.position_m must be finite with coordinates within +-" + number(limits.max_abs_position_m) + " m");
+    return invalid("state.position_m must be finite with coordinates within +-" + number(limits.max_abs_position_m) +
+                   " m");
   if (!finite(s.velocity_m_s()) || norm(s.velocity_m_s()) > limits.max_speed_m_s)
     return invalid("state.velocity_m_s must be finite with a norm of at most " + number(limits.max_speed_m_s) + " m/s");
   if (!finite(s.body_rate_rad_s()) || norm(s.body_rate_rad_s()) > limits.max_body_rate_rad_s)

@@ -21,10 +21,8 @@ ServiceMetrics::ServiceMetrics(const std::string& version)
                            .Help("Server-side time from a state arriving to its command being written")
                            .Register(*registry_)
                            .Add({}, latencyBuckets())),
-      commands_(prometheus::BuildCounter()
-                    .Name("mppi_commands_total")
-                    .Help("Commands sent, by status")
-                    .Register(*registry_)),
+      commands_(
+          prometheus::BuildCounter().Name("mppi_commands_total").Help("Commands sent, by status").Register(*registry_)),
       deadline_misses_(prometheus::BuildCounter()
                            .Name("mppi_deadline_misses_total")
                            .Help("Iterations that took longer than the control period")
@@ -49,16 +47,18 @@ ServiceMetrics::ServiceMetrics(const std::string& version)
                               .Help("Device time of one batched GPU launch (all drones of the batch)")
                               .Register(*registry_)
                               .Add({}, latencyBuckets())),
-      gpu_batch_size_(prometheus::BuildHistogram()
-                          .Name("mppi_gpu_batch_drones")
-                          .Help("Drones per batched GPU launch")
-                          .Register(*registry_)
-                          .Add({}, prometheus::Histogram::BucketBoundaries{1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024, 2048})),
-      primitive_query_(prometheus::BuildHistogram()
-                           .Name("mppi_primitive_query_duration_seconds")
-                           .Help("Time to answer one primitive query (Alg. 6) from the in-memory index")
-                           .Register(*registry_)
-                           .Add({}, prometheus::Histogram::BucketBoundaries{5e-6, 1e-5, 2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 5e-3})) {
+      gpu_batch_size_(
+          prometheus::BuildHistogram()
+              .Name("mppi_gpu_batch_drones")
+              .Help("Drones per batched GPU launch")
+              .Register(*registry_)
+              .Add({}, prometheus::Histogram::BucketBoundaries{1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024, 2048})),
+      primitive_query_(
+          prometheus::BuildHistogram()
+              .Name("mppi_primitive_query_duration_seconds")
+              .Help("Time to answer one primitive query (Alg. 6) from the in-memory index")
+              .Register(*registry_)
+              .Add({}, prometheus::Histogram::BucketBoundaries{5e-6, 1e-5, 2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 5e-3})) {
   prometheus::BuildGauge()
       .Name("mppi_build_info")
       .Help("Build information; the value is always 1")

@@ -10,13 +10,15 @@ bool constantTimeEquals(const std::string& a, const std::string& b) {
 }
 
 grpc::Status TokenAuthProcessor::Process(const InputMetadata& auth_metadata, grpc::AuthContext* /*context*/,
-                                         OutputMetadata* consumed_auth_metadata, OutputMetadata* /*response_metadata*/) {
+                                         OutputMetadata* consumed_auth_metadata,
+                                         OutputMetadata* /*response_metadata*/) {
   const auto it = auth_metadata.find("authorization");
   if (it == auth_metadata.end() || !constantTimeEquals(std::string(it->second.data(), it->second.size()), expected_)) {
     refused_.fetch_add(1);
     return {grpc::StatusCode::UNAUTHENTICATED, "a valid bearer token is required (authorization metadata)"};
   }
-  consumed_auth_metadata->insert({"authorization", std::string(it->second.data(), it->second.size())});  // not passed on
+  consumed_auth_metadata->insert(
+      {"authorization", std::string(it->second.data(), it->second.size())});  // not passed on
   return grpc::Status::OK;
 }
 
