@@ -72,7 +72,8 @@ if(MPPI_FUZZ)
     message(FATAL_ERROR "MPPI_FUZZ needs clang (CXX=clang++): libFuzzer is part of clang")
   endif()
   # Everything built here is instrumented, so a finding anywhere below the fuzz entry shows.
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  # fuzzer-no-link: coverage feedback from every library, not only the fuzz entry files.
+  add_compile_options(-fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
