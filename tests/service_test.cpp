@@ -5,12 +5,16 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
 #include <thread>
 
 #include "client/control_client.hpp"
+#include "proto/wire/wire.hpp"
 #include "server/service/backend_registry.hpp"
 #include "server/service/control_service.hpp"
 #include "server/service/live_primitive_source.hpp"
@@ -268,6 +272,142 @@ TEST_F(ControlServiceTest, ExtremeInputsNeverYieldANonFiniteCommand) {
   m->set_body_rate_xy_max_rad_s(15);
   m->set_body_rate_z_max_rad_s(0.3);
   expectStatus(exchange({c, state()}), grpc::StatusCode::INVALID_ARGUMENT, "config.model.inertia_kg_m2");
+}
+
+// Issue 12's sweep: every numeric field of a full config (drone model, every setting, waypoints,
+// an obstacle of each shape) and of a state, found by protobuf reflection, set in turn to huge,
+// tiny, subnormal, NaN, +-Inf and -0 (integers: their extremes, 0 and -1). Each session is either
+// refused (INVALID_ARGUMENT, or RESOURCE_EXHAUSTED by admission) or answered with finite commands.
+namespace {
+using google::protobuf::FieldDescriptor;
+using google::protobuf::Message;
+
+struct NumericField {
+  std::string path;
+  std::function<void(Message*, double)> set;  ///< integers get the extremes by the value's sign
+};
+
+void collectNumericFields(const Message& m, const std::string& prefix, std::vector<std::string>* fields) {
+  const auto* d = m.GetDescriptor();
+  const auto* r = m.GetReflection();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const FieldDescriptor* f = d->field(i);
+    const std::string name = prefix + f->name();
+    if (f->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE) {
+      if (f->is_repeated()) {
+        for (int k = 0; k < r->FieldSize(m, f); ++k)
+          collectNumericFields(r->GetRepeatedMessage(m, f, k), name + "[" + std::to_string(k) + "].", fields);
+      } else if (r->HasField(m, f)) {
+        collectNumericFields(r->GetMessage(m, f), name + ".", fields);
+      }
+    } else if (!f->is_repeated() && f->cpp_type() != FieldDescriptor::CPPTYPE_STRING &&
+               f->cpp_type() != FieldDescriptor::CPPTYPE_BOOL && f->cpp_type() != FieldDescriptor::CPPTYPE_ENUM) {
+      fields->push_back(name);
+    }
+  }
+}
+
+/// Sets the numeric field at `path` ("a.b[1].c") of `m` to `v` (integers: INT_MAX-like for
+/// v > 1, the minimum for v < -1, else v truncated).
+void setNumericField(Message* m, const std::string& path, double v) {
+  size_t start = 0;
+  for (;;) {
+    const size_t dot = path.find('.', start);
+    std::string part = path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    int index = -1;
+    if (const size_t b = part.find('['); b != std::string::npos) {
+      index = std::stoi(part.substr(b + 1));
+      part = part.substr(0, b);
+    }
+    const auto* f = m->GetDescriptor()->FindFieldByName(part);
+    const auto* r = m->GetReflection();
+    if (dot == std::string::npos) {
+      const bool big = v > 1.0, small = v < -1.0;
+      switch (f->cpp_type()) {
+        case FieldDescriptor::CPPTYPE_DOUBLE:
+          r->SetDouble(m, f, v);
+          break;
+        case FieldDescriptor::CPPTYPE_FLOAT:
+          r->SetFloat(m, f, static_cast<float>(v));
+          break;
+        case FieldDescriptor::CPPTYPE_INT32:
+          r->SetInt32(m, f, big ? INT32_MAX : small ? INT32_MIN : static_cast<std::int32_t>(std::isfinite(v) ? v : 0));
+          break;
+        case FieldDescriptor::CPPTYPE_INT64:
+          r->SetInt64(m, f, big ? INT64_MAX : small ? INT64_MIN : static_cast<std::int64_t>(std::isfinite(v) ? v : 0));
+          break;
+        case FieldDescriptor::CPPTYPE_UINT32:
+          r->SetUInt32(m, f, big ? UINT32_MAX : 0);
+          break;
+        case FieldDescriptor::CPPTYPE_UINT64:
+          r->SetUInt64(m, f, big ? UINT64_MAX : 0);
+          break;
+        default:
+          break;
+      }
+      return;
+    }
+    m = index >= 0 ? r->MutableRepeatedMessage(m, f, index) : r->MutableMessage(m, f);
+    start = dot + 1;
+  }
+}
+}  // namespace
+
+TEST_F(ControlServiceTest, EveryNumericFieldOverExtremeValuesIsRefusedOrAnsweredFinitely) {
+  v1::ControlRequest full = config();
+  auto* c = full.mutable_config();
+  core::MppiSettings small;
+  small.rollouts = 32;
+  small.horizon_steps = 10;
+  wire::toProto(small, c->mutable_settings());                              // every setting present
+  wire::toProto(*core::findDronePreset("thesis-sim"), c->mutable_model());  // the model's fields, not the preset
+  wire::toProto(core::Vec3{2.0f, 1.0f, 2.5f}, c->add_waypoints_m());
+  wire::addObstacle(core::Obstacle::cylinder(5.0f, 5.0f, 0.3f, 0.0f, 3.0f), c);
+  wire::addObstacle(core::Obstacle::sphere({5.0f, -5.0f, 2.0f}, 0.3f), c);
+  wire::addObstacle(core::Obstacle::box({-6.0f, -6.0f, 0.0f}, {-5.0f, -5.0f, 1.0f}), c);
+  v1::ControlRequest moving = state();
+  moving.mutable_state()->mutable_velocity_m_s()->set_x(1.0);
+  moving.mutable_state()->mutable_body_rate_rad_s()->set_z(0.1);
+  moving.mutable_state()->set_stamp_ns(10000000);
+  ASSERT_TRUE(exchange({full, moving}).ok());  // the unmodified pair flies
+
+  std::vector<std::string> config_fields, state_fields;
+  collectNumericFields(full, "", &config_fields);
+  collectNumericFields(moving, "", &state_fields);
+  ASSERT_GT(config_fields.size(), 50u);
+  ASSERT_GT(state_fields.size(), 10u);
+  const double values[] = {1e300, -1e300, 1e-300, 4.9e-324, std::nan(""), INFINITY, -INFINITY, -0.0};
+  auto finiteCommand = [](const v1::Command& cmd) {
+    return std::isfinite(cmd.collective_thrust_n()) && std::isfinite(cmd.body_rate_rad_s().x()) &&
+           std::isfinite(cmd.body_rate_rad_s().y()) && std::isfinite(cmd.body_rate_rad_s().z()) &&
+           std::isfinite(cmd.throttle());
+  };
+  int refused = 0, answered = 0;
+  auto check = [&](const std::vector<v1::ControlRequest>& messages, const std::string& what) {
+    std::vector<v1::Command> commands;
+    const grpc::Status st = exchange(messages, nullptr, &commands);
+    EXPECT_TRUE(st.ok() || st.error_code() == grpc::StatusCode::INVALID_ARGUMENT ||
+                st.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED)
+        << what << ": " << st.error_code() << " " << st.error_message();
+    (st.ok() ? answered : refused)++;
+    for (const auto& cmd : commands) EXPECT_TRUE(finiteCommand(cmd)) << what;
+  };
+  for (const auto& field : config_fields)
+    for (double v : values) {
+      v1::ControlRequest bad = full;
+      setNumericField(&bad, field, v);
+      check({bad, moving, moving}, field + " = " + std::to_string(v));
+    }
+  for (const auto& field : state_fields)
+    for (double v : values) {
+      v1::ControlRequest bad = moving;
+      setNumericField(&bad, field, v);
+      check({full, moving, bad, moving}, field + " = " + std::to_string(v));
+    }
+  std::printf("swept %zu config and %zu state fields x %zu values: %d sessions refused, %d answered\n",
+              config_fields.size(), state_fields.size(), std::size(values), refused, answered);
+  EXPECT_GT(refused, 0);
+  EXPECT_GT(answered, 0);
 }
 
 // Primitive guidance end to end on the CPU: the shipped database through the live index, a
