@@ -133,6 +133,7 @@ MppiSettings thesisTable52Settings() {
   s.costs.input.r = {0.01f, {0.2f, 0.2f, 0.2f}};
   s.costs.input.r_delta = {0.01f, {0.2f, 0.2f, 0.2f}};
   s.costs.tracking.velocity = 0.1f;
+  s.costs.primitive = {800.0f, 5.0f, 5.0f, 5.0f};
   return s;
 }
 

@@ -19,8 +19,11 @@ struct CostWeights {
   /// The reference term's weights (Eq. 4.4): c^ref along the linear reference; the optimizer
   /// puts the c^pi weights here while the reference is a motion primitive.
   TrackingWeights tracking;
-  /// c^pi (Table 5.2: 800, 5, 5, 5): tracking a motion primitive and its start state (Eq. 4.9).
-  TrackingWeights primitive{800.0f, 5.0f, 5.0f, 5.0f};
+  /// c^pi: tracking a motion primitive and its start state (Eq. 4.9). Not Table 5.2's (800, 5, 5,
+  /// 5): with them our flights were slower (1.49x the time-optimal lap on the evaluation tracks,
+  /// 12 runs) than with c^ref's values here (1.40x), the velocity term holding the drone to each
+  /// primitive's own speed profile (docs/primitive-reference.md, tuning sweep).
+  TrackingWeights primitive{100.0f, 0.01f, 2.0f, 0.01f};
   WaypointReward waypoint;
   ObstacleCostParams obstacle;
 };
