@@ -93,11 +93,15 @@ std::vector<RunRecord> runExperiment(const std::shared_ptr<grpc::Channel>& chann
 
 namespace {
 
-std::vector<FlightResult> resultsOf(const std::vector<RunRecord>& records, int track, int variant) {
-  std::vector<FlightResult> out;
+/// The runs that ran, as [track][variant], gathered once (a FlightResult carries its whole path
+/// and per-step latencies, so every table reads from this one copy).
+std::vector<std::vector<std::vector<FlightResult>>> groupRuns(const ExperimentPlan& plan,
+                                                              const std::vector<RunRecord>& records) {
+  std::vector<std::vector<std::vector<FlightResult>>> grouped(
+      plan.tracks.size(), std::vector<std::vector<FlightResult>>(plan.variants.size()));
   for (const auto& r : records)
-    if (r.track == track && r.variant == variant && r.ran) out.push_back(r.result);
-  return out;
+    if (r.ran) grouped[static_cast<size_t>(r.track)][static_cast<size_t>(r.variant)].push_back(r.result);
+  return grouped;
 }
 
 double meanLapTime(const std::vector<FlightResult>& runs) {
@@ -120,13 +124,17 @@ std::string experimentMarkdown(const ExperimentPlan& plan, const std::vector<Run
   char buf[768];
   const int tracks = static_cast<int>(plan.tracks.size());
   const int variants = static_cast<int>(plan.variants.size());
+  const auto grouped = groupRuns(plan, records);
+  auto resultsOf = [&grouped](int track, int variant) -> const std::vector<FlightResult>& {
+    return grouped[static_cast<size_t>(track)][static_cast<size_t>(variant)];
+  };
   md +=
       "| track | variant | runs | successful [%] | waypoints passed | distance [m] | time [s] | speed [m/s] | "
       "max speed [m/s] | collisions | time-optimal [s] | lap / time-optimal |\n"
       "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (int t = 0; t < tracks; ++t) {
     for (int v = 0; v < variants; ++v) {
-      const auto runs = resultsOf(records, t, v);
+      const auto& runs = resultsOf(t, v);
       // summaryRow gives "| track | runs | ... | collisions |": put the variant after the track.
       std::string row = summaryRow(plan.tracks[static_cast<size_t>(t)].name, runs);
       const size_t second_bar = row.find('|', 1);
@@ -155,7 +163,7 @@ std::string experimentMarkdown(const ExperimentPlan& plan, const std::vector<Run
     int free_tracks = 0, vs_first_count = 0, collisions = 0, obstacle_runs = 0, obstacle_success = 0;
     long passed = 0, total_waypoints = 0;
     for (int t = 0; t < tracks; ++t) {
-      const auto runs = resultsOf(records, t, v);
+      const auto& runs = resultsOf(t, v);
       if (runs.empty()) continue;
       const auto& opt = optimal[static_cast<size_t>(t)];
       if (!plan.tracks[static_cast<size_t>(t)].obstacles.empty()) {
@@ -174,7 +182,7 @@ std::string experimentMarkdown(const ExperimentPlan& plan, const std::vector<Run
       success_sum += successShare(runs);
       worst = std::min(worst, successShare(runs));
       ratio_sum += meanLapTime(runs) / *opt.time_s;
-      const auto first = resultsOf(records, t, 0);
+      const auto& first = resultsOf(t, 0);
       if (!first.empty()) {
         vs_first_sum += meanLapTime(runs) / meanLapTime(first);
         ++vs_first_count;
@@ -201,7 +209,7 @@ std::string experimentMarkdown(const ExperimentPlan& plan, const std::vector<Run
   for (int v = 0; v < variants; ++v) {
     std::vector<FlightResult> all;
     for (int t = 0; t < tracks; ++t) {
-      auto runs = resultsOf(records, t, v);
+      const auto& runs = resultsOf(t, v);
       all.insert(all.end(), runs.begin(), runs.end());
     }
     md += "- " + plan.variants[static_cast<size_t>(v)].name + ": " + latencyLine(all) + "\n";
