@@ -38,9 +38,9 @@ std::string crashOf(const core::State& x, const core::TrackBounds& b) {
 }
 
 bool insideObstacle(const std::vector<core::Obstacle>& obstacles, core::Vec3 p) {
-  for (const core::Obstacle& o : obstacles)
-    if (core::inCollision(o, p, 0.0f)) return true;
-  return false;
+  // Eq. 5.1's indicator itself, with no clearance: the controller's test on the exact shapes.
+  const core::ObstacleCostParams exact{1.0f, 0.0f};
+  return core::obstacleCost(exact, obstacles.data(), static_cast<int>(obstacles.size()), p) > 0.0f;
 }
 
 bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& track, const FlightOptions& options,
