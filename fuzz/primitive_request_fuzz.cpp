@@ -11,7 +11,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
-#include <random>
 
 #include "client/control_client.hpp"
 #include "db/primitive_store.hpp"
@@ -19,7 +18,6 @@
 #include "server/service/primitive_service.hpp"
 #include "tests/support/loopback_server.hpp"
 #include "tests/support/synthetic_primitives.hpp"
-#include "tests/support/test_factories.hpp"
 
 using namespace mppi;
 
@@ -29,15 +27,7 @@ struct Fixture {
   Fixture() {
     path = (std::filesystem::temp_directory_path() / ("mppi-fuzz-" + std::to_string(::getpid()) + ".db")).string();
     std::filesystem::remove(path);
-    {
-      db::PrimitiveStore store(path, db::OpenMode::kCreate);
-      store.putModel(*core::findDronePreset("thesis-sim"), db::BinParams{});
-      std::mt19937 rng(1);
-      std::vector<db::RawPrimitive> raws;
-      for (int i = 0; i < 20; ++i)
-        raws.push_back(test::syntheticPrimitive(test::randomTrack(rng), test::thesisModel(), "thesis-sim"));
-      store.importAll(std::move(raws), 0.01f);
-    }
+    test::writeSyntheticDatabase(path, 20, 1);
     service = std::make_unique<service::PrimitiveService>(path, nullptr);
     server = std::make_unique<test::LoopbackServer>(service.get());
     stub = v1::PrimitiveService::NewStub(client::connect(server->address()));

@@ -7,11 +7,8 @@
 #include <memory>
 #include <thread>
 
-#include "client/control_client.hpp"
 #include "server/service/admission.hpp"
-#include "server/service/backend_registry.hpp"
-#include "server/service/control_service.hpp"
-#include "tests/support/loopback_server.hpp"
+#include "tests/support/control_service_harness.hpp"
 
 namespace mppi {
 namespace {
@@ -58,9 +55,9 @@ class AdmissionServiceTest : public ::testing::Test {
   void start(AdmissionLimits limits) {
     service::ServiceOptions options;
     options.admission = limits;
-    service_ = std::make_unique<service::ControlService>(options, backends_, executor_, metrics_);
-    server_ = std::make_unique<test::LoopbackServer>(service_.get());
-    channel_ = client::connect(server_->address());
+    harness_ = std::make_unique<test::ControlServiceHarness>(options);
+    service_ = &harness_->service;
+    channel_ = harness_->channel;
   }
   static v1::ControlRequest config(int rollouts, int horizon) {
     v1::ControlRequest req;
@@ -73,20 +70,10 @@ class AdmissionServiceTest : public ::testing::Test {
     w->set_z(2.0);
     return req;
   }
-  double counter(const std::string& name) {
-    double total = 0.0;
-    for (const auto& family : metrics_.registry()->Collect())
-      if (family.name == name)
-        for (const auto& m : family.metric) total += m.counter.value;
-    return total;
-  }
+  double counter(const std::string& name) const { return harness_->metricSum(name); }
 
-  ThreadPool rollout_pool_{2};
-  ThreadPool executor_{3};
-  service::BackendRegistry backends_{rollout_pool_, "auto"};
-  service::ServiceMetrics metrics_{"test"};
-  std::unique_ptr<service::ControlService> service_;
-  std::unique_ptr<test::LoopbackServer> server_;
+  std::unique_ptr<test::ControlServiceHarness> harness_;
+  service::ControlService* service_ = nullptr;
   std::shared_ptr<grpc::Channel> channel_;
 };
 

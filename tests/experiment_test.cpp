@@ -5,11 +5,8 @@
 #include <algorithm>
 #include <memory>
 
-#include "client/control_client.hpp"
-#include "server/service/backend_registry.hpp"
-#include "server/service/control_service.hpp"
 #include "sim_client/experiment.hpp"
-#include "tests/support/loopback_server.hpp"
+#include "tests/support/control_service_harness.hpp"
 
 namespace mppi {
 namespace {
@@ -64,12 +61,7 @@ TEST(ExperimentReport, RatiosAndComparisonsComeFromTheRuns) {
 }
 
 TEST(Experiment, FliesEveryTrackVariantAndRunAsParallelSessions) {
-  ThreadPool rollout_pool{2};
-  ThreadPool executor{3};
-  service::BackendRegistry backends{rollout_pool, "auto"};
-  service::ServiceMetrics metrics{"test"};
-  service::ControlService service(service::ServiceOptions{}, backends, executor, metrics);
-  test::LoopbackServer server(&service);
+  test::ControlServiceHarness harness;
   sim::ExperimentPlan plan;
   core::Track track;
   track.name = "short";
@@ -85,7 +77,7 @@ TEST(Experiment, FliesEveryTrackVariantAndRunAsParallelSessions) {
   plan.base.overrides = {"rollouts"};
   plan.base.record_path = true;
   int last_done = 0, calls = 0;
-  const auto records = sim::runExperiment(client::connect(server.address()), plan, [&](int done, int total) {
+  const auto records = sim::runExperiment(harness.channel, plan, [&](int done, int total) {
     EXPECT_EQ(total, 4);
     EXPECT_GT(done, last_done);
     last_done = done;

@@ -24,15 +24,7 @@ class PrimitiveServiceTest : public ::testing::Test {
   void SetUp() override {
     path_ = (fs::temp_directory_path() / ("mppi-prim-svc-" + std::to_string(::getpid()) + ".db")).string();
     fs::remove(path_);
-    {
-      db::PrimitiveStore store(path_, db::OpenMode::kCreate);
-      store.putModel(*core::findDronePreset("thesis-sim"), db::BinParams{});
-      std::mt19937 rng(1);
-      std::vector<db::RawPrimitive> raws;
-      for (int i = 0; i < 30; ++i)
-        raws.push_back(test::syntheticPrimitive(test::randomTrack(rng), test::thesisModel(), "thesis-sim"));
-      ids_ = store.importAll(std::move(raws), 0.01f);
-    }
+    ids_ = test::writeSyntheticDatabase(path_, 30, 1);
     service_ = std::make_unique<service::PrimitiveService>(path_, &metrics_);
     server_ = std::make_unique<test::LoopbackServer>(service_.get());
     stub_ = v1::PrimitiveService::NewStub(client::connect(server_->address()));
@@ -185,15 +177,7 @@ TEST_F(PrimitiveServiceTest, ARunningServerSeesACuratorsDeleteWithoutARestart) {
 // answering from the last snapshot that loaded.
 TEST_F(PrimitiveServiceTest, AReplacedFileIsReopenedAndACorruptOneIsDataLossNotUnimplemented) {
   const std::string replacement = path_ + ".new";
-  {
-    db::PrimitiveStore store(replacement, db::OpenMode::kCreate);
-    store.putModel(*core::findDronePreset("thesis-sim"), db::BinParams{});
-    std::mt19937 rng(7);
-    std::vector<db::RawPrimitive> raws;
-    for (int i = 0; i < 4; ++i)
-      raws.push_back(test::syntheticPrimitive(test::randomTrack(rng), test::thesisModel(), "thesis-sim"));
-    store.importAll(std::move(raws), 0.01f);
-  }
+  test::writeSyntheticDatabase(replacement, 4, 7);
   fs::rename(replacement, path_);
   service_->index().refresh();  // what the poller does within 200 ms
   EXPECT_EQ(service_->index().reopens(), 1u);

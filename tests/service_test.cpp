@@ -19,19 +19,13 @@
 #include "server/service/control_service.hpp"
 #include "server/service/live_primitive_source.hpp"
 #include "sim_client/flight_runner.hpp"
-#include "tests/support/loopback_server.hpp"
+#include "tests/support/control_service_harness.hpp"
 
 namespace mppi {
 namespace {
 
 class ControlServiceTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    service_ = std::make_unique<service::ControlService>(service::ServiceOptions{}, backends_, executor_, metrics_);
-    server_ = std::make_unique<test::LoopbackServer>(service_.get());
-    channel_ = client::connect(server_->address());
-  }
-
   /// Sends the messages on one stream, closes it and returns the final status.
   grpc::Status exchange(const std::vector<v1::ControlRequest>& messages, int* commands = nullptr,
                         std::vector<v1::Command>* received_commands = nullptr) {
@@ -73,13 +67,10 @@ class ControlServiceTest : public ::testing::Test {
     return req;
   }
 
-  ThreadPool rollout_pool_{2};
-  ThreadPool executor_{3};
-  service::BackendRegistry backends_{rollout_pool_, "auto"};
-  service::ServiceMetrics metrics_{"test"};
-  std::unique_ptr<service::ControlService> service_;
-  std::unique_ptr<test::LoopbackServer> server_;
-  std::shared_ptr<grpc::Channel> channel_;
+  test::ControlServiceHarness harness_;
+  service::ControlService* const service_ = &harness_.service;
+  service::ServiceMetrics& metrics_ = harness_.metrics;
+  std::shared_ptr<grpc::Channel>& channel_ = harness_.channel;
 };
 
 TEST_F(ControlServiceTest, FliesAFiveWaypointTrackPassingEveryWaypoint) {
@@ -426,11 +417,7 @@ TEST_F(ControlServiceTest, FliesATrackGuidedByTheShippedPrimitives) {
   ASSERT_TRUE(sim::flyTrack(channel_, core::generateTrack(gen, 11), options, 1, &result, &error)) << error;
   EXPECT_TRUE(result.success) << result.waypoints_passed << "/" << result.waypoints_total;
   EXPECT_GT(result.primitive_steps, 0);
-  double queries = 0.0;
-  for (const auto& family : metrics_.registry()->Collect())
-    if (family.name == "mppi_primitive_query_duration_seconds")
-      for (const auto& m : family.metric) queries += static_cast<double>(m.histogram.sample_count);
-  EXPECT_GE(queries, 3.0);  // one per triplet at least
+  EXPECT_GE(harness_.metricSum("mppi_primitive_query_duration_seconds"), 3.0);  // one per triplet at least
   EXPECT_EQ(result.failsafe_steps, 0);
   service_->setPrimitiveSource(nullptr);
 }

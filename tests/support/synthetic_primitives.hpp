@@ -5,7 +5,10 @@
 // inputs from the flat outputs. Kinematically consistent, not time-optimal.
 #include <cmath>
 #include <random>
+#include <string>
+#include <vector>
 
+#include "core/drone_model.hpp"
 #include "db/primitive_store.hpp"
 
 namespace mppi::test {
@@ -38,7 +41,8 @@ inline db::RawPrimitive syntheticPrimitive(const std::array<core::Vec3, 4>& pts,
     const float len = core::norm(ctrl[seg + 2] - ctrl[seg + 1]);
     const int steps = std::max(2, static_cast<int>(len / (speed * dt)));
     for (int i = 0; i < steps; ++i)
-      pos.push_back(catmullRom(ctrl[seg], ctrl[seg + 1], ctrl[seg + 2], ctrl[seg + 3], static_cast<float>(i) / static_cast<float>(steps)));
+      pos.push_back(catmullRom(ctrl[seg], ctrl[seg + 1], ctrl[seg + 2], ctrl[seg + 3],
+                               static_cast<float>(i) / static_cast<float>(steps)));
   }
   pos.push_back(pts[3]);
   // Alg. 3 line 4: the state closest to w1.
@@ -53,7 +57,7 @@ inline db::RawPrimitive syntheticPrimitive(const std::array<core::Vec3, 4>& pts,
   p.provenance.solver = "synthetic-catmull-rom";
   const size_t n = pos.size();
   std::vector<core::Vec3> vel(n), acc(n);
-  for (size_t i = 0; i < n; ++i) vel[i] = (1.0f / dt) * (pos[std::min(i + 1, n - 1)] - pos[i > 0 ? i - 1 : 0]) ;
+  for (size_t i = 0; i < n; ++i) vel[i] = (1.0f / dt) * (pos[std::min(i + 1, n - 1)] - pos[i > 0 ? i - 1 : 0]);
   for (size_t i = 0; i < n; ++i) {
     const float span = (i > 0 && i + 1 < n) ? 2.0f : 1.0f;
     vel[i] = (1.0f / span) * vel[i];
@@ -77,9 +81,23 @@ inline db::RawPrimitive syntheticPrimitive(const std::array<core::Vec3, 4>& pts,
   for (size_t i = cut; i < n; ++i) {
     p.states.push_back(states[i]);
     const core::Vec3 thrust_dir = acc[i] + core::Vec3{0.0f, 0.0f, m.gravity};
-    p.controls.push_back(core::clampToLimits(m, {m.mass * core::norm(thrust_dir), states[std::min(i + 1, n - 1)].body_rate}));
+    p.controls.push_back(
+        core::clampToLimits(m, {m.mass * core::norm(thrust_dir), states[std::min(i + 1, n - 1)].body_rate}));
   }
   return raw;
+}
+
+/// A new database at `path` with the thesis-sim model and `count` synthetic primitives of random
+/// tracks (seeded); returns their ids.
+inline std::vector<std::int64_t> writeSyntheticDatabase(const std::string& path, int count, unsigned seed) {
+  const core::DroneParameters drone = *core::findDronePreset("thesis-sim");
+  const core::DroneModel model = core::makeDroneModel(drone);
+  db::PrimitiveStore store(path, db::OpenMode::kCreate);
+  store.putModel(drone, db::BinParams{});
+  std::mt19937 rng(seed);
+  std::vector<db::RawPrimitive> raws;
+  for (int i = 0; i < count; ++i) raws.push_back(syntheticPrimitive(randomTrack(rng), model, "thesis-sim"));
+  return store.importAll(std::move(raws), 0.01f);
 }
 
 }  // namespace mppi::test
