@@ -2,14 +2,24 @@
 // at 100 Hz (random phase) in lockstep with an ideal simulator; prints median / p99 of the
 // end-to-end step (state sent -> command received, gRPC on loopback) per fleet size, and the
 // batch sizes the GPU saw. The drones share --connections TCP connections (one each, up to 64).
+// --abusive A adds A sessions of the largest admitted work stepping back to back (no pacing),
+// to show what they cost the paced fleet; a long --seconds is the soak (issue 12): the process's
+// RSS and open descriptors are sampled during the flight and their growth printed.
 #include <grpcpp/grpcpp.h>
 
 #include <CLI/CLI.hpp>
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
+#include <cmath>
+#include <condition_variable>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <mutex>
 #include <random>
+#include <string>
 #include <thread>
 
 #include "client/control_client.hpp"
@@ -30,8 +40,10 @@ struct FleetResult {
   long late = 0;  ///< steps whose command took longer than the control period
 };
 
+/// One drone. `paced`: steps at 100 Hz; otherwise (an abusive client) sends its next state as
+/// soon as a command arrives, until `seconds` of wall time have passed.
 void flyDrone(const std::shared_ptr<grpc::Channel>& channel, int index, int rollouts, int horizon, double seconds,
-              Clock::time_point start, FleetResult* out, std::mutex* mutex, std::atomic<int>* failures) {
+              bool paced, Clock::time_point start, FleetResult* out, std::mutex* mutex, std::atomic<int>* failures) {
   v1::SessionConfig config;
   config.set_preset("thesis-sim");
   config.set_client_name("fleet-" + std::to_string(index));
@@ -59,18 +71,22 @@ void flyDrone(const std::shared_ptr<grpc::Channel>& channel, int index, int roll
   const auto period = std::chrono::microseconds(10000);
   auto next = start + std::chrono::microseconds(std::uniform_int_distribution<int>(0, 9999)(rng));
   const long steps = static_cast<long>(seconds * 100.0);
+  const auto end = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
   std::vector<double> mine;
   long late = 0;
-  for (long i = 0; i < steps; ++i) {
-    std::this_thread::sleep_until(next);
-    next += period;
+  if (!paced) std::this_thread::sleep_until(start);
+  for (long i = 0; paced ? i < steps : Clock::now() < end; ++i) {
+    if (paced) {
+      std::this_thread::sleep_until(next);
+      next += period;
+    }
     v1::DroneState s;
     wire::toProto(drone.state(), &s);
     s.set_sequence(static_cast<std::uint64_t>(i));
     s.set_stamp_ns(i * 10000000);
     const auto t0 = Clock::now();
     if (!stream->send(s)) break;
-    const auto cmd = stream->receive(std::chrono::seconds(2));
+    const auto cmd = stream->receive(std::chrono::seconds(paced ? 2 : 120));
     const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
     if (!cmd) {
       failures->fetch_add(1);
@@ -80,7 +96,7 @@ void flyDrone(const std::shared_ptr<grpc::Channel>& channel, int index, int roll
                 {static_cast<float>(cmd->body_rate_rad_s().x()), static_cast<float>(cmd->body_rate_rad_s().y()),
                  static_cast<float>(cmd->body_rate_rad_s().z())}},
                0.01f);
-    if (i >= 50) {  // the first half second warms up connections and caches
+    if (i >= (paced ? 50 : 1)) {  // the first half second warms up connections and caches
       mine.push_back(dt);
       if (dt > 0.01) ++late;
     }
@@ -92,6 +108,62 @@ void flyDrone(const std::shared_ptr<grpc::Channel>& channel, int index, int roll
   out->late += late;
 }
 
+/// Resident set size of this process (server and clients: one process) [MB].
+double residentMegabytes() {
+  std::ifstream statm("/proc/self/statm");
+  long pages = 0, resident = 0;
+  statm >> pages >> resident;
+  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / 1e6;
+}
+
+int openDescriptors() {
+  std::error_code error;
+  int n = 0;
+  for (auto it = std::filesystem::directory_iterator("/proc/self/fd", error);
+       !error && it != std::filesystem::directory_iterator(); it.increment(error))
+    ++n;
+  return n;
+}
+
+/// Samples RSS and descriptors every `every_s` until stopped; the first sample after `warm_s`
+/// is the baseline the growth is measured from (start-up allocations are not growth).
+class ResourceSampler {
+ public:
+  ResourceSampler(double warm_s, double every_s) : thread_([this, warm_s, every_s] { run(warm_s, every_s); }) {}
+  ~ResourceSampler() { stop(); }
+  void stop() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stopping_ = true;
+    }
+    wake_.notify_all();
+    if (thread_.joinable()) thread_.join();
+  }
+  double rssFirst() const { return rss_.empty() ? 0.0 : rss_.front(); }
+  double rssLast() const { return rss_.empty() ? 0.0 : rss_.back(); }
+  double rssMax() const { return rss_.empty() ? 0.0 : *std::max_element(rss_.begin(), rss_.end()); }
+  int fdsFirst() const { return fds_.empty() ? 0 : fds_.front(); }
+  int fdsLast() const { return fds_.empty() ? 0 : fds_.back(); }
+
+ private:
+  void run(double warm_s, double every_s) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    auto next = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(warm_s));
+    while (!wake_.wait_until(lock, next, [this] { return stopping_; })) {
+      rss_.push_back(residentMegabytes());
+      fds_.push_back(openDescriptors());
+      next += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(every_s));
+    }
+  }
+
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stopping_ = false;
+  std::vector<double> rss_;
+  std::vector<int> fds_;
+  std::thread thread_;  ///< last: starts after the members it uses
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -101,6 +173,8 @@ int main(int argc, char** argv) {
   int connections = 64;
   double seconds = 3.0;
   std::string backend = "cuda";
+  int abusive = 0, abusive_rollouts = 65536, abusive_horizon = 64;
+  double sample_s = 10.0;
   app.add_option("--drones", fleets, "fleet sizes");
   app.add_option("--rollouts", rollouts, "K per drone")->capture_default_str();
   app.add_option("--horizon", horizon, "N per drone")->capture_default_str();
@@ -111,6 +185,16 @@ int main(int argc, char** argv) {
                  "client TCP connections to the server, drones spread over them (1: every stream on one)")
       ->capture_default_str()
       ->check(CLI::Range(1, 4096));
+  app.add_option("--abusive", abusive, "extra sessions stepping back to back with the work below")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 64));
+  app.add_option("--abusive-rollouts", abusive_rollouts, "K of each abusive session")->capture_default_str();
+  app.add_option("--abusive-horizon", abusive_horizon,
+                 "N of each abusive session (the default K x N is the server's default work cap per session)")
+      ->capture_default_str();
+  app.add_option("--sample-s", sample_s, "RSS and descriptor sampling interval [s] (the first sample after 10 % of the flight)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
 
   std::atomic<long> batches{0}, batched_drones{0};
@@ -125,10 +209,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "fleet_bench: backend %s unavailable: %s\n", backend.c_str(), backends.deviceDescription().c_str());
     return 1;
   }
-  std::printf("backend %s, device: %s, K=%d N=%d, %.1f s per fleet, up to %d client connections\n\n", backend.c_str(),
+  std::printf("backend %s, device: %s, K=%d N=%d, %.1f s per fleet, up to %d client connections", backend.c_str(),
               backends.deviceDescription().c_str(), rollouts, horizon, seconds, connections);
-  std::printf("| drones | steps | median [us] | p99 [us] | max [us] | late (>10 ms) | mean batch | GPU time per batch [us] |\n");
-  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- |\n");
+  if (abusive) std::printf(", beside %d abusive sessions K=%d N=%d stepping back to back", abusive, abusive_rollouts, abusive_horizon);
+  std::printf("\nRSS and descriptors: the whole process (server and clients), first sample after 10 %% of the flight\n\n");
+  std::printf("| drones | steps | median [us] | p99 [us] | max [us] | late (>10 ms) | > 2 ms | mean batch | GPU time per batch [us] "
+              "| RSS first -> last (max) [MB] | RSS growth | fds first -> last |\n");
+  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+  std::vector<std::string> abusive_rows;
   for (int d : fleets) {
     ThreadPool executor(d + 8);
     service::ServiceMetrics metrics("bench");
@@ -137,7 +225,7 @@ int main(int argc, char** argv) {
     test::LoopbackServer server(&service);
     std::vector<std::shared_ptr<grpc::Channel>> channels;
     for (int c = 0; c < std::min(connections, d); ++c) channels.push_back(client::connect(server.address(), true));
-    FleetResult result;
+    FleetResult result, abusive_result;
     std::mutex mutex;
     std::atomic<int> failures{0};
     batches = 0;
@@ -145,18 +233,42 @@ int main(int argc, char** argv) {
     gpu_time = 0.0;
     const auto start = Clock::now() + std::chrono::milliseconds(200 + 2 * d);  // all sessions open first
     std::vector<std::thread> drones;
+    ResourceSampler resources(std::max(1.0, 0.1 * seconds), sample_s);
     for (int i = 0; i < d; ++i)
-      drones.emplace_back(flyDrone, channels[i % channels.size()], i, rollouts, horizon, seconds, start, &result, &mutex,
-                          &failures);
+      drones.emplace_back(flyDrone, channels[i % channels.size()], i, rollouts, horizon, seconds, true, start, &result,
+                          &mutex, &failures);
+    std::atomic<int> abusive_failures{0};
+    for (int i = 0; i < abusive; ++i) {  // their own connection each, as separate clients would have
+      auto channel = client::connect(server.address(), true);
+      drones.emplace_back(flyDrone, channel, d + i, abusive_rollouts, abusive_horizon, seconds, false, start,
+                          &abusive_result, &mutex, &abusive_failures);
+    }
     for (auto& t : drones) t.join();
+    resources.stop();  // its last sample was taken in flight: sessions closing free memory
+    const auto count = [](long n) { return std::to_string(n); };
+    long over_target = 0;
+    for (double s : result.latency_s) over_target += s > 0.002;
     const long b = batches.load();
-    std::printf("| %d | %zu | %.0f | %.0f | %.0f | %ld | %.1f | %.0f |%s\n", d, result.latency_s.size(),
-                1e6 * sim::percentile(result.latency_s, 50), 1e6 * sim::percentile(result.latency_s, 99),
-                1e6 * sim::percentile(result.latency_s, 100), result.late,
-                b ? static_cast<double>(batched_drones.load()) / static_cast<double>(b) : 0.0,
-                b ? 1e6 * gpu_time.load() / static_cast<double>(b) : 0.0,
-                failures.load() ? (" " + std::to_string(failures.load()) + " drones failed").c_str() : "");
+    std::printf("| %d | %zu | %.0f | %.0f | %.0f | %ld | %ld | %.1f | %.0f | %.0f -> %.0f (%.0f) | %+.1f %% | %d -> %d |%s\n", d,
+                result.latency_s.size(), 1e6 * sim::percentile(result.latency_s, 50),
+                1e6 * sim::percentile(result.latency_s, 99), 1e6 * sim::percentile(result.latency_s, 100), result.late,
+                over_target, b ? static_cast<double>(batched_drones.load()) / static_cast<double>(b) : 0.0,
+                b ? 1e6 * gpu_time.load() / static_cast<double>(b) : 0.0, resources.rssFirst(), resources.rssLast(),
+                resources.rssMax(),
+                resources.rssFirst() > 0 ? 100.0 * (resources.rssLast() / resources.rssFirst() - 1.0) : 0.0,
+                resources.fdsFirst(), resources.fdsLast(),
+                failures.load() ? (" " + count(failures.load()) + " drones failed").c_str() : "");
+    if (abusive)
+      abusive_rows.push_back("| " + count(d) + " | " + count(static_cast<long>(abusive_result.latency_s.size())) + " | " +
+                             count(std::lround(1e3 * sim::percentile(abusive_result.latency_s, 50))) + " | " +
+                             count(std::lround(1e3 * sim::percentile(abusive_result.latency_s, 100))) + " | " +
+                             count(abusive_failures.load()) + " |");
     std::fflush(stdout);
+  }
+  if (!abusive_rows.empty()) {
+    std::printf("\nabusive sessions (unpaced, beside the fleet above)\n\n| fleet | their steps | median [ms] | max [ms] | failed |\n"
+                "| --- | --- | --- | --- | --- |\n");
+    for (const auto& row : abusive_rows) std::printf("%s\n", row.c_str());
   }
   return 0;
 }

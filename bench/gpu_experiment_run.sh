@@ -29,9 +29,16 @@ sleep 3
 [[ -z ${SKIP_A:-} ]] && echo "== experiment A: defaults, $runs runs" && timeout ${TIMEOUT_A:-200} $bin/mppi-experiment --server 127.0.0.1:50061 --backend cuda --runs "$runs" --parallel 32 \
   --out "$out/experiment-defaults" > "$out/experiment-defaults.txt" 2>"$out/experiment-defaults.err"
 tail -30 "$out/experiment-defaults.txt"; tail -2 "$out/experiment-defaults.err"
-echo "== experiment B: tuned, $runs runs"
-timeout ${TIMEOUT_B:-150} $bin/mppi-experiment --server 127.0.0.1:50061 --backend cuda --runs "$runs" --parallel 32 \
-  --variants linear,primitive ${TUNED:-} --out "$out/experiment-tuned" > "$out/experiment-tuned.txt" 2>"$out/experiment-tuned.err"
-tail -20 "$out/experiment-tuned.txt"; tail -2 "$out/experiment-tuned.err"
+# TUNED: settings sets separated by ';', each flown linear vs primitive as experiment B1, B2, ...
+IFS=';' read -ra tuned_sets <<< "${TUNED:-}"
+[[ ${#tuned_sets[@]} -eq 0 ]] && tuned_sets=("")
+i=0
+for tuned in "${tuned_sets[@]}"; do
+  i=$((i + 1))
+  echo "== experiment B$i: $tuned, $runs runs"
+  timeout ${TIMEOUT_B:-150} $bin/mppi-experiment --server 127.0.0.1:50061 --backend cuda --runs "$runs" --parallel 32 \
+    --variants linear,primitive $tuned --out "$out/experiment-tuned-$i" > "$out/experiment-tuned-$i.txt" 2>"$out/experiment-tuned-$i.err"
+  tail -20 "$out/experiment-tuned-$i.txt"; tail -2 "$out/experiment-tuned-$i.err"
+done
 kill $server; wait $server 2>/dev/null
 rm -f "$out"/experiment-*/paths.csv.gz; gzip -f "$out"/experiment-*/paths.csv 2>/dev/null
