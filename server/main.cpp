@@ -19,6 +19,7 @@
 #include "server/service/control_service.hpp"
 #include "server/service/live_primitive_source.hpp"
 #include "server/service/log.hpp"
+#include "server/service/plaintext_listener.hpp"
 #include "server/service/primitive_service.hpp"
 #include "server/service/token_auth.hpp"
 
@@ -179,9 +180,23 @@ int main(int argc, char** argv) {
     }
   }
 
+  // Plaintext: our own listener, which survives descriptor exhaustion (gRPC 1.51's does not).
+  // Bound before the service exists so that sessions can name their peers through it.
+  std::unique_ptr<mppi::service::PlaintextListener> plaintext;
+  if (tls_cert.empty() && listen.rfind("unix:", 0) != 0) {
+    std::string error;
+    plaintext = mppi::service::PlaintextListener::bind(listen, &error);
+    if (!plaintext) {
+      std::cerr << "mppi-server: " << error << "\n";
+      return 1;
+    }
+  }
+
   mppi::service::ServiceOptions options;
   options.defaults = defaults;
   options.admission = admission;
+  if (plaintext)
+    options.peer_name = [listener = plaintext.get()](const std::string& peer) { return listener->peerName(peer); };
   mppi::service::ControlService service(options, backends, executor, metrics);
 
   std::unique_ptr<mppi::service::PrimitiveService> primitives;
@@ -230,8 +245,8 @@ int main(int argc, char** argv) {
     builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, std::max(1, keepalive_s / 2) * 1000);
     builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
   }
-  int bound_port = 0;
-  builder.AddListeningPort(listen, creds, &bound_port);
+  int bound_port = plaintext ? plaintext->port() : 0;
+  if (!plaintext) builder.AddListeningPort(listen, creds, &bound_port);
   builder.RegisterService(&service);
   if (primitives) builder.RegisterService(primitives.get());
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
@@ -239,6 +254,7 @@ int main(int argc, char** argv) {
     std::cerr << "mppi-server: cannot listen on " << listen << "\n";
     return 1;
   }
+  if (plaintext) plaintext->start(server.get());
 
   std::thread stopper([&] {
     int sig = 0;
@@ -249,6 +265,7 @@ int main(int argc, char** argv) {
           "SIGHUP: nothing to reload (settings come from the command line, the primitive database is followed live)");
     }
     logLine(std::string("signal ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ": shutting down");
+    if (plaintext) plaintext->stop();
     server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
   });
 

@@ -29,6 +29,9 @@ set_tests_properties(flight_integration PROPERTIES TIMEOUT 300 LABELS integratio
 add_test(NAME tls_integration
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tls_integration.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-sim>)
 set_tests_properties(tls_integration PROPERTIES TIMEOUT 300 LABELS integration)
+add_test(NAME listener_survival
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/listener_survival.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-sim>)
+set_tests_properties(listener_survival PROPERTIES TIMEOUT 300 LABELS integration)
 
 # GPU tests build everywhere and skip themselves without a device.
 mppi_test(gpu_tests gpu_parity_test.cpp)

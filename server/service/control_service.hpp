@@ -3,6 +3,7 @@
 // GetCapabilities. Sessions solve on a shared executor so gRPC's own threads never block.
 #include <atomic>
 #include <condition_variable>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -24,6 +25,9 @@ struct ServiceOptions {
   RequestLimits limits;
   AdmissionLimits admission;
   std::string version = kVersion;
+  /// Maps gRPC's peer string to the client's address (PlaintextListener::peerName); identity
+  /// when unset.
+  std::function<std::string(const std::string&)> peer_name;
 };
 
 /// Control is registered raw (bytes in, bytes out): the session parses each message itself, so
@@ -55,6 +59,9 @@ class ControlService final : public ControlServiceBase {
   ServiceMetrics& metrics() { return metrics_; }
   Admission& admission() { return admission_; }
   std::string nextSessionId();
+  std::string peerName(const std::string& grpc_peer) const {
+    return options_.peer_name ? options_.peer_name(grpc_peer) : grpc_peer;
+  }
 
  private:
   ServiceOptions options_;

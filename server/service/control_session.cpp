@@ -59,7 +59,7 @@ ReferenceChoice chooseReference(const core::MppiSettings& settings, const std::s
 }  // namespace
 
 ControlSession::ControlSession(ControlService& service, grpc::CallbackServerContext* context)
-    : service_(service), context_(context), id_(service.nextSessionId()), peer_(context->peer()) {
+    : service_(service), context_(context), id_(service.nextSessionId()), peer_(service.peerName(context->peer())) {
   StartRead(&in_);
 }
 
