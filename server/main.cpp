@@ -266,6 +266,7 @@ int main(int argc, char** argv) {
     }
     logLine(std::string("signal ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ": shutting down");
     if (plaintext) plaintext->stop();
+    backends.cancelSolves();  // a long CPU solve stops within a chunk instead of delaying the exit
     server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
   });
 

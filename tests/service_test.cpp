@@ -152,6 +152,17 @@ TEST_F(ControlServiceTest, SecondConfigIsFailedPrecondition) {
   expectStatus(exchange({config(), config()}), grpc::StatusCode::FAILED_PRECONDITION, "already configured");
 }
 
+TEST_F(ControlServiceTest, CancelledSolvesEndTheSessionUnavailableWithoutACommand) {
+  // What shutdown does (SIGTERM): CPU solves stop at their next chunk of rollouts and the
+  // session ends with UNAVAILABLE, so a long solve cannot hold the exit past the unit's timeout.
+  int commands = -1;
+  EXPECT_TRUE(exchange({config(), state()}, &commands).ok());
+  EXPECT_EQ(commands, 1);
+  harness_.backends.cancelSolves();
+  expectStatus(exchange({config(), state(), state()}, &commands), grpc::StatusCode::UNAVAILABLE, "shutting down");
+  EXPECT_EQ(commands, 0);
+}
+
 TEST_F(ControlServiceTest, EmptyWaypointsAreInvalid) {
   auto c = config();
   c.mutable_config()->clear_waypoints_m();

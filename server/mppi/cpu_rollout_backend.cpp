@@ -14,10 +14,14 @@ IterationStats CpuRolloutBackend::improve(const core::RolloutProblem& problem, c
   if (controls_.size() != k_total * n) controls_.resize(k_total * n);
 
   // Chunks of 16 rollouts: small enough to balance over threads, large enough to amortize.
+  const auto cancelled = [this] { return cancel_ && cancel_->load(std::memory_order_relaxed); };
   pool_.parallelFor(rollouts, 16, [&](int begin, int end) {
+    if (cancelled()) return;  // a chunk is at most 16 rollouts: shutdown waits for little
     for (int k = begin; k < end; ++k)
       costs_[k] = core::rollout(problem, static_cast<std::uint32_t>(k), &controls_[static_cast<size_t>(k) * n]);
   });
+
+  if (cancelled()) throw SolveCancelled();
 
   IterationStats stats;
   stats.nominal_cost = costs_[0];

@@ -2,6 +2,7 @@
 // Where rollouts run. A backend takes one iteration's problem and returns the improved nominal
 // sequence (Alg. 2 lines 5-14: rollouts, costs, weights, weighted update), so that a GPU backend
 // can keep the K x N disturbances on the device and send back only N controls.
+#include <stdexcept>
 #include <string>
 
 #include "core/rollout.hpp"
@@ -12,6 +13,12 @@ namespace mppi {
 struct IterationStats {
   core::WeightSummary weights;
   float nominal_cost = 0.0f;  ///< S_0, the cost of the noise-free rollout
+};
+
+/// Thrown by improve() when the server cancelled its solves (shutdown): the session ends with
+/// UNAVAILABLE instead of finishing a long iteration nobody will receive.
+struct SolveCancelled : std::runtime_error {
+  SolveCancelled() : std::runtime_error("solve cancelled: the server is shutting down") {}
 };
 
 class RolloutBackend {

@@ -1,5 +1,6 @@
 #pragma once
 // Which rollout backends this server can offer, and a factory for a session's backend.
+#include <atomic>
 #include <memory>
 #include <string>
 #include <vector>
@@ -27,12 +28,16 @@ class BackendRegistry {
   std::string resolve(const std::string& requested) const;
   std::unique_ptr<RolloutBackend> create(const std::string& resolved_name, const SessionShape& shape) const;
   int cpuThreads() const { return pool_.threads(); }
+  /// Shutdown: every CPU iteration in progress or to come throws SolveCancelled. (A GPU
+  /// iteration at the work cap takes milliseconds; it is not interrupted.)
+  void cancelSolves() { cancel_.store(true); }
 
  private:
   ThreadPool& pool_;
   std::string preferred_;
   std::string device_;
   std::unique_ptr<GpuBatcher> batcher_;
+  std::atomic<bool> cancel_{false};
 };
 
 }  // namespace mppi::service

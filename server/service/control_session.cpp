@@ -161,6 +161,9 @@ void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64
   ControlStep step;
   try {
     step = controller_->update(state, static_cast<double>(stamp_ns) * 1e-9);
+  } catch (const SolveCancelled& e) {
+    finish({grpc::StatusCode::UNAVAILABLE, e.what()});
+    return;
   } catch (const NonFinitePlan& e) {  // never sent as a command: the session ends instead
     logLine("session " + id_ + " " + e.what());
     service_.metrics().countRejected("INTERNAL");
