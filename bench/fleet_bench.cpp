@@ -200,11 +200,13 @@ int main(int argc, char** argv) {
   std::atomic<long> batches{0}, batched_drones{0};
   std::atomic<double> gpu_time{0.0};
   ThreadPool pool(threads);
+  ThreadPool bulk_pool(threads, true);  // as mppi-server runs bulk sessions
   service::BackendRegistry backends(pool, backend, [&](const BatchTiming& t) {
     batches.fetch_add(1);
     batched_drones.fetch_add(t.drones);
     gpu_time.store(gpu_time.load() + t.gpu_s);
   });
+  backends.setBulkPool(&bulk_pool);
   if (backends.resolve(backend).empty()) {
     std::fprintf(stderr, "fleet_bench: backend %s unavailable: %s\n", backend.c_str(), backends.deviceDescription().c_str());
     return 1;
@@ -221,7 +223,9 @@ int main(int argc, char** argv) {
     ThreadPool executor(d + 8);
     service::ServiceMetrics metrics("bench");
     service::ServiceOptions options;
+    ThreadPool bulk_executor(abusive + 4, true);
     service::ControlService service(options, backends, executor, metrics);
+    service.setBulkExecutor(&bulk_executor);
     test::LoopbackServer server(&service);
     std::vector<std::shared_ptr<grpc::Channel>> channels;
     for (int c = 0; c < std::min(connections, d); ++c) channels.push_back(client::connect(server.address(), true));

@@ -81,6 +81,11 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1e18));
   limits
+      ->add_option("--bulk-work", admission.bulk_work,
+                   "sessions with more work than this solve at background CPU priority (SCHED_IDLE)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e18));
+  limits
       ->add_option("--idle-timeout-s", admission.idle_timeout_s,
                    "close a session that sends no state for this long [s]")
       ->capture_default_str()
@@ -158,9 +163,14 @@ int main(int argc, char** argv) {
   // Session solves run here, never on gRPC's threads. A GPU session waits in its batch, so
   // there must be a thread per session that may be in flight at once.
   mppi::ThreadPool executor(executor_threads);
+  // Bulk sessions (--bulk-work) solve on background-priority threads of their own: heavy
+  // clients get the cores the 100 Hz drones leave, not the other way round.
+  mppi::ThreadPool bulk_rollout_pool(threads, true);
+  mppi::ThreadPool bulk_executor(std::max(4, executor_threads / 8), true);
   mppi::service::BackendRegistry backends(
       rollout_pool, backend, [&metrics](const mppi::BatchTiming& t) { metrics.observeGpuBatch(t.drones, t.gpu_s); },
       cuda_tuning);
+  backends.setBulkPool(&bulk_rollout_pool);
   if (backend == "cuda" && !backends.hasCuda()) {
     std::cerr << "mppi-server: --backend cuda: " << backends.deviceDescription() << "\n";
     return 2;
@@ -198,6 +208,7 @@ int main(int argc, char** argv) {
   if (plaintext)
     options.peer_name = [listener = plaintext.get()](const std::string& peer) { return listener->peerName(peer); };
   mppi::service::ControlService service(options, backends, executor, metrics);
+  service.setBulkExecutor(&bulk_executor);
 
   std::unique_ptr<mppi::service::PrimitiveService> primitives;
   std::unique_ptr<mppi::service::LivePrimitiveSource> primitive_source;

@@ -1,13 +1,27 @@
 #include "server/mppi/thread_pool.hpp"
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <algorithm>
 #include <atomic>
 #include <memory>
 
 namespace mppi {
 
-ThreadPool::ThreadPool(int threads) {
-  for (int i = 1; i < std::max(1, threads); ++i) workers_.emplace_back([this] { workerLoop(); });
+ThreadPool::ThreadPool(int threads, bool background) : background_(background) {
+  for (int i = 1; i < std::max(1, threads); ++i)
+    workers_.emplace_back([this] {
+      // SCHED_IDLE: runs only on cores nothing else wants, and yields at once when a normal
+      // thread wakes. Beside four bulk sessions on 2 cores (fleet_bench --abusive 4) a 100 Hz
+      // drone had 586 of 1950 steps late at equal priority, 45 with nice 19, 12 with SCHED_IDLE.
+      // Entering it needs no privilege; a failure only costs the priority, never the work.
+      if (background_) {
+        sched_param none{};
+        pthread_setschedparam(pthread_self(), SCHED_IDLE, &none);
+      }
+      workerLoop();
+    });
 }
 
 ThreadPool::~ThreadPool() {

@@ -13,12 +13,15 @@ namespace mppi {
 class ThreadPool {
  public:
   /// `threads` is the total parallelism including the calling thread (1: no workers).
-  explicit ThreadPool(int threads);
+  /// `background`: the workers run at the lowest CPU priority (SCHED_IDLE), for work that must
+  /// not take cores from the rest (bulk sessions, issue 12).
+  explicit ThreadPool(int threads, bool background = false);
   ~ThreadPool();
   ThreadPool(const ThreadPool&) = delete;
   ThreadPool& operator=(const ThreadPool&) = delete;
 
   int threads() const { return static_cast<int>(workers_.size()) + 1; }
+  bool background() const { return background_; }
   /// Calls fn(begin, end) over [0, count) in chunks of `grain`; returns when all are done.
   void parallelFor(int count, int grain, const std::function<void(int, int)>& fn);
   /// Runs `task` on a worker later (inline, now, when the pool has no workers).
@@ -32,6 +35,7 @@ class ThreadPool {
   std::mutex mutex_;
   std::condition_variable wake_;
   bool stopping_ = false;
+  bool background_ = false;
 };
 
 }  // namespace mppi

@@ -21,6 +21,10 @@ struct AdmissionLimits {
   double max_work_per_session = 4194304.0;
   double max_total_work = 268435456.0;  ///< the sum over admitted sessions (2^28)
   double idle_timeout_s = 30.0;         ///< no state for this long closes a session (0: never)
+  /// Sessions with more work than this are bulk: their CPU solves run at the lowest priority
+  /// (SCHED_IDLE) so that a few heavy clients cannot take the cores from the 100 Hz drones. 2^20
+  /// keeps K=4096 N=40 with 5 obstacles interactive.
+  double bulk_work = 1048576.0;
 };
 
 /// K * N * (1 + obstacles).

@@ -34,8 +34,9 @@ std::string BackendRegistry::resolve(const std::string& requested) const {
 }
 
 std::unique_ptr<RolloutBackend> BackendRegistry::create(const std::string& resolved_name,
-                                                        const SessionShape& shape) const {
-  if (resolved_name == "cpu") return std::make_unique<CpuRolloutBackend>(pool_, &cancel_);
+                                                        const SessionShape& shape, bool bulk) const {
+  if (resolved_name == "cpu")
+    return std::make_unique<CpuRolloutBackend>(bulk && bulk_pool_ ? *bulk_pool_ : pool_, &cancel_);
   if (resolved_name == "cuda" && batcher_) {
     return std::make_unique<CudaRolloutBackend>(*batcher_, shape);
   }

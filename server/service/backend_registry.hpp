@@ -18,6 +18,9 @@ class BackendRegistry {
   /// usable, one GpuBatcher is started for all sessions; `gpu_observer` sees every batch.
   BackendRegistry(ThreadPool& rollout_pool, std::string preferred, GpuBatcher::BatchObserver gpu_observer = {},
                   const CudaTuning& cuda_tuning = {});
+  /// CPU rollouts of bulk sessions (AdmissionLimits::bulk_work) run on this background pool;
+  /// without one they share the rollout pool.
+  void setBulkPool(ThreadPool* pool) { bulk_pool_ = pool; }
 
   std::vector<std::string> available() const;  ///< usable here, preferred first
   std::string defaultBackend() const;
@@ -26,7 +29,8 @@ class BackendRegistry {
   std::string deviceDescription() const { return device_; }
   /// Resolves "auto"/"" to the default; returns empty when the name is not available here.
   std::string resolve(const std::string& requested) const;
-  std::unique_ptr<RolloutBackend> create(const std::string& resolved_name, const SessionShape& shape) const;
+  std::unique_ptr<RolloutBackend> create(const std::string& resolved_name, const SessionShape& shape,
+                                         bool bulk = false) const;
   int cpuThreads() const { return pool_.threads(); }
   /// Shutdown: every CPU iteration in progress or to come throws SolveCancelled. (A GPU
   /// iteration at the work cap takes milliseconds; it is not interrupted.)
@@ -34,6 +38,7 @@ class BackendRegistry {
 
  private:
   ThreadPool& pool_;
+  ThreadPool* bulk_pool_ = nullptr;
   std::string preferred_;
   std::string device_;
   std::unique_ptr<GpuBatcher> batcher_;

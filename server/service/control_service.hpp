@@ -56,6 +56,9 @@ class ControlService final : public ControlServiceBase {
   const PrimitiveSource* primitiveSource() const { return primitives_; }
   BackendRegistry& backends() { return backends_; }
   ThreadPool& executor() { return executor_; }
+  /// Where bulk sessions solve (AdmissionLimits::bulk_work): a background pool when given.
+  ThreadPool& bulkExecutor() { return bulk_executor_ ? *bulk_executor_ : executor_; }
+  void setBulkExecutor(ThreadPool* executor) { bulk_executor_ = executor; }
   ServiceMetrics& metrics() { return metrics_; }
   Admission& admission() { return admission_; }
   std::string nextSessionId();
@@ -67,6 +70,7 @@ class ControlService final : public ControlServiceBase {
   ServiceOptions options_;
   BackendRegistry& backends_;
   ThreadPool& executor_;
+  ThreadPool* bulk_executor_ = nullptr;
   ServiceMetrics& metrics_;
   std::atomic<unsigned long long> session_counter_{0};
   const PrimitiveSource* primitives_ = nullptr;

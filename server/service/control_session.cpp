@@ -112,18 +112,19 @@ void ControlSession::handleConfig(const v1::SessionConfig& config) {
     return;
   }
   drone_ = parsed.drone;
+  bulk_ = work > service_.options().admission.bulk_work;
   const SessionShape shape = sessionShape(parsed.settings, parsed.task);
   ReferenceChoice reference = chooseReference(parsed.settings, drone_.name, service_.primitiveSource());
   const std::string& note = reference.note;
   const std::size_t primitives = reference.primitives;
   controller_ = std::make_unique<WaypointController>(
       core::makeDroneModel(parsed.drone), parsed.settings, std::move(parsed.task),
-      service_.backends().create(backend_name_, shape), std::move(reference.factory));
+      service_.backends().create(backend_name_, shape, bulk_), std::move(reference.factory));
   service_.metrics().sessionStarted();
   logLine("session " + id_ + " start peer=" + logValue(peer_) + " client=\"" + logValue(config.client_name()) +
           "\" drone=\"" + logValue(drone_.name) + "\"" + " backend=" + backend_name_ +
           " K=" + std::to_string(parsed.settings.rollouts) + " N=" + std::to_string(parsed.settings.horizon_steps) +
-          " waypoints=" + std::to_string(config.waypoints_m_size()) +
+          " waypoints=" + std::to_string(config.waypoints_m_size()) + (bulk_ ? " bulk" : "") +
           " reference=" + core::formatSetting(parsed.settings, core::settingSpec("reference")) +
           (note.empty() ? "" : " (" + note + ")"));
   response_.Clear();
@@ -153,7 +154,9 @@ void ControlSession::handleState(const v1::DroneState& state) {
   const std::uint64_t sequence = state.sequence();
   const std::int64_t stamp_ns = state.stamp_ns();
   // Solve off gRPC's threads; the reactor stays alive because no Finish() happens meanwhile.
-  service_.executor().post([this, x, sequence, stamp_ns] { solve(x, sequence, stamp_ns); });
+  (bulk_ ? service_.bulkExecutor() : service_.executor()).post([this, x, sequence, stamp_ns] {
+    solve(x, sequence, stamp_ns);
+  });
 }
 
 void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64_t stamp_ns) {

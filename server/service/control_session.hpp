@@ -42,6 +42,7 @@ class ControlSession final : public grpc::ServerBidiReactor<grpc::ByteBuffer, gr
   std::string backend_name_;
   std::chrono::steady_clock::time_point state_received_;
   bool writing_command_ = false;
+  bool bulk_ = false;  ///< more work than AdmissionLimits::bulk_work: solves at background priority
   std::uint64_t commands_ = 0;
   std::uint64_t deadline_misses_ = 0;
   bool finished_ = false;
