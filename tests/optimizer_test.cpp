@@ -1,6 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <sched.h>
+
+#include <atomic>
 #include <cmath>
+#include <future>
 #include <memory>
 
 #include "core/dynamics.hpp"
@@ -126,28 +130,40 @@ TEST(MppiOptimizer, ANonFinitePlanIsSolvedAgainFromHoverAndNeverEmitted) {
   EXPECT_THROW(stuck.iterate(test::stateAt({}), ref.data(), {}, 0, {}), NonFinitePlan);
 }
 
+/// K=64 rollouts hovering at the origin around a hover plan, the reference standing 1 m off.
+struct HoverProblem {
+  explicit HoverProblem(const core::DroneModel& model) {
+    s.rollouts = 64;
+    nominal.assign(static_cast<size_t>(s.horizon_steps), core::hoverControl(model));
+    ref.assign(static_cast<size_t>(s.horizon_steps), test::stateAt({1.0f, 0.0f, 0.0f}));
+    out.resize(nominal.size());
+    p.model = model;
+    p.weights = s.costs;
+    p.initial_state = test::stateAt({});
+    p.previous_control = core::hoverControl(model);
+    p.nominal = nominal.data();
+    p.reference = ref.data();
+    p.horizon_steps = s.horizon_steps;
+    p.dt = s.step_s;
+    p.noise_std = {2.0f, {1.0f, 1.0f, 1.0f}};
+    p.noise_key = core::noiseKey(3, 0);
+    p.rollouts = s.rollouts;
+    p.lambda = s.lambda;
+  }
+  core::MppiSettings s;
+  std::vector<core::Control> nominal, out;
+  std::vector<core::State> ref;
+  core::RolloutProblem p;
+};
+
 TEST(CpuRolloutBackend, NominalRolloutHasNoNoiseAndCostsMatchADirectRollout) {
   ThreadPool pool(2);
   const auto model = test::thesisModel();
-  core::MppiSettings s;
-  s.rollouts = 64;
   CpuRolloutBackend backend(pool);
-  std::vector<core::Control> nominal(static_cast<size_t>(s.horizon_steps), core::hoverControl(model));
-  std::vector<core::State> ref(static_cast<size_t>(s.horizon_steps), test::stateAt({1.0f, 0.0f, 0.0f}));
-  core::RolloutProblem p;
-  p.model = model;
-  p.weights = s.costs;
-  p.initial_state = test::stateAt({});
-  p.previous_control = core::hoverControl(model);
-  p.nominal = nominal.data();
-  p.reference = ref.data();
-  p.horizon_steps = s.horizon_steps;
-  p.dt = s.step_s;
-  p.noise_std = {2.0f, {1.0f, 1.0f, 1.0f}};
-  p.noise_key = core::noiseKey(3, 0);
-  std::vector<core::Control> out(nominal.size());
-  p.rollouts = s.rollouts;
-  p.lambda = s.lambda;
+  HoverProblem hover(model);
+  const core::MppiSettings& s = hover.s;
+  const core::RolloutProblem& p = hover.p;
+  std::vector<core::Control>& out = hover.out;
   backend.improve(p, out.data());
   // Rollout 0 hovers in place: its cost is the tracking cost of standing 1 m off the reference.
   EXPECT_NEAR(backend.lastCosts()[0], static_cast<float>(s.horizon_steps) * s.costs.tracking.position, 1e-2f);
@@ -167,6 +183,34 @@ TEST(ThreadPool, ParallelForCoversEveryIndexOnceFromConcurrentCallers) {
   t1.join();
   t2.join();
   for (const auto& h : hits) EXPECT_EQ(h.load(), 3);
+}
+
+TEST(ThreadPool, BackgroundWorkersRunUnderSchedIdleAndOthersUnderTheDefault) {
+  ThreadPool background(2, true), normal(2);
+  std::atomic<int> background_policy{-1}, normal_policy{-1};
+  std::promise<void> ran_background, ran_normal;
+  background.post([&] {
+    background_policy = sched_getscheduler(0);
+    ran_background.set_value();
+  });
+  normal.post([&] {
+    normal_policy = sched_getscheduler(0);
+    ran_normal.set_value();
+  });
+  ran_background.get_future().wait();
+  ran_normal.get_future().wait();
+  EXPECT_EQ(background_policy.load(), SCHED_IDLE);
+  EXPECT_EQ(normal_policy.load(), SCHED_OTHER);
+}
+
+TEST(CpuRolloutBackend, ACancelledSolveThrowsInsteadOfReturningAPlan) {
+  ThreadPool pool(2);
+  std::atomic<bool> cancel{false};
+  CpuRolloutBackend backend(pool, &cancel);
+  HoverProblem hover(test::thesisModel());
+  EXPECT_NO_THROW(backend.improve(hover.p, hover.out.data()));
+  cancel = true;
+  EXPECT_THROW(backend.improve(hover.p, hover.out.data()), SolveCancelled);
 }
 
 }  // namespace
