@@ -72,7 +72,10 @@ void flyDrone(const std::shared_ptr<grpc::Channel>& channel, int index, int roll
   auto next = start + std::chrono::microseconds(std::uniform_int_distribution<int>(0, 9999)(rng));
   const long steps = static_cast<long>(seconds * 100.0);
   const auto end = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
-  std::vector<double> mine;
+  // Written in place, never grown: the soak measures the process's RSS, and a recorder that grows
+  // by 8 bytes a step (30 MB for 64 drones in 10 minutes) would read as a leak.
+  std::vector<double> mine(paced ? static_cast<size_t>(steps) : 0, 0.0);
+  size_t recorded = 0;
   long late = 0;
   if (!paced) std::this_thread::sleep_until(start);
   for (long i = 0; paced ? i < steps : Clock::now() < end; ++i) {
@@ -97,11 +100,13 @@ void flyDrone(const std::shared_ptr<grpc::Channel>& channel, int index, int roll
                  static_cast<float>(cmd->body_rate_rad_s().z())}},
                0.01f);
     if (i >= (paced ? 50 : 1)) {  // the first half second warms up connections and caches
-      mine.push_back(dt);
+      if (recorded < mine.size()) mine[recorded] = dt; else mine.push_back(dt);
+      ++recorded;
       if (dt > 0.01) ++late;
     }
     if (Clock::now() > next) next = Clock::now();  // fell behind: do not burst to catch up
   }
+  mine.resize(recorded);
   stream->close();
   std::lock_guard<std::mutex> lock(*mutex);
   out->latency_s.insert(out->latency_s.end(), mine.begin(), mine.end());

@@ -20,5 +20,7 @@ strip --strip-unneeded "$root"/.gpu/bin/* "$root"/.gpu/lib/* 2>/dev/null || true
 du -sh "$root/.gpu"
 
 # Compressed, the bundle travels beside the tree: carry [".gpu.tar.xz"], then `tar -xJf .gpu.tar.xz`.
-tar -cJf "$root/.gpu.tar.xz" -C "$root" .gpu
+# Written aside and renamed: a device call carrying the old file while this runs keeps reading it.
+tar -cJf "$root/.gpu.tar.xz.partial" -C "$root" .gpu
+mv -f "$root/.gpu.tar.xz.partial" "$root/.gpu.tar.xz"
 ls -la "$root/.gpu.tar.xz"
