@@ -265,7 +265,7 @@ int main(int argc, char** argv) {
     std::cerr << "mppi-server: cannot listen on " << listen << "\n";
     return 1;
   }
-  if (plaintext) plaintext->start(server.get());
+  if (plaintext) plaintext->start(server.get(), [&metrics] { metrics.countRefusedConnection(); });
 
   std::thread stopper([&] {
     int sig = 0;

@@ -32,6 +32,10 @@ set_tests_properties(tls_integration PROPERTIES TIMEOUT 300 LABELS integration)
 add_test(NAME listener_survival
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/listener_survival.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-sim>)
 set_tests_properties(listener_survival PROPERTIES TIMEOUT 300 LABELS integration)
+add_test(NAME shutdown_mid_solve
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/shutdown_mid_solve.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-sim>
+          ${PROJECT_SOURCE_DIR}/data/tracks/obstacles-slalom.json)
+set_tests_properties(shutdown_mid_solve PROPERTIES TIMEOUT 300 LABELS integration)
 
 # GPU tests build everywhere and skip themselves without a device.
 mppi_test(gpu_tests gpu_parity_test.cpp)

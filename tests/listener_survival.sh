@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Listener survival (issue 12, finding 3): under a descriptor limit of 96, a client opens 160 idle
-# connections; the server runs out of descriptors, refuses (and logs) the excess instead of losing
-# its listener, and once the client lets go a flight connects and passes every waypoint. With
-# gRPC 1.51's own listener the last flight never connected ("Failed accept4: Too many open files").
+# connections; the server runs out of descriptors and refuses the excess (logged, and counted in
+# /metrics) instead of losing its listener, and once the client lets go a flight connects and
+# passes every waypoint. With gRPC 1.51's own listener that flight never connected ("Failed
+# accept4: Too many open files").
 #   usage: listener_survival.sh SERVER_EXE SIM_EXE
 set -euo pipefail
 server_exe=$(realpath "$1") sim_exe=$(realpath "$2")
@@ -11,9 +12,9 @@ pid=""
 trap '[[ -n $pid ]] && kill $pid 2>/dev/null; rm -rf "$work"' EXIT
 cd "$work"
 for attempt in 1 2 3 4 5; do
-  port=$((20000 + RANDOM % 20000))
+  port=$((20000 + RANDOM % 20000)); mport=$((port + 1))
   # Soft and hard limit both 96: the server raises its soft limit to the hard one at start.
-  (ulimit -Sn 96 && ulimit -Hn 96 && exec "$server_exe" --listen 127.0.0.1:$port --metrics "" --threads 2) \
+  (ulimit -Sn 96 && ulimit -Hn 96 && exec "$server_exe" --listen 127.0.0.1:$port --metrics 127.0.0.1:$mport --threads 2) \
     >server.log 2>&1 &
   pid=$!
   for _ in $(seq 50); do grep -q listening server.log && break; kill -0 $pid 2>/dev/null || break; sleep 0.1; done
@@ -41,6 +42,9 @@ for try in 1 2 3 4 5 6 7 8 9 10; do
   if "$sim_exe" --server 127.0.0.1:$port --waypoints 2 --track-seed 5 --rollouts 128 --require-success >fly.log 2>&1; then
     grep "descriptor limit" server.log | tail -1
     echo "flew after the descriptor limit (try $try)"
+    refused=$(curl -sf "http://127.0.0.1:$mport/metrics" | awk '/^mppi_connections_refused_total/ {print $2}')
+    echo "mppi_connections_refused_total $refused"
+    [[ -n $refused && ${refused%.*} -gt 0 ]] || { echo "refusals not counted"; exit 1; }
     exit 0
   fi
   sleep 1

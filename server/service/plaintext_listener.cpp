@@ -14,6 +14,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <utility>
 
 #include "server/service/log.hpp"
 
@@ -102,7 +103,8 @@ PlaintextListener::~PlaintextListener() {
     if (fd >= 0) ::close(fd);
 }
 
-void PlaintextListener::start(grpc::Server* server) {
+void PlaintextListener::start(grpc::Server* server, std::function<void()> on_refused) {
+  on_refused_ = std::move(on_refused);
   thread_ = std::thread([this, server] { acceptLoop(server); });
 }
 
@@ -133,6 +135,7 @@ void PlaintextListener::refuseOne() {
     if (fd >= 0) {
       ::close(fd);
       refused_.fetch_add(1);
+      if (on_refused_) on_refused_();
     }
     reserve_fd_ = openReserve();
   }

@@ -12,6 +12,7 @@
 // raised soft limit, the session caps, and the idle timeouts (docs/operations.md).
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -34,8 +35,9 @@ class PlaintextListener {
   PlaintextListener& operator=(const PlaintextListener&) = delete;
 
   int port() const { return port_; }
-  /// Starts accepting into `server` (built without listening ports) on a thread of its own.
-  void start(grpc::Server* server);
+  /// Starts accepting into `server` (built without listening ports) on a thread of its own;
+  /// `on_refused` (optional) is called for each connection refused at the descriptor limit.
+  void start(grpc::Server* server, std::function<void()> on_refused = {});
   /// Stops accepting and closes the listening socket; connections already handed over stay.
   void stop();
 
@@ -56,6 +58,7 @@ class PlaintextListener {
   int wake_read_ = -1, wake_write_ = -1;  ///< a pipe: stop() wakes the loop out of poll()
   int reserve_fd_ = -1;
   std::atomic<std::uint64_t> refused_{0};
+  std::function<void()> on_refused_;
   std::int64_t last_refusal_log_ns_ = 0;
   mutable std::mutex peers_mutex_;
   std::map<int, std::string> peers_;  ///< descriptor -> client address; a reused number overwrites

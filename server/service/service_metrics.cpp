@@ -37,6 +37,11 @@ ServiceMetrics::ServiceMetrics(const std::string& version)
                        .Help("Sessions cancelled for sending no state within the idle timeout")
                        .Register(*registry_)
                        .Add({})),
+      refused_connections_(prometheus::BuildCounter()
+                               .Name("mppi_connections_refused_total")
+                               .Help("Connections closed on arrival because the descriptor limit was reached")
+                               .Register(*registry_)
+                               .Add({})),
       active_sessions_(prometheus::BuildGauge()
                            .Name("mppi_active_sessions")
                            .Help("Control sessions currently open")

@@ -26,6 +26,7 @@ class ServiceMetrics {
   void observeGpuBatch(int drones, double gpu_seconds);
   void observePrimitiveQuery(double seconds) { primitive_query_.Observe(seconds); }
   void countIdleClosed(int sessions) { idle_closed_.Increment(sessions); }
+  void countRefusedConnection() { refused_connections_.Increment(); }
   void sessionStarted() { active_sessions_.Increment(); }
   void sessionEnded() { active_sessions_.Decrement(); }
 
@@ -37,6 +38,7 @@ class ServiceMetrics {
   prometheus::Counter& deadline_misses_;
   prometheus::Family<prometheus::Counter>& rejected_;
   prometheus::Counter& idle_closed_;
+  prometheus::Counter& refused_connections_;
   prometheus::Gauge& active_sessions_;
   prometheus::Histogram& gpu_batch_duration_;
   prometheus::Histogram& gpu_batch_size_;

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# SIGTERM in the middle of a long solve (issue 12, finding 6: 17 s to exit, the unit allows 5):
+# a session of K=65536 N=200 with the slalom's obstacles (over a second a solve on the CPU) is
+# flying when the server gets SIGTERM; its solve is cancelled, the client is told why
+# ("solve cancelled: the server is shutting down", UNAVAILABLE), and the server exits 0. The time
+# to exit is printed, not asserted (no test here depends on the machine's speed).
+#   usage: shutdown_mid_solve.sh SERVER_EXE SIM_EXE TRACK_JSON
+set -euo pipefail
+server_exe=$(realpath "$1") sim_exe=$(realpath "$2") track=$(realpath "$3")
+work=$(mktemp -d)
+pid="" sim=""
+trap '[[ -n $pid ]] && kill -9 $pid 2>/dev/null; [[ -n $sim ]] && kill $sim 2>/dev/null; rm -rf "$work"' EXIT
+cd "$work"
+for attempt in 1 2 3 4 5; do
+  port=$((20000 + RANDOM % 20000))
+  "$server_exe" --listen 127.0.0.1:$port --metrics "" --threads 2 --max-work-per-session 1e9 >server.log 2>&1 &
+  pid=$!
+  for _ in $(seq 50); do grep -q listening server.log && break; kill -0 $pid 2>/dev/null || break; sleep 0.1; done
+  grep -q listening server.log && break
+  wait $pid 2>/dev/null || true
+done
+grep -q listening server.log || { cat server.log; exit 1; }
+
+"$sim_exe" --server 127.0.0.1:$port --track "$track" --rollouts 65536 --horizon-steps 200 >sim.log 2>&1 &
+sim=$!
+for _ in $(seq 300); do grep -q "session s1 start" server.log && break; sleep 0.1; done
+grep -q "session s1 start" server.log || { echo "the session never started"; cat server.log sim.log; exit 1; }
+sleep 0.5  # inside the first solve (which lasts over a second), or between two: both are cancelled
+start=$(date +%s.%N)
+kill -TERM $pid
+rc=0; wait $pid || rc=$?
+pid=""
+echo "server exited $rc, $(echo "$(date +%s.%N) - $start" | bc) s after SIGTERM"
+[[ $rc -eq 0 ]] || { cat server.log; exit 1; }
+wait $sim || true
+sim=""
+grep -q "solve cancelled: the server is shutting down" sim.log || { echo "the client was not told"; cat sim.log; exit 1; }
+grep -q "signal SIGTERM: shutting down" server.log
