@@ -4,7 +4,8 @@
 # sessions at the default work cap, then starts the soak (64 drones at 100 Hz, server defaults
 # K=512 N=40, 600 s) in its own process session so that it outlives the call, and waits;
 # `collect`, the next call on the same warm machine, waits for the soak and prints its table.
-# Expects .gpu/ (scripts/gpu_bundle.sh).    usage: bench/gpu_soak_run.sh start|collect OUT
+# TESTS=1 runs the GPU tests and the K=512 N=20 iteration pair first (as gpu_experiment_run.sh).
+# Expects .gpu/ (scripts/gpu_bundle.sh).    usage: [TESTS=1] bench/gpu_soak_run.sh start|collect OUT
 set -uo pipefail
 phase=${1:?start or collect}
 out=${2:-${OUT:-/tmp/gpu-out}}
@@ -14,6 +15,20 @@ bin=$PWD/.gpu/bin
 mkdir -p "$out"
 if [[ $phase == start ]]; then
   nvidia-smi --query-gpu=name,driver_version --format=csv,noheader | tee "$out/device.txt"
+  if [[ -n ${TESTS:-} ]]; then  # the GPU tests and the K=512 N=20 pair first, on an idle GPU
+    echo "== gpu_tests"
+    timeout 150 $bin/gpu_tests 2>&1 | grep -vE "^20[0-9-]+T" > "$out/gpu_tests.txt"
+    grep -E "^\[  (PASSED|FAILED)|FAILED|Failure|tolerance|max " "$out/gpu_tests.txt" | head -30
+    echo "== K=512 N=20, linear vs primitive terms, interleaved"
+    for round in 1 2; do
+      for variant in linear primitive; do
+        flag=""; [[ $variant == primitive ]] && flag="--primitive-terms"
+        timeout 60 $bin/cuda_iteration_bench --iterations 3000 --rollouts 512 --horizons 20 $flag \
+          > "$out/iteration-$variant-$round.txt" 2>&1
+        grep -E "^\| 512" "$out/iteration-$variant-$round.txt" | sed "s/^/$variant $round /"
+      done
+    done
+  fi
   echo "== one healthy drone (and 64) beside 4 abusive sessions K=65536 N=64, 20 s each"
   timeout 120 $bin/fleet_bench --backend cuda --drones 1 64 --horizon 40 --seconds 20 --abusive 4 \
     > "$out/abusive.txt" 2>"$out/abusive.err"
