@@ -4,6 +4,8 @@
 # flying when the server gets SIGTERM; its solve is cancelled, the client is told why
 # ("solve cancelled: the server is shutting down", UNAVAILABLE), and the server exits 0. The time
 # to exit is printed, not asserted (no test here depends on the machine's speed).
+# The session is kept interactive (--bulk-work): a bulk one solves under SCHED_IDLE, which on a
+# machine loaded by other tests may not run at all before the stream's grace period ends.
 #   usage: shutdown_mid_solve.sh SERVER_EXE SIM_EXE TRACK_JSON
 set -euo pipefail
 server_exe=$(realpath "$1") sim_exe=$(realpath "$2") track=$(realpath "$3")
@@ -13,7 +15,8 @@ trap '[[ -n $pid ]] && kill -9 $pid 2>/dev/null; [[ -n $sim ]] && kill $sim 2>/d
 cd "$work"
 for attempt in 1 2 3 4 5; do
   port=$((20000 + RANDOM % 20000))
-  "$server_exe" --listen 127.0.0.1:$port --metrics "" --threads 2 --max-work-per-session 1e9 >server.log 2>&1 &
+  "$server_exe" --listen 127.0.0.1:$port --metrics "" --threads 2 --max-work-per-session 1e9 \
+    --bulk-work 1e18 >server.log 2>&1 &
   pid=$!
   for _ in $(seq 50); do grep -q listening server.log && break; kill -0 $pid 2>/dev/null || break; sleep 0.1; done
   grep -q listening server.log && break
