@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Everything issue 11 and 12 need from a GPU, in priority order, for one device call when little
+# device time is left (each stage's files stay under OUT if the call is cut short): GPU tests
+# (parity of the primitive terms and every obstacle shape), the K=512 N=20 iteration pair, one
+# healthy drone (and 64) beside four abusive sessions, the 100-run experiment (linear vs primitive,
+# lead 2 m), and a soak of SOAK_S seconds (64 drones, K=512 N=40).
+# Expects .gpu/ (scripts/gpu_bundle.sh).    usage: [RUNS=100] [SOAK_S=180] bench/gpu_short_run.sh OUT
+set -uo pipefail
+out=${1:-${OUT:-/tmp/gpu-out}}
+runs=${RUNS:-100}
+soak_s=${SOAK_S:-180}
+mkdir -p "$out"
+export LD_LIBRARY_PATH=$PWD/.gpu/lib
+bin=$PWD/.gpu/bin
+nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv,noheader | tee "$out/device.txt"
+echo "== gpu_tests"
+timeout 120 $bin/gpu_tests 2>&1 | grep -vE "^20[0-9-]+T" > "$out/gpu_tests.txt"
+grep -E "^\[  (PASSED|FAILED)|FAILED|Failure|tolerance|max " "$out/gpu_tests.txt" | head -30
+echo "== K=512 N=20, linear vs primitive terms, interleaved"
+for round in 1 2; do
+  for variant in linear primitive; do
+    flag=""; [[ $variant == primitive ]] && flag="--primitive-terms"
+    timeout 60 $bin/cuda_iteration_bench --iterations 3000 --rollouts 512 --horizons 20 $flag \
+      > "$out/iteration-$variant-$round.txt" 2>&1
+    grep -E "^\| 512" "$out/iteration-$variant-$round.txt" | sed "s/^/$variant $round /"
+  done
+done
+echo "== one healthy drone (and 64) beside 4 abusive sessions K=65536 N=64, 20 s each"
+timeout 100 $bin/fleet_bench --backend cuda --drones 1 64 --horizon 40 --seconds 20 --abusive 4 \
+  > "$out/abusive.txt" 2>/dev/null
+grep -E "^\||beside" "$out/abusive.txt"
+echo "== experiment: linear vs primitive (lead 2 m), $runs runs"
+$bin/mppi-server --backend cuda --primitive-db data/primitives.db --listen 127.0.0.1:50061 --metrics "" \
+  --executor-threads 64 >"$out/server.log" 2>&1 &
+server=$!
+sleep 3
+timeout ${TIMEOUT_EXPERIMENT:-150} $bin/mppi-experiment --server 127.0.0.1:50061 --backend cuda --runs "$runs" \
+  --parallel 32 --variants linear,primitive --reference-max-lead-m 2 --out "$out/experiment" \
+  > "$out/experiment.txt" 2>"$out/experiment.err"
+tail -25 "$out/experiment.txt"; tail -2 "$out/experiment.err"
+kill $server; wait $server 2>/dev/null
+gzip -f "$out"/experiment/paths.csv 2>/dev/null
+echo "== soak: 64 drones, K=512 N=40, $soak_s s"
+timeout $((soak_s + 60)) $bin/fleet_bench --backend cuda --drones 64 --horizon 40 --seconds "$soak_s" --sample-s 10 \
+  > "$out/soak.txt" 2>/dev/null
+grep -E "^\||beside" "$out/soak.txt"
