@@ -1,6 +1,7 @@
 // Honest statistics: the crash kinds that end a simulated flight, and generated tracks that keep
 // their waypoints above the ground.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <fstream>
@@ -11,6 +12,13 @@
 
 namespace mppi {
 namespace {
+
+/// In the test's temporary folder, named after this process: two suites running at once (CI's
+/// stress runs) must not write each other's files.
+std::string uniqueTempPath(const std::string& name) {
+  return testing::TempDir() + "/mppi-" + std::to_string(::getpid()) + "-" + name;
+}
+
 
 TEST(FlightCrash, EachKindIsNamedAndANormalStateIsNone) {
   core::TrackBounds b;
@@ -61,7 +69,7 @@ TEST(TrackFile, GroundAndBoxRoundTripAndAWaypointBelowTheGroundIsRefused) {
   t.start = {0, 0, 3};
   t.waypoints = {{2, 0, 3}, {2, 2, 4}};
   t.bounds = core::boundsAround(t, 10.0f, -1.0f);
-  const std::string path = testing::TempDir() + "/track.json";
+  const std::string path = uniqueTempPath("track.json");
   core::saveTrack(t, path);
   const core::Track back = core::loadTrack(path);
   EXPECT_EQ(back.bounds.ground_z, -1.0f);
@@ -80,7 +88,7 @@ TEST(TrackFile, ObstaclesOfEveryShapeRoundTripAndBadOnesAreNamed) {
   t.bounds = core::boundsAround(t, 10.0f);
   t.obstacles = {core::Obstacle::cylinder(2, 0, 0.5f), core::Obstacle::cylinder(2, 1, 0.5f, 0, 4),
                  core::Obstacle::sphere({1, 2, 3}, 0.25f), core::Obstacle::box({1, -1, 0}, {3, 1, 2})};
-  const std::string path = testing::TempDir() + "/obstacles.json";
+  const std::string path = uniqueTempPath("obstacles.json");
   core::saveTrack(t, path);
   const core::Track back = core::loadTrack(path);
   ASSERT_EQ(back.obstacles.size(), 4u);
