@@ -278,7 +278,11 @@ int main(int argc, char** argv) {
     logLine(std::string("signal ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ": shutting down");
     if (plaintext) plaintext->stop();
     backends.cancelSolves();  // a long CPU solve stops within a chunk instead of delaying the exit
+    // The metrics server takes about 2 s to stop after a scrape (its workers wait out a
+    // keep-alive read): stop it beside the sessions' grace period, not after it.
+    std::thread metrics_stopper([&exposer] { exposer.reset(); });
     server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+    metrics_stopper.join();
   });
 
   const std::string host = listen.substr(0, listen.rfind(':'));

@@ -14,8 +14,8 @@ pid="" sim=""
 trap '[[ -n $pid ]] && kill -9 $pid 2>/dev/null; [[ -n $sim ]] && kill $sim 2>/dev/null; rm -rf "$work"' EXIT
 cd "$work"
 for attempt in 1 2 3 4 5; do
-  port=$((20000 + RANDOM % 20000))
-  "$server_exe" --listen 127.0.0.1:$port --metrics "" --threads 2 --max-work-per-session 1e9 \
+  port=$((20000 + RANDOM % 20000)); mport=$((port + 1))
+  "$server_exe" --listen 127.0.0.1:$port --metrics 127.0.0.1:$mport --threads 2 --max-work-per-session 1e9 \
     --bulk-work 1e18 >server.log 2>&1 &
   pid=$!
   for _ in $(seq 50); do grep -q listening server.log && break; kill -0 $pid 2>/dev/null || break; sleep 0.1; done
@@ -26,9 +26,12 @@ grep -q listening server.log || { cat server.log; exit 1; }
 
 "$sim_exe" --server 127.0.0.1:$port --track "$track" --rollouts 65536 --horizon-steps 200 >sim.log 2>&1 &
 sim=$!
-for _ in $(seq 300); do grep -q "session s1 start" server.log && break; sleep 0.1; done
-grep -q "session s1 start" server.log || { echo "the session never started"; cat server.log sim.log; exit 1; }
-sleep 0.5  # inside the first solve (which lasts over a second), or between two: both are cancelled
+# After the first command: the session's first iteration also sizes its K x N buffers (210 MB
+# here), which no cancel interrupts and which on a loaded machine took over 2 s. The second solve
+# (over a second) is then in flight, or about to start: both are cancelled.
+commands() { curl -sf "http://127.0.0.1:$mport/metrics" | awk '/^mppi_commands_total/ {n += $2} END {print n + 0}'; }
+for _ in $(seq 600); do [[ $(commands) -ge 1 ]] && break; sleep 0.1; done
+[[ $(commands) -ge 1 ]] || { echo "no command within a minute"; cat server.log sim.log; exit 1; }
 start=$(date +%s.%N)
 kill -TERM $pid
 rc=0; wait $pid || rc=$?
@@ -37,5 +40,5 @@ echo "server exited $rc, $(echo "$(date +%s.%N) - $start" | bc) s after SIGTERM"
 [[ $rc -eq 0 ]] || { cat server.log; exit 1; }
 wait $sim || true
 sim=""
-grep -q "solve cancelled: the server is shutting down" sim.log || { echo "the client was not told"; cat sim.log; exit 1; }
+grep -q "solve cancelled: the server is shutting down" sim.log || { echo "the client was not told"; cat sim.log server.log; exit 1; }
 grep -q "signal SIGTERM: shutting down" server.log
