@@ -11,17 +11,9 @@ mkdir -p "$out"
 export LD_LIBRARY_PATH=$PWD/.gpu/lib
 bin=.gpu/bin
 nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv 2>&1 | tee "$out/device.txt"
-echo "== gpu_tests"
-timeout 150 $bin/gpu_tests 2>&1 | grep -vE "^20[0-9-]+T" > "$out/gpu_tests.txt"
-grep -E "^\[  (PASSED|FAILED)|FAILED|Failure|tolerance|max " "$out/gpu_tests.txt" | head -30
-echo "== K=512 N=20, linear vs primitive terms, interleaved (median us)"
-for round in 1 2; do
-  for variant in linear primitive; do
-    flag=""; [[ $variant == primitive ]] && flag="--primitive-terms"
-    timeout 60 $bin/cuda_iteration_bench --iterations 3000 --rollouts 512 --horizons 20 $flag > "$out/iteration-$variant-$round.txt" 2>&1
-    grep -E "^\| 512" "$out/iteration-$variant-$round.txt" | sed "s/^/$variant $round /"
-  done
-done
+source "$(dirname "$0")/gpu_stages.sh"
+gpu_tests_stage "$out"
+iteration_pair_stage "$out"
 $bin/mppi-server --backend cuda --primitive-db data/primitives.db --listen 127.0.0.1:50061 --metrics "" \
   --executor-threads 64 >"$out/server.log" 2>&1 &
 server=$!

@@ -15,24 +15,12 @@ bin=$PWD/.gpu/bin
 mkdir -p "$out"
 if [[ $phase == start ]]; then
   nvidia-smi --query-gpu=name,driver_version --format=csv,noheader | tee "$out/device.txt"
+  source "$(dirname "$0")/gpu_stages.sh"
   if [[ -n ${TESTS:-} ]]; then  # the GPU tests and the K=512 N=20 pair first, on an idle GPU
-    echo "== gpu_tests"
-    timeout 150 $bin/gpu_tests 2>&1 | grep -vE "^20[0-9-]+T" > "$out/gpu_tests.txt"
-    grep -E "^\[  (PASSED|FAILED)|FAILED|Failure|tolerance|max " "$out/gpu_tests.txt" | head -30
-    echo "== K=512 N=20, linear vs primitive terms, interleaved"
-    for round in 1 2; do
-      for variant in linear primitive; do
-        flag=""; [[ $variant == primitive ]] && flag="--primitive-terms"
-        timeout 60 $bin/cuda_iteration_bench --iterations 3000 --rollouts 512 --horizons 20 $flag \
-          > "$out/iteration-$variant-$round.txt" 2>&1
-        grep -E "^\| 512" "$out/iteration-$variant-$round.txt" | sed "s/^/$variant $round /"
-      done
-    done
+    gpu_tests_stage "$out"
+    iteration_pair_stage "$out"
   fi
-  echo "== one healthy drone (and 64) beside 4 abusive sessions K=65536 N=64, 20 s each"
-  timeout 120 $bin/fleet_bench --backend cuda --drones 1 64 --horizon 40 --seconds 20 --abusive 4 \
-    > "$out/abusive.txt" 2>"$out/abusive.err"
-  grep -E "^\||beside" "$out/abusive.txt"
+  abusive_stage "$out"
   echo "== soak: 64 drones, K=512 N=40, 600 s"
   rm -rf "$soak_dir"; mkdir -p "$soak_dir"
   setsid bash -c "$bin/fleet_bench --backend cuda --drones 64 --horizon 40 --seconds 600 --sample-s 10 \
