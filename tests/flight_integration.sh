@@ -7,15 +7,9 @@ set -euo pipefail
 server_exe=$1 sim_exe=$2
 work=$(mktemp -d)
 trap 'kill $pid 2>/dev/null || true; rm -rf "$work"' EXIT
-for attempt in 1 2 3 4 5; do
-  port=$((20000 + RANDOM % 20000)); mport=$((port + 1))
-  "$server_exe" --listen 127.0.0.1:$port --metrics 127.0.0.1:$mport --threads 2 >"$work/server.log" 2>&1 &
-  pid=$!
-  for _ in $(seq 50); do grep -q listening "$work/server.log" && break; kill -0 $pid 2>/dev/null || break; sleep 0.1; done
-  grep -q listening "$work/server.log" && break
-  wait $pid 2>/dev/null || true
-done
-grep -q listening "$work/server.log" || { cat "$work/server.log"; exit 1; }
+source "$(dirname "$0")/support/start_server.sh"
+launch() { exec "$server_exe" --listen 127.0.0.1:$port --metrics 127.0.0.1:$mport --threads 2; }
+start_server "$work/server.log"
 "$sim_exe" --server 127.0.0.1:$port --waypoints 5 --track-seed 3 --require-success --csv-dir "$work/csv" \
   --save-track "$work/track.json"
 test -s "$work/csv/generated-3-run1.csv"

@@ -6,22 +6,16 @@
 # accept4: Too many open files").
 #   usage: listener_survival.sh SERVER_EXE SIM_EXE
 set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
 server_exe=$(realpath "$1") sim_exe=$(realpath "$2")
 work=$(mktemp -d)
 pid=""
 trap '[[ -n $pid ]] && kill $pid 2>/dev/null; rm -rf "$work"' EXIT
 cd "$work"
-for attempt in 1 2 3 4 5; do
-  port=$((20000 + RANDOM % 20000)); mport=$((port + 1))
-  # Soft and hard limit both 96: the server raises its soft limit to the hard one at start.
-  (ulimit -Sn 96 && ulimit -Hn 96 && exec "$server_exe" --listen 127.0.0.1:$port --metrics 127.0.0.1:$mport --threads 2) \
-    >server.log 2>&1 &
-  pid=$!
-  for _ in $(seq 50); do grep -q listening server.log && break; kill -0 $pid 2>/dev/null || break; sleep 0.1; done
-  grep -q listening server.log && break
-  wait $pid 2>/dev/null || true
-done
-grep -q listening server.log || { cat server.log; exit 1; }
+source "$here/support/start_server.sh"
+# Soft and hard limit both 96: the server raises its soft limit to the hard one at start.
+launch() { ulimit -Sn 96 && ulimit -Hn 96 && exec "$server_exe" --listen 127.0.0.1:$port --metrics 127.0.0.1:$mport --threads 2; }
+start_server server.log
 
 held=()
 for _ in $(seq 160); do

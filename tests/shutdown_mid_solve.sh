@@ -8,21 +8,18 @@
 # machine loaded by other tests may not run at all before the stream's grace period ends.
 #   usage: shutdown_mid_solve.sh SERVER_EXE SIM_EXE TRACK_JSON
 set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
 server_exe=$(realpath "$1") sim_exe=$(realpath "$2") track=$(realpath "$3")
 work=$(mktemp -d)
 pid="" sim=""
 trap '[[ -n $pid ]] && kill -9 $pid 2>/dev/null; [[ -n $sim ]] && kill $sim 2>/dev/null; rm -rf "$work"' EXIT
 cd "$work"
-for attempt in 1 2 3 4 5; do
-  port=$((20000 + RANDOM % 20000)); mport=$((port + 1))
-  "$server_exe" --listen 127.0.0.1:$port --metrics 127.0.0.1:$mport --threads 2 --max-work-per-session 1e9 \
-    --bulk-work 1e18 >server.log 2>&1 &
-  pid=$!
-  for _ in $(seq 50); do grep -q listening server.log && break; kill -0 $pid 2>/dev/null || break; sleep 0.1; done
-  grep -q listening server.log && break
-  wait $pid 2>/dev/null || true
-done
-grep -q listening server.log || { cat server.log; exit 1; }
+source "$here/support/start_server.sh"
+launch() {
+  exec "$server_exe" --listen 127.0.0.1:$port --metrics 127.0.0.1:$mport --threads 2 --max-work-per-session 1e9 \
+    --bulk-work 1e18
+}
+start_server server.log
 
 "$sim_exe" --server 127.0.0.1:$port --track "$track" --rollouts 65536 --horizon-steps 200 >sim.log 2>&1 &
 sim=$!

@@ -5,6 +5,7 @@
 # token the session is refused; plaintext is refused; a token without TLS is refused at start.
 #   usage: tls_integration.sh SERVER_EXE SIM_EXE
 set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
 server_exe=$(realpath "$1") sim_exe=$(realpath "$2")
 work=$(mktemp -d)
 pid=""
@@ -32,15 +33,12 @@ if "$server_exe" --listen 127.0.0.1:0 --metrics "" --token-file token >start.log
 fi
 grep -q "need --tls-cert" start.log
 
-for attempt in 1 2 3 4 5; do
-  port=$((20000 + RANDOM % 20000))
-  "$server_exe" --listen 127.0.0.1:$port --metrics "" --threads 2 --tls-cert server.pem --tls-key server.key \
-    --tls-client-ca ca.pem --token-file token >server.log 2>&1 &
-  pid=$!
-  for _ in $(seq 50); do grep -q listening server.log && break; kill -0 $pid 2>/dev/null || break; sleep 0.1; done
-  grep -q listening server.log && break
-  wait $pid 2>/dev/null || true
-done
+source "$here/support/start_server.sh"
+launch() {
+  exec "$server_exe" --listen 127.0.0.1:$port --metrics "" --threads 2 --tls-cert server.pem --tls-key server.key \
+    --tls-client-ca ca.pem --token-file token
+}
+start_server server.log
 grep -q "mTLS +token" server.log || { cat server.log; exit 1; }
 
 fly() { "$sim_exe" --server 127.0.0.1:$port --waypoints 2 --track-seed 5 --rollouts 128 "$@"; }
