@@ -7,8 +7,8 @@
 // RSS and open descriptors are sampled during the flight and their growth printed.
 #include <grpcpp/grpcpp.h>
 
-#include <CLI/CLI.hpp>
 #include <unistd.h>
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <atomic>
@@ -24,10 +24,10 @@
 
 #include "client/control_client.hpp"
 #include "proto/wire/wire.hpp"
-#include "sim_client/flight_stats.hpp"
-#include "sim_client/ideal_simulator.hpp"
 #include "server/service/backend_registry.hpp"
 #include "server/service/control_service.hpp"
+#include "sim_client/flight_stats.hpp"
+#include "sim_client/ideal_simulator.hpp"
 #include "tests/support/loopback_server.hpp"
 
 namespace {
@@ -100,7 +100,10 @@ void flyDrone(const std::shared_ptr<grpc::Channel>& channel, int index, int roll
                  static_cast<float>(cmd->body_rate_rad_s().z())}},
                0.01f);
     if (i >= (paced ? 50 : 1)) {  // the first half second warms up connections and caches
-      if (recorded < mine.size()) mine[recorded] = dt; else mine.push_back(dt);
+      if (recorded < mine.size())
+        mine[recorded] = dt;
+      else
+        mine.push_back(dt);
       ++recorded;
       if (dt > 0.01) ++late;
     }
@@ -197,7 +200,8 @@ int main(int argc, char** argv) {
   app.add_option("--abusive-horizon", abusive_horizon,
                  "N of each abusive session (the default K x N is the server's default work cap per session)")
       ->capture_default_str();
-  app.add_option("--sample-s", sample_s, "RSS and descriptor sampling interval [s] (the first sample after 10 % of the flight)")
+  app.add_option("--sample-s", sample_s,
+                 "RSS and descriptor sampling interval [s] (the first sample after 10 % of the flight)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
@@ -213,15 +217,21 @@ int main(int argc, char** argv) {
   });
   backends.setBulkPool(&bulk_pool);
   if (backends.resolve(backend).empty()) {
-    std::fprintf(stderr, "fleet_bench: backend %s unavailable: %s\n", backend.c_str(), backends.deviceDescription().c_str());
+    std::fprintf(stderr, "fleet_bench: backend %s unavailable: %s\n", backend.c_str(),
+                 backends.deviceDescription().c_str());
     return 1;
   }
   std::printf("backend %s, device: %s, K=%d N=%d, %.1f s per fleet, up to %d client connections", backend.c_str(),
               backends.deviceDescription().c_str(), rollouts, horizon, seconds, connections);
-  if (abusive) std::printf(", beside %d abusive sessions K=%d N=%d stepping back to back", abusive, abusive_rollouts, abusive_horizon);
-  std::printf("\nRSS and descriptors: the whole process (server and clients), first sample after 10 %% of the flight\n\n");
-  std::printf("| drones | steps | median [us] | p99 [us] | max [us] | late (>10 ms) | > 2 ms | mean batch | GPU time per batch [us] "
-              "| RSS first -> last (max) [MB] | RSS growth | fds first -> last |\n");
+  if (abusive)
+    std::printf(", beside %d abusive sessions K=%d N=%d stepping back to back", abusive, abusive_rollouts,
+                abusive_horizon);
+  std::printf(
+      "\nRSS and descriptors: the whole process (server and clients), first sample after 10 %% of the flight\n\n");
+  std::printf(
+      "| drones | steps | median [us] | p99 [us] | max [us] | late (>10 ms) | > 2 ms | mean batch | GPU time per batch "
+      "[us] "
+      "| RSS first -> last (max) [MB] | RSS growth | fds first -> last |\n");
   std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
   std::vector<std::string> abusive_rows;
   for (int d : fleets) {
@@ -258,25 +268,27 @@ int main(int argc, char** argv) {
     long over_target = 0;
     for (double s : result.latency_s) over_target += s > 0.002;
     const long b = batches.load();
-    std::printf("| %d | %zu | %.0f | %.0f | %.0f | %ld | %ld | %.1f | %.0f | %.0f -> %.0f (%.0f) | %+.1f %% | %d -> %d |%s\n", d,
-                result.latency_s.size(), 1e6 * sim::percentile(result.latency_s, 50),
-                1e6 * sim::percentile(result.latency_s, 99), 1e6 * sim::percentile(result.latency_s, 100), result.late,
-                over_target, b ? static_cast<double>(batched_drones.load()) / static_cast<double>(b) : 0.0,
-                b ? 1e6 * gpu_time.load() / static_cast<double>(b) : 0.0, resources.rssFirst(), resources.rssLast(),
-                resources.rssMax(),
-                resources.rssFirst() > 0 ? 100.0 * (resources.rssLast() / resources.rssFirst() - 1.0) : 0.0,
-                resources.fdsFirst(), resources.fdsLast(),
-                failures.load() ? (" " + count(failures.load()) + " drones failed").c_str() : "");
+    std::printf(
+        "| %d | %zu | %.0f | %.0f | %.0f | %ld | %ld | %.1f | %.0f | %.0f -> %.0f (%.0f) | %+.1f %% | %d -> %d |%s\n",
+        d, result.latency_s.size(), 1e6 * sim::percentile(result.latency_s, 50),
+        1e6 * sim::percentile(result.latency_s, 99), 1e6 * sim::percentile(result.latency_s, 100), result.late,
+        over_target, b ? static_cast<double>(batched_drones.load()) / static_cast<double>(b) : 0.0,
+        b ? 1e6 * gpu_time.load() / static_cast<double>(b) : 0.0, resources.rssFirst(), resources.rssLast(),
+        resources.rssMax(), resources.rssFirst() > 0 ? 100.0 * (resources.rssLast() / resources.rssFirst() - 1.0) : 0.0,
+        resources.fdsFirst(), resources.fdsLast(),
+        failures.load() ? (" " + count(failures.load()) + " drones failed").c_str() : "");
     if (abusive)
-      abusive_rows.push_back("| " + count(d) + " | " + count(static_cast<long>(abusive_result.latency_s.size())) + " | " +
-                             count(std::lround(1e3 * sim::percentile(abusive_result.latency_s, 50))) + " | " +
+      abusive_rows.push_back("| " + count(d) + " | " + count(static_cast<long>(abusive_result.latency_s.size())) +
+                             " | " + count(std::lround(1e3 * sim::percentile(abusive_result.latency_s, 50))) + " | " +
                              count(std::lround(1e3 * sim::percentile(abusive_result.latency_s, 100))) + " | " +
                              count(abusive_failures.load()) + " |");
     std::fflush(stdout);
   }
   if (!abusive_rows.empty()) {
-    std::printf("\nabusive sessions (unpaced, beside the fleet above)\n\n| fleet | their steps | median [ms] | max [ms] | failed |\n"
-                "| --- | --- | --- | --- | --- |\n");
+    std::printf(
+        "\nabusive sessions (unpaced, beside the fleet above)\n\n| fleet | their steps | median [ms] | max [ms] | "
+        "failed |\n"
+        "| --- | --- | --- | --- | --- |\n");
     for (const auto& row : abusive_rows) std::printf("%s\n", row.c_str());
   }
   return 0;

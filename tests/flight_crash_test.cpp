@@ -19,7 +19,6 @@ std::string uniqueTempPath(const std::string& name) {
   return testing::TempDir() + "/mppi-" + std::to_string(::getpid()) + "-" + name;
 }
 
-
 TEST(FlightCrash, EachKindIsNamedAndANormalStateIsNone) {
   core::TrackBounds b;
   b.ground_z = 0.0f;

@@ -63,7 +63,7 @@ TEST(MppiOptimizer, UpdatedNominalStaysWithinLimits) {
   const auto model = test::thesisModel();
   core::MppiSettings s;
   s.noise_variance = {400.0f, {400.0f, 400.0f, 400.0f}};  // noise far beyond every limit
-  s.lambda = 1e3f;                                          // average many rollouts
+  s.lambda = 1e3f;                                        // average many rollouts
   CpuRolloutBackend backend(pool);
   MppiOptimizer opt(model, s, backend);
   std::vector<core::State> ref(static_cast<size_t>(s.horizon_steps), test::stateAt({3.0f, 0.0f, 0.0f}));
@@ -167,7 +167,8 @@ TEST(CpuRolloutBackend, NominalRolloutHasNoNoiseAndCostsMatchADirectRollout) {
   backend.improve(p, out.data());
   // Rollout 0 hovers in place: its cost is the tracking cost of standing 1 m off the reference.
   EXPECT_NEAR(backend.lastCosts()[0], static_cast<float>(s.horizon_steps) * s.costs.tracking.position, 1e-2f);
-  for (int k : {1, 17, 63}) EXPECT_FLOAT_EQ(backend.lastCosts()[k], core::rollout(p, static_cast<std::uint32_t>(k), nullptr));
+  for (int k : {1, 17, 63})
+    EXPECT_FLOAT_EQ(backend.lastCosts()[k], core::rollout(p, static_cast<std::uint32_t>(k), nullptr));
 }
 
 TEST(ThreadPool, ParallelForCoversEveryIndexOnceFromConcurrentCallers) {

@@ -103,7 +103,10 @@ void ThreadPool::parallelFor(int count, int grain, const std::function<void(int,
     std::lock_guard<std::mutex> lock(mutex_);
     for (int i = 0; i < helpers; ++i) queue_.emplace_back([job] { job->work(); });
   }
-  if (helpers == 1) wake_.notify_one(); else wake_.notify_all();
+  if (helpers == 1)
+    wake_.notify_one();
+  else
+    wake_.notify_all();
   job->work();
   std::unique_lock<std::mutex> lock(job->mutex);
   job->finished.wait(lock, [&] { return job->done.load() == chunks; });

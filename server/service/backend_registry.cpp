@@ -14,7 +14,8 @@ BackendRegistry::BackendRegistry(ThreadPool& rollout_pool, std::string preferred
   if (preferred_ == "cpu") return;
   const CudaDeviceInfo info = probeCudaDevice();
   device_ = info.description;
-  if (info.available) batcher_ = std::make_unique<GpuBatcher>(std::make_unique<CudaBatchRunner>(cuda_tuning), std::move(gpu_observer));
+  if (info.available)
+    batcher_ = std::make_unique<GpuBatcher>(std::make_unique<CudaBatchRunner>(cuda_tuning), std::move(gpu_observer));
 }
 
 std::vector<std::string> BackendRegistry::available() const {
@@ -33,8 +34,8 @@ std::string BackendRegistry::resolve(const std::string& requested) const {
   return std::find(names.begin(), names.end(), name) != names.end() ? name : std::string{};
 }
 
-std::unique_ptr<RolloutBackend> BackendRegistry::create(const std::string& resolved_name,
-                                                        const SessionShape& shape, bool bulk) const {
+std::unique_ptr<RolloutBackend> BackendRegistry::create(const std::string& resolved_name, const SessionShape& shape,
+                                                        bool bulk) const {
   if (resolved_name == "cpu")
     return std::make_unique<CpuRolloutBackend>(bulk && bulk_pool_ ? *bulk_pool_ : pool_, &cancel_);
   if (resolved_name == "cuda" && batcher_) {

@@ -11,7 +11,6 @@
 
 namespace mppi::service {
 
-
 class BackendRegistry {
  public:
   /// `preferred` is "auto", "cpu" or "cuda". With "auto" or "cuda" the GPU is probed and, when
