@@ -90,6 +90,11 @@ int main(int argc, char** argv) {
                    "close a session that sends no state for this long [s]")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1e6));
+  limits
+      ->add_option("--max-session-s", admission.max_session_s,
+                   "a session older than this ends with DEADLINE_EXCEEDED at its next state [s] (0: no limit)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e9));
   limits->add_option("--max-message-bytes", max_message_bytes, "largest request message accepted")
       ->capture_default_str()
       ->check(CLI::Range(1024, 1 << 30));

@@ -163,6 +163,36 @@ TEST_F(ControlServiceTest, CancelledSolvesEndTheSessionUnavailableWithoutAComman
   EXPECT_EQ(commands, 0);
 }
 
+TEST(ControlServiceLimits, ASessionOlderThanMaxSessionSEndsDeadlineExceededAtItsNextState) {
+  service::ServiceOptions options;
+  options.admission.max_session_s = 1e-9;  // every state comes later than this after the config
+  test::ControlServiceHarness harness(options);
+  v1::ControlRequest config;
+  auto* c = config.mutable_config();
+  c->set_preset("thesis-sim");
+  c->mutable_settings()->set_rollouts(16);
+  auto* w = c->add_waypoints_m();
+  w->set_z(2.0);
+  v1::ControlRequest state;
+  auto* s = state.mutable_state();
+  s->mutable_position_m()->set_z(2.0);
+  s->mutable_orientation()->set_w(1.0);
+  s->mutable_velocity_m_s();
+  s->mutable_body_rate_rad_s();
+  auto stub = v1::ControlService::NewStub(harness.channel);
+  grpc::ClientContext ctx;
+  auto stream = stub->Control(&ctx);
+  v1::ControlResponse r;
+  ASSERT_TRUE(stream->Write(config));
+  ASSERT_TRUE(stream->Read(&r));
+  EXPECT_TRUE(r.has_accepted());
+  stream->Write(state);
+  int commands = 0;
+  while (stream->Read(&r)) commands += r.has_command();
+  expectStatus(stream->Finish(), grpc::StatusCode::DEADLINE_EXCEEDED, "max_session_s");
+  EXPECT_EQ(commands, 0);
+}
+
 TEST_F(ControlServiceTest, EmptyWaypointsAreInvalid) {
   auto c = config();
   c.mutable_config()->clear_waypoints_m();

@@ -21,6 +21,9 @@ struct AdmissionLimits {
   double max_work_per_session = 4194304.0;
   double max_total_work = 268435456.0;  ///< the sum over admitted sessions (2^28)
   double idle_timeout_s = 30.0;         ///< no state for this long closes a session (0: never)
+  /// A session older than this ends with DEADLINE_EXCEEDED at its next state (0: no limit), so
+  /// that no client holds its share of the server for good.
+  double max_session_s = 0.0;
   /// Sessions with more work than this are bulk: their CPU solves run at the lowest priority
   /// (SCHED_IDLE) so that a few heavy clients cannot take the cores from the 100 Hz drones. 2^20
   /// keeps K=4096 N=40 with 5 obstacles interactive.

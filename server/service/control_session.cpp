@@ -22,6 +22,8 @@ std::string codeName(grpc::StatusCode code) {
       return "UNAVAILABLE";
     case grpc::StatusCode::RESOURCE_EXHAUSTED:
       return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return "DEADLINE_EXCEEDED";
     default:
       return std::to_string(static_cast<int>(code));
   }
@@ -112,6 +114,7 @@ void ControlSession::handleConfig(const v1::SessionConfig& config) {
     return;
   }
   drone_ = parsed.drone;
+  started_ = std::chrono::steady_clock::now();
   bulk_ = work > service_.options().admission.bulk_work;
   const SessionShape shape = sessionShape(parsed.settings, parsed.task);
   ReferenceChoice reference = chooseReference(parsed.settings, drone_.name, service_.primitiveSource());
@@ -151,6 +154,12 @@ void ControlSession::handleState(const v1::DroneState& state) {
     return;
   }
   state_received_ = std::chrono::steady_clock::now();
+  if (const double max_s = service_.options().admission.max_session_s;
+      max_s > 0.0 && std::chrono::duration<double>(state_received_ - started_).count() > max_s) {
+    reject({grpc::StatusCode::DEADLINE_EXCEEDED,
+            "session: longer than the server's max_session_s of " + std::to_string(max_s) + " s; open a new one"});
+    return;
+  }
   const std::uint64_t sequence = state.sequence();
   const std::int64_t stamp_ns = state.stamp_ns();
   // Solve off gRPC's threads; the reactor stays alive because no Finish() happens meanwhile.
