@@ -132,6 +132,31 @@ TEST(PrimitiveReference, APrimitiveThatMissesItsWaypointsIsBentThroughThemAndWai
   EXPECT_NEAR(core::norm(first[0].position - kTrack[1]), 0.0f, 1e-4f);
 }
 
+TEST(PrimitiveReference, ADroneOnCourseForTheNextWaypointSeesTheSamplesRunOnBeyondIt) {
+  FakeSource source(kTrack);
+  // The drone at 3 m, 1 m short of w_1 (4, 0, 5), not yet past it; only its velocity differs.
+  const auto samplesFor = [&](Vec3 velocity) {
+    PrimitiveWaypointReference ref(at({0, 0, 5}), kTrack, source, "thesis-sim", 6.0f, 1.5f);
+    ref.holdAtWaypoint(1);
+    ref.advance(at(kTrack[0]), 0.01f);
+    core::State drone = at({3.0f, 0.0f, 5.0f});
+    drone.velocity = velocity;
+    for (int i = 0; i < 100; ++i) ref.advance(drone, 0.01f);
+    std::vector<core::State> samples(40);  // 0.4 s: short of the primitive's end at w_2 (1 s)
+    ref.sample(0.01f, 40, samples.data());
+    return samples;
+  };
+  // Heading straight at w_1 at 4 m/s (there in 0.25 s): the samples run on past w_1 towards
+  // w_2 at the primitive's speed instead of stopping 0.5 m beyond it.
+  const auto on_course = samplesFor({4.0f, 0.0f, 0.0f});
+  EXPECT_GT(on_course.back().position.y, 0.5f);
+  EXPECT_NEAR(core::norm(on_course.back().velocity), 4.0f, 1e-3f);
+  // Heading 0.5 m beside it (the same speed, aimed off): the samples stop, at rest, so it brakes.
+  const auto off_course = samplesFor({4.0f, 2.0f, 0.0f});
+  EXPECT_NEAR(core::norm(off_course.back().velocity), 0.0f, 1e-6f);
+  EXPECT_LT(core::norm(off_course.back().position - kTrack[1]), 0.5f + 1e-3f);
+}
+
 TEST(PrimitiveReference, WithoutANextPrimitiveTheCurrentOneRunsOnToItsThirdWaypointThenLinear) {
   FakeSource source(kTrack);
   PrimitiveWaypointReference ref(at({0, 0, 5}), kTrack, source, "thesis-sim", 6.0f, 1.5f);

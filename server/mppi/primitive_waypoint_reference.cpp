@@ -120,7 +120,21 @@ void PrimitiveWaypointReference::updateHold(Tracked& t, const core::State& measu
   // so it is pulled back. Otherwise a drone standing max_lead / 2 past the waypoint would see the
   // samples stop exactly where it stands (the allowance shrinks as it moves away), and hover
   // there for good (seen: 0.77 m from the waypoint for 22 s).
-  if (t.nearest > j) t.sample_cap_s = t.hold_s;
+  if (t.nearest > j) {
+    t.sample_cap_s = t.hold_s;
+    return;
+  }
+  // On course: flying straight on, the drone would pass within kOnCourseMissM of the waypoint
+  // within kOnCourseLookaheadS. Then it does not need to be slowed towards a stop beyond the
+  // waypoint, and the samples run on along the primitive (the drone passes at speed); off course
+  // they stop as above, so that it brakes and hits the waypoint instead of overshooting it
+  // (docs/primitive-reference.md, second sweep: 1.36x -> 1.34x alone, 1.29x with lambda 10 and
+  // K 2048; without the stop altogether the drone overshot, 1.77x).
+  const core::Vec3 to_waypoint = waypoints_[next_] - measured.position;
+  const float speed2 = core::dot(measured.velocity, measured.velocity);
+  const float closest_s =
+      speed2 > 1e-6f ? std::clamp(core::dot(to_waypoint, measured.velocity) / speed2, 0.0f, kOnCourseLookaheadS) : 0.0f;
+  if (core::norm(to_waypoint - closest_s * measured.velocity) < kOnCourseMissM) t.sample_cap_s = end;
 }
 
 void PrimitiveWaypointReference::advance(const core::State& measured, float dt) {

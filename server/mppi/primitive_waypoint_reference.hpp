@@ -23,7 +23,9 @@
 //   tracks the reference flies through the waypoints instead of a metre beside them.
 // - Like the linear reference it waits at the next waypoint: the clock does not pass the sample
 //   at that waypoint until the drone has passed it; the samples run on beyond it only by what is
-//   left of max_lead_m, so a drone that missed it is pulled back instead of on.
+//   left of max_lead_m, so a drone that missed it is pulled back instead of on. Unless the drone
+//   is on course for it (its straight-line path passes within 0.2 m in the next 0.4 s): then the
+//   samples run on and it passes at speed.
 #include <memory>
 #include <optional>
 #include <string>
@@ -37,6 +39,11 @@ namespace mppi {
 
 class PrimitiveWaypointReference final : public ReferenceTrajectory {
  public:
+  /// "On course" for the next waypoint (see above): the straight-line path within this time
+  /// passes it closer than this (0.2 m: 0.1 and 0.35 were slower in the sweep).
+  static constexpr float kOnCourseLookaheadS = 0.4f;
+  static constexpr float kOnCourseMissM = 0.2f;
+
   /// `source` must outlive the reference. `speed_m_s` and `max_lead_m` pace the linear stretches
   /// and bound the lead along a primitive.
   PrimitiveWaypointReference(const core::State& start, std::vector<core::Vec3> waypoints, const PrimitiveSource& source,
