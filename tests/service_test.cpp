@@ -24,6 +24,27 @@
 namespace mppi {
 namespace {
 
+/// A session of K=64 towards a waypoint 1 m from where it hovers, and that hover state.
+v1::ControlRequest hoverConfig() {
+  v1::ControlRequest req;
+  auto* c = req.mutable_config();
+  c->set_preset("thesis-sim");
+  c->mutable_settings()->set_rollouts(64);
+  auto* w = c->add_waypoints_m();
+  w->set_x(1.0);
+  w->set_z(2.0);
+  return req;
+}
+v1::ControlRequest hoverState() {
+  v1::ControlRequest req;
+  auto* s = req.mutable_state();
+  s->mutable_position_m()->set_z(2.0);
+  s->mutable_orientation()->set_w(1.0);
+  s->mutable_velocity_m_s();
+  s->mutable_body_rate_rad_s();
+  return req;
+}
+
 class ControlServiceTest : public ::testing::Test {
  protected:
   /// Sends the messages on one stream, closes it and returns the final status.
@@ -47,25 +68,8 @@ class ControlServiceTest : public ::testing::Test {
     return stream->Finish();
   }
 
-  static v1::ControlRequest config() {
-    v1::ControlRequest req;
-    auto* c = req.mutable_config();
-    c->set_preset("thesis-sim");
-    c->mutable_settings()->set_rollouts(64);
-    auto* w = c->add_waypoints_m();
-    w->set_x(1.0);
-    w->set_z(2.0);
-    return req;
-  }
-  static v1::ControlRequest state() {
-    v1::ControlRequest req;
-    auto* s = req.mutable_state();
-    s->mutable_position_m()->set_z(2.0);
-    s->mutable_orientation()->set_w(1.0);
-    s->mutable_velocity_m_s();
-    s->mutable_body_rate_rad_s();
-    return req;
-  }
+  static v1::ControlRequest config() { return hoverConfig(); }
+  static v1::ControlRequest state() { return hoverState(); }
 
   test::ControlServiceHarness harness_;
   service::ControlService* const service_ = &harness_.service;
@@ -167,18 +171,7 @@ TEST(ControlServiceLimits, ASessionOlderThanMaxSessionSEndsDeadlineExceededAtIts
   service::ServiceOptions options;
   options.admission.max_session_s = 1e-9;  // every state comes later than this after the config
   test::ControlServiceHarness harness(options);
-  v1::ControlRequest config;
-  auto* c = config.mutable_config();
-  c->set_preset("thesis-sim");
-  c->mutable_settings()->set_rollouts(16);
-  auto* w = c->add_waypoints_m();
-  w->set_z(2.0);
-  v1::ControlRequest state;
-  auto* s = state.mutable_state();
-  s->mutable_position_m()->set_z(2.0);
-  s->mutable_orientation()->set_w(1.0);
-  s->mutable_velocity_m_s();
-  s->mutable_body_rate_rad_s();
+  const v1::ControlRequest config = hoverConfig(), state = hoverState();
   auto stub = v1::ControlService::NewStub(harness.channel);
   grpc::ClientContext ctx;
   auto stream = stub->Control(&ctx);
