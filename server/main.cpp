@@ -146,9 +146,10 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  // Every connection is a descriptor, and gRPC 1.51's listener stops for good when accept4 fails
-  // with EMFILE (issue 12, finding 3): take the hard limit (the unit sets LimitNOFILE=65536), so
-  // the session caps (--max-sessions) run out long before the descriptors do.
+  // Every connection is a descriptor: take the hard limit (the unit sets LimitNOFILE=65536), so
+  // the session caps (--max-sessions) run out long before the descriptors do. The plaintext
+  // listener survives running out anyway; gRPC 1.51's, used for TLS, stops for good when accept4
+  // fails with EMFILE (issue 12, finding 3).
   if (rlimit files{}; getrlimit(RLIMIT_NOFILE, &files) == 0 && files.rlim_cur < files.rlim_max) {
     files.rlim_cur = files.rlim_max;
     setrlimit(RLIMIT_NOFILE, &files);
@@ -220,6 +221,7 @@ int main(int argc, char** argv) {
   if (!primitive_db.empty()) {
     try {
       primitives = std::make_unique<mppi::service::PrimitiveService>(primitive_db, &metrics);
+      primitives->setPeerName(options.peer_name);
     } catch (const std::exception& e) {
       std::cerr << "mppi-server: --primitive-db: " << e.what() << "\n";
       return 1;

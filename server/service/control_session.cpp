@@ -12,23 +12,6 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-std::string codeName(grpc::StatusCode code) {
-  switch (code) {
-    case grpc::StatusCode::INVALID_ARGUMENT:
-      return "INVALID_ARGUMENT";
-    case grpc::StatusCode::FAILED_PRECONDITION:
-      return "FAILED_PRECONDITION";
-    case grpc::StatusCode::UNAVAILABLE:
-      return "UNAVAILABLE";
-    case grpc::StatusCode::RESOURCE_EXHAUSTED:
-      return "RESOURCE_EXHAUSTED";
-    case grpc::StatusCode::DEADLINE_EXCEEDED:
-      return "DEADLINE_EXCEEDED";
-    default:
-      return std::to_string(static_cast<int>(code));
-  }
-}
-
 /// The reference a session tracks: primitives when asked for and the server has a database,
 /// else the linear reference; `note` says why a primitive session flies the fallback (reported
 /// in SessionAccepted and the start log line, never an error mid-flight).
@@ -178,12 +161,12 @@ void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64
     return;
   } catch (const NonFinitePlan& e) {  // never sent as a command: the session ends instead
     logLine("session " + id_ + " " + e.what());
-    service_.metrics().countRejected("INTERNAL");
+    service_.metrics().countRejected(grpc::StatusCode::INTERNAL);
     finish({grpc::StatusCode::INTERNAL, std::string("controller failure: ") + e.what()});
     return;
   } catch (const std::exception& e) {  // a backend failure (CUDA error) ends this session only
     logLine("session " + id_ + " backend " + backend_name_ + " failed: " + e.what());
-    service_.metrics().countRejected("INTERNAL");
+    service_.metrics().countRejected(grpc::StatusCode::INTERNAL);
     finish({grpc::StatusCode::INTERNAL, std::string("backend failure: ") + e.what()});
     return;
   }
@@ -248,9 +231,9 @@ void ControlSession::write() {
 }
 
 void ControlSession::reject(const grpc::Status& status) {
-  service_.metrics().countRejected(codeName(status.error_code()));
-  logLine("session " + id_ + " rejected peer=" + logValue(peer_) + " code=" + codeName(status.error_code()) + ": " +
-          logValue(status.error_message(), 256));
+  service_.metrics().countRejected(status.error_code());
+  logLine("session " + id_ + " rejected peer=" + logValue(peer_) + " code=" + statusCodeName(status.error_code()) +
+          ": " + logValue(status.error_message(), 256));
   finish(status);
 }
 

@@ -64,12 +64,10 @@ grpc::Status PrimitiveService::readStore(const std::function<grpc::Status(db::Pr
 
 grpc::ServerUnaryReactor* PrimitiveService::finish(grpc::CallbackServerContext* ctx, const grpc::Status& status) {
   if (!status.ok()) {
-    const grpc::StatusCode code = status.error_code();
-    if (metrics_)
-      metrics_->countRejected(code == grpc::StatusCode::NOT_FOUND   ? "NOT_FOUND"
-                              : code == grpc::StatusCode::DATA_LOSS ? "DATA_LOSS"
-                                                                    : "INVALID_ARGUMENT");
-    logLine("primitive request rejected peer=" + logValue(ctx->peer()) + ": " + logValue(status.error_message(), 256));
+    if (metrics_) metrics_->countRejected(status.error_code());
+    const std::string peer = peer_name_ ? peer_name_(ctx->peer()) : ctx->peer();
+    logLine("primitive request rejected peer=" + logValue(peer) + " code=" + statusCodeName(status.error_code()) +
+            ": " + logValue(status.error_message(), 256));
   }
   auto* reactor = ctx->DefaultReactor();
   reactor->Finish(status);

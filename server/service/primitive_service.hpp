@@ -22,6 +22,8 @@ class PrimitiveService final : public v1::PrimitiveService::CallbackService {
  public:
   /// Opens `path` read-only; throws std::runtime_error when it is not a primitive database.
   PrimitiveService(const std::string& path, ServiceMetrics* metrics);
+  /// Names the peers in rejection logs as ServiceOptions::peer_name does for sessions.
+  void setPeerName(std::function<std::string(const std::string&)> peer_name) { peer_name_ = std::move(peer_name); }
 
   grpc::ServerUnaryReactor* QueryPrimitive(grpc::CallbackServerContext* ctx, const v1::QueryPrimitiveRequest* request,
                                            v1::QueryPrimitiveResponse* response) override;
@@ -46,6 +48,7 @@ class PrimitiveService final : public v1::PrimitiveService::CallbackService {
   std::unique_ptr<db::PrimitiveStore> store_;
   db::FileIdentity store_file_;  ///< the file store_ has open
   ServiceMetrics* metrics_;
+  std::function<std::string(const std::string&)> peer_name_;
 };
 
 }  // namespace mppi::service

@@ -87,6 +87,31 @@ void ServiceMetrics::countCommand(const std::string& status) { commands_.Add({{"
 
 void ServiceMetrics::countDeadlineMiss() { deadline_misses_.Increment(); }
 
-void ServiceMetrics::countRejected(const std::string& code) { rejected_.Add({{"code", code}}).Increment(); }
+void ServiceMetrics::countRejected(grpc::StatusCode code) {
+  rejected_.Add({{"code", statusCodeName(code)}}).Increment();
+}
+
+std::string statusCodeName(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::INVALID_ARGUMENT:
+      return "INVALID_ARGUMENT";
+    case grpc::StatusCode::FAILED_PRECONDITION:
+      return "FAILED_PRECONDITION";
+    case grpc::StatusCode::UNAVAILABLE:
+      return "UNAVAILABLE";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND:
+      return "NOT_FOUND";
+    case grpc::StatusCode::DATA_LOSS:
+      return "DATA_LOSS";
+    case grpc::StatusCode::INTERNAL:
+      return "INTERNAL";
+    default:
+      return std::to_string(static_cast<int>(code));
+  }
+}
 
 }  // namespace mppi::service

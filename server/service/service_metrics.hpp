@@ -1,6 +1,7 @@
 #pragma once
 // Prometheus metrics of the control service (base units, `_seconds`, `_total`). The registry is
 // exposed on /metrics by mppi-server; tests read it directly.
+#include <grpcpp/support/status.h>
 #include <prometheus/counter.h>
 #include <prometheus/family.h>
 #include <prometheus/gauge.h>
@@ -12,6 +13,10 @@
 
 namespace mppi::service {
 
+/// "INVALID_ARGUMENT", "DATA_LOSS", ...: the name of a status code, for metric labels and logs
+/// (the number for a code no service here returns).
+std::string statusCodeName(grpc::StatusCode code);
+
 class ServiceMetrics {
  public:
   explicit ServiceMetrics(const std::string& version);
@@ -22,7 +27,7 @@ class ServiceMetrics {
   void observeControlLatency(double seconds);
   void countCommand(const std::string& status);
   void countDeadlineMiss();
-  void countRejected(const std::string& code);
+  void countRejected(grpc::StatusCode code);
   void observeGpuBatch(int drones, double gpu_seconds);
   void observePrimitiveQuery(double seconds) { primitive_query_.Observe(seconds); }
   void countIdleClosed(int sessions) { idle_closed_.Increment(sessions); }
