@@ -134,7 +134,7 @@ void PlaintextListener::refuseOne() {
     const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_CLOEXEC);
     if (fd >= 0) {
       ::close(fd);
-      refused_.fetch_add(1);
+      ++refused_;
       if (on_refused_) on_refused_();
     }
     reserve_fd_ = openReserve();
@@ -148,7 +148,7 @@ void PlaintextListener::refuseOne() {
   if (const auto now = nowNs(); now - last_refusal_log_ns_ > 1'000'000'000) {
     last_refusal_log_ns_ = now;
     logLine("descriptor limit reached (" + std::string(std::strerror(EMFILE)) + "): closing new connections, " +
-            std::to_string(refused_.load()) + " refused so far; raise LimitNOFILE or lower --max-sessions");
+            std::to_string(refused_) + " refused so far; raise LimitNOFILE or lower --max-sessions");
   }
 }
 

@@ -10,7 +10,6 @@
 // which admission (sessions per peer) and the logs need. TLS stays on gRPC's own listener (its
 // from-fd call takes plaintext only): there the headroom is LimitNOFILE=65536 in the unit, the
 // raised soft limit, the session caps, and the idle timeouts (docs/operations.md).
-#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -44,8 +43,6 @@ class PlaintextListener {
   /// The client address of a connection this listener accepted ("ipv4:10.0.0.7:41234"), or
   /// `grpc_peer` itself when it names no such connection.
   std::string peerName(const std::string& grpc_peer) const;
-  /// Connections accepted and closed at once because no descriptor was left.
-  std::uint64_t refused() const { return refused_.load(); }
 
  private:
   PlaintextListener(int listen_fd, int port, int wake_read, int wake_write);
@@ -57,7 +54,7 @@ class PlaintextListener {
   int port_ = 0;
   int wake_read_ = -1, wake_write_ = -1;  ///< a pipe: stop() wakes the loop out of poll()
   int reserve_fd_ = -1;
-  std::atomic<std::uint64_t> refused_{0};
+  std::uint64_t refused_ = 0;  ///< connections closed at the limit (for the log; the accept thread's)
   std::function<void()> on_refused_;
   std::int64_t last_refusal_log_ns_ = 0;
   mutable std::mutex peers_mutex_;

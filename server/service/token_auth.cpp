@@ -14,7 +14,6 @@ grpc::Status TokenAuthProcessor::Process(const InputMetadata& auth_metadata, grp
                                          OutputMetadata* /*response_metadata*/) {
   const auto it = auth_metadata.find("authorization");
   if (it == auth_metadata.end() || !constantTimeEquals(std::string(it->second.data(), it->second.size()), expected_)) {
-    refused_.fetch_add(1);
     return {grpc::StatusCode::UNAUTHENTICATED, "a valid bearer token is required (authorization metadata)"};
   }
   consumed_auth_metadata->insert(

@@ -4,7 +4,6 @@
 // time; a call without it, or with another, ends UNAUTHENTICATED before any service code runs.
 #include <grpcpp/security/auth_metadata_processor.h>
 
-#include <atomic>
 #include <string>
 
 namespace mppi::service {
@@ -15,11 +14,9 @@ class TokenAuthProcessor final : public grpc::AuthMetadataProcessor {
   bool IsBlocking() const override { return false; }  // a string compare: run it inline
   grpc::Status Process(const InputMetadata& auth_metadata, grpc::AuthContext* context,
                        OutputMetadata* consumed_auth_metadata, OutputMetadata* response_metadata) override;
-  std::uint64_t refused() const { return refused_.load(); }
 
  private:
   std::string expected_;
-  std::atomic<std::uint64_t> refused_{0};
 };
 
 /// Equal lengths and bytes, in time that depends on the lengths only.
