@@ -14,13 +14,11 @@ nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv 
 source "$(dirname "$0")/gpu_stages.sh"
 gpu_tests_stage "$out"
 iteration_pair_stage "$out"
-$bin/mppi-server --backend cuda --primitive-db data/primitives.db --listen 127.0.0.1:50061 --metrics "" \
-  --executor-threads 64 >"$out/server.log" 2>&1 &
-server=$!
-sleep 3
-[[ -z ${SKIP_A:-} ]] && echo "== experiment A: defaults, $runs runs" && timeout ${TIMEOUT_A:-200} $bin/mppi-experiment --server 127.0.0.1:50061 --backend cuda --runs "$runs" --parallel 32 \
-  --out "$out/experiment-defaults" > "$out/experiment-defaults.txt" 2>"$out/experiment-defaults.err"
-tail -30 "$out/experiment-defaults.txt"; tail -2 "$out/experiment-defaults.err"
+experiment_server_start "$out"
+if [[ -z ${SKIP_A:-} ]]; then
+  echo "== experiment A: defaults, $runs runs"
+  experiment_stage "$out" experiment-defaults "${TIMEOUT_A:-200}" "$runs"
+fi
 # TUNED: settings sets separated by ';', each flown linear vs primitive as experiment B1, B2, ...
 IFS=';' read -ra tuned_sets <<< "${TUNED:-}"
 [[ ${#tuned_sets[@]} -eq 0 ]] && tuned_sets=("")
@@ -28,9 +26,7 @@ i=0
 for tuned in "${tuned_sets[@]}"; do
   i=$((i + 1))
   echo "== experiment B$i: $tuned, $runs runs"
-  timeout ${TIMEOUT_B:-150} $bin/mppi-experiment --server 127.0.0.1:50061 --backend cuda --runs "$runs" --parallel 32 \
-    --variants linear,primitive $tuned --out "$out/experiment-tuned-$i" > "$out/experiment-tuned-$i.txt" 2>"$out/experiment-tuned-$i.err"
-  tail -20 "$out/experiment-tuned-$i.txt"; tail -2 "$out/experiment-tuned-$i.err"
+  # shellcheck disable=SC2086  # the set is a list of flags
+  experiment_stage "$out" "experiment-tuned-$i" "${TIMEOUT_B:-150}" "$runs" --variants linear,primitive $tuned
 done
-kill $server; wait $server 2>/dev/null
-rm -f "$out"/experiment-*/paths.csv.gz; gzip -f "$out"/experiment-*/paths.csv 2>/dev/null
+experiment_server_stop

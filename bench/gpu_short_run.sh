@@ -18,16 +18,9 @@ gpu_tests_stage "$out"
 iteration_pair_stage "$out"
 abusive_stage "$out"
 echo "== experiment: linear vs primitive (lead 2 m), $runs runs"
-$bin/mppi-server --backend cuda --primitive-db data/primitives.db --listen 127.0.0.1:50061 --metrics "" \
-  --executor-threads 64 >"$out/server.log" 2>&1 &
-server=$!
-sleep 3
-timeout ${TIMEOUT_EXPERIMENT:-150} $bin/mppi-experiment --server 127.0.0.1:50061 --backend cuda --runs "$runs" \
-  --parallel 32 --variants linear,primitive --reference-max-lead-m 2 --out "$out/experiment" \
-  > "$out/experiment.txt" 2>"$out/experiment.err"
-tail -25 "$out/experiment.txt"; tail -2 "$out/experiment.err"
-kill $server; wait $server 2>/dev/null
-gzip -f "$out"/experiment/paths.csv 2>/dev/null
+experiment_server_start "$out"
+experiment_stage "$out" experiment "${TIMEOUT_EXPERIMENT:-150}" "$runs" --variants linear,primitive --reference-max-lead-m 2
+experiment_server_stop
 echo "== soak: 64 drones, K=512 N=40, $soak_s s"
 timeout $((soak_s + 60)) $bin/fleet_bench --backend cuda --drones 64 --horizon 40 --seconds "$soak_s" --sample-s 10 \
   > "$out/soak.txt" 2>/dev/null

@@ -31,3 +31,27 @@ abusive_stage() {
     > "$1/abusive.txt" 2>"$1/abusive.err"
   grep -E "^\||beside" "$1/abusive.txt"
 }
+
+# The server the experiment stages fly against (cuda backend, the shipped primitives, port 50061).
+# usage: experiment_server_start OUT ... experiment_server_stop
+experiment_server_start() {
+  "$bin/mppi-server" --backend cuda --primitive-db data/primitives.db --listen 127.0.0.1:50061 --metrics "" \
+    --executor-threads 64 >"$1/server.log" 2>&1 &
+  experiment_server=$!
+  sleep 3
+}
+experiment_server_stop() {
+  kill "$experiment_server"
+  wait "$experiment_server" 2>/dev/null
+}
+
+# mppi-experiment on the cuda backend, 32 sessions at once, into OUT/NAME/ (and OUT/NAME.txt).
+# usage: experiment_stage OUT NAME TIMEOUT_S RUNS [mppi-experiment flags ...]
+experiment_stage() {
+  local out=$1 name=$2 limit=$3 runs=$4
+  shift 4
+  timeout "$limit" "$bin/mppi-experiment" --server 127.0.0.1:50061 --backend cuda --runs "$runs" --parallel 32 "$@" \
+    --out "$out/$name" > "$out/$name.txt" 2>"$out/$name.err"
+  tail -25 "$out/$name.txt"; tail -2 "$out/$name.err"
+  gzip -f "$out/$name/paths.csv" 2>/dev/null
+}
