@@ -36,9 +36,12 @@ using namespace mppi;
 using Clock = std::chrono::steady_clock;
 
 struct FleetResult {
-  std::vector<double> latency_s;
-  long late = 0;  ///< steps whose command took longer than the control period
+  std::vector<double> latency_s;  ///< state sent -> command received, per recorded step
 };
+
+long stepsOver(const std::vector<double>& latency_s, double limit_s) {
+  return std::count_if(latency_s.begin(), latency_s.end(), [limit_s](double s) { return s > limit_s; });
+}
 
 /// One drone. `paced`: steps at 100 Hz; otherwise (an abusive client) sends its next state as
 /// soon as a command arrives, until `seconds` of wall time have passed.
@@ -76,7 +79,6 @@ void flyDrone(const std::shared_ptr<grpc::Channel>& channel, int index, int roll
   // by 8 bytes a step (30 MB for 64 drones in 10 minutes) would read as a leak.
   std::vector<double> mine(paced ? static_cast<size_t>(steps) : 0, 0.0);
   size_t recorded = 0;
-  long late = 0;
   if (!paced) std::this_thread::sleep_until(start);
   for (long i = 0; paced ? i < steps : Clock::now() < end; ++i) {
     if (paced) {
@@ -105,7 +107,6 @@ void flyDrone(const std::shared_ptr<grpc::Channel>& channel, int index, int roll
       else
         mine.push_back(dt);
       ++recorded;
-      if (dt > 0.01) ++late;
     }
     if (Clock::now() > next) next = Clock::now();  // fell behind: do not burst to catch up
   }
@@ -113,7 +114,6 @@ void flyDrone(const std::shared_ptr<grpc::Channel>& channel, int index, int roll
   stream->close();
   std::lock_guard<std::mutex> lock(*mutex);
   out->latency_s.insert(out->latency_s.end(), mine.begin(), mine.end());
-  out->late += late;
 }
 
 /// Resident set size of this process (server and clients: one process) [MB].
@@ -265,14 +265,13 @@ int main(int argc, char** argv) {
     for (auto& t : drones) t.join();
     resources.stop();  // its last sample was taken in flight: sessions closing free memory
     const auto count = [](long n) { return std::to_string(n); };
-    long over_target = 0;
-    for (double s : result.latency_s) over_target += s > 0.002;
     const long b = batches.load();
     std::printf(
         "| %d | %zu | %.0f | %.0f | %.0f | %ld | %ld | %.1f | %.0f | %.0f -> %.0f (%.0f) | %+.1f %% | %d -> %d |%s\n",
         d, result.latency_s.size(), 1e6 * sim::percentile(result.latency_s, 50),
-        1e6 * sim::percentile(result.latency_s, 99), 1e6 * sim::percentile(result.latency_s, 100), result.late,
-        over_target, b ? static_cast<double>(batched_drones.load()) / static_cast<double>(b) : 0.0,
+        1e6 * sim::percentile(result.latency_s, 99), 1e6 * sim::percentile(result.latency_s, 100),
+        stepsOver(result.latency_s, 0.01), stepsOver(result.latency_s, 0.002),
+        b ? static_cast<double>(batched_drones.load()) / static_cast<double>(b) : 0.0,
         b ? 1e6 * gpu_time.load() / static_cast<double>(b) : 0.0, resources.rssFirst(), resources.rssLast(),
         resources.rssMax(), resources.rssFirst() > 0 ? 100.0 * (resources.rssLast() / resources.rssFirst() - 1.0) : 0.0,
         resources.fdsFirst(), resources.fdsLast(),
