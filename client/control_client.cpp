@@ -1,9 +1,8 @@
 #include "client/control_client.hpp"
 
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
+#include "core/text_file.hpp"
 #include "proto/wire/wire.hpp"
 
 namespace mppi::client {
@@ -34,30 +33,16 @@ CommandReply commandReply(const v1::Command& c) {
   return r;
 }
 
-namespace {
-std::string readText(const std::string& path, const char* what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(std::string(what) + " " + path + ": cannot read");
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-}  // namespace
-
 ChannelSecurity loadChannelSecurity(const std::string& ca_file, const std::string& cert_file,
                                     const std::string& key_file, const std::string& token_file) {
   ChannelSecurity s;
-  if (!ca_file.empty()) s.ca_pem = readText(ca_file, "--tls-ca");
+  if (!ca_file.empty()) s.ca_pem = core::readTextFile(ca_file, "--tls-ca");
   if (cert_file.empty() != key_file.empty()) throw std::runtime_error("--tls-cert and --tls-key go together");
   if (!cert_file.empty()) {
-    s.cert_pem = readText(cert_file, "--tls-cert");
-    s.key_pem = readText(key_file, "--tls-key");
+    s.cert_pem = core::readTextFile(cert_file, "--tls-cert");
+    s.key_pem = core::readTextFile(key_file, "--tls-key");
   }
-  if (!token_file.empty()) {
-    std::string token = readText(token_file, "--token-file");
-    s.token = token.substr(0, token.find_first_of("\r\n"));
-    if (s.token.empty()) throw std::runtime_error("--token-file " + token_file + ": empty");
-  }
+  if (!token_file.empty()) s.token = core::readFirstLine(token_file, "--token-file");
   if ((!s.cert_pem.empty() || !s.token.empty()) && s.ca_pem.empty())
     throw std::runtime_error("a client certificate or token needs TLS: give --tls-ca");
   return s;

@@ -7,13 +7,12 @@
 
 #include <CLI/CLI.hpp>
 #include <csignal>
-#include <fstream>
 #include <iostream>
 #include <memory>
-#include <sstream>
 #include <thread>
 
 #include "core/settings_flags.hpp"
+#include "core/text_file.hpp"
 #include "core/version.hpp"
 #include "server/service/backend_registry.hpp"
 #include "server/service/control_service.hpp"
@@ -22,18 +21,6 @@
 #include "server/service/plaintext_listener.hpp"
 #include "server/service/primitive_service.hpp"
 #include "server/service/token_auth.hpp"
-
-namespace {
-
-std::string readFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot read " + path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   using mppi::service::logLine;
@@ -237,17 +224,16 @@ int main(int argc, char** argv) {
   if (!tls_cert.empty()) {
     try {
       grpc::SslServerCredentialsOptions ssl;
-      ssl.pem_key_cert_pairs.push_back({readFile(tls_key), readFile(tls_cert)});
+      ssl.pem_key_cert_pairs.push_back(
+          {mppi::core::readTextFile(tls_key, "--tls-key"), mppi::core::readTextFile(tls_cert, "--tls-cert")});
       if (!tls_client_ca.empty()) {
-        ssl.pem_root_certs = readFile(tls_client_ca);
+        ssl.pem_root_certs = mppi::core::readTextFile(tls_client_ca, "--tls-client-ca");
         ssl.client_certificate_request = GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;
       }
       creds = grpc::SslServerCredentials(ssl);
       if (!token_file.empty()) {
-        std::string token = readFile(token_file);
-        token = token.substr(0, token.find_first_of("\r\n"));
-        if (token.empty()) throw std::runtime_error("--token-file " + token_file + ": empty");
-        creds->SetAuthMetadataProcessor(std::make_shared<mppi::service::TokenAuthProcessor>(token));
+        creds->SetAuthMetadataProcessor(
+            std::make_shared<mppi::service::TokenAuthProcessor>(mppi::core::readFirstLine(token_file, "--token-file")));
       }
     } catch (const std::exception& e) {
       std::cerr << "mppi-server: " << e.what() << "\n";
