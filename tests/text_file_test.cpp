@@ -13,7 +13,7 @@ namespace mppi {
 namespace {
 
 std::string writeTemp(const std::string& name, const std::string& text) {
-  const std::string path = testing::TempDir() + "/mppi-" + std::to_string(::getpid()) + "-" + name;
+  std::string path = testing::TempDir() + "/mppi-" + std::to_string(::getpid()) + "-" + name;
   std::ofstream(path, std::ios::binary) << text;
   return path;
 }
