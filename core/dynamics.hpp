@@ -89,15 +89,10 @@ MPPI_HD StateT<T> advance(const StateT<T>& x, const StateDerivativeT<T>& d, cons
           x.velocity + h * d.velocity, x.body_rate + h * d.body_rate};
 }
 
-/// Classic RK4 over dt with the input held; the quaternion is renormalized after the step.
+/// RK4's weighted sum of the four stage derivatives over dt; the quaternion is renormalized.
 template <class T>
-MPPI_HD StateT<T> rk4Step(const DroneModel& m, const StateT<T>& x, const T& thrust, const Vec3T<T>& torque,
-                          const T& dt) {
-  const T half = T(0.5) * dt;
-  const StateDerivativeT<T> k1 = derivative(m, x, thrust, torque);
-  const StateDerivativeT<T> k2 = derivative(m, advance(x, k1, half), thrust, torque);
-  const StateDerivativeT<T> k3 = derivative(m, advance(x, k2, half), thrust, torque);
-  const StateDerivativeT<T> k4 = derivative(m, advance(x, k3, dt), thrust, torque);
+MPPI_HD StateT<T> rk4Combine(const StateT<T>& x, const StateDerivativeT<T>& k1, const StateDerivativeT<T>& k2,
+                             const StateDerivativeT<T>& k3, const StateDerivativeT<T>& k4, const T& dt) {
   const T s = dt / T(6);
   StateT<T> out;
   out.position = x.position + s * (k1.position + T(2) * (k2.position + k3.position) + k4.position);
@@ -108,6 +103,18 @@ MPPI_HD StateT<T> rk4Step(const DroneModel& m, const StateT<T>& x, const T& thru
   out.body_rate =
       x.body_rate + s * (k1.body_rate + T(2) * (k2.body_rate + k3.body_rate) + k4.body_rate);
   return out;
+}
+
+/// Classic RK4 over dt with the input held.
+template <class T>
+MPPI_HD StateT<T> rk4Step(const DroneModel& m, const StateT<T>& x, const T& thrust, const Vec3T<T>& torque,
+                          const T& dt) {
+  const T half = T(0.5) * dt;
+  const StateDerivativeT<T> k1 = derivative(m, x, thrust, torque);
+  const StateDerivativeT<T> k2 = derivative(m, advance(x, k1, half), thrust, torque);
+  const StateDerivativeT<T> k3 = derivative(m, advance(x, k2, half), thrust, torque);
+  const StateDerivativeT<T> k4 = derivative(m, advance(x, k3, dt), thrust, torque);
+  return rk4Combine(x, k1, k2, k3, k4, dt);
 }
 
 /// One control period: the command goes through the rotor limits, then the body moves.

@@ -71,3 +71,5 @@ set_tests_properties(generator_resume PROPERTIES TIMEOUT 300 LABELS integration)
 
 mppi_test(sim_tests flight_crash_test.cpp)
 target_link_libraries(sim_tests PRIVATE mppi::sim)
+target_sources(sim_tests PRIVATE realistic_plant_test.cpp)
+target_compile_definitions(sim_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
