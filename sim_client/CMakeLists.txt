@@ -1,9 +1,12 @@
-add_library(mppi_sim STATIC flight_stats.cpp flight_runner.cpp airframe.cpp realistic_plant.cpp)
+add_library(mppi_sim STATIC flight_stats.cpp flight_runner.cpp airframe.cpp realistic_plant.cpp disturbances.cpp
+                     plant_options.cpp)
 add_library(mppi::sim ALIAS mppi_sim)
+add_library(mppi_plant_flags STATIC plant_flags.cpp)
+target_link_libraries(mppi_plant_flags PUBLIC mppi::sim CLI11::CLI11 PRIVATE mppi_warnings)
 target_link_libraries(mppi_sim PUBLIC mppi::core mppi::client Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json mppi_warnings)
 
 add_executable(mppi-sim main.cpp)
-target_link_libraries(mppi-sim PRIVATE mppi::sim mppi::settings_flags CLI11::CLI11 mppi_warnings)
+target_link_libraries(mppi-sim PRIVATE mppi::sim mppi_plant_flags mppi::settings_flags CLI11::CLI11 mppi_warnings)
 
 # The thesis's experiments (Tables 5.3-5.5) as one command; the time-optimal column comes from
 # db/trajopt, the same solver as the primitive generator.
@@ -11,4 +14,4 @@ add_library(mppi_experiment STATIC experiment.cpp)
 add_library(mppi::experiment ALIAS mppi_experiment)
 target_link_libraries(mppi_experiment PUBLIC mppi::sim PRIVATE mppi_warnings)
 add_executable(mppi-experiment experiment_main.cpp)
-target_link_libraries(mppi-experiment PRIVATE mppi_experiment mppi::trajopt mppi::settings_flags CLI11::CLI11 mppi_warnings)
+target_link_libraries(mppi-experiment PRIVATE mppi_experiment mppi_plant_flags mppi::trajopt mppi::settings_flags CLI11::CLI11 mppi_warnings)

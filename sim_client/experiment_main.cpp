@@ -19,6 +19,7 @@
 #include "mppi/v1/primitives.grpc.pb.h"
 #include "proto/wire/wire.hpp"
 #include "sim_client/experiment.hpp"
+#include "sim_client/plant_flags.hpp"
 
 namespace {
 
@@ -147,6 +148,8 @@ int main(int argc, char** argv) {
   app.add_option("--path-stride", path_stride, "paths.csv keeps every n-th step")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
+  sim::PlantFlags plant_flags;
+  sim::addPlantFlags(app, plant_flags);
   const auto setting_flags = core::addSettingFlags(
       app, plan.base.settings, "Controller settings for every variant (a variant's own changes win)", {"seed"});
   CLI11_PARSE(app, argc, argv);
@@ -155,13 +158,15 @@ int main(int argc, char** argv) {
 
   try {
     plan.variants = sim::selectVariants(variants);
+    plan.base.plant = sim::plantOptions(plant_flags, plan.base.preset, &plan.base.model);
     for (const auto& f : track_files) plan.tracks.push_back(core::loadTrack(f));
     fs::create_directories(out_dir);
   } catch (const std::exception& e) {
     std::cerr << "mppi-experiment: " << e.what() << "\n";
     return 2;
   }
-  const auto drone = core::findDronePreset(plan.base.preset);
+  // The time-optimal flight is the session model's: the preset's, or the airframe file's.
+  const auto drone = plan.base.model ? plan.base.model : core::findDronePreset(plan.base.preset);
   if (!drone) {
     std::cerr << "mppi-experiment: unknown drone preset '" << plan.base.preset << "'\n";
     return 2;

@@ -1,5 +1,6 @@
 #include "sim_client/flight_runner.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <thread>
@@ -7,7 +8,7 @@
 #include "client/failsafe.hpp"
 #include "core/waypoint_progress.hpp"
 #include "proto/wire/wire.hpp"
-#include "sim_client/ideal_simulator.hpp"
+#include "sim_client/disturbances.hpp"
 
 namespace mppi::sim {
 namespace {
@@ -47,6 +48,7 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
               std::uint64_t seed, FlightResult* result, std::string* error) {
   client::SessionRequest request;
   request.preset = options.preset;
+  request.model = options.model;
   request.backend = options.backend;
   request.client_name = options.client_name;
   request.settings = options.settings;
@@ -74,7 +76,11 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
 
   core::State initial;
   initial.position = track.start;
-  IdealSimulator sim(model, initial);
+  const std::unique_ptr<Plant> plant = makePlant(options.plant, model, initial, seed);
+  Plant& sim = *plant;
+  EstimationNoise estimate(options.plant.estimation_noise, seed);
+  CommandDelay link(options.plant.latency_s, options.plant.latency_jitter_s, seed);
+  link.send(0.0, client::failsafeHover(model, initial), /*immediate=*/true);  // until a command arrives
   core::WaypointProgress progress(track.waypoints, radius);
   FlightRecorder recorder;
   TumbleWatch tumble(options.max_tilt_deg, options.max_tilt_s);
@@ -104,7 +110,7 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
   bool was_inside = false;
   std::int64_t last_primitive = 0;
   for (long step = 0; step < max_steps && !finished; ++step) {
-    const v1::DroneState msg = wire::stateMessage(sim.state(), static_cast<std::uint64_t>(step),
+    const v1::DroneState msg = wire::stateMessage(estimate.apply(sim.state()), static_cast<std::uint64_t>(step),
                                                   static_cast<std::int64_t>(std::llround(t * 1e9)));
     const auto sent = Clock::now();
     if (!stream->send(msg)) break;
@@ -139,19 +145,29 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
     }
     const core::State sent_state = sim.state();  // the row logs the state this command answered
     const double t_sent = t;
-    sim.step(u, dt);
+    // The command reaches the drone after the link's latency (the failsafe is on board: at once);
+    // the plant flies each command from its arrival, so a period may hold two.
+    link.send(t, u, failsafe);
+    double flown = t;
+    const double end = t + dt;
+    while (flown < end - 1e-9) {
+      const core::Control& now = link.flownAt(flown);
+      const double until = std::min(end, link.nextChange(flown));
+      sim.step(now, static_cast<float>(until - flown));
+      flown = until;
+    }
     t += dt;
     recorder.addSample(sim.state().position, sim.state().velocity, dt);
     if (options.record_path) result->path.push_back({t, sim.state().position, cmd ? cmd->primitive_id() : 0});
     progress.update(sim.state().position);
     if (csv.is_open()) {
       const auto& x = sent_state;
-      const auto& in = sim.lastInput();
+      const float* rotor = sim.rotorThrusts();
       csv << t_sent << ',' << step << ',' << x.position.x << ',' << x.position.y << ',' << x.position.z << ','
           << x.orientation.w << ',' << x.orientation.x << ',' << x.orientation.y << ',' << x.orientation.z << ','
           << x.velocity.x << ',' << x.velocity.y << ',' << x.velocity.z << ',' << x.body_rate.x << ',' << x.body_rate.y
           << ',' << x.body_rate.z << ',' << u.thrust << ',' << u.body_rate.x << ',' << u.body_rate.y << ','
-          << u.body_rate.z << ',' << in.rotor[0] << ',' << in.rotor[1] << ',' << in.rotor[2] << ',' << in.rotor[3]
+          << u.body_rate.z << ',' << rotor[0] << ',' << rotor[1] << ',' << rotor[2] << ',' << rotor[3]
           << ',' << (failsafe ? 0.0 : rtt * 1e6) << ',' << (cmd ? cmd->solve_duration_s() * 1e6 : 0.0) << ','
           << (failsafe ? 1 : 0) << ',' << progress.next() << ','
           << (cmd ? v1::TrackedReference_Name(cmd->tracking()) : std::string("none")) << ','

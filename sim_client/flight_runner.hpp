@@ -9,11 +9,14 @@
 #include "client/control_client.hpp"
 #include "core/track.hpp"
 #include "sim_client/flight_stats.hpp"
+#include "sim_client/plant_options.hpp"
 
 namespace mppi::sim {
 
 struct FlightOptions {
   std::string preset = "thesis-sim";
+  std::optional<core::DroneParameters> model;  ///< the session's drone by its parameters (else the preset)
+  PlantOptions plant;                          ///< what is flown: ideal (default) or realistic, disturbances
   std::string backend;                 ///< "" lets the server choose
   core::MppiSettings settings;         ///< values of the settings named in `overrides`
   std::vector<std::string> overrides;  ///< settings sent to the server; the seed is set per run

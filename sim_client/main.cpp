@@ -1,4 +1,4 @@
-// mppi-sim: the ideal simulator flying generated or file tracks through mppi-server, with the
+// mppi-sim: the ideal simulator (or the realistic plant, --plant realistic) flying generated or file tracks through mppi-server, with the
 // thesis Table 5.3 statistics, latency figures and CSV logs.
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -7,6 +7,7 @@
 
 #include "core/settings_flags.hpp"
 #include "sim_client/flight_runner.hpp"
+#include "sim_client/plant_flags.hpp"
 
 int main(int argc, char** argv) {
   using namespace mppi;
@@ -69,6 +70,8 @@ int main(int argc, char** argv) {
   app.add_option("--token-file", token_file,
                  "file whose first line is the bearer token sent with every call (needs --tls-ca)")
       ->check(CLI::ExistingFile);
+  sim::PlantFlags plant_flags;
+  sim::addPlantFlags(app, plant_flags);
   // The seed is per run (--noise-seed); every other setting can be sent to the server.
   const auto setting_flags = core::addSettingFlags(
       app, options.settings, "Controller settings for the sessions (unset: the server's defaults)", {"seed"});
@@ -79,6 +82,7 @@ int main(int argc, char** argv) {
 
   std::vector<core::Track> all;
   try {
+    options.plant = sim::plantOptions(plant_flags, options.preset, &options.model);
     for (const auto& f : track_files) all.push_back(core::loadTrack(f));
     if (track_files.empty())
       for (int i = 0; i < tracks; ++i)

@@ -1,0 +1,60 @@
+#include "sim_client/plant_flags.hpp"
+
+#include <stdexcept>
+
+namespace mppi::sim {
+
+void addPlantFlags(CLI::App& app, PlantFlags& f) {
+  const char* group = "Plant (what is flown; everything off by default)";
+  app.add_option("--plant", f.plant, "ideal: the controller's own model (thesis 5.2); realistic: motor lag, drag, "
+                                     "rate controller and mixer of an airframe file (thesis 5.3)")
+      ->check(CLI::IsMember({"ideal", "realistic"}))
+      ->capture_default_str()
+      ->group(group);
+  app.add_option("--airframe", f.airframe,
+                 "airframe JSON for the realistic plant; the session's drone model is derived from it too "
+                 "(default: data/airframes/<preset>.json against the preset's model)")
+      ->check(CLI::ExistingFile)
+      ->group(group);
+  app.add_option("--estimation-noise", f.estimation_noise,
+                 "noise on the state the server sees, in multiples of the reference figures (3.5 mm, 3.5 cm/s, "
+                 "3.5 mrad, 3.5 mrad/s per sample); 0: exact")
+      ->check(CLI::Range(0.0f, 100.0f))
+      ->capture_default_str()
+      ->group(group);
+  app.add_option("--latency-ms", f.latency_ms, "command latency: a command reaches the drone this long after its state")
+      ->check(CLI::Range(0.0f, 1000.0f))
+      ->capture_default_str()
+      ->group(group);
+  app.add_option("--latency-jitter-ms", f.latency_jitter_ms, "... plus a uniform jitter up to this")
+      ->check(CLI::Range(0.0f, 1000.0f))
+      ->capture_default_str()
+      ->group(group);
+  app.add_option("--wind", f.wind, "constant wind x y z [m/s] (realistic plant)")->expected(3)->group(group);
+  app.add_option("--gusts", f.gusts, "gusts: std per axis [m/s] and correlation time [s] (realistic plant)")
+      ->expected(2)
+      ->group(group);
+}
+
+PlantOptions plantOptions(const PlantFlags& f, const std::string& preset, std::optional<core::DroneParameters>* model) {
+  PlantOptions o;
+  o.kind = plantKindFromName(f.plant);
+  o.estimation_noise = f.estimation_noise;
+  o.latency_s = f.latency_ms * 1e-3f;
+  o.latency_jitter_s = f.latency_jitter_ms * 1e-3f;
+  o.wind_m_s = {f.wind[0], f.wind[1], f.wind[2]};
+  o.gust_std_m_s = f.gusts[0];
+  o.gust_time_s = f.gusts[1];
+  if (o.gust_std_m_s < 0.0f || !(o.gust_time_s > 0.0f))
+    throw std::runtime_error("--gusts: the std must be >= 0 and the correlation time > 0");
+  const bool disturbs_air = o.gust_std_m_s > 0.0f || o.wind_m_s.x != 0.0f || o.wind_m_s.y != 0.0f || o.wind_m_s.z != 0.0f;
+  if (o.kind == PlantKind::kIdeal && (disturbs_air || !f.airframe.empty()))
+    throw std::runtime_error("--wind, --gusts and --airframe need --plant realistic (the ideal plant has no air)");
+  if (o.kind == PlantKind::kRealistic) {
+    o.airframe = loadAirframe(f.airframe.empty() ? defaultAirframePath(preset) : f.airframe);
+    if (!f.airframe.empty()) *model = controllerModel(*o.airframe);
+  }
+  return o;
+}
+
+}  // namespace mppi::sim
