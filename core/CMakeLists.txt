@@ -1,7 +1,8 @@
 # The foundation every part shares: state, dynamics (Eq. 2.10-2.19), RK4, cost terms, noise,
 # weights, drone presets, waypoint progress, track generation (Fig. 4.2). Header-only
 # host+device code plus a small host part; no gRPC, SQLite or CUDA headers.
-add_library(mppi_core STATIC drone_model.cpp mppi_settings.cpp waypoint_progress.cpp track.cpp text_file.cpp)
+add_library(mppi_core STATIC drone_model.cpp mppi_settings.cpp preset_settings.cpp waypoint_progress.cpp track.cpp
+                      text_file.cpp)
 add_library(mppi::core ALIAS mppi_core)
 # One include root for the whole project: every include is written from the repository root.
 target_include_directories(mppi_core PUBLIC ${PROJECT_SOURCE_DIR})

@@ -24,8 +24,11 @@ std::string rangeText(const SettingSpec& spec) {
 }
 
 bool inRange(const SettingSpec& spec, double v) {
-  if (!std::isfinite(v) || v > spec.max) return false;
-  return spec.min_exclusive ? v > spec.min : v >= spec.min;
+  // The settings are floats: compare with the bounds as floats, so that 0.1f is within [.., 0.1].
+  const auto hi = static_cast<double>(static_cast<float>(spec.max));
+  const auto lo = static_cast<double>(static_cast<float>(spec.min));
+  if (!std::isfinite(v) || v > hi) return false;
+  return spec.min_exclusive ? v > lo : v >= lo;
 }
 
 // Row builders: one line per setting, its accessor beside its name.
@@ -91,6 +94,9 @@ std::vector<SettingSpec> makeSpecs() {
            [](M& m) { return &m.costs.waypoint.reward; }),
       real("waypoint_radius_m", "d_w", "m", "waypoint neighbourhood radius", 0, 100, kOpen,
            [](M& m) { return &m.costs.waypoint.radius_m; }),
+      real("waypoint_distance_weight", "c_p^w", "1/m",
+           "cost per metre of a rollout's closest approach to the next waypoint (thesis 5.3, Table 5.7)", 0, kW,
+           kClosed, [](M& m) { return &m.costs.waypoint.distance_weight; }),
       real("collision_cost", "c_obs", "", "cost per state in an obstacle (Eq. 5.1)", 0, kW, kClosed,
            [](M& m) { return &m.costs.obstacle.collision_cost; }),
       real("obstacle_clearance_m", "", "m",

@@ -72,6 +72,8 @@ MPPI_HD float rollout(const RolloutProblem& p, std::uint32_t k, Control* control
   int target = 0;  // next waypoint this rollout has not reached yet
   const int rewarded = p.waypoint_count < kRewardedWaypoints ? p.waypoint_count : kRewardedWaypoints;
   NearestStartState nearest;  // Eq. 4.9 over j = 0..N, the measured state included
+  const bool approach = p.weights.waypoint.distance_weight > 0.0f && p.waypoint_count > 0;
+  float closest_sq = approach ? squaredNorm(x.position - p.waypoints[0]) : 0.0f;  // c_p^w, j = 0..N
   if (p.start_target.active) nearest.visit(p.weights.primitive, x, p.start_target.state);
   // The input is drawn in the step that applies it; drawing step j + 1's during step j was
   // slower (docs/gpu.md, "Input order"): the compiler already overlaps the two.
@@ -88,7 +90,9 @@ MPPI_HD float rollout(const RolloutProblem& p, std::uint32_t k, Control* control
       ++target;
     }
     if (p.start_target.active) nearest.visit(p.weights.primitive, x, p.start_target.state);
+    if (approach) closest_sq = fminf(closest_sq, squaredNorm(x.position - p.waypoints[0]));
   }
+  if (approach) cost += p.weights.waypoint.distance_weight * sqrtf(closest_sq);  // c_p^w (thesis 5.3)
   return cost + nearest.term;  // Eq. 4.9 (0 without a target)
 }
 

@@ -158,3 +158,43 @@ TEST(ObstacleCost, MixedShapesEachUseTheirOwnTest) {
 
 }  // namespace
 }  // namespace mppi
+
+namespace mppi {
+namespace {
+
+// c_p^w (thesis 5.3) by hand: a rollout pays c_p^w times its closest approach to the next
+// waypoint over j = 0..N, the measured state included; only the next waypoint counts, and 0 turns
+// it off.
+TEST(WaypointApproach, AddsTheClosestDistanceToTheNextWaypointTimesItsWeight) {
+  const auto model = test::thesisModel();
+  const int n = 20;
+  std::vector<core::Control> nominal(n, core::Control{model.hover_thrust + 1.0f, {0.0f, 0.0f, 0.0f}});
+  std::vector<core::State> reference(n, test::stateAt({0.0f, 0.0f, 1.0f}));
+  // Far enough that Eq. 4.8's reward is never earned; the second waypoint is nearer than the first.
+  const std::vector<core::Vec3> waypoints = {{3.0f, 4.0f, 1.0f}, {0.0f, 0.0f, 1.2f}};
+  core::RolloutProblem p;
+  p.model = model;
+  p.initial_state = test::stateAt({0.0f, 0.0f, 1.0f});
+  p.previous_control = core::hoverControl(model);
+  p.nominal = nominal.data();
+  p.reference = reference.data();
+  p.waypoints = waypoints.data();
+  p.waypoint_count = 2;
+  p.horizon_steps = n;
+  p.rollouts = 1;
+  const float without = core::rollout(p, 0, nullptr);
+  p.weights.waypoint.distance_weight = 100.0f;
+  const float with = core::rollout(p, 0, nullptr);
+  // The same states by hand: the drone climbs straight up from (0, 0, 1).
+  float closest = core::norm(p.initial_state.position - waypoints[0]);
+  core::State x = p.initial_state;
+  for (int j = 0; j < n; ++j) {
+    x = core::step(model, x, core::perturbedControl(p, 0, j), p.dt);
+    closest = std::fmin(closest, core::norm(x.position - waypoints[0]));
+  }
+  EXPECT_NEAR(closest, 5.0f, 1e-3f);  // straight up, the horizontal 5 m dominate (sqrt(3^2 + 4^2))
+  EXPECT_NEAR(with - without, 100.0f * closest, 1e-2f);
+}
+
+}  // namespace
+}  // namespace mppi

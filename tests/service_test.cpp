@@ -141,6 +141,54 @@ TEST_F(ControlServiceTest, CapabilitiesListPresetsBackendsAndDefaults) {
   EXPECT_EQ(caps.max_rollouts(), static_cast<int>(core::settingSpec("rollouts").max));
 }
 
+// A preset comes with the settings that fly it: mrs-x500 starts from thesis Table 5.7 (the server's
+// defaults fit the agile thesis-sim drone and fly the x500 into the ground); a session's own
+// settings still win.
+TEST_F(ControlServiceTest, PresetsComeWithTheirOwnSettingsAndSessionsOverrideThem) {
+  v1::GetCapabilitiesResponse caps;
+  ASSERT_TRUE(client::getCapabilities(*channel_, &caps).ok());
+  ASSERT_EQ(caps.preset_settings().count("mrs-x500"), 1u);
+  const v1::ControllerSettings& x500 = caps.preset_settings().at("mrs-x500");
+  EXPECT_EQ(x500.horizon_steps(), 15);
+  EXPECT_NEAR(x500.step_s(), 0.1, 1e-6);
+  EXPECT_NEAR(x500.control_period_s(), 0.01, 1e-6);
+  EXPECT_NEAR(x500.lambda(), 1e-3, 1e-9);
+  EXPECT_NEAR(x500.waypoint_distance_weight(), 100.0, 1e-6);
+  EXPECT_NEAR(x500.waypoint_radius_m(), 1.0, 1e-6);
+  EXPECT_EQ(caps.preset_settings().at("thesis-sim").horizon_steps(), caps.default_settings().horizon_steps());
+
+  v1::ControlRequest req = config();
+  req.mutable_config()->set_preset("mrs-x500");
+  req.mutable_config()->mutable_settings()->clear_rollouts();
+  req.mutable_config()->mutable_settings()->set_horizon_steps(12);  // the session's own
+  v1::SessionAccepted accepted;
+  grpc::Status status;
+  auto stream = client::ControlStream::open(channel_, req.config(), &accepted, &status);
+  ASSERT_TRUE(stream) << status.error_message();
+  EXPECT_EQ(accepted.settings().horizon_steps(), 12);
+  EXPECT_NEAR(accepted.settings().step_s(), 0.1, 1e-6);
+  EXPECT_EQ(accepted.settings().rollouts(), 512);
+  EXPECT_NEAR(accepted.settings().waypoint_distance_weight(), 100.0, 1e-6);
+  EXPECT_TRUE(stream->close().ok());
+}
+
+// Issue 13 end to end: the x500 on the realistic plant (motor lag, drag, rate controller, mixer:
+// not the controller's model), with estimation noise, flies a whole evaluation track with its
+// preset's settings.
+TEST_F(ControlServiceTest, TheX500FliesTheRealisticPlantWithItsPresetSettings) {
+  const core::Track track = core::loadTrack(std::string(MPPI_SOURCE_DIR) + "/data/tracks/eval-1.json");
+  sim::FlightOptions options;
+  options.preset = "mrs-x500";
+  options.plant.kind = sim::PlantKind::kRealistic;
+  options.plant.airframe = sim::loadAirframe(std::string(MPPI_SOURCE_DIR) + "/data/airframes/mrs-x500.json");
+  options.plant.estimation_noise = 1.0f;
+  sim::FlightResult result;
+  std::string error;
+  ASSERT_TRUE(sim::flyTrack(channel_, track, options, 1, &result, &error)) << error;
+  EXPECT_TRUE(result.success) << result.waypoints_passed << "/" << result.waypoints_total << " " << result.crash;
+  EXPECT_EQ(result.failsafe_steps, 0);
+}
+
 // ---- bad input: every status code the boundary gives -------------------------------------------
 
 void expectStatus(const grpc::Status& st, grpc::StatusCode code, const std::string& field) {

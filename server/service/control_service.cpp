@@ -4,6 +4,7 @@
 #include <chrono>
 #include <utility>
 
+#include "core/preset_settings.hpp"
 #include "proto/wire/wire.hpp"
 #include "server/service/control_session.hpp"
 #include "server/service/log.hpp"
@@ -56,6 +57,11 @@ grpc::ServerUnaryReactor* ControlService::GetCapabilities(grpc::CallbackServerCo
   for (const auto& b : backends_.available()) response->add_backends(b);
   response->set_default_backend(backends_.defaultBackend());
   wire::toProto(options_.defaults, response->mutable_default_settings());
+  for (const auto& preset : core::dronePresets()) {
+    core::MppiSettings s = options_.defaults;
+    core::applyPresetSettings(preset.name, &s);
+    wire::toProto(s, &(*response->mutable_preset_settings())[preset.name]);
+  }
   response->set_max_rollouts(static_cast<int>(core::settingSpec("rollouts").max));
   response->set_max_horizon_steps(static_cast<int>(core::settingSpec("horizon_steps").max));
   response->set_max_waypoints(options_.limits.max_waypoints);

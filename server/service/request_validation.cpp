@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "core/preset_settings.hpp"
 #include "proto/wire/wire.hpp"
 
 namespace mppi::service {
@@ -50,6 +51,7 @@ grpc::Status parseSessionConfig(const v1::SessionConfig& config, const core::Mpp
   grpc::Status st = parseDrone(config, &out->drone);
   if (!st.ok()) return st;
   out->settings = defaults;
+  if (config.drone_case() == v1::SessionConfig::kPreset) core::applyPresetSettings(config.preset(), &out->settings);
   wire::applyProto(config.settings(), &out->settings);
   if (const std::string error = core::validateSettings(out->settings); !error.empty()) return invalid(error);
   if (config.waypoints_m_size() == 0) return invalid("config.waypoints_m must not be empty");
