@@ -77,6 +77,8 @@ struct RandomProblem {
       problem.start_target.state.position = x.position + core::Vec3{0.6f + 0.2f * u(rng), 0.2f * u(rng), 0.1f};
       problem.start_target.state.velocity = {4.0f, u(rng), 0.0f};
       problem.start_target.state.orientation = core::normalized(core::Quat{1.0f, 0.0f, -0.2f, 0.0f});
+    } else {
+      problem.weights.waypoint.distance_weight = 100.0f;  // c_p^w (thesis 5.3), as the x500 flies
     }
   }
 };
