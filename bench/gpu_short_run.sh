@@ -19,7 +19,10 @@ iteration_pair_stage "$out"
 abusive_stage "$out"
 echo "== experiment: linear vs primitive (lead 2 m), $runs runs"
 experiment_server_start "$out"
-experiment_stage "$out" experiment "${TIMEOUT_EXPERIMENT:-150}" "$runs" --variants linear,primitive --reference-max-lead-m 2
+# Both references with the same settings: the horizon in 20 steps of 0.02 s, lambda 10, lead 2 m
+# (docs/primitive-reference.md, third sweep); EXPERIMENT_ARGS replaces them.
+read -r -a experiment_args <<< "${EXPERIMENT_ARGS:---step-s 0.02 --horizon-steps 20 --lambda 10 --reference-max-lead-m 2}"
+experiment_stage "$out" experiment "${TIMEOUT_EXPERIMENT:-150}" "$runs" --variants linear,primitive "${experiment_args[@]}"
 experiment_server_stop
 echo "== soak: 64 drones, K=512 N=40, $soak_s s"
 timeout $((soak_s + 60)) $bin/fleet_bench --backend cuda --drones 64 --horizon 40 --seconds "$soak_s" --sample-s 10 \
