@@ -115,6 +115,11 @@ std::vector<SettingSpec> makeSpecs() {
           "input_init", "tail of the nominal after a shift (Alg. 2 line 17): primitive inputs or the last input",
           {"primitive", "repeat_last"}, [](const M& m) { return static_cast<int>(m.input_init); },
           [](M& m, int v) { m.input_init = static_cast<InputInit>(v); }),
+      choice(
+          "delay_compensation",
+          "predict the state over the session's measured command latency before optimising (thesis 5.4)",
+          {"off", "predict"}, [](const M& m) { return static_cast<int>(m.delay_compensation); },
+          [](M& m, int v) { m.delay_compensation = static_cast<DelayCompensation>(v); }),
       real("primitive_position_weight", "c_p^π", "", "primitive position weight (Eq. 4.4, 4.9)", 0, kW, kClosed,
            [](M& m) { return &m.costs.primitive.position; }),
       real("primitive_orientation_weight", "c_q^π", "", "primitive attitude weight (Eq. 4.4, 4.9)", 0, kW, kClosed,

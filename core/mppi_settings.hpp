@@ -24,6 +24,13 @@ enum class InputInit : int {
   kRepeatLast = 1,  ///< the last input again (Table 5.5; always so along the linear reference)
 };
 
+/// Delay compensation (thesis 5.4): optimise from the state the drone will be in when the command
+/// takes effect, predicted over the session's measured latency.
+enum class DelayCompensation : int {
+  kOff = 0,
+  kPredict = 1,
+};
+
 struct MppiSettings {
   int rollouts = 512;                  ///< K
   /// N. 40 steps (0.4 s) instead of the thesis's 20: a 0.2 s horizon is shorter than the time
@@ -44,6 +51,7 @@ struct MppiSettings {
   std::uint64_t seed = 1;              ///< noise seed: same seed, same flight
   ReferenceKind reference = ReferenceKind::kLinear;
   InputInit input_init = InputInit::kPrimitive;
+  DelayCompensation delay_compensation = DelayCompensation::kOff;
 };
 
 /// The thesis's own Table 5.2 values (with the linear reference of 5.3), for comparisons.

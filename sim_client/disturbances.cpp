@@ -53,7 +53,7 @@ void CommandDelay::send(double sent_s, const core::Control& command, bool immedi
     arrival += latency_;
     if (jitter_ > 0.0f) arrival += std::uniform_real_distribution<double>(0.0, jitter_)(rng_);
   }
-  in_flight_.push_back({arrival, ++sent_, command});
+  in_flight_.push_back({arrival, sent_s, !immediate, ++sent_, command});
 }
 
 double CommandDelay::nextChange(double t) const {
@@ -70,6 +70,7 @@ const core::Control& CommandDelay::flownAt(double t) {
         current_order_ = it->order;
         current_ = it->command;
         arrived_ = true;
+        if (it->over_link) last_link_latency_ = it->arrival_s - it->sent_s;
       }
       it = in_flight_.erase(it);
     } else {

@@ -60,10 +60,15 @@ class CommandDelay {
   /// Makes everything that has arrived by `t` current; returns the command flown from `t` on.
   const core::Control& flownAt(double t);
   bool anyArrived() const { return arrived_; }
+  /// How long the newest command that came over the link took from its state to taking effect
+  /// (what a drone reports as DroneState.command_latency_s); negative before the first.
+  double lastLinkLatency() const { return last_link_latency_; }
 
  private:
   struct InFlight {
     double arrival_s;
+    double sent_s;
+    bool over_link;
     std::uint64_t order;
     core::Control command;
   };
@@ -73,6 +78,7 @@ class CommandDelay {
   std::uint64_t sent_ = 0, current_order_ = 0;
   core::Control current_;
   bool arrived_ = false;
+  double last_link_latency_ = -1.0;
 };
 
 }  // namespace mppi::sim

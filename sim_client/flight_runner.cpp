@@ -110,8 +110,9 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
   bool was_inside = false;
   std::int64_t last_primitive = 0;
   for (long step = 0; step < max_steps && !finished; ++step) {
-    const v1::DroneState msg = wire::stateMessage(estimate.apply(sim.state()), static_cast<std::uint64_t>(step),
-                                                  static_cast<std::int64_t>(std::llround(t * 1e9)));
+    v1::DroneState msg = wire::stateMessage(estimate.apply(sim.state()), static_cast<std::uint64_t>(step),
+                                            static_cast<std::int64_t>(std::llround(t * 1e9)));
+    if (link.lastLinkLatency() >= 0.0) msg.set_command_latency_s(link.lastLinkLatency());
     const auto sent = Clock::now();
     if (!stream->send(msg)) break;
     std::optional<v1::Command> cmd;

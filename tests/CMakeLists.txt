@@ -14,7 +14,8 @@ target_compile_definitions(core_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_
 mppi_test(wire_tests wire_test.cpp)
 target_link_libraries(wire_tests PRIVATE mppi::wire)
 
-mppi_test(mppi_tests optimizer_test.cpp reference_test.cpp primitive_reference_test.cpp gpu_batcher_test.cpp)
+mppi_test(mppi_tests optimizer_test.cpp reference_test.cpp primitive_reference_test.cpp gpu_batcher_test.cpp
+          delay_compensator_test.cpp)
 target_link_libraries(mppi_tests PRIVATE mppi::optimizer)
 target_compile_definitions(mppi_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

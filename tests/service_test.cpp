@@ -196,6 +196,30 @@ void expectStatus(const grpc::Status& st, grpc::StatusCode code, const std::stri
   EXPECT_NE(st.error_message().find(field), std::string::npos) << st.error_message();
 }
 
+// Thesis 5.4: with 50 ms between a state and its command taking effect, the controller that
+// optimises from the state predicted over the reported latency flies the track as without
+// latency (lockstep: the latency is simulated time, not this machine's).
+TEST_F(ControlServiceTest, DelayCompensationFliesThroughCommandLatency) {
+  const core::Track track = core::loadTrack(std::string(MPPI_SOURCE_DIR) + "/data/tracks/eval-2.json");
+  sim::FlightOptions options;
+  options.plant.latency_s = 0.05f;
+  options.settings.delay_compensation = core::DelayCompensation::kPredict;
+  options.overrides = {"delay_compensation"};
+  sim::FlightResult result;
+  std::string error;
+  ASSERT_TRUE(sim::flyTrack(channel_, track, options, 1, &result, &error)) << error;
+  EXPECT_TRUE(result.success) << result.waypoints_passed << "/" << result.waypoints_total << " " << result.crash;
+}
+
+TEST_F(ControlServiceTest, AReportedLatencyOutOfRangeIsInvalid) {
+  for (double bad : {-0.1, 11.0, std::numeric_limits<double>::infinity()}) {
+    v1::ControlRequest s = state();
+    s.mutable_state()->set_command_latency_s(bad);
+    expectStatus(exchange({config(), s}), grpc::StatusCode::INVALID_ARGUMENT, "state.command_latency_s");
+  }
+}
+
+
 TEST_F(ControlServiceTest, StateBeforeConfigIsFailedPrecondition) {
   expectStatus(exchange({state()}), grpc::StatusCode::FAILED_PRECONDITION, "config");
 }

@@ -1,4 +1,5 @@
 add_library(mppi_optimizer STATIC
+  delay_compensator.cpp
   linear_waypoint_reference.cpp
   primitive_waypoint_reference.cpp
   thread_pool.cpp

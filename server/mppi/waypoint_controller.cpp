@@ -52,8 +52,15 @@ WaypointController::WaypointController(const core::DroneModel& model, const core
       make_reference_(std::move(make_reference)),
       reference_samples_(static_cast<size_t>(settings.horizon_steps)) {}
 
-ControlStep WaypointController::update(const core::State& measured, double stamp_s) {
+ControlStep WaypointController::update(const core::State& measured_now, double stamp_s,
+                                       std::optional<double> command_latency_s) {
   const core::MppiSettings& s = optimizer_.settings();
+  // With delay compensation everything below sees the state the drone will be in when this
+  // step's command takes effect, as if measured then (thesis 5.4).
+  if (command_latency_s) delay_.reportLatency(*command_latency_s);
+  const bool predict = s.delay_compensation == core::DelayCompensation::kPredict;
+  const core::State measured =
+      predict ? delay_.predict(optimizer_.model(), measured_now, stamp_s, s.control_period_s) : measured_now;
   progress_.update(measured.position);
   if (!reference_) {
     reference_ = make_reference_(measured, task_, s);
@@ -83,6 +90,7 @@ ControlStep WaypointController::update(const core::State& measured, double stamp
         optimizer_.overwriteNominal(j, *u);
   }
   step.command = out.command;
+  delay_.commandSent(stamp_s, out.command);
   step.stats = out.stats;
   step.next_waypoint = progress_.next();
   step.waypoints_passed = progress_.passed();

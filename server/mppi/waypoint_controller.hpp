@@ -3,9 +3,11 @@
 // tracks and the waypoint progress. The service holds one per control session.
 #include <functional>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "core/waypoint_progress.hpp"
+#include "server/mppi/delay_compensator.hpp"
 #include "server/mppi/mppi_optimizer.hpp"
 #include "server/mppi/primitive_source.hpp"
 #include "server/mppi/problem_layout.hpp"
@@ -50,7 +52,11 @@ class WaypointController {
 
   /// One control step for a measured state taken at `stamp_s` (seconds on any clock; a
   /// non-increasing or missing stamp advances the reference by one prediction step).
-  ControlStep update(const core::State& measured, double stamp_s);
+  /// `command_latency_s`: the client's report for its last command (DroneState.command_latency_s).
+  ControlStep update(const core::State& measured, double stamp_s, std::optional<double> command_latency_s = {});
+  /// The server's own time for the last step, for the delay compensation without reports.
+  void reportSolveTime(double solve_s) { delay_.reportSolveTime(solve_s); }
+  const DelayCompensator& delayCompensator() const { return delay_; }
 
   const MppiOptimizer& optimizer() const { return optimizer_; }
   const RolloutBackend& backend() const { return *backend_; }
@@ -65,6 +71,7 @@ class WaypointController {
   std::unique_ptr<ReferenceTrajectory> reference_;  ///< made at the first state (path start)
   std::vector<core::State> reference_samples_;
   double last_stamp_s_ = 0.0;
+  DelayCompensator delay_;
 };
 
 }  // namespace mppi

@@ -146,16 +146,19 @@ void ControlSession::handleState(const v1::DroneState& state) {
   const std::uint64_t sequence = state.sequence();
   const std::int64_t stamp_ns = state.stamp_ns();
   // Solve off gRPC's threads; the reactor stays alive because no Finish() happens meanwhile.
-  (bulk_ ? service_.bulkExecutor() : service_.executor()).post([this, x, sequence, stamp_ns] {
-    solve(x, sequence, stamp_ns);
+  const std::optional<double> latency_s =
+      state.has_command_latency_s() ? std::optional<double>(state.command_latency_s()) : std::nullopt;
+  (bulk_ ? service_.bulkExecutor() : service_.executor()).post([this, x, sequence, stamp_ns, latency_s] {
+    solve(x, sequence, stamp_ns, latency_s);
   });
 }
 
-void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64_t stamp_ns) {
+void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64_t stamp_ns,
+                           std::optional<double> latency_s) {
   const auto t0 = std::chrono::steady_clock::now();
   ControlStep step;
   try {
-    step = controller_->update(state, static_cast<double>(stamp_ns) * 1e-9);
+    step = controller_->update(state, static_cast<double>(stamp_ns) * 1e-9, latency_s);
   } catch (const SolveCancelled& e) {
     finish({grpc::StatusCode::UNAVAILABLE, e.what()});
     return;
@@ -171,6 +174,7 @@ void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64
     return;
   }
   const double solve_s = secondsSince(t0);
+  controller_->reportSolveTime(solve_s);
   const core::MppiSettings& s = controller_->optimizer().settings();
 
   service_.metrics().observeSolve(backend_name_, solve_s);

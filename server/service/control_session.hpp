@@ -4,6 +4,7 @@
 // then the next message is read. The stream's end (or an error status) ends the session.
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "server/service/control_service.hpp"
@@ -23,7 +24,7 @@ class ControlSession final : public grpc::ServerBidiReactor<grpc::ByteBuffer, gr
  private:
   void handleConfig(const v1::SessionConfig& config);
   void handleState(const v1::DroneState& state);
-  void solve(core::State state, std::uint64_t sequence, std::int64_t stamp_ns);
+  void solve(core::State state, std::uint64_t sequence, std::int64_t stamp_ns, std::optional<double> latency_s);
   void reject(const grpc::Status& status);
   void finish(const grpc::Status& status);
   void write();  ///< serializes response_ and starts its write

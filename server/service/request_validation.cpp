@@ -121,6 +121,9 @@ grpc::Status parseDroneState(const v1::DroneState& s, const RequestLimits& limit
   const double n = std::sqrt(q.w() * q.w() + q.x() * q.x() + q.y() * q.y() + q.z() * q.z());
   if (std::abs(n - 1.0) > limits.quaternion_norm_tolerance)
     return invalid("state.orientation must be a unit quaternion (norm " + number(n) + ")");
+  if (s.has_command_latency_s() &&
+      !(std::isfinite(s.command_latency_s()) && s.command_latency_s() >= 0.0 && s.command_latency_s() <= 10.0))
+    return invalid("state.command_latency_s must be in [0, 10] s");
   *out = wire::fromProto(s);
   out->orientation = core::normalized(out->orientation);
   return grpc::Status::OK;
