@@ -117,7 +117,7 @@ int main(int argc, char** argv) {
     auto f = [rec](int c) { return static_cast<float>(rec[c]); };
     core::State x;
     x.position = {f(2), f(3), f(4)};
-    x.orientation = core::normalized(core::Quat{f(5), f(6), f(7), f(8)});
+    x.orientation = core::Quat{f(5), f(6), f(7), f(8)};  // as sent: the server normalizes it, as then
     x.velocity = {f(9), f(10), f(11)};
     x.body_rate = {f(12), f(13), f(14)};
     const v1::DroneState s =

@@ -141,6 +141,9 @@ float* entries(Control* c, int i) {
 MppiSettings thesisTable52Settings() {
   MppiSettings s;
   s.horizon_steps = 20;
+  s.step_s = 0.01f;
+  s.lambda = 1e-5f;
+  s.reference_max_lead_m = 1.5f;
   s.costs.input.r = {0.01f, {0.2f, 0.2f, 0.2f}};
   s.costs.input.r_delta = {0.01f, {0.2f, 0.2f, 0.2f}};
   s.costs.tracking.velocity = 0.1f;

@@ -33,23 +33,31 @@ enum class DelayCompensation : int {
 
 struct MppiSettings {
   int rollouts = 512;                  ///< K
-  /// N. 40 steps (0.4 s) instead of the thesis's 20: a 0.2 s horizon is shorter than the time
-  /// the drone needs to brake, and flights on the linear reference overshot (docs/tuning.md).
-  int horizon_steps = 40;
-  float step_s = 0.01f;                ///< Delta t of the prediction
+  /// N and Delta t: 20 steps of 0.02 s. The thesis's 20 x 0.01 s (0.2 s) is shorter than the
+  /// time the drone needs to brake, and flights on the linear reference overshot (docs/tuning.md);
+  /// 40 x 0.01 s flew, but the same 0.4 s in 20 steps of 0.02 s flies faster laps with both
+  /// references (primitive 1.36x -> 1.24x the time-optimal lap, linear 1.47x -> 1.44x: 10 runs
+  /// per evaluation track, docs/experiments.md) at half the cost per iteration.
+  int horizon_steps = 20;
+  float step_s = 0.02f;                ///< Delta t of the prediction
   /// Time between two iterations (the client's state rate). When it differs from step_s the
   /// nominal sequence is shifted by control_period_s / step_s steps with linear interpolation
   /// (thesis 5.3), so a long horizon costs no extra steps.
   float control_period_s = 0.01f;
-  float lambda = 1e-5f;                ///< temperature of Eq. 2.7
+  /// Temperature of Eq. 2.7. 10, not the thesis's 1e-5: with these costs 1e-5 gives the single
+  /// best rollout all the weight; at 10 several share it and the plan is smoother (primitive
+  /// laps 2 % faster, linear unchanged: docs/primitive-reference.md, second and third sweeps).
+  float lambda = 10.0f;
   Control noise_variance{4.0f, {3.5f, 3.5f, 1.5f}};  ///< diag(Sigma), Eq. 2.5
   CostWeights costs;                   ///< Eq. 4.2-4.8, 5.1
   float reference_speed_m_s = 6.0f;    ///< speed of the linear waypoint reference (thesis 5.3)
   /// How far the reference may run ahead of the drone's projection on the path; the thesis's
   /// reference is purely time-indexed and leaves a drone that fell behind for good.
-  float reference_max_lead_m = 1.5f;
+  float reference_max_lead_m = 2.0f;
   std::uint64_t seed = 1;              ///< noise seed: same seed, same flight
-  ReferenceKind reference = ReferenceKind::kLinear;
+  /// Motion primitives (thesis 4.2-4.3), the linear reference where the database has none: they
+  /// fly the evaluation tracks in 1.24x the time-optimal lap against linear's 1.44x.
+  ReferenceKind reference = ReferenceKind::kPrimitive;
   InputInit input_init = InputInit::kPrimitive;
   DelayCompensation delay_compensation = DelayCompensation::kOff;
 };

@@ -16,6 +16,9 @@ void applyThesisTable57(MppiSettings* s) {
   s->costs.waypoint.reward = 10000.0f;
   s->costs.waypoint.radius_m = 1.0f;
   s->costs.waypoint.distance_weight = 100.0f;
+  // The thesis flew the x500 without the database (its primitives were computed for the other drone).
+  s->reference = ReferenceKind::kLinear;
+  s->reference_max_lead_m = 1.5f;
 }
 
 bool applyPresetSettings(const std::string& preset, MppiSettings* settings) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iomanip>
 #include <thread>
 
 #include "client/failsafe.hpp"
@@ -164,7 +165,9 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
     if (csv.is_open()) {
       const auto& x = sent_state;
       const float* rotor = sim.rotorThrusts();
-      csv << t_sent << ',' << step << ',' << x.position.x << ',' << x.position.y << ',' << x.position.z << ','
+      // The time in full (17 digits): mppi-replay sends the same stamp, which paces the reference,
+      // so the replayed commands match to the last bit (with lambda 10 every rollout weighs in).
+      csv << std::setprecision(17) << t_sent << std::setprecision(9) << ',' << step << ',' << x.position.x << ',' << x.position.y << ',' << x.position.z << ','
           << x.orientation.w << ',' << x.orientation.x << ',' << x.orientation.y << ',' << x.orientation.z << ','
           << x.velocity.x << ',' << x.velocity.y << ',' << x.velocity.z << ',' << x.body_rate.x << ',' << x.body_rate.y
           << ',' << x.body_rate.z << ',' << u.thrust << ',' << u.body_rate.x << ',' << u.body_rate.y << ','
