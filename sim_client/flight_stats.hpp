@@ -29,6 +29,10 @@ struct FlightResult {
   double speed_mean_m_s = 0.0;
   double speed_std_m_s = 0.0;
   double speed_max_m_s = 0.0;
+  /// Distance from the drone to the reference at each command's state (d_ref of Table 5.8).
+  double reference_distance_mean_m = 0.0;
+  double reference_distance_std_m = 0.0;
+  double reference_distance_max_m = 0.0;
   int failsafe_steps = 0;              ///< steps flown on the failsafe (stale commands)
   int primitive_steps = 0;             ///< commands whose plan tracked a motion primitive
   int fallback_steps = 0;              ///< commands on the primitive reference's linear fallback

@@ -16,6 +16,11 @@ void addPlantFlags(CLI::App& app, PlantFlags& f) {
                  "(default: data/airframes/<preset>.json against the preset's model)")
       ->check(CLI::ExistingFile)
       ->group(group);
+  app.add_option("--plant-airframe", f.plant_airframe,
+                 "airframe JSON for the realistic plant only: the session keeps the preset's model (model error)")
+      ->check(CLI::ExistingFile)
+      ->excludes("--airframe")
+      ->group(group);
   app.add_option("--estimation-noise", f.estimation_noise,
                  "noise on the state the server sees, in multiples of the reference figures (3.5 mm, 3.5 cm/s, "
                  "3.5 mrad, 3.5 mrad/s per sample); 0: exact")
@@ -48,11 +53,15 @@ PlantOptions plantOptions(const PlantFlags& f, const std::string& preset, std::o
   if (o.gust_std_m_s < 0.0f || !(o.gust_time_s > 0.0f))
     throw std::runtime_error("--gusts: the std must be >= 0 and the correlation time > 0");
   const bool disturbs_air = o.gust_std_m_s > 0.0f || o.wind_m_s.x != 0.0f || o.wind_m_s.y != 0.0f || o.wind_m_s.z != 0.0f;
-  if (o.kind == PlantKind::kIdeal && (disturbs_air || !f.airframe.empty()))
-    throw std::runtime_error("--wind, --gusts and --airframe need --plant realistic (the ideal plant has no air)");
+  if (o.kind == PlantKind::kIdeal && (disturbs_air || !f.airframe.empty() || !f.plant_airframe.empty()))
+    throw std::runtime_error("--wind, --gusts, --airframe and --plant-airframe need --plant realistic");
   if (o.kind == PlantKind::kRealistic) {
-    o.airframe = loadAirframe(f.airframe.empty() ? defaultAirframePath(preset) : f.airframe);
-    if (!f.airframe.empty()) *model = controllerModel(*o.airframe);
+    if (!f.airframe.empty()) {
+      o.airframe = loadAirframe(f.airframe);
+      *model = controllerModel(*o.airframe);
+    } else {
+      o.airframe = loadAirframe(f.plant_airframe.empty() ? defaultAirframePath(preset) : f.plant_airframe);
+    }
   }
   return o;
 }

@@ -12,7 +12,8 @@ namespace mppi::sim {
 
 struct PlantFlags {
   std::string plant = "ideal";
-  std::string airframe;  ///< a user's airframe file: the plant and the session's model
+  std::string airframe;        ///< a user's airframe file: the plant and the session's model
+  std::string plant_airframe;  ///< an airframe for the plant only (model-error studies)
   float estimation_noise = 0.0f;
   float latency_ms = 0.0f, latency_jitter_ms = 0.0f;
   std::vector<float> wind = {0.0f, 0.0f, 0.0f};

@@ -92,6 +92,9 @@ ControlStep WaypointController::update(const core::State& measured_now, double s
   step.command = out.command;
   delay_.commandSent(stamp_s, out.command);
   step.stats = out.stats;
+  core::State reference_now;
+  reference_->sample(0.0f, 1, &reference_now);  // at t + 0 * step
+  step.reference_position = reference_now.position;
   step.next_waypoint = progress_.next();
   step.waypoints_passed = progress_.passed();
   step.track_complete = progress_.complete();

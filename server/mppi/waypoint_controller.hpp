@@ -39,6 +39,7 @@ ReferenceFactory primitiveReference(const PrimitiveSource& source, std::string m
 struct ControlStep {
   core::Control command;
   ReferenceStatus reference;  ///< what the step tracked
+  core::Vec3 reference_position;  ///< the reference at the state's time
   bool track_complete = false;
   int next_waypoint = 0;  ///< index into the task's waypoints
   int waypoints_passed = 0;

@@ -202,6 +202,7 @@ void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64
       break;
   }
   cmd->set_primitive_id(step.reference.primitive_id);
+  wire::toProto(step.reference_position, cmd->mutable_reference_position_m());
   cmd->set_throttle(core::thrustToThrottle(drone_, step.command.thrust));
   cmd->set_solve_duration_s(solve_s);
   // The plan stays meaningful for a few steps; beyond that the client must fail safe.

@@ -1,0 +1,130 @@
+#!/usr/bin/env bash
+# Issue 13's experiments on the realistic plant, against a running mppi-server (--primitive-db):
+#   table58     thesis Table 5.8: the x500 (Table 5.7 settings, estimation noise 1x) on eval-1 with
+#               the linear reference at rising speed (the thesis's n_steps 200..50 as speeds)
+#   latency     the x500 on the evaluation tracks with 0/10/20/50 ms command latency, delay
+#               compensation off and on
+#   robustness  the x500 against mass error, drag, wind with gusts, estimation noise
+#   guided      the x500 guided by its own primitives, and the thesis drone on the realistic plant
+# Each configuration is one mppi-experiment run (OUT/NAME/), summarised into OUT/NAME.md tables.
+#   usage: scripts/realistic_experiments.sh [--server HOST:PORT] [--runs R] [--out DIR] [PART ...]
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+exp=${MPPI_EXPERIMENT:-$root/build/sim_client/mppi-experiment}
+server=127.0.0.1:50051 runs=5 out=realistic-out parts=()
+while (($#)); do
+  case $1 in
+    --server) server=$2; shift 2 ;;
+    --runs) runs=$2; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    -h|--help) sed -n 2,11p "$0"; exit 0 ;;
+    *) parts+=("$1"); shift ;;
+  esac
+done
+((${#parts[@]})) || parts=(table58 latency robustness guided)
+mkdir -p "$out"
+eval_tracks=("$root"/data/tracks/eval-{1,2,3,4}.json)
+x500=(--preset mrs-x500 --plant realistic --estimation-noise 1 --waypoint-radius-m 1.0)
+
+# fly NAME RUNS [mppi-experiment flags]: one configuration, progress on stderr, a line per config.
+fly() {
+  local name=$1 n=$2
+  shift 2
+  echo "realistic_experiments: $name" >&2
+  "$exp" --server "$server" --runs "$n" --parallel "$(nproc)" --out "$out/$name" "$@" > "$out/$name.txt" 2> "$out/$name.err" ||
+    { echo "realistic_experiments: $name failed (see $out/$name.err)" >&2; return 1; }
+}
+
+# summarise TABLE_NAME CONFIG...: one markdown row per configuration, over all its runs.
+summarise() {
+  local table=$1
+  shift
+  python3 - "$out" "$table" "$@" <<'PY'
+import csv, statistics, sys, os
+out, table, configs = sys.argv[1], sys.argv[2], sys.argv[3:]
+def mean_std(v):
+    return (statistics.mean(v), statistics.pstdev(v)) if v else (float('nan'), 0.0)
+rows = []
+for c in configs:
+    name, _, label = c.partition('=')
+    runs = list(csv.DictReader(open(os.path.join(out, name, 'runs.csv'))))
+    opt = {r['track']: r['time_optimal_s'] for r in csv.DictReader(open(os.path.join(out, name, 'time_optimal.csv')))}
+    ok = [r for r in runs if r['success'] == '1']
+    wp = [int(r['waypoints_passed']) for r in runs]
+    tot = int(runs[0]['waypoints_total'])
+    laps = [float(r['time_s']) for r in runs]
+    ratios = [float(r['time_s']) / float(opt[r['track']]) for r in runs if opt.get(r['track'])]
+    dref = [float(r['reference_distance_mean_m']) for r in runs]
+    dmax = max(float(r['reference_distance_max_m']) for r in runs)
+    sp = [float(r['speed_mean_m_s']) for r in runs]
+    smax = max(float(r['speed_max_m_s']) for r in runs)
+    crashes = sum(1 for r in runs if r['crash'])
+    rows.append(f"| {label or name} | {len(runs)} | {100.0 * len(ok) / len(runs):.0f} | {min(wp)}-{max(wp)}/{tot} | "
+                f"{crashes} | {mean_std(laps)[0]:.2f} +- {mean_std(laps)[1]:.2f} | "
+                + (f"{statistics.mean(ratios):.2f}x" if ratios else "-") +
+                f" | {mean_std(dref)[0]:.2f} +- {mean_std(dref)[1]:.2f} | {dmax:.2f} | "
+                f"{mean_std(sp)[0]:.2f} | {smax:.2f} |")
+hdr = ("| configuration | runs | successful [%] | waypoints passed | crashes | time [s] | lap / time-optimal | "
+       "d_ref avg [m] | d_ref max [m] | speed avg [m/s] | speed max [m/s] |\n" + "| --- " * 11 + "|")
+open(os.path.join(out, table + '.md'), 'w').write(hdr + "\n" + "\n".join(rows) + "\n")
+print(hdr); print("\n".join(rows))
+PY
+}
+
+for part in "${parts[@]}"; do
+  case $part in
+    table58)
+      # n_steps per waypoint pair at 100 Hz over eval-1's mean pair distance (4.23 m) as speeds.
+      configs=()
+      for n in 200 170 140 110 80 50; do
+        speed=$(python3 -c "print(round(4.23 / ($n * 0.01), 2))")
+        fly "t58-n$n" $((runs * 2)) "${x500[@]}" --track "${eval_tracks[0]}" --variants linear --reference-speed-m-s "$speed"
+        configs+=("t58-n$n=n_steps $n ($speed m/s)")
+      done
+      summarise table58 "${configs[@]}" ;;
+    latency)
+      configs=()
+      for ms in 0 10 20 50; do
+        for dc in off predict; do
+          fly "lat-$ms-$dc" "$runs" "${x500[@]}" --track "${eval_tracks[@]}" --variants linear --latency-ms "$ms" \
+            --delay-compensation "$dc"
+          configs+=("lat-$ms-$dc=$ms ms, compensation $dc")
+        done
+      done
+      summarise latency "${configs[@]}" ;;
+    robustness)
+      configs=()
+      for scale in 0.8 1.2; do  # the plant's mass off by -20 / +20 % (the controller keeps 2.0 kg)
+        python3 -c "import json,sys; a=json.load(open('$root/data/airframes/mrs-x500.json')); a['mass_kg']*=$scale; \
+a['inertia_kg_m2']=[j*$scale for j in a['inertia_kg_m2']]; json.dump(a, open('$out/x500-mass-$scale.json','w'))"
+        fly "mass-$scale" "$runs" --preset mrs-x500 --plant realistic --estimation-noise 1 --waypoint-radius-m 1.0 \
+          --plant-airframe "$out/x500-mass-$scale.json" --track "${eval_tracks[@]}" --variants linear
+        configs+=("mass-$scale=plant mass x $scale")
+      done
+      for drag in 0 2; do
+        python3 -c "import json; a=json.load(open('$root/data/airframes/mrs-x500.json')); a['drag_coefficient_n_s2_m2']*=$drag; \
+json.dump(a, open('$out/x500-drag-$drag.json','w'))"
+        fly "drag-$drag" "$runs" --preset mrs-x500 --plant realistic --estimation-noise 1 --waypoint-radius-m 1.0 \
+          --plant-airframe "$out/x500-drag-$drag.json" --track "${eval_tracks[@]}" --variants linear
+        configs+=("drag-$drag=drag x $drag")
+      done
+      for wind in 2 5; do
+        fly "wind-$wind" "$runs" "${x500[@]}" --track "${eval_tracks[@]}" --variants linear --wind "$wind" 0 0 --gusts 1 2
+        configs+=("wind-$wind=wind $wind m/s + gusts 1 m/s")
+      done
+      fly "noise-3" "$runs" "${x500[@]}" --track "${eval_tracks[@]}" --variants linear --estimation-noise 3
+      configs+=("noise-3=estimation noise 3x")
+      fly "baseline" "$runs" "${x500[@]}" --track "${eval_tracks[@]}" --variants linear
+      configs+=("baseline=as shipped (noise 1x)")
+      summarise robustness baseline "${configs[@]}" ;;
+    guided)
+      fly "x500-guided" "$runs" "${x500[@]}" --track "${eval_tracks[@]}" --variants primitive
+      fly "x500-linear" "$runs" "${x500[@]}" --track "${eval_tracks[@]}" --variants linear
+      fly "thesis-realistic-linear" "$runs" --plant realistic --estimation-noise 1 --track "${eval_tracks[@]}" --variants linear
+      fly "thesis-realistic-primitive" "$runs" --plant realistic --estimation-noise 1 --track "${eval_tracks[@]}" --variants primitive
+      summarise guided "x500-linear=x500, linear" "x500-guided=x500, its primitives" \
+        "thesis-realistic-linear=thesis-sim on the realistic plant, linear" \
+        "thesis-realistic-primitive=thesis-sim on the realistic plant, primitives" ;;
+    *) echo "realistic_experiments: unknown part $part (table58 latency robustness guided)" >&2; exit 2 ;;
+  esac
+done
