@@ -92,11 +92,14 @@ Airframe airframeFromJson(const std::string& text, const std::string& what) {
   a.body_rate_xy_max_rad_s = number(j, "body_rate_xy_max_rad_s", what);
   a.body_rate_z_max_rad_s = number(j, "body_rate_z_max_rad_s", what);
   a.gravity_m_s2 = numberOr(j, "gravity_m_s2", a.gravity_m_s2, what);
-  if (const std::string problem = validateAirframe(a); !problem.empty()) throw std::runtime_error(what + ": " + problem);
+  if (const std::string problem = validateAirframe(a); !problem.empty())
+    throw std::runtime_error(what + ": " + problem);
   return a;
 }
 
-Airframe loadAirframe(const std::string& path) { return airframeFromJson(core::readTextFile(path, "airframe file"), path); }
+Airframe loadAirframe(const std::string& path) {
+  return airframeFromJson(core::readTextFile(path, "airframe file"), path);
+}
 
 std::string validateAirframe(const Airframe& a) {
   auto in = [](float v, float lo, float hi) { return std::isfinite(v) && v >= lo && v <= hi; };
@@ -113,7 +116,8 @@ std::string validateAirframe(const Airframe& a) {
     if (!in(k, 0.0f, 1e3f)) return "rate_kd entries must be in [0, 1000]";
   if (!in(a.plant_rate_hz, 10.0f, 1e5f)) return "plant_rate_hz must be in [10, 1e5]";
   if (std::fabs(allocationMatrix(a).determinant()) < 1e-9)
-    return "allocation (roll, pitch, yaw rows and the thrust row of ones) is singular: the rotors cannot produce every torque";
+    return "allocation (roll, pitch, yaw rows and the thrust row of ones) is singular: the rotors cannot produce every "
+           "torque";
   // The rest is what the controller's model needs: the same checks as any session's model.
   return core::validateDroneParameters(controllerModel(a));
 }

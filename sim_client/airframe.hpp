@@ -20,7 +20,7 @@ struct Airframe {
   /// rpm_min + (rpm_max - rpm_min) u.
   float thrust_coefficient = 0.0f;
   float rpm_min = 0.0f, rpm_max = 0.0f;
-  float motor_time_constant_s = 0.0f;  ///< first-order lag of the rotor speed
+  float motor_time_constant_s = 0.0f;    ///< first-order lag of the rotor speed
   float yaw_torque_per_thrust_m = 0.0f;  ///< rotor drag torque per unit thrust
   /// Allocation: wrench (roll, pitch, yaw torque, thrust) = A f for rotor thrusts f. Rows roll and
   /// pitch are given per unit arm length, the yaw row per unit yaw_torque_per_thrust_m.

@@ -39,8 +39,8 @@ core::State EstimationNoise::apply(const core::State& truth) {
   seen.velocity = truth.velocity + draw(std_.velocity_m_s);
   seen.body_rate = truth.body_rate + draw(std_.body_rate_rad_s);
   const core::Vec3 tilt = draw(std_.attitude_rad);  // a small rotation in the body frame
-  seen.orientation =
-      core::normalized(core::multiply(truth.orientation, core::Quat{1.0f, 0.5f * tilt.x, 0.5f * tilt.y, 0.5f * tilt.z}));
+  seen.orientation = core::normalized(
+      core::multiply(truth.orientation, core::Quat{1.0f, 0.5f * tilt.x, 0.5f * tilt.y, 0.5f * tilt.z}));
   return seen;
 }
 

@@ -18,8 +18,8 @@ const char* plantKindName(PlantKind kind) { return kind == PlantKind::kIdeal ? "
 
 std::string defaultAirframePath(const std::string& preset) { return "data/airframes/" + preset + ".json"; }
 
-std::unique_ptr<Plant> makePlant(const PlantOptions& options, const core::DroneModel& model,
-                                 const core::State& initial, std::uint64_t seed) {
+std::unique_ptr<Plant> makePlant(const PlantOptions& options, const core::DroneModel& model, const core::State& initial,
+                                 std::uint64_t seed) {
   if (options.kind == PlantKind::kIdeal) return std::make_unique<IdealSimulator>(model, initial);
   if (!options.airframe) throw std::invalid_argument("the realistic plant needs an airframe");
   std::function<core::Vec3(double)> wind;

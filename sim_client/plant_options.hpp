@@ -36,7 +36,7 @@ std::string defaultAirframePath(const std::string& preset);
 
 /// The plant for one run: the ideal simulator of `model`, or the realistic plant of the airframe
 /// with wind seeded by `seed`.
-std::unique_ptr<Plant> makePlant(const PlantOptions& options, const core::DroneModel& model,
-                                 const core::State& initial, std::uint64_t seed);
+std::unique_ptr<Plant> makePlant(const PlantOptions& options, const core::DroneModel& model, const core::State& initial,
+                                 std::uint64_t seed);
 
 }  // namespace mppi::sim

@@ -75,8 +75,8 @@ void RealisticPlant::substep(const core::Control& command, float h) {
   const Vec3 error_rate = has_last_error_ ? (1.0f / h) * (error - last_rate_error_) : Vec3{};
   last_rate_error_ = error;
   has_last_error_ = true;
-  const Vec3 torque = core::hadamard(
-      airframe_.inertia_kg_m2, core::hadamard(airframe_.rate_kp, error) + core::hadamard(airframe_.rate_kd, error_rate));
+  const Vec3 torque = core::hadamard(airframe_.inertia_kg_m2, core::hadamard(airframe_.rate_kp, error) +
+                                                                  core::hadamard(airframe_.rate_kd, error_rate));
   mix(throttleFor(command.thrust), torque);
 
   // Thrust from the rotor speeds, held over the step; RK4 with drag.

@@ -91,8 +91,8 @@ TEST(RealisticPlant, HoversAtTheStatedThrottle) {
   start.position = {0, 0, 100};
   RealisticPlant plant(a, start);
   const float hover = a.mass_kg * a.gravity_m_s2;
-  EXPECT_NEAR(plant.throttleFor(hover), 0.4654, 5e-4);                           // the reference's hover throttle
-  EXPECT_NEAR(controllerModel(a).throttle.sqrt_gain, 0.28980, 5e-4);              // its throttle map
+  EXPECT_NEAR(plant.throttleFor(hover), 0.4654, 5e-4);                // the reference's hover throttle
+  EXPECT_NEAR(controllerModel(a).throttle.sqrt_gain, 0.28980, 5e-4);  // its throttle map
   EXPECT_NEAR(controllerModel(a).throttle.offset, -0.17647, 5e-4);
   for (int i = 0; i < 500; ++i) plant.step({hover, {}}, 0.01f);  // 5 s
   EXPECT_NEAR(plant.state().position.z, 100.0f, 1e-3f);
@@ -163,8 +163,9 @@ TEST(Airframe, FileErrorsNameTheField) {
   EXPECT_NE(error(with("\"rpm_max\": 7800", "\"rpm_max\": 100")).find("rpm_min and rpm_max"), std::string::npos);
   EXPECT_NE(error(with("\"mass_kg\": 2.0", "\"mass_kg\": 200.0")).find("cannot lift"), std::string::npos);
   EXPECT_NE(error(with("\"rate_kp\": [29.27, 29.27, 7.84]", "\"rate_kp\": [1, 2]")).find("rate_kp"), std::string::npos);
-  EXPECT_NE(error(with("\"motor_time_constant_s\": 0.03", "\"motor_time_constant_s\": -1")).find("motor_time_constant_s"),
-            std::string::npos);
+  EXPECT_NE(
+      error(with("\"motor_time_constant_s\": 0.03", "\"motor_time_constant_s\": -1")).find("motor_time_constant_s"),
+      std::string::npos);
   EXPECT_NE(error(with("\"yaw\":   [-1, -1, 1, 1]", "\"yaw\":   [0, 0, 0, 0]")).find("allocation"), std::string::npos);
 }
 
