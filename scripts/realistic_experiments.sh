@@ -116,7 +116,7 @@ json.dump(a, open('$out/x500-drag-$drag.json','w'))"
       configs+=("noise-3=estimation noise 3x")
       fly "baseline" "$runs" "${x500[@]}" --track "${eval_tracks[@]}" --variants linear
       configs+=("baseline=as shipped (noise 1x)")
-      summarise robustness baseline "${configs[@]}" ;;
+      summarise robustness "${configs[@]}" ;;
     guided)
       fly "x500-guided" "$runs" "${x500[@]}" --track "${eval_tracks[@]}" --variants primitive
       fly "x500-linear" "$runs" "${x500[@]}" --track "${eval_tracks[@]}" --variants linear
