@@ -6,7 +6,8 @@
 #               compensation off and on
 #   robustness  the x500 against mass error, drag, wind with gusts, estimation noise
 #   guided      the x500 guided by its own primitives, and the thesis drone on the realistic plant
-# Each configuration is one mppi-experiment run (OUT/NAME/), summarised into OUT/NAME.md tables.
+# Each configuration is one mppi-experiment run (OUT/NAME/), summarised into OUT/PART.md tables;
+# scripts/plot_realistic.py OUT draws them.
 #   usage: scripts/realistic_experiments.sh [--server HOST:PORT] [--runs R] [--out DIR] [PART ...]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
