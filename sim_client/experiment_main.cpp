@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -174,7 +175,17 @@ int main(int argc, char** argv) {
 
   std::vector<sim::TimeOptimal> optimal(plan.tracks.size(), {std::nullopt, "skipped"});
   std::string optimal_csv = "track,time_optimal_s,note\n";
-  const double tolerance = plan.base.settings.costs.waypoint.radius_m;  // d_w: the same "passed" as the flights
+  // d_w, the flights' "passed": the session's own (a flag), else the preset's as the server resolves it
+  // (the x500's Table 5.7 has 1 m), else the default.
+  auto channel = client::connect(server);
+  double tolerance = plan.base.settings.costs.waypoint.radius_m;
+  const bool radius_given =
+      std::find(plan.base.overrides.begin(), plan.base.overrides.end(), "waypoint_radius_m") != plan.base.overrides.end();
+  if (!radius_given && !plan.base.model) {
+    v1::GetCapabilitiesResponse caps;
+    if (client::getCapabilities(*channel, &caps).ok() && caps.preset_settings().count(plan.base.preset) > 0)
+      tolerance = caps.preset_settings().at(plan.base.preset).waypoint_radius_m();
+  }
   for (size_t t = 0; t < plan.tracks.size() && !skip_time_optimal; ++t) {
     std::fprintf(stderr, "time-optimal flight of %s (tolerance %.2f m) ...\n", plan.tracks[t].name.c_str(), tolerance);
     optimal[t] = solveTrack(plan.tracks[t], *drone, tolerance, solver_max_s);
@@ -182,7 +193,6 @@ int main(int argc, char** argv) {
                    optimal[t].note + "\n";
   }
 
-  auto channel = client::connect(server);
   ProgressBar bar("flights");
   std::fprintf(stderr, "%zu tracks x %zu variants x %d runs, %d sessions at once, against %s\n", plan.tracks.size(),
                plan.variants.size(), plan.runs, plan.parallel, server.c_str());
