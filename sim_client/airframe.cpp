@@ -58,11 +58,6 @@ Eigen::Matrix4d allocationMatrix(const Airframe& a) {
   return m;
 }
 
-float Airframe::motorCommandFor(float rotor_thrust_n) const {
-  const float rpm = std::sqrt(std::fmax(rotor_thrust_n, 0.0f) / thrust_coefficient);
-  return (rpm - rpm_min) / (rpm_max - rpm_min);
-}
-
 Airframe airframeFromJson(const std::string& text, const std::string& what) {
   json j;
   try {
@@ -134,7 +129,8 @@ core::DroneParameters controllerModel(const Airframe& a) {
   p.body_rate_xy_max_rad_s = a.body_rate_xy_max_rad_s;
   p.body_rate_z_max_rad_s = a.body_rate_z_max_rad_s;
   p.gravity_m_s2 = a.gravity_m_s2;
-  // throttle = motorCommandFor(T / 4) = sqrt(T / 4) / ((rpm_max - rpm_min) sqrt(kf)) - rpm_min / (rpm_max - rpm_min)
+  // The motor command whose static rotor speed gives T / 4 per rotor:
+  // throttle = sqrt(T / 4) / ((rpm_max - rpm_min) sqrt(kf)) - rpm_min / (rpm_max - rpm_min)
   const float range = a.rpm_max - a.rpm_min;
   p.throttle = {1.0f / (range * std::sqrt(a.thrust_coefficient)), -a.rpm_min / range};
   return p;

@@ -35,8 +35,6 @@ struct Airframe {
 
   float rotorThrustMin() const { return thrust_coefficient * rpm_min * rpm_min; }
   float rotorThrustMax() const { return thrust_coefficient * rpm_max * rpm_max; }
-  /// The motor command for which the static rotor speed gives thrust f (the inverse thrust map).
-  float motorCommandFor(float rotor_thrust_n) const;
 };
 
 /// The allocation A: (roll, pitch, yaw torque, thrust) = A f for rotor thrusts f.

@@ -181,7 +181,7 @@ int main(int argc, char** argv) {
   double tolerance = plan.base.settings.costs.waypoint.radius_m;
   const bool radius_given =
       std::find(plan.base.overrides.begin(), plan.base.overrides.end(), "waypoint_radius_m") != plan.base.overrides.end();
-  if (!radius_given && !plan.base.model) {
+  if (!radius_given && !plan.base.model && !skip_time_optimal) {
     v1::GetCapabilitiesResponse caps;
     if (client::getCapabilities(*channel, &caps).ok() && caps.preset_settings().count(plan.base.preset) > 0)
       tolerance = caps.preset_settings().at(plan.base.preset).waypoint_radius_m();

@@ -110,8 +110,6 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
   bool finished = false;
   bool was_inside = false;
   std::int64_t last_primitive = 0;
-  double ref_sum = 0.0, ref_sq = 0.0;
-  long ref_n = 0;
   for (long step = 0; step < max_steps && !finished; ++step) {
     v1::DroneState msg = wire::stateMessage(estimate.apply(sim.state()), static_cast<std::uint64_t>(step),
                                             static_cast<std::int64_t>(std::llround(t * 1e9)));
@@ -140,11 +138,7 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
       }
       if (cmd->tracking() == v1::TRACKED_REFERENCE_FALLBACK_LINEAR) ++result->fallback_steps;
       result->round_trip_s.push_back(rtt);
-      const double d_ref = core::norm(sim.state().position - wire::fromProto(cmd->reference_position_m()));
-      ref_sum += d_ref;
-      ref_sq += d_ref * d_ref;
-      ++ref_n;
-      result->reference_distance_max_m = std::max(result->reference_distance_max_m, d_ref);
+      recorder.addReferenceDistance(core::norm(sim.state().position - wire::fromProto(cmd->reference_position_m())));
       result->solve_s.push_back(cmd->solve_duration_s());
       result->beyond_solve_s.push_back(rtt - cmd->solve_duration_s());
     } else {
@@ -195,11 +189,6 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
   result->waypoints_passed = progress.passed();
   result->success = progress.passed() == result->waypoints_total && result->crash.empty() && result->collisions == 0;
   result->time_s = t;
-  if (ref_n > 0) {
-    result->reference_distance_mean_m = ref_sum / static_cast<double>(ref_n);
-    const double var = ref_sq / static_cast<double>(ref_n) - result->reference_distance_mean_m * result->reference_distance_mean_m;
-    result->reference_distance_std_m = std::sqrt(std::max(0.0, var));
-  }
   recorder.finish(result);
   const grpc::Status end = stream->close();
   if (!end.ok() && end.error_code() != grpc::StatusCode::CANCELLED) {

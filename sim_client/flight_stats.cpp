@@ -6,25 +6,34 @@
 
 namespace mppi::sim {
 
+void RunningStats::add(double v) {
+  sum_ += v;
+  sq_sum_ += v * v;
+  max_ = std::max(max_, v);
+  ++n_;
+}
+
+double RunningStats::stddev() const {
+  if (n_ == 0) return 0.0;
+  const double m = mean();
+  return std::sqrt(std::max(0.0, sq_sum_ / static_cast<double>(n_) - m * m));
+}
+
 void FlightRecorder::addSample(core::Vec3 position, core::Vec3 velocity, double /*dt*/) {
   if (has_last_) distance_ += core::norm(position - last_);
   last_ = position;
   has_last_ = true;
-  const double speed = core::norm(velocity);
-  speed_sum_ += speed;
-  speed_sq_sum_ += speed * speed;
-  speed_max_ = std::max(speed_max_, speed);
-  ++samples_;
+  speed_.add(core::norm(velocity));
 }
 
 void FlightRecorder::finish(FlightResult* out) const {
   out->distance_m = distance_;
-  if (samples_ > 0) {
-    const double mean = speed_sum_ / static_cast<double>(samples_);
-    out->speed_mean_m_s = mean;
-    out->speed_std_m_s = std::sqrt(std::max(0.0, speed_sq_sum_ / static_cast<double>(samples_) - mean * mean));
-  }
-  out->speed_max_m_s = speed_max_;
+  out->speed_mean_m_s = speed_.mean();
+  out->speed_std_m_s = speed_.stddev();
+  out->speed_max_m_s = speed_.max();
+  out->reference_distance_mean_m = reference_distance_.mean();
+  out->reference_distance_std_m = reference_distance_.stddev();
+  out->reference_distance_max_m = reference_distance_.max();
 }
 
 MeanStd meanStd(const std::vector<double>& v) {

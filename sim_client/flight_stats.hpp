@@ -46,19 +46,31 @@ struct FlightResult {
 };
 
 /// Accumulates one flight sample by sample.
+/// Mean, population standard deviation and maximum of a stream of values, kept as sums.
+class RunningStats {
+ public:
+  void add(double v);
+  double mean() const { return n_ > 0 ? sum_ / static_cast<double>(n_) : 0.0; }
+  double stddev() const;
+  double max() const { return max_; }
+
+ private:
+  double sum_ = 0.0, sq_sum_ = 0.0, max_ = 0.0;
+  long n_ = 0;
+};
+
 class FlightRecorder {
  public:
   void addSample(core::Vec3 position, core::Vec3 velocity, double dt);
+  /// The drone's distance to the reference at a command's state (d_ref).
+  void addReferenceDistance(double d) { reference_distance_.add(d); }
   void finish(FlightResult* out) const;
 
  private:
   bool has_last_ = false;
   core::Vec3 last_;
   double distance_ = 0.0;
-  double speed_sum_ = 0.0;
-  double speed_sq_sum_ = 0.0;
-  double speed_max_ = 0.0;
-  long samples_ = 0;
+  RunningStats speed_, reference_distance_;
 };
 
 struct MeanStd {

@@ -53,9 +53,7 @@ PlantOptions plantOptions(const PlantFlags& f, const std::string& preset, std::o
   o.gust_time_s = f.gusts[1];
   if (o.gust_std_m_s < 0.0f || !(o.gust_time_s > 0.0f))
     throw std::runtime_error("--gusts: the std must be >= 0 and the correlation time > 0");
-  const bool disturbs_air =
-      o.gust_std_m_s > 0.0f || o.wind_m_s.x != 0.0f || o.wind_m_s.y != 0.0f || o.wind_m_s.z != 0.0f;
-  if (o.kind == PlantKind::kIdeal && (disturbs_air || !f.airframe.empty() || !f.plant_airframe.empty()))
+  if (o.kind == PlantKind::kIdeal && (o.windy() || !f.airframe.empty() || !f.plant_airframe.empty()))
     throw std::runtime_error("--wind, --gusts, --airframe and --plant-airframe need --plant realistic");
   if (o.kind == PlantKind::kRealistic) {
     if (!f.airframe.empty()) {

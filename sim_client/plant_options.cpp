@@ -23,9 +23,8 @@ std::unique_ptr<Plant> makePlant(const PlantOptions& options, const core::DroneM
   if (options.kind == PlantKind::kIdeal) return std::make_unique<IdealSimulator>(model, initial);
   if (!options.airframe) throw std::invalid_argument("the realistic plant needs an airframe");
   std::function<core::Vec3(double)> wind;
-  const core::Vec3 w = options.wind_m_s;
-  if (options.gust_std_m_s > 0.0f || w.x != 0.0f || w.y != 0.0f || w.z != 0.0f) {
-    auto field = std::make_shared<WindField>(w, options.gust_std_m_s, options.gust_time_s, seed);
+  if (options.windy()) {
+    auto field = std::make_shared<WindField>(options.wind_m_s, options.gust_std_m_s, options.gust_time_s, seed);
     wind = [field](double t) { return field->at(t); };
   }
   return std::make_unique<RealisticPlant>(*options.airframe, initial, options.motors_spun_up, std::move(wind));

@@ -25,6 +25,9 @@ struct PlantOptions {
   float gust_std_m_s = 0.0f;      ///< gusts per axis (Ornstein-Uhlenbeck)
   float gust_time_s = 2.0f;       ///< their correlation time
   bool motors_spun_up = true;     ///< rotors at hover speed at the start (false: at rest)
+
+  /// Whether the air moves (wind or gusts).
+  bool windy() const { return gust_std_m_s > 0.0f || wind_m_s.x != 0.0f || wind_m_s.y != 0.0f || wind_m_s.z != 0.0f; }
 };
 
 /// "ideal" or "realistic"; throws std::invalid_argument otherwise.

@@ -24,7 +24,8 @@ core::StateDerivativeT<float> derivativeWithDrag(const core::DroneModel& body, f
 RealisticPlant::RealisticPlant(const Airframe& airframe, const core::State& initial, bool spun_up,
                                std::function<Vec3(double)> wind)
     : airframe_(airframe),
-      body_(core::makeDroneModel(controllerModel(airframe))),
+      params_(controllerModel(airframe)),
+      body_(core::makeDroneModel(params_)),
       wind_(std::move(wind)),
       state_(initial) {
   const Eigen::Matrix4d a = allocationMatrix(airframe);
@@ -41,7 +42,7 @@ RealisticPlant::RealisticPlant(const Airframe& airframe, const core::State& init
 }
 
 float RealisticPlant::throttleFor(float collective_thrust_n) const {
-  return std::clamp(airframe_.motorCommandFor(collective_thrust_n / 4.0f), 0.0f, 1.0f);
+  return core::thrustToThrottle(params_, collective_thrust_n);  // the map the controller's model has
 }
 
 void RealisticPlant::mix(float throttle, Vec3 torque) {

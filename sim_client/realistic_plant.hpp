@@ -37,7 +37,8 @@ class RealisticPlant final : public Plant {
   void mix(float throttle, core::Vec3 torque);
 
   Airframe airframe_;
-  core::DroneModel body_;  ///< mass, inertia, gravity for the rigid-body equations
+  core::DroneParameters params_;  ///< the airframe as the controller's model sees it (throttle map)
+  core::DroneModel body_;         ///< mass, inertia, gravity for the rigid-body equations
   std::function<core::Vec3(double)> wind_;
   core::State state_;
   std::array<float, 4> rpm_{}, motor_{}, thrust_{};

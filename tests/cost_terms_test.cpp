@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 #include "core/input_cost.hpp"
 #include "core/obstacle_cost.hpp"
@@ -14,6 +15,21 @@ namespace mppi {
 namespace {
 
 using core::Quat;
+
+/// One noise-free rollout (K = 1) of `nominal` from `start`, against `reference` (one state a step).
+core::RolloutProblem singleRollout(const core::DroneModel& model, core::Vec3 start,
+                                   const std::vector<core::Control>& nominal,
+                                   const std::vector<core::State>& reference) {
+  core::RolloutProblem p;
+  p.model = model;
+  p.initial_state = test::stateAt(start);
+  p.previous_control = core::hoverControl(model);
+  p.nominal = nominal.data();
+  p.reference = reference.data();
+  p.horizon_steps = static_cast<int>(nominal.size());
+  p.rollouts = 1;
+  return p;
+}
 
 // Eq. 4.9 by hand: three states, the middle one nearest in 3D to the target's position; the term
 // is rho_pi of that state, whatever the other states' (larger or smaller) rho_pi are.
@@ -42,14 +58,7 @@ TEST(StartStateTerm, RolloutAddsTheTermOfItsNearestStateOnlyWithATarget) {
   const int n = 30;
   std::vector<core::Control> nominal(n, core::Control{model.hover_thrust + 2.0f, {0.0f, 0.5f, 0.0f}});
   std::vector<core::State> reference(n, test::stateAt({0.0f, 0.0f, 1.0f}));
-  core::RolloutProblem p;
-  p.model = model;
-  p.initial_state = test::stateAt({0.0f, 0.0f, 1.0f});
-  p.previous_control = core::hoverControl(model);
-  p.nominal = nominal.data();
-  p.reference = reference.data();
-  p.horizon_steps = n;
-  p.rollouts = 1;
+  core::RolloutProblem p = singleRollout(model, {0.0f, 0.0f, 1.0f}, nominal, reference);
   const float without = core::rollout(p, 0, nullptr);
   p.start_target.active = true;
   p.start_target.state = test::stateAt({0.05f, 0.0f, 1.1f});
@@ -172,16 +181,9 @@ TEST(WaypointApproach, AddsTheClosestDistanceToTheNextWaypointTimesItsWeight) {
   std::vector<core::State> reference(n, test::stateAt({0.0f, 0.0f, 1.0f}));
   // Far enough that Eq. 4.8's reward is never earned; the second waypoint is nearer than the first.
   const std::vector<core::Vec3> waypoints = {{3.0f, 4.0f, 1.0f}, {0.0f, 0.0f, 1.2f}};
-  core::RolloutProblem p;
-  p.model = model;
-  p.initial_state = test::stateAt({0.0f, 0.0f, 1.0f});
-  p.previous_control = core::hoverControl(model);
-  p.nominal = nominal.data();
-  p.reference = reference.data();
+  core::RolloutProblem p = singleRollout(model, {0.0f, 0.0f, 1.0f}, nominal, reference);
   p.waypoints = waypoints.data();
   p.waypoint_count = 2;
-  p.horizon_steps = n;
-  p.rollouts = 1;
   const float without = core::rollout(p, 0, nullptr);
   p.weights.waypoint.distance_weight = 100.0f;
   const float with = core::rollout(p, 0, nullptr);

@@ -62,7 +62,8 @@ float LinearWaypointReference::project(Vec3 p) const {
 }
 
 void LinearWaypointReference::advance(const core::State& measured, float dt) {
-  const float leash = project(measured.position) + max_lead_;
+  const float along = project(measured.position);  // the drone's place on the path
+  const float leash = along + max_lead_;
   const float next = std::min({s_ + speed_ * dt, leash, hold_s_});
   s_ = std::clamp(next, s_, length());  // never moves backwards
   sample_allowance_ = std::max(0.0f, max_lead_ - core::norm(measured.position - pointAt(hold_s_)));
@@ -71,7 +72,7 @@ void LinearWaypointReference::advance(const core::State& measured, float dt) {
   // samples where a drone about max_lead / 2 past the waypoint stands, and it hovers there for
   // good (seen: 0.68 m beside the slalom's first waypoint for 17 s, 15 of 200 runs; the primitive
   // reference has the same rule).
-  if (project(measured.position) > hold_s_ + 1e-3f) sample_allowance_ = 0.0f;
+  if (along > hold_s_ + 1e-3f) sample_allowance_ = 0.0f;
 }
 
 void LinearWaypointReference::sample(float step, int count, core::State* out) const {
