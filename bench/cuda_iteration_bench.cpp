@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "bench/cuda_floor.hpp"
-#include "server/mppi/cuda_rollout_backend.hpp"
 #include "bench/iteration_scenario.hpp"
+#include "server/mppi/cuda_rollout_backend.hpp"
 
 namespace {
 
@@ -18,9 +18,11 @@ struct Timing {
   double median_us, p99_us;
 };
 
-Timing timeIteration(GpuBatcher& batcher, int rollouts, int horizon, int iterations, bool primitive_terms) {
+Timing timeIteration(GpuBatcher& batcher, int rollouts, int horizon, int iterations, bool primitive_terms,
+                     float lambda) {
   const auto model = core::makeDroneModel(*core::findDronePreset("thesis-sim"));
   core::MppiSettings s;
+  s.lambda = lambda;
   s.rollouts = rollouts;
   s.horizon_steps = horizon;
   CudaRolloutBackend backend(batcher, {rollouts, {horizon, 2, 4}});
@@ -49,8 +51,16 @@ int main(int argc, char** argv) {
   app.add_option("--horizons", ns, "N values");
   bool primitive_terms = false;
   app.add_flag("--primitive-terms", primitive_terms, "the primitive reference's terms in the rollouts (c^pi, Eq. 4.9)");
+  float lambda = core::MppiSettings{}.lambda;
+  app.add_option("--lambda", lambda,
+                 "temperature (the default's; the thesis's 1e-5 leaves almost one rollout with a weight)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   CudaTuning tuning;
-  app.add_option("--block-threads", tuning.block_threads, "CUDA threads per block")->capture_default_str()
+  app.add_flag("!--regenerate-inputs", tuning.store_inputs,
+               "the update regenerates the inputs from their noise instead of reading them back from shared memory");
+  app.add_option("--block-threads", tuning.block_threads, "CUDA threads per block")
+      ->capture_default_str()
       ->check(CLI::IsMember({32, 64, 128}));
   app.add_option("--input", tuning.input_path, "auto, copy or mapped")
       ->transform(CLI::CheckedTransformer(std::map<std::string, CudaInputPath>{
@@ -65,7 +75,8 @@ int main(int argc, char** argv) {
   }
   std::vector<BatchTiming> timings;  // since the last clear()
   GpuBatcher batcher(std::make_unique<CudaBatchRunner>(tuning), [&](const BatchTiming& t) { timings.push_back(t); });
-  std::printf("device: %s, %d threads a block\n\n", info.description.c_str(), tuning.block_threads);
+  std::printf("device: %s, %d threads a block, lambda %g, inputs %s\n\n", info.description.c_str(),
+              tuning.block_threads, lambda, tuning.store_inputs ? "stored" : "regenerated");
   std::printf("| K \\ N |");
   for (int n : ns) std::printf(" N=%d median [us] | N=%d p99 [us] |", n, n);
   std::printf("\n| --- |");
@@ -75,7 +86,7 @@ int main(int argc, char** argv) {
     std::printf("| %d |", k);
     for (int n : ns) {
       timings.clear();
-      const Timing t = timeIteration(batcher, k, n, k >= 16384 ? iterations / 4 : iterations, primitive_terms);
+      const Timing t = timeIteration(batcher, k, n, k >= 16384 ? iterations / 4 : iterations, primitive_terms, lambda);
       std::printf(" %.1f | %.1f |", t.median_us, t.p99_us);
       std::fflush(stdout);
     }
@@ -88,7 +99,7 @@ int main(int argc, char** argv) {
   const int bytes = static_cast<int>(sizeof(core::RolloutProblem) + n * (sizeof(core::Control) + sizeof(core::State)));
   const bench::CudaFloor f = bench::measureCudaFloor(model, n, bytes);
   timings.clear();
-  const Timing t = timeIteration(batcher, 512, n, iterations, primitive_terms);
+  const Timing t = timeIteration(batcher, 512, n, iterations, primitive_terms, lambda);
   auto median_of = [&](double BatchTiming::*field) {
     std::vector<double> v;
     for (const auto& b : timings) v.push_back(b.*field * 1e6);
@@ -103,14 +114,16 @@ int main(int argc, char** argv) {
   std::printf("| inside the batch kernel (from the first block start, %%globaltimer) | median [us] |\n| --- | --- |\n");
   std::printf("| last block has its inputs in shared memory | %.1f |\n", median_of(&BatchTiming::staged_s));
   std::printf("| last block has its rollouts and partial sums | %.1f |\n", median_of(&BatchTiming::rolled_out_s));
-  std::printf("| the drone's update combined and written to host memory | %.1f |\n", median_of(&BatchTiming::combined_s));
+  std::printf("| the drone's update combined and written to host memory | %.1f |\n",
+              median_of(&BatchTiming::combined_s));
   std::printf("| batch published (device time) | %.1f |\n\n", median_of(&BatchTiming::gpu_s));
   std::printf("| floor component | median [us] |\n| --- | --- |\n");
   std::printf("| empty kernel, launch + cudaStreamSynchronize | %.1f |\n", f.launch_sync_us);
   std::printf("| kernel writing a mapped flag, launch + host spin | %.1f |\n", f.launch_flag_us);
   std::printf("| the same, 16 blocks first reading %d B of mapped host memory | %.1f |\n", bytes, f.mapped_read_us);
   std::printf("| %d B copied each way + sync (the design this replaced) | %.1f |\n", bytes, f.copies_us);
-  std::printf("| one warp's rollout chain, N=%d (in-kernel time; SM clock %.2f GHz) | %.1f |\n", n, f.sm_ghz, f.chain_us);
+  std::printf("| one warp's rollout chain, N=%d (in-kernel time; SM clock %.2f GHz) | %.1f |\n", n, f.sm_ghz,
+              f.chain_us);
   std::printf("| drawing the N perturbed inputs alone | %.1f |\n", f.noise_chain_us);
   std::printf("| the chain of core::step alone, no noise or costs | %.1f |\n", f.dynamics_chain_us);
   std::printf("floor = launch + flag %.1f + rollout chain %.1f = %.1f us; measured / floor = %.2f\n", f.launch_flag_us,

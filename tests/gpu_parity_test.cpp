@@ -105,7 +105,8 @@ std::vector<std::pair<std::string, CudaTuning>> kernelConfigurations() {
           {"64 threads", {64, CudaInputPath::kAuto}},
           {"32 threads", {32, CudaInputPath::kAuto}},
           {"inputs copied", {128, CudaInputPath::kCopy}},
-          {"inputs mapped", {128, CudaInputPath::kMapped}}};
+          {"inputs mapped", {128, CudaInputPath::kMapped}},
+          {"inputs regenerated", {128, CudaInputPath::kAuto, false}}};
 }
 
 TEST(GpuParity, RolloutCostsAndUpdatedNominalMatchTheCpuBackend) {
@@ -231,6 +232,36 @@ TEST(GpuParity, BatchedSessionsWithDifferentKAndNGetWhatTheyGetAlone) {
       for (int j = 0; j < shapes[i].second; ++j) {
         EXPECT_EQ(alone[i][j].thrust, together[i][j].thrust) << "session " << i << " j " << j;
         EXPECT_EQ(alone[i][j].body_rate.y, together[i][j].body_rate.y);
+      }
+    }
+  }
+}
+
+TEST(GpuParity, StoredAndRegeneratedInputsGiveTheSameBits) {
+  SKIP_WITHOUT_GPU();
+  std::mt19937 rng(std::random_device{}());
+  const auto model = test::thesisModel();
+  CudaBatchRunner stored({128, CudaInputPath::kAuto, true}), regenerated({128, CudaInputPath::kAuto, false});
+  // N = 200 at 128 threads needs 410 KB of rows: more than a block has, so that shape
+  // regenerates in both runners, and must still agree.
+  for (const auto& [rollouts, horizon] : {std::pair{512, 20}, std::pair{1000, 33}, std::pair{256, 200}}) {
+    for (const float lambda : {1e-5f, 10.0f, 1000.0f}) {
+      RandomProblem rp(rng, horizon, model, true);
+      rp.problem.rollouts = rollouts;
+      rp.problem.lambda = lambda;
+      std::vector<core::Control> a(horizon, core::Control{kNaN, {}}), b(horizon, core::Control{kNaN, {}});
+      IterationStats sa, sb;
+      BatchItem ia{&rp.problem, a.data(), &sa, nullptr}, ib{&rp.problem, b.data(), &sb, nullptr};
+      stored.run(&ia, 1);
+      regenerated.run(&ib, 1);
+      EXPECT_GT(sa.weights.effective_samples, 0.0f);
+      EXPECT_EQ(sa.weights.normalizer, sb.weights.normalizer) << "K=" << rollouts << " lambda " << lambda;
+      for (int j = 0; j < horizon; ++j) {
+        ASSERT_TRUE(std::isfinite(a[j].thrust)) << "j " << j;
+        EXPECT_EQ(a[j].thrust, b[j].thrust) << "K=" << rollouts << " lambda " << lambda << " j " << j;
+        EXPECT_EQ(a[j].body_rate.x, b[j].body_rate.x) << "j " << j;
+        EXPECT_EQ(a[j].body_rate.y, b[j].body_rate.y) << "j " << j;
+        EXPECT_EQ(a[j].body_rate.z, b[j].body_rate.z) << "j " << j;
       }
     }
   }

@@ -7,11 +7,15 @@
 //      shared memory: from the kernel's parameters when the batch is small enough to travel
 //      inside the launch, else with asynchronous 16-byte copies from device memory (or mapped
 //      host memory), all in flight at once;
-//   2. runs one rollout per thread with core::rollout, the function the CPU backend runs;
+//   2. runs one rollout per thread with core::rollout, the function the CPU backend runs, each
+//      keeping the inputs it applied in a shared-memory row when the batch's rows fit;
 //   3. reduces its own rollouts to a partial log-sum-exp: its minimum cost rho_b, eta_b =
 //      sum exp(-(S_k - rho_b) / lambda), the sum of squares and sum_k w_k u_kj for every step j
-//      (the inputs regenerated from their noise counter for the rollouts whose weight is not
-//      zero; with the thesis's lambda almost every weight underflows to exactly zero);
+//      over the rollouts whose weight is not zero, their inputs read back from the rows (or,
+//      where the rows do not fit, regenerated from their noise counters: cheap with the
+//      thesis's lambda, where almost every weight underflows to zero, but with lambda 10 almost
+//      none does, and regenerating 32 rollouts' noise per lane cost 10 us of a 37 us iteration
+//      on an H100: docs/gpu.md, "Stored inputs");
 //   4. the last block of a drone to finish (an atomic counter) combines the partials,
 //      rescaling each by exp(-(rho_b - rho) / lambda), and writes the new nominal and the
 //      statistics straight into mapped host memory;
@@ -42,7 +46,7 @@ struct DroneTask {
   int partial_controls;  ///< offset of its first block's partial sums (blocks x horizon)
   int output_controls;   ///< offset of its new nominal in the output controls
   int stats_index;
-  int cost_offset;       ///< into the optional cost copy
+  int cost_offset;  ///< into the optional cost copy
 };
 
 /// One block's share of the weighting, relative to its own minimum cost.
@@ -91,6 +95,11 @@ struct BatchArgs {
   core::Control* controls;        ///< mapped host memory, the new nominals
   float* costs;                   ///< mapped host memory or null: every rollout's cost
   unsigned sequence;
+  /// Stored inputs (kernels with kStoredInputs): thread t's applied inputs at shared byte
+  /// `stored_inputs_at` + 16 * t * `stored_row`. The row is odd in controls, so a warp's 16-byte
+  /// accesses fall in distinct banks.
+  int stored_inputs_at;
+  int stored_row;
 };
 
 __device__ __forceinline__ unsigned long long globalTimer() {
@@ -198,9 +207,11 @@ struct BlockScratch {
 
 /// Phase 3 (reduce): this block's partial log-sum-exp (rho_b, eta_b, sum w^2) and the
 /// weighted sum of its rollouts' inputs for every step, written to the block's partial slots.
-template <int kThreads>
+/// `stored`: the block's input rows (kStoredInputs), else the inputs are regenerated.
+template <int kThreads, bool kStoredInputs>
 __device__ void reduceBlock(const BatchArgs& a, const DroneTask& task, const core::RolloutProblem& p, int k,
-                            bool active, float cost, core::Control* warp_controls, BlockScratch<kThreads>& scratch) {
+                            bool active, float cost, const core::Control* stored, core::Control* warp_controls,
+                            BlockScratch<kThreads>& scratch) {
   constexpr int kWarps = kThreads / 32;
   const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
   const int n = p.horizon_steps;
@@ -213,13 +224,20 @@ __device__ void reduceBlock(const BatchArgs& a, const DroneTask& task, const cor
   const float eta_sq = blockSum<kThreads>(w * w, scratch.value);
   const unsigned nonzero = __ballot_sync(0xffffffffu, w > 0.0f);
   const int warp_first = static_cast<int>(blockIdx.x) * kThreads + warp * 32;
+  if (kStoredInputs) __syncwarp();  // a warp reads only its own lanes' rows
   for (int j0 = 0; j0 < n; j0 += 32) {
     const int j = j0 + lane;
     core::Control acc{0.0f, {}};
     for (unsigned m = nonzero; m != 0; m &= m - 1) {
       const int src = __ffs(m) - 1;
       const float wk = __shfl_sync(0xffffffffu, w, src);
-      if (j < n) acc = acc + wk * core::perturbedControl(p, static_cast<std::uint32_t>(warp_first + src), j);
+      if (j < n) {
+        // The same clamped inputs either way, so both paths give the same bits.
+        const core::Control u = kStoredInputs
+                                    ? stored[(warp * 32 + src) * a.stored_row + j]
+                                    : core::perturbedControl(p, static_cast<std::uint32_t>(warp_first + src), j);
+        acc = acc + wk * u;
+      }
     }
     if (j < n) warp_controls[warp * n + j] = acc;
   }
@@ -301,8 +319,10 @@ __device__ void combineDrone(const BatchArgs& a, const DroneTask& task, int n, f
 
 /// The batch kernel: stage, roll out, reduce, combine (the drone's last block), publish (the
 /// grid's last block). kInline: the regions come in `inline_regions` (a.regions unused).
-template <int kThreads, bool kInline>
-__global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const __grid_constant__ InlineRegions inline_regions) {
+/// kStoredInputs: the rollouts keep their inputs in shared memory for the reduction.
+template <int kThreads, bool kInline, bool kStoredInputs>
+__global__ void __launch_bounds__(kThreads)
+    mppiBatchKernel(BatchArgs a, const __grid_constant__ InlineRegions inline_regions) {
   extern __shared__ __align__(16) unsigned char shared[];
   __shared__ BlockScratch<kThreads> scratch;
   __shared__ bool last_block;
@@ -326,10 +346,12 @@ __global__ void __launch_bounds__(kThreads) mppiBatchKernel(BatchArgs a, const _
   // Phase 2 (roll out): one rollout per thread, core::rollout as on the CPU.
   const int k = static_cast<int>(blockIdx.x) * kThreads + static_cast<int>(threadIdx.x);
   const bool active = k < p.rollouts;
-  const float cost = active ? core::rollout(p, static_cast<std::uint32_t>(k), nullptr) : INFINITY;
+  auto* stored = kStoredInputs ? reinterpret_cast<core::Control*>(shared + a.stored_inputs_at) : nullptr;
+  core::Control* own_row = kStoredInputs ? stored + threadIdx.x * a.stored_row : nullptr;
+  const float cost = active ? core::rollout(p, static_cast<std::uint32_t>(k), own_row) : INFINITY;
   if (a.costs != nullptr && active) a.costs[task.cost_offset + k] = cost;
 
-  reduceBlock<kThreads>(a, task, p, k, active, cost, warp_controls, scratch);
+  reduceBlock<kThreads, kStoredInputs>(a, task, p, k, active, cost, stored, warp_controls, scratch);
 
   // The drone's last block combines the partials (threadFenceReduction pattern). Costs written
   // to host memory must be visible before the sequence number, hence the system fence.

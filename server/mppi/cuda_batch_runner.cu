@@ -93,26 +93,30 @@ constexpr auto kBatchTimeout = std::chrono::seconds(10);
 /// same per-block limit as the dynamic part.
 constexpr size_t kStaticSharedSlack = 64;
 
-template <int kThreads, bool kInline>
+template <int kThreads, bool kInline, bool kStoredInputs>
 void launch(const dim3& grid, size_t shared_bytes, cudaStream_t stream, const BatchArgs& args,
             const cuda::InlineRegions& inline_regions) {
   static size_t opted_in = 48 * 1024 - kStaticSharedSlack;  // under the default limit, static part included
+  const auto kernel = cuda::mppiBatchKernel<kThreads, kInline, kStoredInputs>;
   if (shared_bytes > opted_in) {
-    check(cudaFuncSetAttribute(cuda::mppiBatchKernel<kThreads, kInline>, cudaFuncAttributeMaxDynamicSharedMemorySize,
-                               static_cast<int>(shared_bytes)),
+    check(cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, static_cast<int>(shared_bytes)),
           "shared memory opt-in");
     opted_in = shared_bytes;
   }
-  cuda::mppiBatchKernel<kThreads, kInline><<<grid, kThreads, shared_bytes, stream>>>(args, inline_regions);
+  kernel<<<grid, kThreads, shared_bytes, stream>>>(args, inline_regions);
 }
 
 template <int kThreads>
-void launch(bool inline_input, const dim3& grid, size_t shared_bytes, cudaStream_t stream, const BatchArgs& args,
-            const cuda::InlineRegions& inline_regions) {
-  if (inline_input)
-    launch<kThreads, true>(grid, shared_bytes, stream, args, inline_regions);
+void launch(bool inline_input, bool stored_inputs, const dim3& grid, size_t shared_bytes, cudaStream_t stream,
+            const BatchArgs& args, const cuda::InlineRegions& inline_regions) {
+  if (inline_input && stored_inputs)
+    launch<kThreads, true, true>(grid, shared_bytes, stream, args, inline_regions);
+  else if (inline_input)
+    launch<kThreads, true, false>(grid, shared_bytes, stream, args, inline_regions);
+  else if (stored_inputs)
+    launch<kThreads, false, true>(grid, shared_bytes, stream, args, inline_regions);
   else
-    launch<kThreads, false>(grid, shared_bytes, stream, args, inline_regions);
+    launch<kThreads, false, false>(grid, shared_bytes, stream, args, inline_regions);
 }
 
 }  // namespace
@@ -144,11 +148,12 @@ struct CudaBatchRunner::Impl {
   cudaStream_t stream = nullptr;
   int block_threads = 128;
   CudaInputPath input_path = CudaInputPath::kAuto;
+  bool store_inputs = true;
   size_t max_shared = 0;
-  MappedBuffer input;    ///< the drones' regions, written by the host (write-combined)
+  MappedBuffer input;       ///< the drones' regions, written by the host (write-combined)
   DeviceBuffer input_copy;  ///< the same, copied to the device for large grids
-  MappedBuffer output;   ///< header, stats, new nominals
-  MappedBuffer cost_copy;  ///< every rollout's cost, when asked for
+  MappedBuffer output;      ///< header, stats, new nominals
+  MappedBuffer cost_copy;   ///< every rollout's cost, when asked for
   DeviceBuffer partials, partial_controls, counters, bookkeeping;
   unsigned sequence = 0;
   bool needs_reset = true;  ///< the bookkeeping must be (re)initialized before the next launch
@@ -161,7 +166,7 @@ struct CudaBatchRunner::Impl {
     needs_reset = true;
   }
   BatchTiming timing;
-  std::vector<DroneTask> tasks;  ///< host copy: the input buffer is write-combined, never read back
+  std::vector<DroneTask> tasks;        ///< host copy: the input buffer is write-combined, never read back
   cuda::InlineRegions inline_regions;  ///< the launch's parameter copy of small batches
 };
 
@@ -176,6 +181,7 @@ CudaBatchRunner::CudaBatchRunner(const CudaTuning& tuning) : impl_(std::make_uni
   impl_->max_shared = static_cast<size_t>(max_shared);
   impl_->block_threads = tuning.block_threads;
   impl_->input_path = tuning.input_path;
+  impl_->store_inputs = tuning.store_inputs;
   impl_->input.write_combined = true;
   reserve({1, 512, {40, core::kRewardedWaypoints, 16}});
 }
@@ -212,8 +218,10 @@ struct BatchPlan {
   long total_k = 0, total_blocks = 0;
   int max_blocks = 0;
   ProblemDims max_dims;
-  size_t stride = 0;        ///< bytes per drone region
-  size_t shared_bytes = 0;  ///< dynamic shared memory per block
+  size_t stride = 0;            ///< bytes per drone region
+  size_t shared_bytes = 0;      ///< dynamic shared memory per block
+  size_t stored_inputs_at = 0;  ///< shared byte offset of the stored-input rows
+  int stored_row = 0;           ///< controls per row; 0: the rows do not fit, inputs are regenerated
   bool want_costs = false;
   bool inline_input = false;  ///< the regions travel in the launch's parameters
   bool copy_input = false;    ///< the regions are copied to the device before the kernel
@@ -223,12 +231,13 @@ struct BatchPlan {
 
 /// Phase "layout": every drone's region and block count; throws before anything is written
 /// when the batch cannot run.
-static BatchPlan planBatch(const BatchItem* items, int count, int threads, CudaInputPath input_path,
+static BatchPlan planBatch(const BatchItem* items, int count, int threads, CudaInputPath input_path, bool store_inputs,
                            size_t max_shared) {
   BatchPlan plan;
   for (int i = 0; i < count; ++i) {
     const core::RolloutProblem& p = *items[i].problem;
-    if (p.rollouts < 1 || p.horizon_steps < 1) throw std::runtime_error("CUDA batch: a drone with no rollouts or steps");
+    if (p.rollouts < 1 || p.horizon_steps < 1)
+      throw std::runtime_error("CUDA batch: a drone with no rollouts or steps");
     const ProblemDims d = problemDims(p);
     const int blocks = (p.rollouts + threads - 1) / threads;
     plan.total_k += p.rollouts;
@@ -241,13 +250,23 @@ static BatchPlan planBatch(const BatchItem* items, int count, int threads, CudaI
     plan.want_costs = plan.want_costs || items[i].costs != nullptr;
   }
   const int n = plan.max_dims.horizon_steps;
-  // The region, then per-warp sums over the horizon, then a scale and a best index per block.
-  plan.shared_bytes = plan.stride + sizeof(core::Control) * (threads / 32) * n + (sizeof(float) + sizeof(int)) * plan.max_blocks;
+  // The region, then per-warp sums over the horizon, then a scale and a best index per block,
+  // then (where they fit) one row of applied inputs per thread.
+  plan.shared_bytes =
+      plan.stride + sizeof(core::Control) * (threads / 32) * n + (sizeof(float) + sizeof(int)) * plan.max_blocks;
   if (plan.total_k > INT_MAX || plan.total_blocks * n > INT_MAX)
     throw std::runtime_error("CUDA batch: more than 2^31 rollouts or partial sums in one batch");
   if (plan.shared_bytes + kStaticSharedSlack > max_shared)
     throw std::runtime_error("CUDA batch: a problem needs " + std::to_string(plan.shared_bytes) +
                              " bytes of shared memory, the device has " + std::to_string(max_shared));
+  const size_t rows_at = (plan.shared_bytes + 15) / 16 * 16;
+  const int row = n | 1;  // odd: conflict-free 16-byte accesses across a warp
+  const size_t with_rows = rows_at + sizeof(core::Control) * static_cast<size_t>(threads) * row;
+  if (store_inputs && with_rows + kStaticSharedSlack <= max_shared) {
+    plan.stored_inputs_at = rows_at;
+    plan.stored_row = row;
+    plan.shared_bytes = with_rows;
+  }
   plan.inline_input = input_path == CudaInputPath::kAuto && plan.stride * count <= sizeof(cuda::InlineRegions);
   plan.copy_input = input_path == CudaInputPath::kCopy || (input_path == CudaInputPath::kAuto && !plan.inline_input);
   return plan;
@@ -258,7 +277,7 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   Impl& m = *impl_;
   m.settle();
   const int threads = m.block_threads;
-  const BatchPlan plan = planBatch(items, count, threads, m.input_path, m.max_shared);
+  const BatchPlan plan = planBatch(items, count, threads, m.input_path, m.store_inputs, m.max_shared);
   // Covers this batch: its stride and block count are within what reserve() sizes for.
   reserve({count, plan.total_k, plan.max_dims});
   if (plan.want_costs) m.cost_copy.ensure(sizeof(float) * plan.total_k);
@@ -330,15 +349,24 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   args.controls = reinterpret_cast<core::Control*>(output_device + controls_at);
   args.costs = plan.want_costs ? static_cast<float*>(m.cost_copy.device) : nullptr;
   args.sequence = ++m.sequence;
+  args.stored_inputs_at = static_cast<int>(plan.stored_inputs_at);
+  args.stored_row = plan.stored_row;
 
   try {
     if (plan.copy_input)
       check(cudaMemcpyAsync(m.input_copy.ptr, m.input.host, plan.stride * count, cudaMemcpyHostToDevice, m.stream),
             "copy to device");
+    const bool stored = plan.stored_row > 0;
     switch (threads) {
-      case 32: launch<32>(plan.inline_input, grid, plan.shared_bytes, m.stream, args, m.inline_regions); break;
-      case 64: launch<64>(plan.inline_input, grid, plan.shared_bytes, m.stream, args, m.inline_regions); break;
-      default: launch<128>(plan.inline_input, grid, plan.shared_bytes, m.stream, args, m.inline_regions); break;
+      case 32:
+        launch<32>(plan.inline_input, stored, grid, plan.shared_bytes, m.stream, args, m.inline_regions);
+        break;
+      case 64:
+        launch<64>(plan.inline_input, stored, grid, plan.shared_bytes, m.stream, args, m.inline_regions);
+        break;
+      default:
+        launch<128>(plan.inline_input, stored, grid, plan.shared_bytes, m.stream, args, m.inline_regions);
+        break;
     }
     check(cudaGetLastError(), "batch kernel launch");
     // Phase "wait", the one wait of the iteration: the kernel's last block writes the sequence
@@ -370,7 +398,8 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   const auto* controls = reinterpret_cast<const core::Control*>(output + controls_at);
   for (int i = 0; i < count; ++i) {
     const DroneTask& t = m.tasks[i];
-    std::memcpy(items[i].updated_nominal, controls + t.output_controls, sizeof(core::Control) * t.problem.horizon_steps);
+    std::memcpy(items[i].updated_nominal, controls + t.output_controls,
+                sizeof(core::Control) * t.problem.horizon_steps);
     if (items[i].stats != nullptr) {
       const DroneStats& st = stats[i];
       items[i].stats->weights.min_cost = st.min_cost;

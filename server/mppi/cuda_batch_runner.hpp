@@ -36,6 +36,10 @@ struct CudaTuning {
   /// makes 4 partials to combine; the fastest of 32, 64, 128 on an H100 (docs/gpu.md, "Block size").
   int block_threads = 128;
   CudaInputPath input_path = CudaInputPath::kAuto;
+  /// Keep each rollout's applied inputs in shared memory for the weighted update where they fit
+  /// (else, and with false, the update regenerates them from their noise counters): the same
+  /// bits either way, false only to measure the difference (docs/gpu.md, "Stored inputs").
+  bool store_inputs = true;
 };
 
 /// Empty when valid, else what is wrong.
@@ -48,9 +52,9 @@ inline std::string validateCudaTuning(const CudaTuning& t) {
 /// One drone's share of a batch; K and lambda travel in the problem.
 struct BatchItem {
   const core::RolloutProblem* problem = nullptr;  ///< host pointers
-  core::Control* updated_nominal = nullptr;  ///< problem->horizon_steps entries, written by run()
+  core::Control* updated_nominal = nullptr;       ///< problem->horizon_steps entries, written by run()
   IterationStats* stats = nullptr;
-  float* costs = nullptr;                    ///< optional: receives the K rollout costs
+  float* costs = nullptr;  ///< optional: receives the K rollout costs
 };
 
 struct BatchTiming {
