@@ -1,6 +1,7 @@
 # The primitive database: schema, import, bin index (Alg. 4), queries (Alg. 5-6), mppi-db.
 add_subdirectory(trajopt)
-add_library(mppi_db STATIC resampling.cpp schema.cpp primitive_store.cpp primitive_index.cpp primitive_json.cpp)
+add_library(mppi_db STATIC resampling.cpp schema.cpp primitive_store.cpp primitive_index.cpp primitive_json.cpp
+            primitive_merge.cpp)
 add_library(mppi::db ALIAS mppi_db)
 
 target_link_libraries(mppi_db PUBLIC mppi::core SQLiteCpp SQLite::SQLite3 PRIVATE nlohmann_json::nlohmann_json mppi_warnings mppi_cpu_arch)

@@ -9,6 +9,7 @@
 #include "db/trajopt/solution_checks.hpp"
 #include "db/primitive_index.hpp"
 #include "db/primitive_json.hpp"
+#include "db/primitive_merge.hpp"
 #include "db/primitive_store.hpp"
 
 namespace {
@@ -89,6 +90,11 @@ int main(int argc, char** argv) {
   generate->add_option("--count", gen.count, "number of seeds")->capture_default_str()->check(CLI::PositiveNumber);
   generate->add_option("--first-seed", gen.first_seed, "first track seed")->capture_default_str();
   generate->add_option("--jobs,-j", gen.jobs, "worker processes")->capture_default_str()->check(CLI::Range(1, 256));
+  std::string shard = "0/1";
+  generate->add_option("--shard", shard,
+                       "i/n: solve only the seeds whose offset from --first-seed is i modulo n (a job array's task i of "
+                       "n, each into its own file; join them with `mppi-db merge`)")
+      ->capture_default_str();
   generate->add_option("--tolerance", gen.tolerance_m, "waypoint tolerance [m]")->capture_default_str()->check(CLI::PositiveNumber);
   generate->add_option("--nodes", gen.solver.nodes_per_segment, "shooting intervals per segment")
       ->capture_default_str()
@@ -112,6 +118,10 @@ int main(int argc, char** argv) {
   solve->add_option("--max-seconds", solve_options.max_cpu_seconds, "IPOPT's CPU time limit per stage")->capture_default_str();
   solve->add_flag("--end-at-rest", end_at_rest, "end at rest at the last waypoint (default: free end)");
   solve->add_option("--csv", solve_csv, "write the flight (t, state, rotor thrusts) to this CSV");
+  auto* merge = app.add_subcommand(
+      "merge", "join primitive databases (e.g. generation shards) into --db without duplicates, provenance kept");
+  std::vector<std::string> merge_sources;
+  merge->add_option("sources", merge_sources, "databases to merge into --db (created when missing)")->required();
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -168,6 +178,9 @@ int main(int argc, char** argv) {
                     s.bins.alpha_z_m, s.range_xy_max_m, s.range_z_min_m, s.range_z_max_m);
       }
     } else if (generate->parsed()) {
+      if (std::sscanf(shard.c_str(), "%d/%d", &gen.shard, &gen.shards) != 2 ||
+          shard.find_first_not_of("0123456789/") != std::string::npos)
+        throw std::invalid_argument("--shard must be i/n, e.g. 3/8 (got '" + shard + "')");
       const db::GenerateSummary r = db::generatePrimitives(path, gen, std::cerr);
       std::printf("generate: %d stored, %d failed, %d already done, %.1f s%s\n", r.stored, r.failed, r.skipped, r.wall_s,
                   r.crashed_workers ? (", " + std::to_string(r.crashed_workers) + " workers crashed (rerun to finish)").c_str() : "");
@@ -205,6 +218,14 @@ int main(int argc, char** argv) {
         std::fclose(f);
       }
       return sol.converged && report.passed ? 0 : 1;
+    } else if (merge->parsed()) {
+      const db::MergeSummary r = db::mergeDatabases(path, merge_sources, std::cerr);
+      db::PrimitiveStore store(path, db::OpenMode::kReadOnly);
+      const auto problems = store.check();
+      std::printf("merge: %ld primitives added, %ld already present, %ld log rows, %d models added into %s (check: %s)\n",
+                  r.added, r.duplicates, r.log_rows, r.models_added, path.c_str(),
+                  problems.empty() ? "ok" : (std::to_string(problems.size()) + " problems").c_str());
+      return problems.empty() ? 0 : 1;
     } else if (check->parsed()) {
       db::PrimitiveStore store(path, db::OpenMode::kReadOnly);
       const auto problems = store.check();

@@ -168,6 +168,9 @@ void recordAttempt(PrimitiveStore& store, const std::string& model, const Attemp
 GenerateSummary generatePrimitives(const std::string& path, const GeneratorParams& params, std::ostream& progress) {
   if (params.count < 1) throw std::invalid_argument("--count must be at least 1");
   if (params.jobs < 1 || params.jobs > 256) throw std::invalid_argument("--jobs must be in [1, 256]");
+  if (params.shards < 1 || params.shard < 0 || params.shard >= params.shards)
+    throw std::invalid_argument("--shard must be i/n with 0 <= i < n (got " + std::to_string(params.shard) + "/" +
+                                std::to_string(params.shards) + ")");
   const auto t0 = Clock::now();
   GenerateSummary summary;
   std::vector<std::uint64_t> pending;
@@ -182,13 +185,17 @@ GenerateSummary generatePrimitives(const std::string& path, const GeneratorParam
       throw std::invalid_argument(e);
     const std::set<std::uint64_t> done = finishedSeeds(store, params.model);
     for (std::uint64_t s = params.first_seed; s <= last; ++s) {
+      if ((s - params.first_seed) % static_cast<std::uint64_t>(params.shards) != static_cast<std::uint64_t>(params.shard))
+        continue;
       if (done.count(s))
         ++summary.skipped;
       else
         pending.push_back(s);
     }
   }
-  progress << "mppi-db generate: " << params.model << ", seeds " << params.first_seed << ".." << last << ": "
+  progress << "mppi-db generate: " << params.model << ", seeds " << params.first_seed << ".." << last;
+  if (params.shards > 1) progress << " (shard " << params.shard << "/" << params.shards << ")";
+  progress << ": "
            << summary.skipped << " already done, " << pending.size() << " to solve with " << params.jobs << " worker"
            << (params.jobs > 1 ? "s" : "") << "\n" << std::flush;
   if (pending.empty()) return summary;
@@ -208,10 +215,12 @@ GenerateSummary generatePrimitives(const std::string& path, const GeneratorParam
   auto counts = [&] {
     SQLite::Statement q(monitor.database(),
                         "SELECT coalesce(sum(status = 'stored'), 0), coalesce(sum(status = 'failed'), 0) FROM generation_log "
-                        "WHERE model_id = ? AND seed BETWEEN ? AND ?");
+                        "WHERE model_id = ?1 AND seed BETWEEN ?2 AND ?3 AND (seed - ?2) % ?4 = ?5");
     q.bind(1, id);
     q.bind(2, static_cast<std::int64_t>(params.first_seed));
     q.bind(3, static_cast<std::int64_t>(last));
+    q.bind(4, params.shards);  // other shards may write the same file
+    q.bind(5, params.shard);
     q.executeStep();
     return std::pair<int, int>(q.getColumn(0).getInt(), q.getColumn(1).getInt());
   };

@@ -23,6 +23,9 @@ struct GeneratorParams {
   std::uint64_t first_seed = 1;
   int count = 1000;                  ///< seeds first_seed .. first_seed + count - 1
   int jobs = 1;                      ///< worker processes
+  /// This run's share of the seeds (a task of a job array, deploy/slurm): those whose offset from
+  /// first_seed is shard modulo shards, so every shard gets easy and hard seeds alike.
+  int shard = 0, shards = 1;
   double tolerance_m = 0.3;          ///< waypoint tolerance of the solver
   float time_step_s = 0.01f;         ///< the database's resampling step
   core::TrackGeneratorParams track;   ///< waypoints forced to 3

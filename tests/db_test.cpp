@@ -8,9 +8,11 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <sstream>
 
 #include "db/primitive_index.hpp"
 #include "db/primitive_json.hpp"
+#include "db/primitive_merge.hpp"
 #include "db/primitive_store.hpp"
 #include "tests/support/synthetic_primitives.hpp"
 #include "tests/support/test_factories.hpp"
@@ -294,6 +296,124 @@ TEST_F(DbTest, LiveIndexKeepsAnsweringWhileAnotherProcessCurates) {
   EXPECT_GT(live.reloads(), 2u);  // the server saw the curator's changes without a restart
   live.refresh();
   EXPECT_EQ(live.snapshot()->primitives("thesis-sim"), 100u);
+}
+
+}  // namespace
+}  // namespace mppi
+
+namespace mppi {
+namespace {
+
+/// `mppi-db merge`: shards of a generation run joined into one file.
+class MergeTest : public DbTest {
+ protected:
+  /// A database at `name` with `count` synthetic primitives; seeded ones carry seeds from `first_seed`.
+  std::string shard(const std::string& name, int count, unsigned rng_seed, std::int64_t first_seed) {
+    const std::string path = (dir_ / name).string();
+    db::PrimitiveStore store(path, db::OpenMode::kCreate);
+    store.putModel(*core::findDronePreset("thesis-sim"), db::BinParams{});
+    auto raws = synthetic(count, rng_seed);
+    for (int i = 0; i < count; ++i) {
+      raws[i].primitive.provenance.seed = first_seed > 0 ? first_seed + i : 0;
+      raws[i].primitive.provenance.solver = "ipopt-test";
+    }
+    store.importAll(std::move(raws), 0.01f);
+    return path;
+  }
+  static long count(const std::string& path, const std::string& sql) {
+    SQLite::Database db(path);
+    return db.execAndGet(sql).getInt64();
+  }
+};
+
+TEST_F(MergeTest, ShardsJoinWithTheirBinsProvenanceAndDataRange) {
+  const std::string a = shard("a.db", 5, 1, 1), b = shard("b.db", 4, 2, 6), c = shard("c.db", 3, 3, 0);
+  std::ostringstream progress;
+  const db::MergeSummary r = db::mergeDatabases(path_, {a, b, c}, progress);
+  EXPECT_EQ(r.added, 12);
+  EXPECT_EQ(r.duplicates, 0);
+  EXPECT_EQ(r.models_added, 1);
+  EXPECT_NE(progress.str().find("b.db: 4 added"), std::string::npos) << progress.str();
+  db::PrimitiveStore merged(path_, db::OpenMode::kReadOnly);
+  EXPECT_TRUE(merged.check().empty());
+  EXPECT_EQ(count(path_, "SELECT count(*) FROM primitive"), 12);
+  const long bins = count(a, "SELECT count(*) FROM primitive_bin") + count(b, "SELECT count(*) FROM primitive_bin") +
+                    count(c, "SELECT count(*) FROM primitive_bin");
+  EXPECT_EQ(count(path_, "SELECT count(*) FROM primitive_bin"), bins);
+  // Every source primitive is in the merged file sample for sample, with its seed and solver.
+  SQLite::Database db(path_);
+  for (const std::string& source : {a, b, c}) {
+    SQLite::Statement attach(db, "ATTACH DATABASE ? AS s");
+    attach.bind(1, source);
+    attach.exec();
+    EXPECT_EQ(db.execAndGet("SELECT count(*) FROM s.primitive q WHERE NOT EXISTS (SELECT 1 FROM main.primitive p WHERE "
+                            "p.states = q.states AND p.controls = q.controls AND p.seed = q.seed AND p.solver = q.solver "
+                            "AND p.created_at = q.created_at)")
+                  .getInt(),
+              0)
+        << source;
+    // The merged data range covers every source's.
+    EXPECT_EQ(db.execAndGet("SELECT count(*) FROM s.drone_model q, main.drone_model p WHERE p.name = q.name AND "
+                            "(p.range_xy_max_m < q.range_xy_max_m OR p.range_z_min_m > q.range_z_min_m OR "
+                            "p.range_z_max_m < q.range_z_max_m)")
+                  .getInt(),
+              0)
+        << source;
+    db.exec("DETACH DATABASE s");
+  }
+}
+
+TEST_F(MergeTest, MergingAgainOrOverlappingShardsAddsNothingTwice) {
+  const std::string a = shard("a.db", 4, 1, 1), again = shard("again.db", 4, 1, 1), seedless = shard("c.db", 2, 3, 0);
+  std::ostringstream progress;
+  db::mergeDatabases(path_, {a, seedless}, progress);
+  const db::MergeSummary r = db::mergeDatabases(path_, {a, again, seedless}, progress);
+  EXPECT_EQ(r.added, 0);
+  EXPECT_EQ(r.duplicates, 10);  // by seed (a, again) and by states (seedless)
+  EXPECT_EQ(count(path_, "SELECT count(*) FROM primitive"), 6);
+}
+
+TEST_F(MergeTest, AStoredSeedReplacesAFailedOneInTheLog) {
+  const std::string a = shard("a.db", 1, 1, 7);
+  {
+    db::PrimitiveStore target(path_, db::OpenMode::kCreate);
+    target.putModel(*core::findDronePreset("thesis-sim"), db::BinParams{});
+    target.database().exec(
+        "INSERT INTO generation_log (model_id, seed, status, reason, flight_time_s, solve_time_s, iterations) "
+        "VALUES (1, 7, 'failed', 'did not converge', 0, 1, 3000)");
+    SQLite::Database source(a, SQLite::OPEN_READWRITE);
+    source.exec("INSERT INTO generation_log (model_id, seed, status, primitive_id, flight_time_s, solve_time_s, iterations) "
+                "VALUES (1, 7, 'stored', 1, 2.5, 0.6, 80)");
+  }
+  std::ostringstream progress;
+  EXPECT_EQ(db::mergeDatabases(path_, {a}, progress).log_rows, 1);
+  SQLite::Database db(path_);
+  EXPECT_EQ(db.execAndGet("SELECT status FROM generation_log WHERE seed = 7").getString(), "stored");
+  EXPECT_EQ(db.execAndGet("SELECT primitive_id FROM generation_log WHERE seed = 7").getInt64(),
+            db.execAndGet("SELECT id FROM primitive WHERE seed = 7").getInt64());
+}
+
+TEST_F(MergeTest, ADifferentModelOrAForeignFileIsRefusedAndTheTargetKept) {
+  const std::string a = shard("a.db", 3, 1, 1), b = shard("b.db", 2, 2, 10);
+  std::ostringstream progress;
+  db::mergeDatabases(path_, {a}, progress);
+  {
+    SQLite::Database source(b, SQLite::OPEN_READWRITE);
+    source.exec("UPDATE drone_model SET alpha_xy_m = alpha_xy_m * 2");
+  }
+  try {
+    db::mergeDatabases(path_, {b}, progress);
+    FAIL() << "a model with other bin resolutions was merged";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("alpha_xy_m"), std::string::npos) << e.what();
+  }
+  const std::string text = (dir_ / "notes.txt").string();
+  std::ofstream(text) << "not a database";
+  EXPECT_THROW(db::mergeDatabases(path_, {text}, progress), std::runtime_error);
+  EXPECT_THROW(db::mergeDatabases(path_, {(dir_ / "missing.db").string()}, progress), std::runtime_error);
+  EXPECT_THROW(db::mergeDatabases(path_, {path_}, progress), std::runtime_error);
+  EXPECT_EQ(count(path_, "SELECT count(*) FROM primitive"), 3);
+  EXPECT_TRUE(db::PrimitiveStore(path_, db::OpenMode::kReadOnly).check().empty());
 }
 
 }  // namespace
