@@ -70,6 +70,10 @@ set_tests_properties(prometheus_scrape PROPERTIES TIMEOUT 120 LABELS integration
 add_test(NAME generator_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/generator_resume.sh $<TARGET_FILE:mppi-db>)
 set_tests_properties(generator_resume PROPERTIES TIMEOUT 300 LABELS integration)
 
+# Generation as a Slurm job array on a one-node cluster started by the test (skips without Slurm).
+add_test(NAME slurm_generation COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_generation.sh $<TARGET_FILE:mppi-db>)
+set_tests_properties(slurm_generation PROPERTIES TIMEOUT 300 LABELS integration SKIP_RETURN_CODE 77)
+
 mppi_test(sim_tests flight_crash_test.cpp)
 target_link_libraries(sim_tests PRIVATE mppi::sim)
 target_sources(sim_tests PRIVATE realistic_plant_test.cpp)
