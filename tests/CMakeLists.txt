@@ -74,6 +74,12 @@ set_tests_properties(generator_resume PROPERTIES TIMEOUT 300 LABELS integration)
 add_test(NAME slurm_generation COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_generation.sh $<TARGET_FILE:mppi-db>)
 set_tests_properties(slurm_generation PROPERTIES TIMEOUT 300 LABELS integration SKIP_RETURN_CODE 77)
 
+# deploy/k8s against the Kubernetes API types and the tools' own flags (Debian's python3, not a venv's).
+add_test(NAME k8s_manifests
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/k8s_manifests_check.py ${PROJECT_SOURCE_DIR}/deploy/k8s
+          $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-db>)
+set_tests_properties(k8s_manifests PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77)
+
 mppi_test(sim_tests flight_crash_test.cpp)
 target_link_libraries(sim_tests PRIVATE mppi::sim)
 target_sources(sim_tests PRIVATE realistic_plant_test.cpp)
