@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <thread>
 
+#include "client/failover_session.hpp"
 #include "client/failsafe.hpp"
 #include "core/waypoint_progress.hpp"
 #include "proto/wire/wire.hpp"
@@ -62,7 +63,9 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
 
   v1::SessionAccepted accepted;
   grpc::Status status;
-  auto stream = client::ControlStream::open(channel, config, &accepted, &status);
+  client::FailoverSession::Options failover;
+  failover.resume_within = options.resume_within;
+  auto stream = client::FailoverSession::open(channel, config, &accepted, &status, failover);
   if (!stream) {
     *error = "session rejected: " + status.error_message() + " (code " + std::to_string(status.error_code()) + ")";
     return false;
@@ -189,6 +192,8 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
   result->waypoints_passed = progress.passed();
   result->success = progress.passed() == result->waypoints_total && result->crash.empty() && result->collisions == 0;
   result->time_s = t;
+  result->failovers = stream->failovers();
+  result->longest_resume_s = stream->longestResumeS();
   recorder.finish(result);
   const grpc::Status end = stream->close();
   if (!end.ok() && end.error_code() != grpc::StatusCode::CANCELLED) {

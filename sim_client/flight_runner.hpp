@@ -29,6 +29,9 @@ struct FlightOptions {
   std::chrono::microseconds command_timeout{200000};
   std::chrono::microseconds lockstep_timeout{30000000};
   bool realtime = false;     ///< pace the loop at the control period
+  /// A session whose server goes away is reopened on another behind the same name within this
+  /// (client::FailoverSession), else the flight ends.
+  std::chrono::milliseconds resume_within{1000};
   std::string csv_path;      ///< per-step log (state sent, command received), empty for none
   bool record_path = false;  ///< keep every step's position in FlightResult::path
   std::string client_name = "mppi-sim";

@@ -34,6 +34,8 @@ struct FlightResult {
   double reference_distance_std_m = 0.0;
   double reference_distance_max_m = 0.0;
   int failsafe_steps = 0;              ///< steps flown on the failsafe (stale commands)
+  int failovers = 0;                   ///< sessions resumed on another server
+  double longest_resume_s = 0.0;       ///< the longest of those resumes, broken stream to accepted
   int primitive_steps = 0;             ///< commands whose plan tracked a motion primitive
   int fallback_steps = 0;              ///< commands on the primitive reference's linear fallback
   std::vector<double> round_trip_s;    ///< send -> command received, per step

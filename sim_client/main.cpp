@@ -116,11 +116,15 @@ int main(int argc, char** argv) {
         std::cerr << "mppi-sim: " << track.name << " run " << seed << ": " << error << "\n";
         return 1;
       }
-      std::fprintf(stderr, "%s run %llu: %d/%d waypoints, %.2f m in %.2f s, speed %.2f (max %.2f) m/s%s%s\n",
+      char resumed[96] = "";
+      if (res.failovers > 0)
+        std::snprintf(resumed, sizeof resumed, ", resumed on another server %d time(s) (longest %.0f ms)", res.failovers,
+                      res.longest_resume_s * 1e3);
+      std::fprintf(stderr, "%s run %llu: %d/%d waypoints, %.2f m in %.2f s, speed %.2f (max %.2f) m/s%s%s%s\n",
                    track.name.c_str(), static_cast<unsigned long long>(seed), res.waypoints_passed, res.waypoints_total,
                    res.distance_m, res.time_s, res.speed_mean_m_s, res.speed_max_m_s,
                    res.failsafe_steps ? (" failsafe steps " + std::to_string(res.failsafe_steps)).c_str() : "",
-                   res.crash.empty() ? "" : (" CRASHED (" + res.crash + ")").c_str());
+                   res.crash.empty() ? "" : (" CRASHED (" + res.crash + ")").c_str(), resumed);
       all_ok = all_ok && res.success;
       results.push_back(res);
       everything.push_back(std::move(res));

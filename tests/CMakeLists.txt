@@ -74,6 +74,11 @@ set_tests_properties(generator_resume PROPERTIES TIMEOUT 300 LABELS integration)
 add_test(NAME slurm_generation COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_generation.sh $<TARGET_FILE:mppi-db>)
 set_tests_properties(slurm_generation PROPERTIES TIMEOUT 300 LABELS integration SKIP_RETURN_CODE 77)
 
+# Three servers behind one name, one killed mid-flight: its drones resume on the others.
+add_test(NAME failover_integration
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/failover_integration.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-experiment>)
+set_tests_properties(failover_integration PROPERTIES TIMEOUT 300 LABELS integration)
+
 # deploy/k8s against the Kubernetes API types and the tools' own flags (Debian's python3, not a venv's).
 add_test(NAME k8s_manifests
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/k8s_manifests_check.py ${PROJECT_SOURCE_DIR}/deploy/k8s

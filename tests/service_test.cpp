@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "client/control_client.hpp"
+#include "client/failover_session.hpp"
 #include "proto/wire/wire.hpp"
 #include "server/service/backend_registry.hpp"
 #include "server/service/control_service.hpp"
@@ -634,6 +635,36 @@ TEST_F(ControlServiceTest, MetricsCountCommandsAndRejections) {
   EXPECT_EQ(totals["mppi_solve_duration_seconds"], 2.0);
   EXPECT_EQ(totals["mppi_active_sessions"], 0.0);
   EXPECT_EQ(totals["mppi_build_info"], 1.0);
+}
+
+}  // namespace
+}  // namespace mppi
+
+namespace mppi {
+namespace {
+
+// client::FailoverSession resumes only sessions whose server went away: a state the server
+// refuses ends the session with the server's own status, and nothing is reopened.
+TEST_F(ControlServiceTest, AFailoverSessionEndsWithTheServersStatusWhenTheServerEndsIt) {
+  v1::SessionAccepted accepted;
+  grpc::Status status;
+  auto session = client::FailoverSession::open(channel_, hoverConfig().config(), &accepted, &status);
+  ASSERT_NE(session, nullptr) << status.error_message();
+  ASSERT_TRUE(session->send(hoverState().state()));
+  const auto first = session->receive(std::chrono::seconds(30));
+  ASSERT_TRUE(first.has_value());
+  EXPECT_EQ(first->waypoints_passed(), 0u);  // no failover, no offset
+  auto bad = hoverState().state();
+  bad.set_sequence(2);
+  bad.mutable_orientation()->set_x(0.5);
+  session->send(bad);
+  EXPECT_FALSE(session->receive(std::chrono::seconds(30)).has_value());
+  EXPECT_TRUE(session->ended());
+  EXPECT_EQ(session->failovers(), 0);
+  const grpc::Status end = session->close();
+  EXPECT_EQ(end.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << end.error_message();
+  EXPECT_NE(end.error_message().find("state.orientation"), std::string::npos) << end.error_message();
+  EXPECT_FALSE(session->send(hoverState().state()));  // ended for good
 }
 
 }  // namespace
