@@ -26,8 +26,8 @@
 #include "proto/wire/wire.hpp"
 #include "server/service/backend_registry.hpp"
 #include "server/service/control_service.hpp"
+#include "sim_client/fleet_drone.hpp"
 #include "sim_client/flight_stats.hpp"
-#include "sim_client/ideal_simulator.hpp"
 #include "tests/support/loopback_server.hpp"
 
 namespace {
@@ -39,81 +39,20 @@ struct FleetResult {
   std::vector<double> latency_s;  ///< state sent -> command received, per recorded step
 };
 
-long stepsOver(const std::vector<double>& latency_s, double limit_s) {
-  return std::count_if(latency_s.begin(), latency_s.end(), [limit_s](double s) { return s > limit_s; });
-}
-
-/// One drone. `paced`: steps at 100 Hz; otherwise (an abusive client) sends its next state as
-/// soon as a command arrives, until `seconds` of wall time have passed.
+/// One drone (sim::flyFleetDrone), its steps added to `out`.
 void flyDrone(const std::shared_ptr<grpc::Channel>& channel, int index, int rollouts, int horizon, double seconds,
               bool paced, Clock::time_point start, FleetResult* out, std::mutex* mutex, std::atomic<int>* failures) {
-  v1::SessionConfig config;
-  config.set_preset("thesis-sim");
-  config.set_client_name("fleet-" + std::to_string(index));
-  config.mutable_settings()->set_rollouts(rollouts);
-  config.mutable_settings()->set_horizon_steps(horizon);
-  config.mutable_settings()->set_seed(static_cast<std::uint64_t>(index) + 1);
-  // Drones on a 2 m grid, 32 to a row, each hovering to a point above its own start.
-  const int column = index % 32, row = index / 32;
-  auto* w = config.add_waypoints_m();
-  w->set_x(2.0 * column);
-  w->set_y(2.0 * row);
-  w->set_z(5.0);
-  v1::SessionAccepted accepted;
-  grpc::Status status;
-  auto stream = client::ControlStream::open(channel, config, &accepted, &status, std::chrono::milliseconds(30000));
-  if (!stream) {
-    failures->fetch_add(1);
-    return;
-  }
-  const auto model = core::makeDroneModel(*core::findDronePreset("thesis-sim"));
-  core::State x0;
-  x0.position = {2.0f * static_cast<float>(column), 2.0f * static_cast<float>(row), 5.0f};
-  sim::IdealSimulator drone(model, x0);
-  std::mt19937 rng(static_cast<unsigned>(index));
-  const auto period = std::chrono::microseconds(10000);
-  auto next = start + std::chrono::microseconds(std::uniform_int_distribution<int>(0, 9999)(rng));
-  const long steps = static_cast<long>(seconds * 100.0);
-  const auto end = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
-  // Written in place, never grown: the soak measures the process's RSS, and a recorder that grows
-  // by 8 bytes a step (30 MB for 64 drones in 10 minutes) would read as a leak.
-  std::vector<double> mine(paced ? static_cast<size_t>(steps) : 0, 0.0);
-  size_t recorded = 0;
-  if (!paced) std::this_thread::sleep_until(start);
-  for (long i = 0; paced ? i < steps : Clock::now() < end; ++i) {
-    if (paced) {
-      std::this_thread::sleep_until(next);
-      next += period;
-    }
-    v1::DroneState s;
-    wire::toProto(drone.state(), &s);
-    s.set_sequence(static_cast<std::uint64_t>(i));
-    s.set_stamp_ns(i * 10000000);
-    const auto t0 = Clock::now();
-    if (!stream->send(s)) break;
-    const auto cmd = stream->receive(std::chrono::seconds(paced ? 2 : 120));
-    const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
-    if (!cmd) {
-      failures->fetch_add(1);
-      break;
-    }
-    drone.step({static_cast<float>(cmd->collective_thrust_n()),
-                {static_cast<float>(cmd->body_rate_rad_s().x()), static_cast<float>(cmd->body_rate_rad_s().y()),
-                 static_cast<float>(cmd->body_rate_rad_s().z())}},
-               0.01f);
-    if (i >= (paced ? 50 : 1)) {  // the first half second warms up connections and caches
-      if (recorded < mine.size())
-        mine[recorded] = dt;
-      else
-        mine.push_back(dt);
-      ++recorded;
-    }
-    if (Clock::now() > next) next = Clock::now();  // fell behind: do not burst to catch up
-  }
-  mine.resize(recorded);
-  stream->close();
+  sim::FleetDroneOptions options;
+  options.index = index;
+  options.rollouts = rollouts;
+  options.horizon = horizon;
+  options.seconds = seconds;
+  options.paced = paced;
+  options.start = start;
+  const sim::FleetDroneResult r = sim::flyFleetDrone(channel, options);
+  if (r.failed) failures->fetch_add(1);
   std::lock_guard<std::mutex> lock(*mutex);
-  out->latency_s.insert(out->latency_s.end(), mine.begin(), mine.end());
+  out->latency_s.insert(out->latency_s.end(), r.latency_s.begin(), r.latency_s.end());
 }
 
 /// Resident set size of this process (server and clients: one process) [MB].
@@ -270,7 +209,7 @@ int main(int argc, char** argv) {
         "| %d | %zu | %.0f | %.0f | %.0f | %ld | %ld | %.1f | %.0f | %.0f -> %.0f (%.0f) | %+.1f %% | %d -> %d |%s\n",
         d, result.latency_s.size(), 1e6 * sim::percentile(result.latency_s, 50),
         1e6 * sim::percentile(result.latency_s, 99), 1e6 * sim::percentile(result.latency_s, 100),
-        stepsOver(result.latency_s, 0.01), stepsOver(result.latency_s, 0.002),
+        sim::stepsOver(result.latency_s, 0.01), sim::stepsOver(result.latency_s, 0.002),
         b ? static_cast<double>(batched_drones.load()) / static_cast<double>(b) : 0.0,
         b ? 1e6 * gpu_time.load() / static_cast<double>(b) : 0.0, resources.rssFirst(), resources.rssLast(),
         resources.rssMax(), resources.rssFirst() > 0 ? 100.0 * (resources.rssLast() / resources.rssFirst() - 1.0) : 0.0,

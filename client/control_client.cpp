@@ -54,10 +54,14 @@ std::shared_ptr<grpc::Channel> connect(const std::string& address, bool own_conn
   // Control traffic is latency critical and tiny: never batch writes.
   args.SetInt(GRPC_ARG_MINIMAL_STACK, 0);
   if (own_connection) args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
-  // A name may resolve to several servers (dns:///..., ipv4:a:p,b:p): balance new sessions over
-  // those whose health service says SERVING, so a dead or draining server gets none
-  // (FailoverSession reopens a broken one there). One address behaves as before.
-  args.SetServiceConfigJSON(R"({"loadBalancingConfig": [{"round_robin": {}}], "healthCheckConfig": {"serviceName": ""}})");
+  // A name that may resolve to several servers (dns:///..., ipv4:a:p,b:p) balances new sessions
+  // over those whose health service says SERVING, so a dead or draining server gets none
+  // (FailoverSession reopens a broken one there). A single host:port keeps gRPC's pick_first
+  // without health checks: there, a refused health call (a wrong token) would read as
+  // "unreachable" instead of the server's UNAUTHENTICATED.
+  const bool balanced = address.find(',') != std::string::npos || address.rfind("dns:", 0) == 0;
+  if (balanced)
+    args.SetServiceConfigJSON(R"({"loadBalancingConfig": [{"round_robin": {}}], "healthCheckConfig": {"serviceName": ""}})");
   if (!security.enabled()) return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
   grpc::SslCredentialsOptions ssl;
   ssl.pem_root_certs = security.ca_pem;

@@ -66,8 +66,8 @@ ChannelSecurity loadChannelSecurity(const std::string& ca_file, const std::strin
                                     const std::string& key_file, const std::string& token_file);
 
 /// A channel to the server, or to several behind one name (dns:///host:port resolving to many
-/// addresses, ipv4:a:port,b:port): sessions are balanced round robin over the servers whose
-/// gRPC health service answers SERVING. gRPC lets channels with the same arguments share one TCP
+/// addresses, ipv4:a:port,b:port): there, sessions are balanced round robin over the servers
+/// whose gRPC health service answers SERVING (a plain host:port connects to one server). gRPC lets channels with the same arguments share one TCP
 /// connection; `own_connection` gives this one its own (a fleet of drones on one host would
 /// otherwise multiplex every control stream over a single HTTP/2 connection).
 std::shared_ptr<grpc::Channel> connect(const std::string& address, bool own_connection = false,

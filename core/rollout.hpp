@@ -62,19 +62,22 @@ MPPI_HD Control perturbedControl(const RolloutProblem& p, std::uint32_t k, int j
   return clampToLimits(p.model, u);
 }
 
-/// Simulates rollout k (k = 0 is the noise-free nominal, so the update never loses the current
-/// plan) and returns its cost S_k. When `controls` is not null it receives the clamped inputs
-/// actually applied, whose offsets from the nominal are the disturbances of Eq. 2.9.
-MPPI_HD float rollout(const RolloutProblem& p, std::uint32_t k, Control* controls) {
+namespace detail {
+
+/// core::rollout for one combination of the optional terms, chosen once per rollout: a test
+/// inside the step loop cost an H100 4.5 us of a 32 us iteration at K=512 N=20 even when the
+/// terms were off (docs/gpu.md, "Stored inputs"), the branches splitting the loop body.
+template <bool kStartTarget, bool kApproach>
+MPPI_HD float rolloutWith(const RolloutProblem& p, std::uint32_t k, Control* controls) {
   State x = p.initial_state;
   Control u_prev = p.previous_control;
   float cost = 0.0f;
   int target = 0;  // next waypoint this rollout has not reached yet
   const int rewarded = p.waypoint_count < kRewardedWaypoints ? p.waypoint_count : kRewardedWaypoints;
   NearestStartState nearest;  // Eq. 4.9 over j = 0..N, the measured state included
-  const bool approach = p.weights.waypoint.distance_weight > 0.0f && p.waypoint_count > 0;
-  float closest_sq = approach ? squaredNorm(x.position - p.waypoints[0]) : 0.0f;  // c_p^w, j = 0..N
-  if (p.start_target.active) nearest.visit(p.weights.primitive, x, p.start_target.state);
+  float closest_sq = 0.0f;    // c_p^w over j = 0..N
+  if constexpr (kApproach) closest_sq = squaredNorm(x.position - p.waypoints[0]);
+  if constexpr (kStartTarget) nearest.visit(p.weights.primitive, x, p.start_target.state);
   // The input is drawn in the step that applies it; drawing step j + 1's during step j was
   // slower (docs/gpu.md, "Input order"): the compiler already overlaps the two.
   for (int j = 0; j < p.horizon_steps; ++j) {
@@ -89,11 +92,25 @@ MPPI_HD float rollout(const RolloutProblem& p, std::uint32_t k, Control* control
       cost -= p.weights.waypoint.reward;  // Eq. 4.8, once per waypoint, in order
       ++target;
     }
-    if (p.start_target.active) nearest.visit(p.weights.primitive, x, p.start_target.state);
-    if (approach) closest_sq = fminf(closest_sq, squaredNorm(x.position - p.waypoints[0]));
+    if constexpr (kStartTarget) nearest.visit(p.weights.primitive, x, p.start_target.state);
+    if constexpr (kApproach) closest_sq = fminf(closest_sq, squaredNorm(x.position - p.waypoints[0]));
   }
-  if (approach) cost += p.weights.waypoint.distance_weight * sqrtf(closest_sq);  // c_p^w (thesis 5.3)
+  if constexpr (kApproach) cost += p.weights.waypoint.distance_weight * sqrtf(closest_sq);  // c_p^w (thesis 5.3)
   return cost + nearest.term;  // Eq. 4.9 (0 without a target)
+}
+
+}  // namespace detail
+
+/// Simulates rollout k (k = 0 is the noise-free nominal, so the update never loses the current
+/// plan) and returns its cost S_k. When `controls` is not null it receives the clamped inputs
+/// actually applied, whose offsets from the nominal are the disturbances of Eq. 2.9.
+MPPI_HD float rollout(const RolloutProblem& p, std::uint32_t k, Control* controls) {
+  const bool approach = p.weights.waypoint.distance_weight > 0.0f && p.waypoint_count > 0;
+  if (p.start_target.active)
+    return approach ? detail::rolloutWith<true, true>(p, k, controls)
+                    : detail::rolloutWith<true, false>(p, k, controls);
+  return approach ? detail::rolloutWith<false, true>(p, k, controls)
+                  : detail::rolloutWith<false, false>(p, k, controls);
 }
 
 }  // namespace mppi::core

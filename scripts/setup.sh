@@ -8,7 +8,7 @@ packages=(
   libeigen3-dev prometheus-cpp-dev libsqlite3-dev sqlite3 libsqlitecpp-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev coinor-libipopt-dev prometheus
   clang-format clang-tidy clang libclang-rt-14-dev python3-matplotlib openssl
-  slurmctld slurmd slurm-client munge python3-kubernetes python3-yaml
+  slurmctld slurmd slurm-client munge python3-kubernetes python3-yaml libcurl4-openssl-dev
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -1,5 +1,5 @@
 add_library(mppi_sim STATIC flight_stats.cpp flight_runner.cpp airframe.cpp realistic_plant.cpp disturbances.cpp
-                     plant_options.cpp)
+                     plant_options.cpp fleet_drone.cpp)
 add_library(mppi::sim ALIAS mppi_sim)
 add_library(mppi_plant_flags STATIC plant_flags.cpp)
 target_link_libraries(mppi_plant_flags PUBLIC mppi::sim CLI11::CLI11 PRIVATE mppi_warnings)
@@ -15,3 +15,8 @@ add_library(mppi::experiment ALIAS mppi_experiment)
 target_link_libraries(mppi_experiment PUBLIC mppi::sim PRIVATE mppi_warnings)
 add_executable(mppi-experiment experiment_main.cpp)
 target_link_libraries(mppi-experiment PRIVATE mppi_experiment mppi_plant_flags mppi::trajopt mppi::settings_flags CLI11::CLI11 mppi_warnings)
+
+# A load generator for a running server: drones from several processes, pinned apart (issue 14).
+find_package(CURL REQUIRED)
+add_executable(mppi-fleet fleet_main.cpp)
+target_link_libraries(mppi-fleet PRIVATE mppi::sim CURL::libcurl CLI11::CLI11 mppi_warnings)

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# A/B of cuda_iteration_bench builds for one device call: every .gpu/bin/cuda_iteration_bench*
+# (the bundle's own, and variants copied in beside it) at K=512 N=20 in interleaved rounds, at
+# each lambda of LAMBDAS, after the GPU tests. Variants older than --lambda get the defaults.
+# Expects .gpu/ (scripts/gpu_bundle.sh).    usage: [ROUNDS=3] [LAMBDAS="10 1e-5"] bench/gpu_iteration_ab.sh OUT
+set -uo pipefail
+out=${1:-${OUT:-/tmp/gpu-out}}
+mkdir -p "$out"
+export LD_LIBRARY_PATH=$PWD/.gpu/lib
+bin=$PWD/.gpu/bin
+nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv,noheader | tee "$out/device.txt"
+source "$(dirname "$0")/gpu_stages.sh"
+gpu_tests_stage "$out"
+echo "== K=512 N=20, median / p99 [us], rounds interleaved"
+for round in $(seq "${ROUNDS:-3}"); do
+  for exe in "$bin"/cuda_iteration_bench*; do
+    name=$(basename "$exe")
+    for lambda in ${LAMBDAS:-10 1e-5}; do
+      args=(--iterations 3000 --rollouts 512 --horizons 20)
+      if "$exe" --help 2>/dev/null | grep -q -- --lambda; then args+=(--primitive-terms --lambda "$lambda"); fi
+      timeout 60 "$exe" "${args[@]}" > "$out/$name-$lambda-$round.txt" 2>&1
+      grep -E "^\| 512" "$out/$name-$lambda-$round.txt" | sed "s/^/$name lambda $lambda round $round /"
+      grep -E "rollouts and partial sums" "$out/$name-$lambda-$round.txt" | sed "s/^/    /"
+    done
+  done
+done

@@ -1,0 +1,82 @@
+#include "sim_client/fleet_drone.hpp"
+
+#include <algorithm>
+#include <random>
+#include <thread>
+
+#include "client/control_client.hpp"
+#include "core/drone_model.hpp"
+#include "proto/wire/wire.hpp"
+#include "sim_client/ideal_simulator.hpp"
+
+namespace mppi::sim {
+
+using Clock = std::chrono::steady_clock;
+
+long stepsOver(const std::vector<double>& latency_s, double limit_s) {
+  return std::count_if(latency_s.begin(), latency_s.end(), [limit_s](double s) { return s > limit_s; });
+}
+
+FleetDroneResult flyFleetDrone(const std::shared_ptr<grpc::Channel>& channel, const FleetDroneOptions& o) {
+  FleetDroneResult result;
+  v1::SessionConfig config;
+  config.set_preset("thesis-sim");
+  config.set_client_name("fleet-" + std::to_string(o.index));
+  config.set_backend(o.backend);
+  config.mutable_settings()->set_rollouts(o.rollouts);
+  config.mutable_settings()->set_horizon_steps(o.horizon);
+  config.mutable_settings()->set_seed(static_cast<std::uint64_t>(o.index) + 1);
+  const int column = o.index % 32, row = o.index / 32;
+  auto* w = config.add_waypoints_m();
+  w->set_x(2.0 * column);
+  w->set_y(2.0 * row);
+  w->set_z(5.0);
+  v1::SessionAccepted accepted;
+  grpc::Status status;
+  auto stream = client::ControlStream::open(channel, config, &accepted, &status, std::chrono::milliseconds(30000));
+  if (!stream) {
+    result.failed = true;
+    return result;
+  }
+  const auto model = core::makeDroneModel(*core::findDronePreset("thesis-sim"));
+  core::State x0;
+  x0.position = {2.0f * static_cast<float>(column), 2.0f * static_cast<float>(row), 5.0f};
+  IdealSimulator drone(model, x0);
+  std::mt19937 rng(static_cast<unsigned>(o.index));
+  const auto period = std::chrono::microseconds(10000);
+  auto next = o.start + std::chrono::microseconds(std::uniform_int_distribution<int>(0, 9999)(rng));
+  const long steps = static_cast<long>(o.seconds * 100.0);
+  const auto end = o.start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.seconds));
+  // Reserved up front, never grown in flight: the soak measures the process's RSS, and a
+  // recorder that grows by 8 bytes a step (30 MB for 64 drones in 10 minutes) would read as a leak.
+  result.latency_s.reserve(o.paced ? static_cast<size_t>(steps) : 0);
+  if (!o.paced) std::this_thread::sleep_until(o.start);
+  for (long i = 0; o.paced ? i < steps : Clock::now() < end; ++i) {
+    if (o.paced) {
+      std::this_thread::sleep_until(next);
+      next += period;
+    }
+    v1::DroneState s;
+    wire::toProto(drone.state(), &s);
+    s.set_sequence(static_cast<std::uint64_t>(i));
+    s.set_stamp_ns(i * 10000000);
+    const auto t0 = Clock::now();
+    if (!stream->send(s)) {  // the stream broke
+      result.failed = true;
+      break;
+    }
+    const auto cmd = stream->receive(std::chrono::seconds(o.paced ? 2 : 120));
+    const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
+    if (!cmd) {
+      result.failed = true;
+      break;
+    }
+    drone.step(wire::commandControl(*cmd), 0.01f);
+    if (i >= (o.paced ? 50 : 1)) result.latency_s.push_back(dt);  // the first half second warms up
+    if (Clock::now() > next) next = Clock::now();                 // fell behind: do not burst to catch up
+  }
+  stream->close();
+  return result;
+}
+
+}  // namespace mppi::sim
