@@ -117,6 +117,7 @@ struct ChildResult {
     out.write(reinterpret_cast<const char*>(&n), sizeof n);
     out.write(reinterpret_cast<const char*>(r.latency_s.data()), static_cast<std::streamsize>(sizeof(double) * n));
   }
+  out.close();  // _Exit runs no destructors: flush the file here
   std::_Exit(out ? 0 : 1);
 }
 
@@ -179,19 +180,30 @@ int main(int argc, char** argv) {
     return 2;
   }
   base.backend = backend;
-  {  // one check before forking: a wrong address is one clear line, not D failed drones
+  // One check before the load: a wrong address is one clear line, not D failed drones. It runs
+  // in a child of its own, as every gRPC call here does: gRPC's threads do not survive a fork,
+  // and a parent that had called it would hand broken state to the load processes.
+  std::fflush(nullptr);
+  const pid_t probe = fork();
+  if (probe == 0) {
     v1::GetCapabilitiesResponse caps;
     const grpc::Status s = client::getCapabilities(*client::connect(server), &caps, std::chrono::milliseconds(5000));
     if (!s.ok()) {
       std::fprintf(stderr, "mppi-fleet: %s: %s\n", server.c_str(), s.error_message().c_str());
-      return 1;
+      std::_Exit(1);
     }
     std::printf(
         "server %s (%s, %s backend, device: %s), K=%d N=%d, %.1f s per fleet, %d processes%s%s, late > %.1f ms\n\n",
         server.c_str(), caps.server_version().c_str(), caps.default_backend().c_str(),
         caps.device().empty() ? "none" : caps.device().c_str(), base.rollouts, base.horizon, base.seconds, processes,
         cpus.empty() ? "" : ", pinned to CPUs ", cpu_text.c_str(), late_s * 1e3);
+    std::fflush(stdout);
+    std::_Exit(0);
   }
+  int probe_status = 1;
+  if (probe < 0 || waitpid(probe, &probe_status, 0) != probe || !WIFEXITED(probe_status) ||
+      WEXITSTATUS(probe_status) != 0)
+    return 1;
   curl_global_init(CURL_GLOBAL_DEFAULT);
   const auto dir = std::filesystem::temp_directory_path() / ("mppi-fleet-" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);

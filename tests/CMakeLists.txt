@@ -79,6 +79,10 @@ add_test(NAME failover_integration
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/failover_integration.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-experiment>)
 set_tests_properties(failover_integration PROPERTIES TIMEOUT 300 LABELS integration)
 
+# The load generator: drones from several processes against a real server, every step accounted.
+add_test(NAME fleet_load COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fleet_load.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-fleet>)
+set_tests_properties(fleet_load PROPERTIES TIMEOUT 120 LABELS integration)
+
 # deploy/k8s against the Kubernetes API types and the tools' own flags (Debian's python3, not a venv's).
 add_test(NAME k8s_manifests
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/k8s_manifests_check.py ${PROJECT_SOURCE_DIR}/deploy/k8s
