@@ -149,7 +149,7 @@ int main(int argc, char** argv) {
   std::atomic<double> gpu_time{0.0};
   ThreadPool pool(threads);
   ThreadPool bulk_pool(threads, true);  // as mppi-server runs bulk sessions
-  service::BackendRegistry backends(pool, backend, [&](const BatchTiming& t) {
+  service::BackendRegistry backends(pool, backend, [&](int /*gpu*/, const BatchTiming& t) {
     batches.fetch_add(1);
     batched_drones.fetch_add(t.drones);
     gpu_time.store(gpu_time.load() + t.gpu_s);

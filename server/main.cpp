@@ -9,6 +9,7 @@
 #include <csignal>
 #include <iostream>
 #include <memory>
+#include <sstream>
 #include <thread>
 
 #include "core/settings_flags.hpp"
@@ -111,6 +112,11 @@ int main(int argc, char** argv) {
                                                                              {"copy", mppi::CudaInputPath::kCopy},
                                                                              {"mapped", mppi::CudaInputPath::kMapped}}))
       ->default_str("auto");
+  std::string gpu_list = "all";
+  app.add_option("--gpus", gpu_list,
+                 "CUDA devices to serve on: all, or ordinals like 0,1 (sessions go to the least loaded; "
+                 "CUDA_VISIBLE_DEVICES applies first)")
+      ->capture_default_str();
   mppi::core::addSettingFlags(app, defaults, "Session defaults (for every setting a session leaves unset)");
   app.set_version_flag("--version", std::string("mppi-server ") + mppi::kVersion);
   CLI11_PARSE(app, argc, argv);
@@ -160,9 +166,29 @@ int main(int argc, char** argv) {
   // clients get the cores the 100 Hz drones leave, not the other way round.
   mppi::ThreadPool bulk_rollout_pool(threads, true);
   mppi::ThreadPool bulk_executor(std::max(4, executor_threads / 8), true);
-  mppi::service::BackendRegistry backends(
-      rollout_pool, backend, [&metrics](const mppi::BatchTiming& t) { metrics.observeGpuBatch(t.drones, t.gpu_s); },
-      cuda_tuning);
+  std::vector<int> gpus;  // empty: every visible device
+  if (gpu_list != "all") {
+    std::stringstream in(gpu_list);
+    std::string item;
+    while (std::getline(in, item, ',')) {
+      if (item.empty() || item.find_first_not_of("0123456789") != std::string::npos) {
+        std::cerr << "mppi-server: --gpus: '" << gpu_list << "' is not all or a list of ordinals like 0,1\n";
+        return 2;
+      }
+      gpus.push_back(std::stoi(item));
+    }
+  }
+  std::unique_ptr<mppi::service::BackendRegistry> registry;
+  try {
+    registry = std::make_unique<mppi::service::BackendRegistry>(
+        rollout_pool, backend,
+        [&metrics](int gpu, const mppi::BatchTiming& t) { metrics.observeGpuBatch(gpu, t.drones, t.gpu_s); },
+        cuda_tuning, gpus);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "mppi-server: " << e.what() << "\n";
+    return 2;
+  }
+  mppi::service::BackendRegistry& backends = *registry;
   backends.setBulkPool(&bulk_rollout_pool);
   if (backend == "cuda" && !backends.hasCuda()) {
     std::cerr << "mppi-server: --backend cuda: " << backends.deviceDescription() << "\n";

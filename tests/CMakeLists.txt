@@ -21,6 +21,7 @@ target_compile_definitions(mppi_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_
 
 mppi_test(service_tests service_test.cpp experiment_test.cpp admission_test.cpp)
 target_link_libraries(service_tests PRIVATE mppi::service mppi::sim mppi::experiment)
+target_sources(service_tests PRIVATE backend_registry_test.cpp)
 target_compile_definitions(service_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_test(NAME flight_integration

@@ -6,29 +6,12 @@
 #include <atomic>
 #include <thread>
 
+#include "tests/support/fake_batch_runner.hpp"
+
 namespace mppi {
 namespace {
 
-class FakeRunner final : public BatchRunner {
- public:
-  void reserve(const BatchCapacity& c) override { reserved_drones = c.drones; }
-  void run(BatchItem* items, int count) override {
-    if (in_run.fetch_add(1) != 0) overlapping = true;  // the runner must never be used twice at once
-    for (int i = 0; i < count; ++i) items[i].updated_nominal->thrust += 1.0f;
-    std::this_thread::sleep_for(std::chrono::microseconds(200));  // a GPU batch takes time
-    batches.fetch_add(1);
-    largest = std::max(largest.load(), count);
-    in_run.fetch_sub(1);
-    if (fail_next.exchange(false)) throw std::runtime_error("device lost");
-  }
-  BatchTiming lastTiming() const override { return {}; }
-  const CudaDeviceInfo& device() const override { return info; }
-
-  CudaDeviceInfo info;
-  std::atomic<int> in_run{0}, batches{0}, largest{0};
-  std::atomic<bool> overlapping{false}, fail_next{false};
-  int reserved_drones = 0;
-};
+using test::FakeRunner;
 
 TEST(GpuBatcher, EverySubmissionRunsOnceAndConcurrentOnesShareBatches) {
   auto runner = std::make_unique<FakeRunner>();

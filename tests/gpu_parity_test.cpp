@@ -267,6 +267,37 @@ TEST(GpuParity, StoredAndRegeneratedInputsGiveTheSameBits) {
   }
 }
 
+// --gpus 0,0: two batchers on one device stand for two GPUs; a session gets the same bits on
+// either, as it would on GPU 0 and GPU 1 of one machine (issue 15 runs this on several GPUs).
+TEST(GpuParity, SessionsOnEveryListedGpuGetTheSameBits) {
+  SKIP_WITHOUT_GPU();
+  std::mt19937 rng(std::random_device{}());
+  ThreadPool pool(2);
+  std::vector<int> gpus;
+  for (int i = 0; i < std::max(2, cudaDeviceCount()); ++i) gpus.push_back(i % cudaDeviceCount());
+  service::BackendRegistry registry(pool, "cuda", {}, {}, gpus);
+  ASSERT_EQ(registry.gpuCount(), static_cast<int>(gpus.size()));
+  RandomProblem rp(rng, 20, test::thesisModel(), true);
+  rp.problem.rollouts = 512;
+  rp.problem.lambda = 10.0f;
+  const SessionShape shape{512, problemDims(rp.problem)};
+  std::vector<std::unique_ptr<RolloutBackend>> sessions;
+  for (size_t i = 0; i < gpus.size(); ++i) {
+    int gpu = -1;
+    sessions.push_back(registry.create("cuda", shape, false, &gpu));
+    EXPECT_EQ(gpu, static_cast<int>(i));  // equal work: one session on each, in order
+  }
+  std::vector<core::Control> first(20), other(20);
+  sessions[0]->improve(rp.problem, first.data());
+  for (size_t i = 1; i < sessions.size(); ++i) {
+    sessions[i]->improve(rp.problem, other.data());
+    for (int j = 0; j < 20; ++j) {
+      EXPECT_EQ(first[j].thrust, other[j].thrust) << "gpu index " << i << " j " << j;
+      EXPECT_EQ(first[j].body_rate.x, other[j].body_rate.x) << "gpu index " << i << " j " << j;
+    }
+  }
+}
+
 TEST(GpuFlight, TheServerFliesTheIntegrationTrackOnTheGpu) {
   SKIP_WITHOUT_GPU();
   ThreadPool pool(4), executor(8);

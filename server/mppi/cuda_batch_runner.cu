@@ -67,7 +67,8 @@ struct MappedBuffer {
     bytes = std::max(bytes, capacity * 2);
     if (host) check(cudaFreeHost(host), "cudaFreeHost");
     host = device = nullptr;
-    const unsigned flags = cudaHostAllocMapped | (write_combined ? cudaHostAllocWriteCombined : 0u);
+    // Portable: pinned for every device's context, as the runners of several GPUs share a process.
+    const unsigned flags = cudaHostAllocMapped | cudaHostAllocPortable | (write_combined ? cudaHostAllocWriteCombined : 0u);
     check(cudaHostAlloc(&host, bytes, flags), "cudaHostAlloc");
     std::memset(host, 0, bytes);
     check(cudaHostGetDevicePointer(&device, host, 0), "cudaHostGetDevicePointer");
@@ -121,7 +122,12 @@ void launch(bool inline_input, bool stored_inputs, const dim3& grid, size_t shar
 
 }  // namespace
 
-CudaDeviceInfo probeCudaDevice() {
+int cudaDeviceCount() {
+  int count = 0;
+  return cudaGetDeviceCount(&count) == cudaSuccess ? count : 0;
+}
+
+CudaDeviceInfo probeCudaDevice(int ordinal) {
   CudaDeviceInfo info;
   int count = 0;
   const cudaError_t e = cudaGetDeviceCount(&count);
@@ -131,9 +137,13 @@ CudaDeviceInfo probeCudaDevice() {
                        ": " + (e != cudaSuccess ? cudaGetErrorString(e) : "none found");
     return info;
   }
+  if (ordinal < 0 || ordinal >= count) {
+    info.description = "no CUDA device " + std::to_string(ordinal) + " (this process sees " + std::to_string(count) + ")";
+    return info;
+  }
   cudaDeviceProp prop{};
-  if (cudaGetDeviceProperties(&prop, 0) != cudaSuccess) {
-    info.description = "no usable CUDA device: cannot read device 0";
+  if (cudaGetDeviceProperties(&prop, ordinal) != cudaSuccess) {
+    info.description = "no usable CUDA device: cannot read device " + std::to_string(ordinal);
     return info;
   }
   info.available = true;
@@ -145,6 +155,7 @@ CudaDeviceInfo probeCudaDevice() {
 
 struct CudaBatchRunner::Impl {
   CudaDeviceInfo device;
+  int ordinal = 0;  ///< set current on every call: any session thread may lead a batch
   cudaStream_t stream = nullptr;
   int block_threads = 128;
   CudaInputPath input_path = CudaInputPath::kAuto;
@@ -172,12 +183,14 @@ struct CudaBatchRunner::Impl {
 
 CudaBatchRunner::CudaBatchRunner(const CudaTuning& tuning) : impl_(std::make_unique<Impl>()) {
   if (const std::string e = validateCudaTuning(tuning); !e.empty()) throw std::invalid_argument(e);
-  impl_->device = probeCudaDevice();
+  impl_->device = probeCudaDevice(tuning.device);
   if (!impl_->device.available) throw std::runtime_error(impl_->device.description);
-  check(cudaSetDevice(0), "cudaSetDevice");
+  impl_->ordinal = tuning.device;
+  check(cudaSetDevice(impl_->ordinal), "cudaSetDevice");
   check(cudaStreamCreateWithFlags(&impl_->stream, cudaStreamNonBlocking), "cudaStreamCreate");
   int max_shared = 0;
-  check(cudaDeviceGetAttribute(&max_shared, cudaDevAttrMaxSharedMemoryPerBlockOptin, 0), "shared memory limit");
+  check(cudaDeviceGetAttribute(&max_shared, cudaDevAttrMaxSharedMemoryPerBlockOptin, impl_->ordinal),
+        "shared memory limit");
   impl_->max_shared = static_cast<size_t>(max_shared);
   impl_->block_threads = tuning.block_threads;
   impl_->input_path = tuning.input_path;
@@ -188,6 +201,7 @@ CudaBatchRunner::CudaBatchRunner(const CudaTuning& tuning) : impl_(std::make_uni
 
 CudaBatchRunner::~CudaBatchRunner() {
   if (!impl_) return;
+  cudaSetDevice(impl_->ordinal);  // the buffers below are freed on their own device
   cudaStreamSynchronize(impl_->stream);
   cudaStreamDestroy(impl_->stream);
 }
@@ -197,6 +211,7 @@ BatchTiming CudaBatchRunner::lastTiming() const { return impl_->timing; }
 
 void CudaBatchRunner::reserve(const BatchCapacity& c) {
   Impl& m = *impl_;
+  check(cudaSetDevice(m.ordinal), "cudaSetDevice");
   m.settle();
   const int drones = std::max(c.drones, 1);
   const size_t stride = droneRegion(c.max_dims).bytes;
@@ -275,6 +290,7 @@ static BatchPlan planBatch(const BatchItem* items, int count, int threads, CudaI
 void CudaBatchRunner::run(BatchItem* items, int count) {
   if (count <= 0) return;
   Impl& m = *impl_;
+  check(cudaSetDevice(m.ordinal), "cudaSetDevice");
   m.settle();
   const int threads = m.block_threads;
   const BatchPlan plan = planBatch(items, count, threads, m.input_path, m.store_inputs, m.max_shared);

@@ -21,8 +21,10 @@ struct CudaDeviceInfo {
   int multiprocessors = 0;
 };
 
-/// Looks for a usable CUDA device (device 0). Never throws.
-CudaDeviceInfo probeCudaDevice();
+/// Looks for a usable CUDA device (ordinal 0 unless named). Never throws.
+CudaDeviceInfo probeCudaDevice(int ordinal = 0);
+/// How many CUDA devices this process sees (CUDA_VISIBLE_DEVICES applies); 0 without any.
+int cudaDeviceCount();
 
 /// How the drones' regions reach the kernel. kAuto: inside the launch's parameters when they
 /// fit (cuda::kInlineBytes), else one host-to-device copy before the kernel. kMapped: the
@@ -40,6 +42,7 @@ struct CudaTuning {
   /// (else, and with false, the update regenerates them from their noise counters): the same
   /// bits either way, false only to measure the difference (docs/gpu.md, "Stored inputs").
   bool store_inputs = true;
+  int device = 0;  ///< the CUDA ordinal this runner launches on (mppi-server --gpus)
 };
 
 /// Empty when valid, else what is wrong.

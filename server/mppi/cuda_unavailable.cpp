@@ -7,11 +7,13 @@ namespace mppi {
 
 struct CudaBatchRunner::Impl {};
 
-CudaDeviceInfo probeCudaDevice() {
+CudaDeviceInfo probeCudaDevice(int) {
   CudaDeviceInfo info;
   info.description = "this build has no CUDA backend (nvcc was not found at configure time)";
   return info;
 }
+
+int cudaDeviceCount() { return 0; }
 
 CudaBatchRunner::CudaBatchRunner(const CudaTuning&) { throw std::runtime_error(probeCudaDevice().description); }
 CudaBatchRunner::~CudaBatchRunner() = default;

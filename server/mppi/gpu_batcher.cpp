@@ -12,12 +12,14 @@ void GpuBatcher::releaseSession(const SessionShape& shape) {
   std::lock_guard<std::mutex> lock(mutex_);
   --capacity_.drones;
   capacity_.rollouts -= shape.rollouts;  // the maxima stay: memory is kept at its high-water mark
+  active_work_.fetch_sub(static_cast<long>(shape.rollouts) * shape.dims.horizon_steps);
 }
 
 void GpuBatcher::reserveSession(const SessionShape& shape) {
   std::unique_lock<std::mutex> lock(mutex_);
   ++capacity_.drones;
   capacity_.rollouts += shape.rollouts;
+  active_work_.fetch_add(static_cast<long>(shape.rollouts) * shape.dims.horizon_steps);
   ProblemDims& m = capacity_.max_dims;
   m.horizon_steps = std::max(m.horizon_steps, shape.dims.horizon_steps);
   m.waypoints = std::max(m.waypoints, shape.dims.waypoints);

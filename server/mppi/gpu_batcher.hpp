@@ -4,6 +4,7 @@
 // batch (it takes everything queued, runs it, wakes the others), so a lone drone pays no thread
 // hand-off, and sessions that arrive meanwhile form the next batch. A session waits only for
 // the batch it joined: one that sends no state (a slow or dead client) holds nobody up.
+#include <atomic>
 #include <condition_variable>
 #include <exception>
 #include <functional>
@@ -29,6 +30,8 @@ class GpuBatcher {
   void reserveSession(const SessionShape& shape);
   void releaseSession(const SessionShape& shape);
   const CudaDeviceInfo& device() const { return runner_->device(); }
+  /// Rollout steps (K x N) of the sessions it holds: the load a new session is placed by.
+  long activeWork() const { return active_work_.load(); }
 
  private:
   /// One waiting session. Each has its own condition variable: a finished batch wakes exactly
@@ -49,6 +52,7 @@ class GpuBatcher {
   std::vector<Pending*> queue_;
   bool running_ = false;  ///< a leader is using the runner
   BatchCapacity capacity_;
+  std::atomic<long> active_work_{0};
 };
 
 }  // namespace mppi

@@ -68,6 +68,7 @@ grpc::ServerUnaryReactor* ControlService::GetCapabilities(grpc::CallbackServerCo
   response->set_max_obstacles(options_.limits.max_obstacles);
   response->set_cpu_threads(backends_.cpuThreads());
   response->set_device(backends_.deviceDescription());
+  for (const std::string& d : backends_.devices()) response->add_devices(d);
   auto* reactor = context->DefaultReactor();
   reactor->Finish(grpc::Status::OK);
   return reactor;

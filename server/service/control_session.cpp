@@ -103,12 +103,14 @@ void ControlSession::handleConfig(const v1::SessionConfig& config) {
   ReferenceChoice reference = chooseReference(parsed.settings, drone_.name, service_.primitiveSource());
   const std::string& note = reference.note;
   const std::size_t primitives = reference.primitives;
+  int gpu = -1;
   controller_ = std::make_unique<WaypointController>(
       core::makeDroneModel(parsed.drone), parsed.settings, std::move(parsed.task),
-      service_.backends().create(backend_name_, shape, bulk_), std::move(reference.factory));
+      service_.backends().create(backend_name_, shape, bulk_, &gpu), std::move(reference.factory));
   service_.metrics().sessionStarted();
   logLine("session " + id_ + " start peer=" + logValue(peer_) + " client=\"" + logValue(config.client_name()) +
           "\" drone=\"" + logValue(drone_.name) + "\"" + " backend=" + backend_name_ +
+          (gpu >= 0 && service_.backends().gpuCount() > 1 ? " gpu=" + std::to_string(gpu) : "") +
           " K=" + std::to_string(parsed.settings.rollouts) + " N=" + std::to_string(parsed.settings.horizon_steps) +
           " waypoints=" + std::to_string(config.waypoints_m_size()) + (bulk_ ? " bulk" : "") +
           " reference=" + core::formatSetting(parsed.settings, core::settingSpec("reference")) +

@@ -49,15 +49,12 @@ ServiceMetrics::ServiceMetrics(const std::string& version)
                            .Add({})),
       gpu_batch_duration_(prometheus::BuildHistogram()
                               .Name("mppi_gpu_batch_duration_seconds")
-                              .Help("Device time of one batched GPU launch (all drones of the batch)")
-                              .Register(*registry_)
-                              .Add({}, latencyBuckets())),
-      gpu_batch_size_(
-          prometheus::BuildHistogram()
-              .Name("mppi_gpu_batch_drones")
-              .Help("Drones per batched GPU launch")
-              .Register(*registry_)
-              .Add({}, prometheus::Histogram::BucketBoundaries{1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024, 2048})),
+                              .Help("Device time of one batched GPU launch (all drones of the batch), by GPU")
+                              .Register(*registry_)),
+      gpu_batch_size_(prometheus::BuildHistogram()
+                          .Name("mppi_gpu_batch_drones")
+                          .Help("Drones per batched GPU launch, by GPU")
+                          .Register(*registry_)),
       primitive_query_(
           prometheus::BuildHistogram()
               .Name("mppi_primitive_query_duration_seconds")
@@ -76,9 +73,12 @@ void ServiceMetrics::observeSolve(const std::string& backend, double seconds) {
   solve_duration_.Add({{"backend", backend}}, latencyBuckets()).Observe(seconds);
 }
 
-void ServiceMetrics::observeGpuBatch(int drones, double gpu_seconds) {
-  gpu_batch_duration_.Observe(gpu_seconds);
-  gpu_batch_size_.Observe(drones);
+void ServiceMetrics::observeGpuBatch(int gpu, int drones, double gpu_seconds) {
+  const prometheus::Labels labels{{"gpu", std::to_string(gpu)}};
+  gpu_batch_duration_.Add(labels, latencyBuckets()).Observe(gpu_seconds);
+  gpu_batch_size_
+      .Add(labels, prometheus::Histogram::BucketBoundaries{1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024, 2048})
+      .Observe(drones);
 }
 
 void ServiceMetrics::observeControlLatency(double seconds) { control_latency_.Observe(seconds); }

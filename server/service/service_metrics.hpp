@@ -28,7 +28,8 @@ class ServiceMetrics {
   void countCommand(const std::string& status);
   void countDeadlineMiss();
   void countRejected(grpc::StatusCode code);
-  void observeGpuBatch(int drones, double gpu_seconds);
+  /// One batch of the GPU with index `gpu` in the server's list (label gpu="0", ...).
+  void observeGpuBatch(int gpu, int drones, double gpu_seconds);
   void observePrimitiveQuery(double seconds) { primitive_query_.Observe(seconds); }
   void countIdleClosed(int sessions) { idle_closed_.Increment(sessions); }
   void countRefusedConnection() { refused_connections_.Increment(); }
@@ -45,8 +46,8 @@ class ServiceMetrics {
   prometheus::Counter& idle_closed_;
   prometheus::Counter& refused_connections_;
   prometheus::Gauge& active_sessions_;
-  prometheus::Histogram& gpu_batch_duration_;
-  prometheus::Histogram& gpu_batch_size_;
+  prometheus::Family<prometheus::Histogram>& gpu_batch_duration_;
+  prometheus::Family<prometheus::Histogram>& gpu_batch_size_;
   prometheus::Histogram& primitive_query_;
 };
 
