@@ -6,11 +6,11 @@
 
 #include "core/track.hpp"
 #include "db/primitive_generator.hpp"
-#include "db/trajopt/solution_checks.hpp"
 #include "db/primitive_index.hpp"
 #include "db/primitive_json.hpp"
 #include "db/primitive_merge.hpp"
 #include "db/primitive_store.hpp"
+#include "db/trajopt/solution_checks.hpp"
 
 namespace {
 
@@ -84,18 +84,22 @@ int main(int argc, char** argv) {
   auto* stats = app.add_subcommand("stats", "counts, bins filled and data range per model");
   auto* check = app.add_subcommand("check", "integrity: SQLite, foreign keys, bins of every state");
   auto* generate = app.add_subcommand(
-      "generate", "Alg. 3: solve random tracks time-optimally and store them (parallel, resumable: a rerun skips finished seeds)");
+      "generate",
+      "Alg. 3: solve random tracks time-optimally and store them (parallel, resumable: a rerun skips finished seeds)");
   db::GeneratorParams gen;
   generate->add_option("--model", gen.model, "drone model of the database")->capture_default_str();
   generate->add_option("--count", gen.count, "number of seeds")->capture_default_str()->check(CLI::PositiveNumber);
   generate->add_option("--first-seed", gen.first_seed, "first track seed")->capture_default_str();
   generate->add_option("--jobs,-j", gen.jobs, "worker processes")->capture_default_str()->check(CLI::Range(1, 256));
   std::string shard = "0/1";
-  generate->add_option("--shard", shard,
-                       "i/n: solve only the seeds whose offset from --first-seed is i modulo n (a job array's task i of "
-                       "n, each into its own file; join them with `mppi-db merge`)")
+  generate
+      ->add_option("--shard", shard,
+                   "i/n: solve only the seeds whose offset from --first-seed is i modulo n (a job array's task i of "
+                   "n, each into its own file; join them with `mppi-db merge`)")
       ->capture_default_str();
-  generate->add_option("--tolerance", gen.tolerance_m, "waypoint tolerance [m]")->capture_default_str()->check(CLI::PositiveNumber);
+  generate->add_option("--tolerance", gen.tolerance_m, "waypoint tolerance [m]")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   generate->add_option("--nodes", gen.solver.nodes_per_segment, "shooting intervals per segment")
       ->capture_default_str()
       ->check(CLI::Range(2, 1000));
@@ -103,21 +107,42 @@ int main(int argc, char** argv) {
   generate->add_option("--r-max", gen.track.r_max_m, "waypoint distance max [m]")->capture_default_str();
   generate->add_option("--time-step", gen.time_step_s, "resample to this time step [s]")->capture_default_str();
   // The time-optimal flight through a track of one's own (the baseline of a lap time).
-  auto* solve = app.add_subcommand("solve", "the time-optimal flight (Eq. 4.1) through a track's waypoints; needs no database");
+  auto* solve =
+      app.add_subcommand("solve", "the time-optimal flight (Eq. 4.1) through a track's waypoints; needs no database");
   std::string track_path, solve_model = "thesis-sim", solve_csv;
   double solve_tolerance = 0.5;
   bool end_at_rest = false;
   trajopt::SolverOptions solve_options;
-  solve->add_option("--track", track_path, "track JSON {\"start\": [x,y,z], \"waypoints\": [[x,y,z], ...]} (mppi-sim --save-track)")
-      ->required()->check(CLI::ExistingFile);
+  solve
+      ->add_option("--track", track_path,
+                   "track JSON {\"start\": [x,y,z], \"waypoints\": [[x,y,z], ...]} (mppi-sim --save-track)")
+      ->required()
+      ->check(CLI::ExistingFile);
   solve->add_option("--model", solve_model, "drone preset")->capture_default_str();
   solve->add_option("--tolerance", solve_tolerance, "waypoint tolerance [m] (the flights' d_w: 0.5)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  solve->add_option("--nodes", solve_options.nodes_per_segment, "shooting intervals per segment")->capture_default_str()
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  solve->add_option("--nodes", solve_options.nodes_per_segment, "shooting intervals per segment")
+      ->capture_default_str()
       ->check(CLI::Range(2, 200));
-  solve->add_option("--max-seconds", solve_options.max_cpu_seconds, "IPOPT's CPU time limit per stage")->capture_default_str();
-  solve->add_flag("--end-at-rest", end_at_rest, "end at rest at the last waypoint (default: free end)");
-  solve->add_option("--csv", solve_csv, "write the flight (t, state, rotor thrusts) to this CSV");
+  solve->add_option("--max-seconds", solve_options.max_cpu_seconds, "IPOPT's CPU time limit per stage")
+      ->capture_default_str();
+  std::string solve_end = "free", solve_json;
+  bool solve_import = false;
+  float solve_step = 0.01f;
+  solve->add_option("--end", solve_end, "free: any state at the last waypoint (Alg. 3's flights); rest: stop there")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"free", "rest"}));
+  solve->add_flag("--end-at-rest", end_at_rest, "the same as --end rest");
+  solve->add_option("--csv", solve_csv, "write the flight (t, state, rotor thrusts) per node to this CSV");
+  solve->add_option(
+      "--json", solve_json,
+      "write the flight from the state closest to w1 on, in the import format (3-waypoint tracks: a primitive)");
+  solve->add_flag("--import", solve_import,
+                  "store that primitive in the --db file (its model must be there: mppi-db init)");
+  solve->add_option("--time-step", solve_step, "with --import: resample to this time step [s]")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   auto* merge = app.add_subcommand(
       "merge", "join primitive databases (e.g. generation shards) into --db without duplicates, provenance kept");
   std::vector<std::string> merge_sources;
@@ -163,12 +188,16 @@ int main(int argc, char** argv) {
       SQLite::Database database = db::openPrimitiveDatabase(path, db::OpenMode::kReadOnly);
       const auto index = db::PrimitiveIndex::load(database);
       const auto r = index->query(query_model, parseVec(w1), parseVec(w2), parseVec(w3));
-      std::printf("source %s, primitive %lld, yaw %.3f rad, %zu states at %.3f s, passes w2 at state %d, w3 within %.3f m at state %d\n",
-                  db::toString(r.source), static_cast<long long>(r.primitive_id), r.rotation_rad, r.states.size(),
-                  r.time_step_s, r.w2_index, r.w3_distance_m, r.w3_index);
+      std::printf(
+          "source %s, primitive %lld, yaw %.3f rad, %zu states at %.3f s, passes w2 at state %d, w3 within %.3f m at "
+          "state %d\n",
+          db::toString(r.source), static_cast<long long>(r.primitive_id), r.rotation_rad, r.states.size(),
+          r.time_step_s, r.w2_index, r.w3_distance_m, r.w3_index);
     } else if (stats->parsed()) {
       db::PrimitiveStore store(path, db::OpenMode::kReadOnly);
-      std::printf("| model | primitives | states | bins filled | bin rows | alpha_xy [m] | alpha_z [m] | range xy [m] | range z [m] |\n");
+      std::printf(
+          "| model | primitives | states | bins filled | bin rows | alpha_xy [m] | alpha_z [m] | range xy [m] | range "
+          "z [m] |\n");
       std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
       for (const auto& m : store.models()) {
         const auto s = store.stats(m.drone.name);
@@ -182,8 +211,10 @@ int main(int argc, char** argv) {
           shard.find_first_not_of("0123456789/") != std::string::npos)
         throw std::invalid_argument("--shard must be i/n, e.g. 3/8 (got '" + shard + "')");
       const db::GenerateSummary r = db::generatePrimitives(path, gen, std::cerr);
-      std::printf("generate: %d stored, %d failed, %d already done, %.1f s%s\n", r.stored, r.failed, r.skipped, r.wall_s,
-                  r.crashed_workers ? (", " + std::to_string(r.crashed_workers) + " workers crashed (rerun to finish)").c_str() : "");
+      std::printf(
+          "generate: %d stored, %d failed, %d already done, %.1f s%s\n", r.stored, r.failed, r.skipped, r.wall_s,
+          r.crashed_workers ? (", " + std::to_string(r.crashed_workers) + " workers crashed (rerun to finish)").c_str()
+                            : "");
       return r.crashed_workers ? 1 : 0;
     } else if (solve->parsed()) {
       const core::Track track = core::loadTrack(track_path);
@@ -194,15 +225,44 @@ int main(int argc, char** argv) {
       problem.start.position = core::castVec<double>(track.start);
       for (const core::Vec3& w : track.waypoints) problem.waypoints.push_back(core::castVec<double>(w));
       problem.tolerance_m = solve_tolerance;
-      if (end_at_rest) problem.end_velocity = trajopt::Vec3d{0.0, 0.0, 0.0};
-      std::fprintf(stderr, "solve: %s, %zu waypoints, %s, tolerance %.2f m ...\n", track.name.c_str(), track.waypoints.size(),
-                   solve_model.c_str(), solve_tolerance);
+      if (end_at_rest || solve_end == "rest") problem.end_velocity = trajopt::Vec3d{0.0, 0.0, 0.0};
+      if ((solve_import || !solve_json.empty()) && track.waypoints.size() != 3)
+        throw std::invalid_argument("--json and --import write a primitive, which passes exactly 3 waypoints; " +
+                                    track_path + " has " + std::to_string(track.waypoints.size()) +
+                                    " (--csv writes any flight)");
+      std::fprintf(stderr, "solve: %s, %zu waypoints, %s, tolerance %.2f m ...\n", track.name.c_str(),
+                   track.waypoints.size(), solve_model.c_str(), solve_tolerance);
       const trajopt::TimeOptimalSolution sol = trajopt::solveTimeOptimal(problem, solve_options);
       const trajopt::SolutionReport report = trajopt::checkSolution(problem, sol);
       std::printf("%s: time-optimal %.3f s (%s), checks %s, solved in %.1f s (point mass %.1f s + full model %.1f s)\n",
                   track.name.c_str(), sol.total_time_s, sol.converged ? "converged" : sol.message.c_str(),
                   report.summary().c_str(), sol.point_mass.wall_s + sol.full_model.wall_s, sol.point_mass.wall_s,
                   sol.full_model.wall_s);
+      // Per segment: when each waypoint is passed, and the time from the one before.
+      double previous = 0.0;
+      for (size_t i = 0; i < sol.waypoint_nodes.size(); ++i) {
+        const double at = sol.times[static_cast<size_t>(sol.waypoint_nodes[i])];
+        std::printf("  w%zu at %.3f s (segment %.3f s)\n", i + 1, at, at - previous);
+        previous = at;
+      }
+      if (!solve_json.empty() || solve_import) {
+        if (!sol.converged || !report.passed)
+          throw std::runtime_error("the flight did not converge or failed its checks: nothing written or imported");
+        const db::RawPrimitive raw = db::primitiveFromSolution(
+            solve_model, problem, sol,
+            {db::solverName(solve_options), solve_tolerance, 0, sol.point_mass.wall_s + sol.full_model.wall_s});
+        if (!solve_json.empty()) {
+          db::writePrimitivesJson(std::vector<db::RawPrimitive>{raw}, solve_json);
+          std::printf("wrote %s (%zu states from the state closest to w1)\n", solve_json.c_str(),
+                      raw.primitive.states.size());
+        }
+        if (solve_import) {
+          db::PrimitiveStore store(path, db::OpenMode::kReadWrite);
+          const std::int64_t id = store.importPrimitive(raw, solve_step);
+          std::printf("imported as primitive %lld of %s in %s\n", static_cast<long long>(id), solve_model.c_str(),
+                      path.c_str());
+        }
+      }
       if (!solve_csv.empty()) {
         std::FILE* f = std::fopen(solve_csv.c_str(), "w");
         if (f == nullptr) throw std::runtime_error("cannot write " + solve_csv);
@@ -222,15 +282,17 @@ int main(int argc, char** argv) {
       const db::MergeSummary r = db::mergeDatabases(path, merge_sources, std::cerr);
       db::PrimitiveStore store(path, db::OpenMode::kReadOnly);
       const auto problems = store.check();
-      std::printf("merge: %ld primitives added, %ld already present, %ld log rows, %d models added into %s (check: %s)\n",
-                  r.added, r.duplicates, r.log_rows, r.models_added, path.c_str(),
-                  problems.empty() ? "ok" : (std::to_string(problems.size()) + " problems").c_str());
+      std::printf(
+          "merge: %ld primitives added, %ld already present, %ld log rows, %d models added into %s (check: %s)\n",
+          r.added, r.duplicates, r.log_rows, r.models_added, path.c_str(),
+          problems.empty() ? "ok" : (std::to_string(problems.size()) + " problems").c_str());
       return problems.empty() ? 0 : 1;
     } else if (check->parsed()) {
       db::PrimitiveStore store(path, db::OpenMode::kReadOnly);
       const auto problems = store.check();
       for (const auto& p : problems) std::printf("%s\n", p.c_str());
-      std::printf("%s: %s\n", path.c_str(), problems.empty() ? "ok" : (std::to_string(problems.size()) + " problems").c_str());
+      std::printf("%s: %s\n", path.c_str(),
+                  problems.empty() ? "ok" : (std::to_string(problems.size()) + " problems").c_str());
       return problems.empty() ? 0 : 1;
     }
   } catch (const std::exception& e) {

@@ -110,32 +110,36 @@ std::vector<RawPrimitive> parsePrimitivesJson(const std::string& text, const std
   return out;
 }
 
-void writePrimitivesJson(const std::vector<Primitive>& primitives, const std::string& path) {
-  json j;
-  j["format"] = "mppi-primitives";
-  j["version"] = 1;
-  j["primitives"] = json::array();
-  for (const auto& p : primitives) {
-    json e;
-    e["model"] = p.model;
-    e["waypoints"] = json::array();
-    for (const auto& w : p.waypoints) e["waypoints"].push_back({w.x, w.y, w.z});
+namespace {
+
+json primitiveJson(const Primitive& p, const std::vector<double>& times) {
+  json e;
+  e["model"] = p.model;
+  e["waypoints"] = json::array();
+  for (const auto& w : p.waypoints) e["waypoints"].push_back({w.x, w.y, w.z});
+  if (times.empty())
     e["time_step_s"] = p.time_step_s;
-    e["states"] = json::array();
-    for (const auto& s : p.states)
-      e["states"].push_back({s.position.x, s.position.y, s.position.z, s.orientation.w, s.orientation.x,
-                             s.orientation.y, s.orientation.z, s.velocity.x, s.velocity.y, s.velocity.z, s.body_rate.x,
-                             s.body_rate.y, s.body_rate.z});
-    e["rotor_thrusts_n"] = json::array();
-    for (const auto& t : p.rotor_thrusts) e["rotor_thrusts_n"].push_back({t[0], t[1], t[2], t[3]});
+  else
+    e["times_s"] = times;
+  e["states"] = json::array();
+  for (const auto& s : p.states)
+    e["states"].push_back({s.position.x, s.position.y, s.position.z, s.orientation.w, s.orientation.x, s.orientation.y,
+                           s.orientation.z, s.velocity.x, s.velocity.y, s.velocity.z, s.body_rate.x, s.body_rate.y,
+                           s.body_rate.z});
+  e["rotor_thrusts_n"] = json::array();
+  for (const auto& t : p.rotor_thrusts) e["rotor_thrusts_n"].push_back({t[0], t[1], t[2], t[3]});
+  if (!p.controls.empty()) {
     e["controls"] = json::array();
     for (const auto& c : p.controls) e["controls"].push_back({c.thrust, c.body_rate.x, c.body_rate.y, c.body_rate.z});
-    e["provenance"] = {{"solver", p.provenance.solver},
-                       {"tolerance_m", p.provenance.tolerance_m},
-                       {"seed", p.provenance.seed},
-                       {"compute_time_s", p.provenance.compute_time_s}};
-    j["primitives"].push_back(std::move(e));
   }
+  e["provenance"] = {{"solver", p.provenance.solver},
+                     {"tolerance_m", p.provenance.tolerance_m},
+                     {"seed", p.provenance.seed},
+                     {"compute_time_s", p.provenance.compute_time_s}};
+  return e;
+}
+
+void writeJson(const json& j, const std::string& path) {
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp);
@@ -144,6 +148,28 @@ void writePrimitivesJson(const std::vector<Primitive>& primitives, const std::st
     if (!out) throw std::runtime_error(path + ": write failed");
   }
   std::rename(tmp.c_str(), path.c_str());  // nothing half-written is left under the real name
+}
+
+json document() {
+  json j;
+  j["format"] = "mppi-primitives";
+  j["version"] = 1;
+  j["primitives"] = json::array();
+  return j;
+}
+
+}  // namespace
+
+void writePrimitivesJson(const std::vector<Primitive>& primitives, const std::string& path) {
+  json j = document();
+  for (const auto& p : primitives) j["primitives"].push_back(primitiveJson(p, {}));
+  writeJson(j, path);
+}
+
+void writePrimitivesJson(const std::vector<RawPrimitive>& primitives, const std::string& path) {
+  json j = document();
+  for (const auto& r : primitives) j["primitives"].push_back(primitiveJson(r.primitive, r.times));
+  writeJson(j, path);
 }
 
 }  // namespace mppi::db

@@ -25,5 +25,7 @@ std::vector<RawPrimitive> readPrimitivesJson(const std::string& path);
 /// The same from text; `name` stands for the file in messages.
 std::vector<RawPrimitive> parsePrimitivesJson(const std::string& text, const std::string& name);
 void writePrimitivesJson(const std::vector<Primitive>& primitives, const std::string& path);
+/// Unimported primitives: with their sample times ("times_s") when they have them.
+void writePrimitivesJson(const std::vector<RawPrimitive>& primitives, const std::string& path);
 
 }  // namespace mppi::db

@@ -71,6 +71,10 @@ set_tests_properties(prometheus_scrape PROPERTIES TIMEOUT 120 LABELS integration
 add_test(NAME generator_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/generator_resume.sh $<TARGET_FILE:mppi-db>)
 set_tests_properties(generator_resume PROPERTIES TIMEOUT 300 LABELS integration)
 
+# mppi-db solve on a track of one's own: per-segment times, CSV, import-format JSON, --import.
+add_test(NAME solve_command COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/solve_command.sh $<TARGET_FILE:mppi-db>)
+set_tests_properties(solve_command PROPERTIES TIMEOUT 300 LABELS integration)
+
 # Generation as a Slurm job array on a one-node cluster started by the test (skips without Slurm).
 add_test(NAME slurm_generation COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_generation.sh $<TARGET_FILE:mppi-db>)
 set_tests_properties(slurm_generation PROPERTIES TIMEOUT 300 LABELS integration SKIP_RETURN_CODE 77)
