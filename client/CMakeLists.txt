@@ -4,3 +4,4 @@ target_link_libraries(mppi_client PUBLIC mppi::core mppi::wire mppi::proto gRPC:
 
 add_executable(mppi-replay replay_main.cpp)
 target_link_libraries(mppi-replay PRIVATE mppi::client mppi::settings_flags CLI11::CLI11 mppi_warnings)
+add_subdirectory(python)

@@ -88,6 +88,15 @@ set_tests_properties(failover_integration PROPERTIES TIMEOUT 300 LABELS integrat
 add_test(NAME fleet_load COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fleet_load.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-fleet>)
 set_tests_properties(fleet_load PROPERTIES TIMEOUT 120 LABELS integration)
 
+# The Python client against a real server (Debian's python3-grpcio; skips without it).
+if(TARGET mppi_python_client)
+  add_test(NAME python_client
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python_client_test.py $<TARGET_FILE:mppi-server>
+            ${PROJECT_BINARY_DIR}/client/python ${PROJECT_SOURCE_DIR}/client/python/examples
+            ${PROJECT_SOURCE_DIR}/data/primitives.db)
+  set_tests_properties(python_client PROPERTIES TIMEOUT 300 LABELS integration SKIP_RETURN_CODE 77)
+endif()
+
 # deploy/k8s against the Kubernetes API types and the tools' own flags (Debian's python3, not a venv's).
 add_test(NAME k8s_manifests
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/k8s_manifests_check.py ${PROJECT_SOURCE_DIR}/deploy/k8s

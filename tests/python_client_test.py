@@ -1,0 +1,86 @@
+#!/usr/bin/python3
+"""The Python client (client/python, issue 16) against a real mppi-server: capabilities, the
+example flight through every waypoint, primitive queries on the shipped database, and errors
+(an unknown setting, a non-finite waypoint) as the user sees them.
+  usage: python_client_test.py MPPI_SERVER PYTHON_PACKAGE_DIR EXAMPLES_DIR PRIMITIVE_DB
+"""
+import math
+import os
+import socket
+import subprocess
+import sys
+import time
+import unittest
+
+SERVER, PACKAGE, EXAMPLES, DB = sys.argv[1:5]
+sys.path[:0] = [PACKAGE, EXAMPLES]
+try:
+    import grpc
+except ImportError:
+    print("SKIP: python3-grpcio is not installed")
+    sys.exit(77)
+import fly_track  # noqa: E402  (the example, run as a user would)
+import mppi_client  # noqa: E402
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class PythonClientTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        for _ in range(5):
+            cls.address = f"127.0.0.1:{free_port()}"
+            cls.log = open(os.path.join(os.environ.get("TMPDIR", "/tmp"), f"python-client-{os.getpid()}.log"), "w+")
+            cls.server = subprocess.Popen([SERVER, "--listen", cls.address, "--metrics", "", "--threads", "2",
+                                           "--primitive-db", DB], stdout=cls.log, stderr=subprocess.STDOUT)
+            for _ in range(300):  # a loaded machine starts slowly: wait for its line, not a time
+                cls.log.seek(0)
+                if "listening" in cls.log.read() or cls.server.poll() is not None:
+                    break
+                time.sleep(0.1)
+            if cls.server.poll() is None:
+                return
+        raise RuntimeError("mppi-server did not start")
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.terminate()
+        cls.server.wait(timeout=30)
+
+    def test_capabilities_list_the_presets(self):
+        with mppi_client.Client(self.address) as client:
+            caps = client.capabilities()
+        self.assertIn("thesis-sim", [p.name for p in caps.presets])
+        self.assertIn("cpu", caps.backends)
+
+    def test_the_example_flies_every_waypoint(self):
+        sys.argv = ["fly_track.py", "--server", self.address]
+        self.assertEqual(fly_track.main(), 0)
+
+    def test_a_primitive_comes_back_for_a_triplet(self):
+        with mppi_client.Client(self.address) as client:
+            r = client.query_primitive("thesis-sim", (0, 0, 5), (4, 0, 5), (6, 3, 5))
+        self.assertEqual(r.source, mppi_client.primitives_pb2.PRIMITIVE_SOURCE_BIN)
+        self.assertGreater(r.trajectory.primitive_id, 0)
+        self.assertEqual(len(r.trajectory.states), 13 * r.trajectory.sample_count)
+        self.assertGreater(r.trajectory.sample_count, 10)
+
+    def test_an_unknown_setting_is_named(self):
+        with mppi_client.Client(self.address) as client:
+            with self.assertRaisesRegex(ValueError, "no setting 'rolouts'"):
+                client.open_session([(1, 0, 5)], settings={"rolouts": 10})
+
+    def test_a_bad_waypoint_is_invalid_argument_naming_it(self):
+        with mppi_client.Client(self.address) as client:
+            with self.assertRaises(grpc.RpcError) as caught:
+                client.open_session([(1, 0, 5), (math.nan, 0, 5)])
+        self.assertEqual(caught.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertIn("waypoints_m[1]", caught.exception.details())
+
+
+if __name__ == "__main__":
+    unittest.main(argv=sys.argv[:1], verbosity=2)
