@@ -61,7 +61,8 @@ std::shared_ptr<grpc::Channel> connect(const std::string& address, bool own_conn
   // "unreachable" instead of the server's UNAUTHENTICATED.
   const bool balanced = address.find(',') != std::string::npos || address.rfind("dns:", 0) == 0;
   if (balanced)
-    args.SetServiceConfigJSON(R"({"loadBalancingConfig": [{"round_robin": {}}], "healthCheckConfig": {"serviceName": ""}})");
+    args.SetServiceConfigJSON(
+        R"({"loadBalancingConfig": [{"round_robin": {}}], "healthCheckConfig": {"serviceName": ""}})");
   if (!security.enabled()) return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
   grpc::SslCredentialsOptions ssl;
   ssl.pem_root_certs = security.ca_pem;
@@ -139,6 +140,22 @@ std::optional<v1::Command> ControlStream::receive(std::chrono::microseconds time
     v1::ControlResponse r = std::move(inbox_.front());
     inbox_.pop_front();
     if (r.has_command()) return r.command();
+  }
+}
+
+std::optional<v1::SessionUpdated> ControlStream::update(const v1::SessionUpdate& update,
+                                                        std::chrono::microseconds timeout) {
+  v1::ControlRequest request;
+  *request.mutable_update() = update;
+  if (!stream_->Write(request)) return std::nullopt;
+  std::unique_lock<std::mutex> lock(mutex_);
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    if (!arrived_.wait_until(lock, deadline, [this] { return !inbox_.empty() || ended_; })) return std::nullopt;
+    if (inbox_.empty()) return std::nullopt;  // ended
+    v1::ControlResponse r = std::move(inbox_.front());
+    inbox_.pop_front();
+    if (r.has_updated()) return r.updated();  // commands still queued before it are stale now
   }
 }
 

@@ -67,9 +67,9 @@ ChannelSecurity loadChannelSecurity(const std::string& ca_file, const std::strin
 
 /// A channel to the server, or to several behind one name (dns:///host:port resolving to many
 /// addresses, ipv4:a:port,b:port): there, sessions are balanced round robin over the servers
-/// whose gRPC health service answers SERVING (a plain host:port connects to one server). gRPC lets channels with the same arguments share one TCP
-/// connection; `own_connection` gives this one its own (a fleet of drones on one host would
-/// otherwise multiplex every control stream over a single HTTP/2 connection).
+/// whose gRPC health service answers SERVING (a plain host:port connects to one server). gRPC lets channels with the
+/// same arguments share one TCP connection; `own_connection` gives this one its own (a fleet of drones on one host
+/// would otherwise multiplex every control stream over a single HTTP/2 connection).
 std::shared_ptr<grpc::Channel> connect(const std::string& address, bool own_connection = false,
                                        const ChannelSecurity& security = {});
 
@@ -93,6 +93,9 @@ class ControlStream {
   bool send(const core::State& state, std::uint64_t sequence, std::int64_t stamp_ns);
   /// The next command, or nothing after `timeout` or when the stream ended.
   std::optional<v1::Command> receive(std::chrono::microseconds timeout);
+  /// Sends a SessionUpdate (between a command and the next state) and waits for its
+  /// SessionUpdated; nothing after `timeout` or when the session ended (close() says why).
+  std::optional<v1::SessionUpdated> update(const v1::SessionUpdate& update, std::chrono::microseconds timeout);
   /// Half-closes, drains and returns the final status of the session.
   grpc::Status close();
   bool ended() const;
@@ -106,7 +109,7 @@ class ControlStream {
   std::thread reader_;
   mutable std::mutex mutex_;
   std::condition_variable arrived_;
-  std::deque<v1::ControlResponse> inbox_;
+  std::deque<v1::ControlResponse> inbox_;  ///< commands and update acknowledgements, in order
   bool ended_ = false;
   bool closed_ = false;
   grpc::Status final_status_;

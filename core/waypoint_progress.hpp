@@ -10,7 +10,8 @@ namespace mppi::core {
 
 class WaypointProgress {
  public:
-  WaypointProgress(std::vector<Vec3> waypoints, float radius_m);
+  /// `already_passed`: the first waypoints count as passed (a task changed mid-flight).
+  WaypointProgress(std::vector<Vec3> waypoints, float radius_m, int already_passed = 0);
   /// Updates with a measured position; returns true when this position passed a waypoint.
   bool update(Vec3 position);
   int next() const { return next_; }

@@ -16,6 +16,7 @@
 #include "server/service/control_service.hpp"
 #include "server/service/live_primitive_source.hpp"
 #include "sim_client/flight_runner.hpp"
+#include "tests/support/hand_flight.hpp"
 #include "tests/support/loopback_server.hpp"
 #include "tests/support/test_factories.hpp"
 
@@ -296,6 +297,26 @@ TEST(GpuParity, SessionsOnEveryListedGpuGetTheSameBits) {
       EXPECT_EQ(first[j].body_rate.x, other[j].body_rate.x) << "gpu index " << i << " j " << j;
     }
   }
+}
+
+// A mission planner's update on the GPU backend: the waypoints still to fly replaced mid-flight.
+TEST(GpuFlight, AnUpdateReplacesTheWaypointsOfAGpuSession) {
+  SKIP_WITHOUT_GPU();
+  ThreadPool pool(2);
+  service::BackendRegistry backends(pool, "auto");
+  ThreadPool executor(8);
+  service::ServiceMetrics metrics("gpu-test");
+  service::ControlService service(service::ServiceOptions{}, backends, executor, metrics);
+  test::LoopbackServer server(&service);
+  test::HandFlight flight(client::connect(server.address()), {{2, 0, 5}, {30, 30, 5}}, {0, 0, 5}, "cuda");
+  ASSERT_EQ(flight.fly(200).waypoints_passed(), 1u);
+  const auto ack = flight.stream().update(test::waypointUpdate(v1::SessionUpdate::WAYPOINT_CHANGE_REPLACE, {{2, 3, 5}}),
+                                          std::chrono::seconds(30));
+  ASSERT_TRUE(ack.has_value());
+  const v1::Command c = flight.fly(1500);
+  EXPECT_EQ(c.status(), v1::COMMAND_STATUS_TRACK_COMPLETE);
+  EXPECT_EQ(c.waypoints_passed(), 2u);
+  EXPECT_TRUE(flight.stream().close().ok());
 }
 
 TEST(GpuFlight, TheServerFliesTheIntegrationTrackOnTheGpu) {

@@ -216,3 +216,44 @@ TEST(CpuRolloutBackend, ACancelledSolveThrowsInsteadOfReturningAPlan) {
 
 }  // namespace
 }  // namespace mppi
+
+namespace mppi {
+namespace {
+
+// A task change mid-flight (SessionUpdate) keeps the warm plan and the passed waypoints, and the
+// reference is rebuilt from where the drone is towards the new waypoint.
+TEST(WaypointController, ChangingTheTaskKeepsThePlanAndStartsTheReferenceAtTheDrone) {
+  const auto model = core::makeDroneModel(*core::findDronePreset("thesis-sim"));
+  core::MppiSettings settings;
+  settings.rollouts = 128;
+  settings.reference = core::ReferenceKind::kLinear;
+  ThreadPool pool(2);
+  WaypointController controller(model, settings, ControlTask{{{0.3f, 0.0f, 5.0f}, {10.0f, 0.0f, 5.0f}}, {}},
+                                std::make_unique<CpuRolloutBackend>(pool));
+  core::State x;
+  x.position = {0.0f, 0.0f, 5.0f};
+  ControlStep step = controller.update(x, 0.0);
+  ASSERT_EQ(step.waypoints_passed, 1);  // within d_w of the first at once
+  step = controller.update(x, 0.01);
+  const std::vector<core::Control> warm = controller.optimizer().nominal();
+  controller.changeTask(std::vector<core::Vec3>{{0.0f, 4.0f, 5.0f}}, std::vector<core::Obstacle>{}, 2.0f);
+  const std::vector<core::Control>& after = controller.optimizer().nominal();
+  ASSERT_EQ(after.size(), warm.size());
+  for (size_t j = 0; j < warm.size(); ++j) {  // nothing re-initialised
+    EXPECT_EQ(after[j].thrust, warm[j].thrust) << j;
+    EXPECT_EQ(after[j].body_rate.y, warm[j].body_rate.y) << j;
+  }
+  EXPECT_EQ(controller.waypointsPassed(), 1);
+  ASSERT_EQ(controller.task().waypoints.size(), 2u);
+  EXPECT_EQ(controller.task().waypoints[1].y, 4.0f);
+  EXPECT_FLOAT_EQ(controller.optimizer().settings().reference_speed_m_s, 2.0f);
+  step = controller.update(x, 0.02);
+  EXPECT_EQ(step.next_waypoint, 1);
+  // The first reference sample heads from the drone to (0, 4, 5), not along the old leg to x = 10.
+  const core::Vec3 ahead = controller.reference()[0].position;
+  EXPECT_GT(ahead.y, 0.0f);
+  EXPECT_NEAR(ahead.x, 0.0f, 1e-3f);
+}
+
+}  // namespace
+}  // namespace mppi

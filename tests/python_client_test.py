@@ -69,6 +69,31 @@ class PythonClientTest(unittest.TestCase):
         self.assertEqual(len(r.trajectory.states), 13 * r.trajectory.sample_count)
         self.assertGreater(r.trajectory.sample_count, 10)
 
+    def test_an_update_replaces_the_waypoints_of_a_flying_drone(self):
+        with mppi_client.Client(self.address) as client:
+            session = client.open_session([(2, 0, 5), (30, 30, 5)], settings={"rollouts": 128})
+            state, t, mass, dt = mppi_client.State(position=(0, 0, 5)), 0.0, session.accepted.model.mass_kg, 0.01
+            for _ in range(300):
+                command = session.step(state, stamp_s=t)
+                if command.waypoints_passed >= 1:
+                    break
+                state, t = fly_track.simulate(state, command, mass, dt), t + dt
+            self.assertEqual(command.waypoints_passed, 1)
+            ack = session.update(waypoints=[(2, 3, 5)], cylinders=[], reference_speed_m_s=3.0)
+            self.assertEqual([(w.x, w.y, w.z) for w in ack.waypoints_m], [(2, 0, 5), (2, 3, 5)])
+            self.assertEqual(ack.waypoints_passed, 1)
+            self.assertAlmostEqual(ack.settings.reference_speed_m_s, 3.0)
+            for _ in range(1500):
+                command = session.step(state, stamp_s=t)
+                if command.track_complete:
+                    break
+                state, t = fly_track.simulate(state, command, mass, dt), t + dt
+            self.assertTrue(command.track_complete)
+            self.assertEqual(command.waypoints_passed, 2)
+            with self.assertRaises(grpc.RpcError) as caught:
+                session.update(waypoints=[])  # REPLACE with nothing
+            self.assertEqual(caught.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)
+
     def test_an_unknown_setting_is_named(self):
         with mppi_client.Client(self.address) as client:
             with self.assertRaisesRegex(ValueError, "no setting 'rolouts'"):

@@ -20,7 +20,9 @@
 #include "server/service/control_service.hpp"
 #include "server/service/live_primitive_source.hpp"
 #include "sim_client/flight_runner.hpp"
+#include "sim_client/ideal_simulator.hpp"
 #include "tests/support/control_service_harness.hpp"
+#include "tests/support/hand_flight.hpp"
 
 namespace mppi {
 namespace {
@@ -219,7 +221,6 @@ TEST_F(ControlServiceTest, AReportedLatencyOutOfRangeIsInvalid) {
     expectStatus(exchange({config(), s}), grpc::StatusCode::INVALID_ARGUMENT, "state.command_latency_s");
   }
 }
-
 
 TEST_F(ControlServiceTest, StateBeforeConfigIsFailedPrecondition) {
   expectStatus(exchange({state()}), grpc::StatusCode::FAILED_PRECONDITION, "config");
@@ -665,6 +666,99 @@ TEST_F(ControlServiceTest, AFailoverSessionEndsWithTheServersStatusWhenTheServer
   EXPECT_EQ(end.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << end.error_message();
   EXPECT_NE(end.error_message().find("state.orientation"), std::string::npos) << end.error_message();
   EXPECT_FALSE(session->send(hoverState().state()));  // ended for good
+}
+
+}  // namespace
+}  // namespace mppi
+
+namespace mppi {
+namespace {
+
+using test::HandFlight;
+using test::waypointUpdate;
+
+// A mission planner replaces the waypoints still to fly, then appends one: the session keeps
+// its count of passed waypoints and flies the new ones to the end.
+TEST_F(ControlServiceTest, AnUpdateReplacesAndAppendsWaypointsMidFlight) {
+  HandFlight flight(channel_, {{2, 0, 5}, {30, 30, 5}}, {0, 0, 5});
+  v1::Command c = flight.fly(200);
+  ASSERT_EQ(c.waypoints_passed(), 1u) << "the first waypoint, 2 m away, is passed within 2 s";
+  const auto replaced = flight.stream().update(waypointUpdate(v1::SessionUpdate::WAYPOINT_CHANGE_REPLACE, {{2, 3, 5}}),
+                                               std::chrono::seconds(30));
+  ASSERT_TRUE(replaced.has_value());
+  ASSERT_EQ(replaced->waypoints_m_size(), 2);  // the passed one, then the new one
+  EXPECT_EQ(replaced->waypoints_m(1).y(), 3.0);
+  EXPECT_EQ(replaced->waypoints_passed(), 1u);
+  const auto appended = flight.stream().update(waypointUpdate(v1::SessionUpdate::WAYPOINT_CHANGE_APPEND, {{0, 3, 6}}),
+                                               std::chrono::seconds(30));
+  ASSERT_TRUE(appended.has_value());
+  ASSERT_EQ(appended->waypoints_m_size(), 3);
+  c = flight.fly(1500);
+  EXPECT_EQ(c.status(), v1::COMMAND_STATUS_TRACK_COMPLETE);
+  EXPECT_EQ(c.waypoints_passed(), 3u);
+  EXPECT_LT(core::norm(flight.sim().state().position - core::Vec3{0, 3, 6}), 1.0f);  // not at the dropped (30, 30)
+  EXPECT_TRUE(flight.stream().close().ok());
+}
+
+// New obstacles and a new pace are acknowledged and flown; the next command comes at once.
+TEST_F(ControlServiceTest, AnUpdateReplacesObstaclesAndThePace) {
+  HandFlight flight(channel_, {{6, 0, 5}}, {0, 0, 5});
+  flight.fly(20);
+  v1::SessionUpdate u;
+  u.set_replace_obstacles(true);
+  auto* s = u.add_sphere_obstacles();
+  s->mutable_center_m()->set_x(3.0);
+  s->mutable_center_m()->set_z(5.0);
+  s->set_radius_m(0.5);
+  u.set_reference_speed_m_s(3.0);
+  const auto ack = flight.stream().update(u, std::chrono::seconds(30));
+  ASSERT_TRUE(ack.has_value());
+  EXPECT_EQ(ack->obstacles(), 1u);
+  EXPECT_DOUBLE_EQ(ack->settings().reference_speed_m_s(), 3.0);
+  bool entered = false;
+  for (int i = 0; i < 800 && !entered; ++i) {
+    const v1::Command c = flight.fly(1);
+    entered = core::norm(flight.sim().state().position - core::Vec3{3, 0, 5}) < 0.5f;
+    if (c.status() == v1::COMMAND_STATUS_TRACK_COMPLETE) break;
+  }
+  EXPECT_FALSE(entered) << "the drone flew through the sphere the update added";
+  v1::SessionUpdate clear;
+  clear.set_replace_obstacles(true);  // and none: clears them
+  const auto cleared = flight.stream().update(clear, std::chrono::seconds(30));
+  ASSERT_TRUE(cleared.has_value());
+  EXPECT_EQ(cleared->obstacles(), 0u);
+  EXPECT_TRUE(flight.stream().close().ok());
+}
+
+TEST_F(ControlServiceTest, BadUpdatesAreInvalidNamingTheField) {
+  auto update = [](auto edit) {
+    v1::ControlRequest r;
+    edit(r.mutable_update());
+    return r;
+  };
+  expectStatus(exchange({update([](v1::SessionUpdate*) {})}), grpc::StatusCode::FAILED_PRECONDITION, "update");
+  expectStatus(exchange({config(), update([](v1::SessionUpdate* u) {
+                           wire::toProto(core::Vec3{1, 1, 1}, u->add_waypoints_m());
+                         })}),
+               grpc::StatusCode::INVALID_ARGUMENT, "waypoint_change KEEP");
+  expectStatus(exchange({config(), update([](v1::SessionUpdate* u) {
+                           u->set_waypoint_change(v1::SessionUpdate::WAYPOINT_CHANGE_REPLACE);
+                         })}),
+               grpc::StatusCode::INVALID_ARGUMENT, "update.waypoints_m must not be empty");
+  expectStatus(exchange({config(), update([](v1::SessionUpdate* u) {
+                           u->set_waypoint_change(v1::SessionUpdate::WAYPOINT_CHANGE_APPEND);
+                           u->add_waypoints_m()->set_x(std::numeric_limits<double>::quiet_NaN());
+                         })}),
+               grpc::StatusCode::INVALID_ARGUMENT, "update.waypoints_m[0]");
+  expectStatus(exchange({config(), update([](v1::SessionUpdate* u) { u->add_obstacles()->set_radius_m(1.0); })}),
+               grpc::StatusCode::INVALID_ARGUMENT, "without replace_obstacles");
+  expectStatus(exchange({config(), update([](v1::SessionUpdate* u) {
+                           u->set_replace_obstacles(true);
+                           u->add_obstacles()->set_radius_m(-1.0);
+                         })}),
+               grpc::StatusCode::INVALID_ARGUMENT, "update.obstacles[0].radius_m");
+  expectStatus(exchange({config(), update([](v1::SessionUpdate* u) { u->set_reference_speed_m_s(-4.0); })}),
+               grpc::StatusCode::INVALID_ARGUMENT, "reference_speed");
 }
 
 }  // namespace

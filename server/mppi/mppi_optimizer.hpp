@@ -44,6 +44,8 @@ class MppiOptimizer {
   const std::vector<core::Control>& nominal() const { return nominal_; }
   std::uint64_t iterations() const { return iteration_; }
   const core::MppiSettings& settings() const { return settings_; }
+  /// The linear reference's pace (a session update); nothing else of the settings changes in flight.
+  void setReferenceSpeed(float speed_m_s) { settings_.reference_speed_m_s = speed_m_s; }
   /// Iterations whose plan came back non-finite and were solved again from hover.
   std::uint64_t recoveries() const { return recoveries_; }
   const core::DroneModel& model() const { return model_; }

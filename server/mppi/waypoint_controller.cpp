@@ -36,7 +36,7 @@ ReferenceFactory linearFallbackReference() {
 
 ReferenceFactory primitiveReference(const PrimitiveSource& source, std::string model) {
   return [&source, model = std::move(model)](const core::State& start, const ControlTask& task,
-                                              const core::MppiSettings& s) {
+                                             const core::MppiSettings& s) {
     return std::make_unique<PrimitiveWaypointReference>(start, task.waypoints, source, model, s.reference_speed_m_s,
                                                         s.reference_max_lead_m);
   };
@@ -63,12 +63,15 @@ ControlStep WaypointController::update(const core::State& measured_now, double s
       predict ? delay_.predict(optimizer_.model(), measured_now, stamp_s, s.control_period_s) : measured_now;
   progress_.update(measured.position);
   if (!reference_) {
-    reference_ = make_reference_(measured, task_, s);
+    // Through the waypoints still to fly (all of them at the start; fewer after changeTask).
+    reference_first_ = std::min(progress_.next(), static_cast<int>(task_.waypoints.size()) - 1);
+    ControlTask ahead{{task_.waypoints.begin() + reference_first_, task_.waypoints.end()}, task_.obstacles};
+    reference_ = make_reference_(measured, ahead, s);
   } else {
     const double elapsed = stamp_s - last_stamp_s_;
     // Stamps that go backwards or jump (a paused client) must not teleport the reference.
     const float dt = elapsed > 0.0 && elapsed < 0.1 ? static_cast<float>(elapsed) : s.control_period_s;
-    reference_->holdAtWaypoint(progress_.next());
+    reference_->holdAtWaypoint(progress_.next() - reference_first_);
     reference_->advance(measured, dt);
   }
   last_stamp_s_ = stamp_s;
@@ -78,9 +81,9 @@ ControlStep WaypointController::update(const core::State& measured_now, double s
   ControlStep step;
   step.reference = reference_->status();
   const bool on_primitive = step.reference.kind == ReferenceStatus::Kind::kPrimitive;
-  const auto out = optimizer_.iterate(measured, reference_samples_.data(),
-                                      on_primitive ? s.costs.primitive : s.costs.tracking,
-                                      reference_->startStateTarget(), task_.waypoints, progress_.next(), task_.obstacles);
+  const auto out =
+      optimizer_.iterate(measured, reference_samples_.data(), on_primitive ? s.costs.primitive : s.costs.tracking,
+                         reference_->startStateTarget(), task_.waypoints, progress_.next(), task_.obstacles);
   // Alg. 2 line 17: the shifted-in tail from the primitive's stored inputs at the matching time
   // (the next iteration starts one control period later).
   if (s.input_init == core::InputInit::kPrimitive) {
@@ -99,6 +102,20 @@ ControlStep WaypointController::update(const core::State& measured_now, double s
   step.waypoints_passed = progress_.passed();
   step.track_complete = progress_.complete();
   return step;
+}
+
+void WaypointController::changeTask(std::optional<std::vector<core::Vec3>> remaining,
+                                    std::optional<std::vector<core::Obstacle>> obstacles,
+                                    std::optional<float> reference_speed_m_s) {
+  const int passed = progress_.passed();
+  if (remaining) {
+    task_.waypoints.resize(static_cast<size_t>(passed));
+    task_.waypoints.insert(task_.waypoints.end(), remaining->begin(), remaining->end());
+    progress_ = core::WaypointProgress(task_.waypoints, optimizer_.settings().costs.waypoint.radius_m, passed);
+  }
+  if (obstacles) task_.obstacles = std::move(*obstacles);
+  if (reference_speed_m_s) optimizer_.setReferenceSpeed(*reference_speed_m_s);
+  reference_.reset();  // rebuilt at the next step from the drone's position
 }
 
 }  // namespace mppi

@@ -38,7 +38,7 @@ ReferenceFactory primitiveReference(const PrimitiveSource& source, std::string m
 
 struct ControlStep {
   core::Control command;
-  ReferenceStatus reference;  ///< what the step tracked
+  ReferenceStatus reference;      ///< what the step tracked
   core::Vec3 reference_position;  ///< the reference at the state's time
   bool track_complete = false;
   int next_waypoint = 0;  ///< index into the task's waypoints
@@ -55,6 +55,15 @@ class WaypointController {
   /// non-increasing or missing stamp advances the reference by one prediction step).
   /// `command_latency_s`: the client's report for its last command (DroneState.command_latency_s).
   ControlStep update(const core::State& measured, double stamp_s, std::optional<double> command_latency_s = {});
+  /// A mission planner's change between two steps (SessionUpdate): `remaining` replaces the
+  /// waypoints not yet passed (the passed keep their count), `obstacles` every obstacle, the
+  /// linear reference's pace. The nominal plan stays; the reference is rebuilt at the next step
+  /// from where the drone is, through the waypoints still to fly.
+  void changeTask(std::optional<std::vector<core::Vec3>> remaining,
+                  std::optional<std::vector<core::Obstacle>> obstacles, std::optional<float> reference_speed_m_s);
+  const ControlTask& task() const { return task_; }
+  int waypointsPassed() const { return progress_.passed(); }
+
   /// The server's own time for the last step, for the delay compensation without reports.
   void reportSolveTime(double solve_s) { delay_.reportSolveTime(solve_s); }
   const DelayCompensator& delayCompensator() const { return delay_; }
@@ -70,6 +79,7 @@ class WaypointController {
   core::WaypointProgress progress_;
   ReferenceFactory make_reference_;
   std::unique_ptr<ReferenceTrajectory> reference_;  ///< made at the first state (path start)
+  int reference_first_ = 0;                         ///< the task's waypoint the reference's own list starts with
   std::vector<core::State> reference_samples_;
   double last_stamp_s_ = 0.0;
   DelayCompensator delay_;

@@ -67,8 +67,12 @@ void ControlSession::OnReadDone(bool ok) {
       if (admission_id_ != 0) service_.admission().touch(admission_id_);
       handleState(request_.state());
       break;
+    case v1::ControlRequest::kUpdate:
+      if (admission_id_ != 0) service_.admission().touch(admission_id_);
+      handleUpdate(request_.update());
+      break;
     default:
-      reject({grpc::StatusCode::INVALID_ARGUMENT, "request: set either config or state"});
+      reject({grpc::StatusCode::INVALID_ARGUMENT, "request: set config, state or update"});
   }
 }
 
@@ -123,6 +127,35 @@ void ControlSession::handleConfig(const v1::SessionConfig& config) {
   accepted->set_primitives_available(static_cast<std::uint32_t>(primitives));
   accepted->set_note(note);
   wire::toProto(controller_->optimizer().settings(), accepted->mutable_settings());
+  writing_command_ = false;
+  write();
+}
+
+// Between two states: the session reads one message at a time and a solve runs only between a
+// state's read and its command's write, so the controller is never changed under a solve.
+void ControlSession::handleUpdate(const v1::SessionUpdate& update) {
+  if (!controller_) {
+    reject({grpc::StatusCode::FAILED_PRECONDITION, "update: the first message of a session must be a config"});
+    return;
+  }
+  ParsedUpdate parsed;
+  const grpc::Status st = parseSessionUpdate(update, controller_->task(), controller_->waypointsPassed(),
+                                             controller_->optimizer().settings(), service_.options().limits, &parsed);
+  if (!st.ok()) {
+    reject(st);
+    return;
+  }
+  controller_->changeTask(std::move(parsed.remaining_waypoints), std::move(parsed.obstacles),
+                          parsed.reference_speed_m_s);
+  const ControlTask& task = controller_->task();
+  logLine("session " + id_ + " update waypoints=" + std::to_string(task.waypoints.size()) + " passed=" +
+          std::to_string(controller_->waypointsPassed()) + " obstacles=" + std::to_string(task.obstacles.size()));
+  response_.Clear();
+  auto* updated = response_.mutable_updated();
+  for (const core::Vec3& w : task.waypoints) wire::toProto(w, updated->add_waypoints_m());
+  updated->set_waypoints_passed(static_cast<std::uint32_t>(controller_->waypointsPassed()));
+  updated->set_obstacles(static_cast<std::uint32_t>(task.obstacles.size()));
+  wire::toProto(controller_->optimizer().settings(), updated->mutable_settings());
   writing_command_ = false;
   write();
 }

@@ -24,6 +24,7 @@ class ControlSession final : public grpc::ServerBidiReactor<grpc::ByteBuffer, gr
  private:
   void handleConfig(const v1::SessionConfig& config);
   void handleState(const v1::DroneState& state);
+  void handleUpdate(const v1::SessionUpdate& update);
   void solve(core::State state, std::uint64_t sequence, std::int64_t stamp_ns, std::optional<double> latency_s);
   void reject(const grpc::Status& status);
   void finish(const grpc::Status& status);

@@ -40,6 +40,65 @@ grpc::Status parseDrone(const v1::SessionConfig& config, core::DroneParameters* 
   }
 }
 
+/// The waypoints of a config or an update (both have waypoints_m), checked and converted.
+template <class Message>
+grpc::Status parseWaypoints(const Message& m, const std::string& prefix, const RequestLimits& limits,
+                            std::vector<core::Vec3>* out) {
+  if (m.waypoints_m_size() > limits.max_waypoints)
+    return invalid(prefix + ".waypoints_m: at most " + std::to_string(limits.max_waypoints) + " waypoints");
+  const std::string bound = number(limits.max_abs_position_m);
+  for (int i = 0; i < m.waypoints_m_size(); ++i) {
+    if (!finiteWithin(m.waypoints_m(i), limits.max_abs_position_m))
+      return invalid(prefix + ".waypoints_m[" + std::to_string(i) + "] must be finite with coordinates within +-" +
+                     bound + " m");
+    out->push_back(wire::fromProto(m.waypoints_m(i)));
+  }
+  return grpc::Status::OK;
+}
+
+/// The obstacles of every shape of a config or an update, checked and converted.
+template <class Message>
+grpc::Status parseObstacles(const Message& config, const std::string& prefix, const RequestLimits& limits,
+                            std::vector<core::Obstacle>* out) {
+  const int obstacle_count = config.obstacles_size() + config.sphere_obstacles_size() + config.box_obstacles_size();
+  if (obstacle_count > limits.max_obstacles)
+    return invalid(prefix + ".obstacles, sphere_obstacles and box_obstacles: at most " +
+                   std::to_string(limits.max_obstacles) + " obstacles together");
+  const std::string bound = number(limits.max_abs_position_m);
+  const double b = limits.max_abs_position_m;
+  auto coordinateOk = [b](double v) { return std::isfinite(v) && std::abs(v) <= b; };
+  auto radiusOk = [&limits](double r) { return std::isfinite(r) && r > 0.0 && r <= limits.max_obstacle_radius_m; };
+  const std::string radius_range = "(0, " + number(limits.max_obstacle_radius_m) + "]";
+  for (int i = 0; i < config.obstacles_size(); ++i) {
+    const auto& o = config.obstacles(i);
+    const std::string field = prefix + ".obstacles[" + std::to_string(i) + "]";
+    if (!coordinateOk(o.center_x_m()) || !coordinateOk(o.center_y_m()) || !coordinateOk(o.z_min_m()) ||
+        !coordinateOk(o.z_max_m()))
+      return invalid(field + " must be finite with coordinates within +-" + bound + " m");
+    if (!radiusOk(o.radius_m())) return invalid(field + ".radius_m must be in " + radius_range);
+    if (o.z_max_m() < o.z_min_m()) return invalid(field + ".z_max_m must be >= z_min_m");
+    out->push_back(wire::fromProto(o));
+  }
+  for (int i = 0; i < config.sphere_obstacles_size(); ++i) {
+    const auto& o = config.sphere_obstacles(i);
+    const std::string field = prefix + ".sphere_obstacles[" + std::to_string(i) + "]";
+    if (!o.has_center_m() || !finiteWithin(o.center_m(), b))
+      return invalid(field + ".center_m is required, finite with coordinates within +-" + bound + " m");
+    if (!radiusOk(o.radius_m())) return invalid(field + ".radius_m must be in " + radius_range);
+    out->push_back(wire::fromProto(o));
+  }
+  for (int i = 0; i < config.box_obstacles_size(); ++i) {
+    const auto& o = config.box_obstacles(i);
+    const std::string field = prefix + ".box_obstacles[" + std::to_string(i) + "]";
+    if (!o.has_min_m() || !o.has_max_m() || !finiteWithin(o.min_m(), b) || !finiteWithin(o.max_m(), b))
+      return invalid(field + ".min_m and max_m are required, finite with coordinates within +-" + bound + " m");
+    if (!(o.min_m().x() < o.max_m().x() && o.min_m().y() < o.max_m().y() && o.min_m().z() < o.max_m().z()))
+      return invalid(field + ": min_m must be below max_m on every axis");
+    out->push_back(wire::fromProto(o));
+  }
+  return grpc::Status::OK;
+}
+
 }  // namespace
 
 bool finiteWithin(const v1::Vector3& v, double bound) {
@@ -55,51 +114,11 @@ grpc::Status parseSessionConfig(const v1::SessionConfig& config, const core::Mpp
   wire::applyProto(config.settings(), &out->settings);
   if (const std::string error = core::validateSettings(out->settings); !error.empty()) return invalid(error);
   if (config.waypoints_m_size() == 0) return invalid("config.waypoints_m must not be empty");
-  if (config.waypoints_m_size() > limits.max_waypoints)
-    return invalid("config.waypoints_m: at most " + std::to_string(limits.max_waypoints) + " waypoints");
-  const std::string bound = number(limits.max_abs_position_m);
   out->task = {};
-  for (int i = 0; i < config.waypoints_m_size(); ++i) {
-    if (!finiteWithin(config.waypoints_m(i), limits.max_abs_position_m))
-      return invalid("config.waypoints_m[" + std::to_string(i) + "] must be finite with coordinates within +-" + bound +
-                     " m");
-    out->task.waypoints.push_back(wire::fromProto(config.waypoints_m(i)));
-  }
-  const int obstacle_count = config.obstacles_size() + config.sphere_obstacles_size() + config.box_obstacles_size();
-  if (obstacle_count > limits.max_obstacles)
-    return invalid("config.obstacles, sphere_obstacles and box_obstacles: at most " +
-                   std::to_string(limits.max_obstacles) + " obstacles together");
-  const double b = limits.max_abs_position_m;
-  auto coordinateOk = [b](double v) { return std::isfinite(v) && std::abs(v) <= b; };
-  auto radiusOk = [&limits](double r) { return std::isfinite(r) && r > 0.0 && r <= limits.max_obstacle_radius_m; };
-  const std::string radius_range = "(0, " + number(limits.max_obstacle_radius_m) + "]";
-  for (int i = 0; i < config.obstacles_size(); ++i) {
-    const auto& o = config.obstacles(i);
-    const std::string field = "config.obstacles[" + std::to_string(i) + "]";
-    if (!coordinateOk(o.center_x_m()) || !coordinateOk(o.center_y_m()) || !coordinateOk(o.z_min_m()) ||
-        !coordinateOk(o.z_max_m()))
-      return invalid(field + " must be finite with coordinates within +-" + bound + " m");
-    if (!radiusOk(o.radius_m())) return invalid(field + ".radius_m must be in " + radius_range);
-    if (o.z_max_m() < o.z_min_m()) return invalid(field + ".z_max_m must be >= z_min_m");
-    out->task.obstacles.push_back(wire::fromProto(o));
-  }
-  for (int i = 0; i < config.sphere_obstacles_size(); ++i) {
-    const auto& o = config.sphere_obstacles(i);
-    const std::string field = "config.sphere_obstacles[" + std::to_string(i) + "]";
-    if (!o.has_center_m() || !finiteWithin(o.center_m(), b))
-      return invalid(field + ".center_m is required, finite with coordinates within +-" + bound + " m");
-    if (!radiusOk(o.radius_m())) return invalid(field + ".radius_m must be in " + radius_range);
-    out->task.obstacles.push_back(wire::fromProto(o));
-  }
-  for (int i = 0; i < config.box_obstacles_size(); ++i) {
-    const auto& o = config.box_obstacles(i);
-    const std::string field = "config.box_obstacles[" + std::to_string(i) + "]";
-    if (!o.has_min_m() || !o.has_max_m() || !finiteWithin(o.min_m(), b) || !finiteWithin(o.max_m(), b))
-      return invalid(field + ".min_m and max_m are required, finite with coordinates within +-" + bound + " m");
-    if (!(o.min_m().x() < o.max_m().x() && o.min_m().y() < o.max_m().y() && o.min_m().z() < o.max_m().z()))
-      return invalid(field + ": min_m must be below max_m on every axis");
-    out->task.obstacles.push_back(wire::fromProto(o));
-  }
+  st = parseWaypoints(config, "config", limits, &out->task.waypoints);
+  if (!st.ok()) return st;
+  st = parseObstacles(config, "config", limits, &out->task.obstacles);
+  if (!st.ok()) return st;
   out->backend = config.backend().empty() ? "auto" : config.backend();
   return grpc::Status::OK;
 }
@@ -126,6 +145,54 @@ grpc::Status parseDroneState(const v1::DroneState& s, const RequestLimits& limit
     return invalid("state.command_latency_s must be in [0, 10] s");
   *out = wire::fromProto(s);
   out->orientation = core::normalized(out->orientation);
+  return grpc::Status::OK;
+}
+
+grpc::Status parseSessionUpdate(const v1::SessionUpdate& update, const ControlTask& current, int passed,
+                                const core::MppiSettings& settings, const RequestLimits& limits, ParsedUpdate* out) {
+  *out = {};
+  std::vector<core::Vec3> waypoints;
+  grpc::Status st = parseWaypoints(update, "update", limits, &waypoints);
+  if (!st.ok()) return st;
+  switch (update.waypoint_change()) {
+    case v1::SessionUpdate::WAYPOINT_CHANGE_KEEP:
+      if (!waypoints.empty())
+        return invalid("update.waypoints_m: given with waypoint_change KEEP (REPLACE or APPEND them)");
+      break;
+    case v1::SessionUpdate::WAYPOINT_CHANGE_REPLACE:
+      if (waypoints.empty())
+        return invalid("update.waypoints_m must not be empty to REPLACE the waypoints still to fly");
+      out->remaining_waypoints = std::move(waypoints);
+      break;
+    case v1::SessionUpdate::WAYPOINT_CHANGE_APPEND: {
+      if (waypoints.empty()) return invalid("update.waypoints_m must not be empty to APPEND");
+      std::vector<core::Vec3> remaining(current.waypoints.begin() + passed, current.waypoints.end());
+      remaining.insert(remaining.end(), waypoints.begin(), waypoints.end());
+      out->remaining_waypoints = std::move(remaining);
+      break;
+    }
+    default:
+      return invalid("update.waypoint_change: unknown value " + std::to_string(update.waypoint_change()));
+  }
+  if (out->remaining_waypoints && passed + static_cast<int>(out->remaining_waypoints->size()) > limits.max_waypoints)
+    return invalid("update.waypoints_m: the session would have more than " + std::to_string(limits.max_waypoints) +
+                   " waypoints");
+  const int obstacle_count = update.obstacles_size() + update.sphere_obstacles_size() + update.box_obstacles_size();
+  if (update.replace_obstacles()) {
+    std::vector<core::Obstacle> obstacles;
+    st = parseObstacles(update, "update", limits, &obstacles);
+    if (!st.ok()) return st;
+    out->obstacles = std::move(obstacles);
+  } else if (obstacle_count > 0) {
+    return invalid("update.obstacles: given without replace_obstacles (the new set replaces the old)");
+  }
+  if (update.has_reference_speed_m_s()) {
+    core::MppiSettings s = settings;
+    s.reference_speed_m_s = static_cast<float>(update.reference_speed_m_s());
+    if (!std::isfinite(update.reference_speed_m_s())) return invalid("update.reference_speed_m_s must be finite");
+    if (const std::string error = core::validateSettings(s); !error.empty()) return invalid("update." + error);
+    out->reference_speed_m_s = s.reference_speed_m_s;
+  }
   return grpc::Status::OK;
 }
 

@@ -4,7 +4,9 @@
 // field. Nothing below the service layer sees a proto type.
 #include <grpcpp/support/status.h>
 
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "core/drone_model.hpp"
 #include "core/mppi_settings.hpp"
@@ -21,9 +23,9 @@ struct RequestLimits {
   int max_waypoints = 10000;
   int max_obstacles = 1024;
   double quaternion_norm_tolerance = 1e-3;
-  double max_abs_position_m = 1e4;      ///< every coordinate of states, waypoints, obstacles
-  double max_speed_m_s = 100.0;         ///< |v|
-  double max_body_rate_rad_s = 100.0;   ///< |omega|
+  double max_abs_position_m = 1e4;     ///< every coordinate of states, waypoints, obstacles
+  double max_speed_m_s = 100.0;        ///< |v|
+  double max_body_rate_rad_s = 100.0;  ///< |omega|
   double max_obstacle_radius_m = 1e3;
 };
 
@@ -40,6 +42,17 @@ bool finiteWithin(const v1::Vector3& v, double bound);
 /// Validates a SessionConfig and resolves it against the server defaults.
 grpc::Status parseSessionConfig(const v1::SessionConfig& config, const core::MppiSettings& defaults,
                                 const RequestLimits& limits, ParsedSession* out);
+
+/// A SessionUpdate resolved against the running task: what changes (nothing when unset).
+struct ParsedUpdate {
+  std::optional<std::vector<core::Vec3>> remaining_waypoints;  ///< the waypoints still to fly
+  std::optional<std::vector<core::Obstacle>> obstacles;
+  std::optional<float> reference_speed_m_s;
+};
+
+/// Validates a SessionUpdate for a session flying `current` with `passed` waypoints behind it.
+grpc::Status parseSessionUpdate(const v1::SessionUpdate& update, const ControlTask& current, int passed,
+                                const core::MppiSettings& settings, const RequestLimits& limits, ParsedUpdate* out);
 
 /// Validates a DroneState (required fields, finite and bounded numbers, unit quaternion) and
 /// converts it.

@@ -93,6 +93,32 @@ class Session:
                                    c.next_waypoint, c.solve_duration_s, c)
             raise RuntimeError("the session ended without answering the state")
 
+    def update(self, waypoints: Optional[Iterable[Vec3]] = None, append: bool = False,
+               cylinders: Optional[Iterable[Tuple[float, float, float, float, float]]] = None,
+               reference_speed_m_s: Optional[float] = None) -> control_pb2.SessionUpdated:
+        """A mission planner's change between two steps: `waypoints` replace the ones not yet
+        passed (or, with append=True, follow the last); `cylinders` replace every obstacle (an
+        empty list clears them); a new pace. The plan stays warm. Returns the task as flown."""
+        u = control_pb2.SessionUpdate()
+        if waypoints is not None:
+            u.waypoint_change = (control_pb2.SessionUpdate.WAYPOINT_CHANGE_APPEND if append
+                                 else control_pb2.SessionUpdate.WAYPOINT_CHANGE_REPLACE)
+            for w in waypoints:
+                _vec(w, u.waypoints_m.add())
+        if cylinders is not None:
+            u.replace_obstacles = True
+            for x, y, radius, z_min, z_max in cylinders:
+                o = u.obstacles.add()
+                o.center_x_m, o.center_y_m, o.radius_m, o.z_min_m, o.z_max_m = x, y, radius, z_min, z_max
+        if reference_speed_m_s is not None:
+            u.reference_speed_m_s = reference_speed_m_s
+        with self._lock:
+            self._requests.put(control_pb2.ControlRequest(update=u))
+            for response in self._responses:  # raises grpc.RpcError for a refused update
+                if response.HasField("updated"):
+                    return response.updated
+            raise RuntimeError("the session ended without acknowledging the update")
+
     def close(self) -> None:
         """Half-closes the stream and waits for the server to end it."""
         self._requests.put(None)
