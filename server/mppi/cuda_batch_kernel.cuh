@@ -225,34 +225,18 @@ __device__ void reduceBlock(const BatchArgs& a, const DroneTask& task, const cor
   const unsigned nonzero = __ballot_sync(0xffffffffu, w > 0.0f);
   const int warp_first = static_cast<int>(blockIdx.x) * kThreads + warp * 32;
   if (kStoredInputs) __syncwarp();  // a warp reads only its own lanes' rows
-  // With most weights above zero (lambda 10), the stored rows are summed over all 32 lanes in a
-  // fixed, unrolled order, a zero weight selecting nothing: the loads and shuffles overlap, and
-  // the sum is the sparse loop's to the bit (the same terms, in the same order).
-  const bool dense = kStoredInputs && __popc(nonzero) > 8;
   for (int j0 = 0; j0 < n; j0 += 32) {
     const int j = j0 + lane;
     core::Control acc{0.0f, {}};
-    if (dense) {
-#pragma unroll
-      for (int src = 0; src < 32; ++src) {
-        const float wk = __shfl_sync(0xffffffffu, w, src);
-        // Rows of rollouts past K are never written: select, do not multiply, a zero weight.
-        if (j < n) {
-          const core::Control u = stored[(warp * 32 + src) * a.stored_row + j];
-          acc = wk > 0.0f ? acc + wk * u : acc;
-        }
-      }
-    } else {
-      for (unsigned m = nonzero; m != 0; m &= m - 1) {
-        const int src = __ffs(m) - 1;
-        const float wk = __shfl_sync(0xffffffffu, w, src);
-        if (j < n) {
-          // The same clamped inputs either way, so both paths give the same bits.
-          const core::Control u = kStoredInputs
-                                      ? stored[(warp * 32 + src) * a.stored_row + j]
-                                      : core::perturbedControl(p, static_cast<std::uint32_t>(warp_first + src), j);
-          acc = acc + wk * u;
-        }
+    for (unsigned m = nonzero; m != 0; m &= m - 1) {
+      const int src = __ffs(m) - 1;
+      const float wk = __shfl_sync(0xffffffffu, w, src);
+      if (j < n) {
+        // The same clamped inputs either way, so both paths give the same bits.
+        const core::Control u = kStoredInputs
+                                    ? stored[(warp * 32 + src) * a.stored_row + j]
+                                    : core::perturbedControl(p, static_cast<std::uint32_t>(warp_first + src), j);
+        acc = acc + wk * u;
       }
     }
     if (j < n) warp_controls[warp * n + j] = acc;
