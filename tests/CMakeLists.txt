@@ -97,6 +97,13 @@ if(TARGET mppi_python_client)
   set_tests_properties(python_client PROPERTIES TIMEOUT 300 LABELS integration SKIP_RETURN_CODE 77)
 endif()
 
+# The Prometheus config and alert rules as Prometheus itself reads them (Debian's prometheus).
+find_program(PROMTOOL promtool)
+if(PROMTOOL)
+  add_test(NAME prometheus_rules COMMAND ${PROMTOOL} check config ${PROJECT_SOURCE_DIR}/deploy/prometheus/prometheus.yml)
+  set_tests_properties(prometheus_rules PROPERTIES TIMEOUT 60)
+endif()
+
 # deploy/k8s against the Kubernetes API types and the tools' own flags (Debian's python3, not a venv's).
 add_test(NAME k8s_manifests
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/k8s_manifests_check.py ${PROJECT_SOURCE_DIR}/deploy/k8s
