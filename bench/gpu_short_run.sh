@@ -9,11 +9,8 @@ set -uo pipefail
 out=${1:-${OUT:-/tmp/gpu-out}}
 runs=${RUNS:-100}
 soak_s=${SOAK_S:-180}
-mkdir -p "$out"
-export LD_LIBRARY_PATH=$PWD/.gpu/lib
-bin=$PWD/.gpu/bin
-nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv,noheader | tee "$out/device.txt"
 source "$(dirname "$0")/gpu_stages.sh"
+gpu_call_setup "$out"
 gpu_tests_stage "$out"
 iteration_pair_stage "$out"
 abusive_stage "$out"

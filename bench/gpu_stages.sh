@@ -1,6 +1,14 @@
-# Stages the device-call scripts share (sourced, not run): the GPU tests and the interleaved
-# K=512 N=20 iteration pair with and without the primitive reference's terms.
-# Expects $bin (the bundle's executables) and LD_LIBRARY_PATH set by the caller.
+# Stages the device-call scripts share (sourced, not run): the call's setup, the GPU tests and
+# the interleaved K=512 N=20 iteration pair with and without the primitive reference's terms.
+
+# The bundle's executables and libraries (.gpu/, scripts/gpu_bundle.sh) and the card, recorded.
+# Sets bin and LD_LIBRARY_PATH for the stages below.    usage: gpu_call_setup OUT
+gpu_call_setup() {
+  mkdir -p "$1"
+  export LD_LIBRARY_PATH=$PWD/.gpu/lib
+  bin=$PWD/.gpu/bin
+  nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv,noheader | tee "$1/device.txt"
+}
 
 # usage: gpu_tests_stage OUT
 gpu_tests_stage() {

@@ -6,11 +6,8 @@
 # Expects .gpu/ (scripts/gpu_bundle.sh).    usage: bench/gpu_stored_inputs_run.sh OUT
 set -uo pipefail
 out=${1:-${OUT:-/tmp/gpu-out}}
-mkdir -p "$out"
-export LD_LIBRARY_PATH=$PWD/.gpu/lib
-bin=$PWD/.gpu/bin
-nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv,noheader | tee "$out/device.txt"
 source "$(dirname "$0")/gpu_stages.sh"
+gpu_call_setup "$out"
 gpu_tests_stage "$out"
 echo "== K=512 N=20 primitive terms, median / p99 [us], rounds interleaved"
 for round in 1 2 3; do

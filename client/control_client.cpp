@@ -131,7 +131,8 @@ bool ControlStream::send(const core::State& state, std::uint64_t sequence, std::
   return send(wire::stateMessage(state, sequence, stamp_ns));
 }
 
-std::optional<v1::Command> ControlStream::receive(std::chrono::microseconds timeout) {
+std::optional<v1::ControlResponse> ControlStream::next(v1::ControlResponse::ResponseCase kind,
+                                                       std::chrono::microseconds timeout) {
   std::unique_lock<std::mutex> lock(mutex_);
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   for (;;) {
@@ -139,8 +140,14 @@ std::optional<v1::Command> ControlStream::receive(std::chrono::microseconds time
     if (inbox_.empty()) return std::nullopt;  // ended
     v1::ControlResponse r = std::move(inbox_.front());
     inbox_.pop_front();
-    if (r.has_command()) return r.command();
+    if (r.response_case() == kind) return r;
   }
+}
+
+std::optional<v1::Command> ControlStream::receive(std::chrono::microseconds timeout) {
+  auto r = next(v1::ControlResponse::kCommand, timeout);
+  if (!r) return std::nullopt;
+  return std::move(*r->mutable_command());
 }
 
 std::optional<v1::SessionUpdated> ControlStream::update(const v1::SessionUpdate& update,
@@ -148,15 +155,10 @@ std::optional<v1::SessionUpdated> ControlStream::update(const v1::SessionUpdate&
   v1::ControlRequest request;
   *request.mutable_update() = update;
   if (!stream_->Write(request)) return std::nullopt;
-  std::unique_lock<std::mutex> lock(mutex_);
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  for (;;) {
-    if (!arrived_.wait_until(lock, deadline, [this] { return !inbox_.empty() || ended_; })) return std::nullopt;
-    if (inbox_.empty()) return std::nullopt;  // ended
-    v1::ControlResponse r = std::move(inbox_.front());
-    inbox_.pop_front();
-    if (r.has_updated()) return r.updated();  // commands still queued before it are stale now
-  }
+  // Commands still queued before the acknowledgement answer states of the old task: dropped.
+  auto r = next(v1::ControlResponse::kUpdated, timeout);
+  if (!r) return std::nullopt;
+  return std::move(*r->mutable_updated());
 }
 
 bool ControlStream::ended() const {

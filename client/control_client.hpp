@@ -103,6 +103,8 @@ class ControlStream {
  private:
   ControlStream() = default;
   void readLoop();
+  /// The next response of `kind` within `timeout`, dropping others queued before it.
+  std::optional<v1::ControlResponse> next(v1::ControlResponse::ResponseCase kind, std::chrono::microseconds timeout);
 
   grpc::ClientContext context_;
   std::unique_ptr<grpc::ClientReaderWriter<v1::ControlRequest, v1::ControlResponse>> stream_;
