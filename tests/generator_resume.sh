@@ -18,7 +18,11 @@ logged() { sqlite3 -cmd ".timeout 10000" "$db" "SELECT count(*) FROM generation_
 for _ in $(seq 600); do [[ $(logged) -ge 3 ]] && break; sleep 0.05; done
 kill -9 -- "-$pid" 2>/dev/null || true
 wait "$pid" 2>/dev/null || true
-first=$(logged)
+# Finished, as the generator counts them (finishedSeeds): logged, or stored by the solver whose
+# log row the kill cut off (the import and the log row are two commits).
+finished() { sqlite3 -cmd ".timeout 10000" "$db" "SELECT count(*) FROM (SELECT seed FROM generation_log
+  UNION SELECT seed FROM primitive WHERE solver LIKE 'ipopt%')"; }
+first=$(finished)
 echo "killed after $first of $count seeds"
 if (( first >= count )); then fail "the run finished before it could be killed"; fi
 "$tool" --db "$db" generate --count $count --jobs 2 --nodes 10 >"$dir/second.log" 2>&1
