@@ -28,7 +28,7 @@ if (( first >= count )); then fail "the run finished before it could be killed";
 "$tool" --db "$db" generate --count $count --jobs 2 --nodes 10 >"$dir/second.log" 2>&1
 cat "$dir/second.log" | tail -2
 grep -q "$first already done" "$dir/second.log" || fail "the rerun did not skip the $first finished seeds"
-total=$(logged)
+total=$(finished)  # a seed stored before the kill cut its log row is finished, not redone
 dupes=$(sqlite3 "$db" "SELECT count(*) - count(DISTINCT seed) FROM primitive")
 stored=$(sqlite3 "$db" "SELECT count(*) FROM generation_log WHERE status = 'stored'")
 primitives=$(sqlite3 "$db" "SELECT count(*) FROM primitive")
