@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Issue 14 on one GPU box: mppi-server (cuda backend) pinned to the first half of the cores,
 # mppi-fleet's load processes to the second half, K=512 N=20, 100 Hz per drone, a sweep of
-# fleet sizes. Expects .gpu/ (scripts/gpu_bundle.sh with mppi-server and mppi-fleet).
-#   usage: [DRONES="128 256 512 1024"] [SECONDS_PER=5] bench/gpu_fleet_run.sh OUT
+# fleet sizes; then, where the bundle carries perf (GPU_EXTRA=/usr/bin/perf scripts/gpu_bundle.sh),
+# a profile of the server at each of PROFILE_DRONES. Expects .gpu/ (scripts/gpu_bundle.sh with
+# mppi-server and mppi-fleet).
+#   usage: [DRONES="128 256 512 1024"] [SECONDS_PER=5] [PROFILE_DRONES="512 1024"] [SERVER_FLAGS=...]
+#          bench/gpu_fleet_run.sh OUT
 set -uo pipefail
 out=${1:-${OUT:-/tmp/gpu-out}}
 mkdir -p "$out"
@@ -11,12 +14,35 @@ bin=$PWD/.gpu/bin
 cores=$(nproc)
 half=$((cores / 2))
 server_cpus="0-$((half - 1))" client_cpus="$half-$((cores - 1))"
-echo "== fleet: server on CPUs $server_cpus, load on CPUs $client_cpus"
+echo "== fleet: server on CPUs $server_cpus, load on CPUs $client_cpus, server flags: ${SERVER_FLAGS:-none}"
+# shellcheck disable=SC2086 # SERVER_FLAGS is a list of flags
 taskset -c "$server_cpus" "$bin/mppi-server" --backend cuda --listen 127.0.0.1:50061 --metrics 127.0.0.1:9464 \
-  --threads "$half" > "$out/fleet-server.log" 2>&1 &
+  --threads "$half" ${SERVER_FLAGS:-} > "$out/fleet-server.log" 2>&1 &
 server=$!
 sleep 3
-timeout 300 "$bin/mppi-fleet" --server 127.0.0.1:50061 --metrics http://127.0.0.1:9464/metrics \
-  --drones ${DRONES:-128 256 512 1024} --processes "$half" --connections 64 --client-cpus "$client_cpus" \
-  --seconds "${SECONDS_PER:-5}" --rollouts 512 --horizon 20 2>&1 | tee "$out/fleet.txt"
+fleet() {
+  timeout 300 "$bin/mppi-fleet" --server 127.0.0.1:50061 --metrics http://127.0.0.1:9464/metrics \
+    --processes "$half" --connections 64 --client-cpus "$client_cpus" --rollouts 512 --horizon 20 "$@"
+}
+fleet --drones ${DRONES:-128 256 512 1024} --seconds "${SECONDS_PER:-5}" 2>&1 | tee "$out/fleet.txt"
+
+if [[ -x $bin/perf ]]; then
+  for d in ${PROFILE_DRONES:-512 1024}; do
+    echo "== profile of the server at $d drones (perf, 3 s, 997 Hz, user and kernel where allowed)"
+    fleet --drones "$d" --seconds 9 > "$out/fleet-profile-$d.txt" 2>&1 &
+    load=$!
+    sleep $((4 + d / 300))  # sessions open first (mppi-fleet starts them 0.5 s + 3 ms per drone later)
+    "$bin/perf" record -F 997 -g -p "$server" -o "$out/perf-$d.data" -- sleep 3 > "$out/perf-$d.log" 2>&1 ||
+      tail -3 "$out/perf-$d.log"
+    wait "$load"
+    grep -E "^\| $d " "$out/fleet-profile-$d.txt"
+    if [[ -s $out/perf-$d.data ]]; then
+      "$bin/perf" report -i "$out/perf-$d.data" --stdio --no-children --sort dso --percent-limit 1 2>/dev/null |
+        grep -vE "^#|^$" | head -15 | tee "$out/perf-$d-dso.txt"
+      "$bin/perf" report -i "$out/perf-$d.data" --stdio --no-children --sort sym -g none --percent-limit 0.7 \
+        2>/dev/null | grep -vE "^#|^$" | head -45 | tee "$out/perf-$d-sym.txt"
+      rm -f "$out/perf-$d.data"  # large; the reports stay
+    fi
+  done
+fi
 kill "$server"; wait "$server" 2>/dev/null

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the GPU executables for sm_90 (H100/H200) and bundles them with their shared libraries
 # into .gpu/ (git-ignored), for a GPU machine that has CUDA's driver but no gRPC or Protobuf.
-#   usage: [GPU_TARGETS="gpu_tests mppi-server ..."] scripts/gpu_bundle.sh
+#   usage: [GPU_TARGETS="gpu_tests mppi-server ..."] [GPU_EXTRA="/usr/bin/perf"] scripts/gpu_bundle.sh
+# GPU_EXTRA: more executables to carry (Debian's perf, for bench/gpu_fleet_run.sh's profile).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$root/build}
@@ -13,10 +14,13 @@ declare -A where=([gpu_tests]=tests [cuda_iteration_bench]=bench [fleet_bench]=b
                   [mppi-sim]=sim_client [mppi-experiment]=sim_client [mppi-fleet]=sim_client)
 executables=()
 for t in $targets; do executables+=("$build/${where[$t]}/$t"); done
+for extra in ${GPU_EXTRA:-}; do executables+=("$extra"); done
 "$root/../shared/tools/gpu-bundle" "$root/.gpu" "${executables[@]}"
 # The device call carries at most 64 MiB with the working tree (data/primitives.db is 24 MB):
-# symbols are not needed there.
-strip --strip-unneeded "$root"/.gpu/bin/* "$root"/.gpu/lib/* 2>/dev/null || true
+# symbols are not needed there, except the server's, which a profile names.
+for f in "$root"/.gpu/bin/* "$root"/.gpu/lib/*; do
+  [[ $(basename "$f") == mppi-server ]] || strip --strip-unneeded "$f" 2>/dev/null || true
+done
 du -sh "$root/.gpu"
 
 # Compressed, the bundle travels beside the tree: carry [".gpu.tar.xz"], then `tar -xJf .gpu.tar.xz`.

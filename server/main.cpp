@@ -182,7 +182,7 @@ int main(int argc, char** argv) {
   try {
     registry = std::make_unique<mppi::service::BackendRegistry>(
         rollout_pool, backend,
-        [&metrics](int gpu, const mppi::BatchTiming& t) { metrics.observeGpuBatch(gpu, t.drones, t.gpu_s); },
+        [&metrics](int gpu, const mppi::BatchTiming& t) { metrics.observeGpuBatch(gpu, t); },
         cuda_tuning, gpus);
   } catch (const std::invalid_argument& e) {
     std::cerr << "mppi-server: " << e.what() << "\n";

@@ -83,6 +83,25 @@ double metricSum(const std::string& text, const std::string& name) {
   return total;
 }
 
+/// Mean of a histogram over the interval between two scrapes, in microseconds ("-" without samples).
+std::string meanMicros(const std::string& before, const std::string& after, const std::string& name) {
+  const double count = metricSum(after, name + "_count") - metricSum(before, name + "_count");
+  if (count <= 0) return "-";
+  char text[32];
+  std::snprintf(text, sizeof text, "%.1f",
+                1e6 * (metricSum(after, name + "_sum") - metricSum(before, name + "_sum")) / count);
+  return text;
+}
+
+/// One row of the stage table: the server's own account of a step, from its /metrics.
+std::string stageRow(int drones, const std::string& before, const std::string& after) {
+  std::string row = "| " + std::to_string(drones);
+  for (const char* name : {"mppi_executor_queue_seconds", "mppi_solve_duration_seconds", "mppi_gpu_batch_wait_seconds",
+                           "mppi_gpu_batch_host_seconds", "mppi_command_write_seconds", "mppi_control_latency_seconds"})
+    row += " | " + meanMicros(before, after, name);
+  return row + " |";
+}
+
 struct ChildResult {
   std::vector<double> latency_s;
   int failed = 0;
@@ -169,7 +188,7 @@ int main(int argc, char** argv) {
   app.add_option("--metrics", metrics_url, "the server's /metrics URL (empty: do not read it)")->capture_default_str();
   app.add_option("--late-ms", late_s, "a step slower than this is late [ms]")
       ->capture_default_str()
-      ->transform([](std::string v) { return std::to_string(std::stod(v) / 1e3); });
+      ->transform([](const std::string& v) { return std::to_string(std::stod(v) / 1e3); });
   CLI11_PARSE(app, argc, argv);
 
   std::vector<int> cpus;
@@ -212,6 +231,7 @@ int main(int argc, char** argv) {
       "server batches/s | mean batch [drones] |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | "
       "--- | --- |\n");
   int status_code = 0;
+  std::vector<std::string> stages;
   for (const int d : fleets) {
     const int procs = std::min(processes, d);
     const int conns = std::max(procs, std::min(connections, d));
@@ -260,11 +280,21 @@ int main(int argc, char** argv) {
       std::snprintf(rate, sizeof rate, "%.0f", count / wall);
       if (count > 0) std::snprintf(batch, sizeof batch, "%.2f", sum / count);
     }
+    if (!before.empty() && !after.empty()) stages.push_back(stageRow(d, before, after));
     std::printf("| %d | %d | %d | %zu | %.0f | %.0f | %.0f | %ld | %ld | %d | %s | %s |\n", d, conns, procs, all.size(),
                 1e6 * sim::percentile(all, 50), 1e6 * sim::percentile(all, 99), 1e6 * sim::percentile(all, 100),
                 sim::stepsOver(all, late_s), sim::stepsOver(all, 0.002), failed, rate, batch);
     std::fflush(stdout);
     if (failed) status_code = 1;
+  }
+  if (!stages.empty()) {
+    std::printf(
+        "\nWhere the server's time goes, means over each fleet [us] (docs/fleet.md): executor queue = state read -> "
+        "solve starts; solve = the iteration, of which batch wait = submitted -> batch starts; batch host = one "
+        "batch's wall time on its leader; write = StartWrite -> written; server latency = state read -> written.\n"
+        "| drones | executor queue | solve | batch wait | batch host | write | server latency |\n"
+        "| --- | --- | --- | --- | --- | --- | --- |\n");
+    for (const auto& row : stages) std::printf("%s\n", row.c_str());
   }
   std::filesystem::remove_all(dir);
   curl_global_cleanup();

@@ -75,15 +75,27 @@ TEST(BackendRegistry, SessionsGoToTheLeastLoadedGpuAndComeBackWhenOneEnds) {
 
 TEST(BackendRegistry, GpuBatchMetricsCarryTheirGpu) {
   service::ServiceMetrics metrics("test");
-  metrics.observeGpuBatch(0, 3, 1e-5);
-  metrics.observeGpuBatch(1, 5, 2e-5);
-  metrics.observeGpuBatch(1, 7, 2e-5);
-  std::map<std::string, double> sums;
+  auto batch = [](int drones, double gpu_s) {
+    BatchTiming t;
+    t.drones = drones;
+    t.gpu_s = gpu_s;
+    t.host_s = 2 * gpu_s;
+    t.waited_s.assign(drones, 1e-6);
+    return t;
+  };
+  metrics.observeGpuBatch(0, batch(3, 1e-5));
+  metrics.observeGpuBatch(1, batch(5, 2e-5));
+  metrics.observeGpuBatch(1, batch(7, 2e-5));
+  std::map<std::string, double> sums, waits;
   for (const auto& family : metrics.registry()->Collect()) {
-    if (family.name != "mppi_gpu_batch_drones") continue;
-    for (const auto& m : family.metric) sums[m.label.at(0).value] = m.histogram.sample_sum;
+    for (const auto& m : family.metric) {
+      if (family.name == "mppi_gpu_batch_drones") sums[m.label.at(0).value] = m.histogram.sample_sum;
+      if (family.name == "mppi_gpu_batch_wait_seconds")
+        waits[m.label.at(0).value] = static_cast<double>(m.histogram.sample_count);
+    }
   }
   EXPECT_EQ(sums, (std::map<std::string, double>{{"0", 3.0}, {"1", 12.0}}));
+  EXPECT_EQ(waits, (std::map<std::string, double>{{"0", 3.0}, {"1", 12.0}}));  // one wait per drone
 }
 
 TEST(BackendRegistry, ACpuOnlyRegistryOffersNoGpu) {

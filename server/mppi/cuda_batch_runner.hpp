@@ -66,6 +66,9 @@ struct BatchTiming {
   /// From the first block start until the last block had staged its inputs, finished its
   /// rollouts and partial sums, and combined its drone's update.
   double staged_s = 0.0, rolled_out_s = 0.0, combined_s = 0.0;
+  // Filled by GpuBatcher, not by the runner (where the host's time goes, docs/fleet.md):
+  double host_s = 0.0;           ///< the leader's wall time around run(): copies, launch, wait
+  std::vector<double> waited_s;  ///< per drone of the batch: submitted -> its batch started
 };
 
 /// What the runner sizes its memory for: the open sessions together (any of them may share one

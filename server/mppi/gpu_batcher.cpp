@@ -33,6 +33,7 @@ void GpuBatcher::reserveSession(const SessionShape& shape) {
 void GpuBatcher::submit(const BatchItem& item) {
   Pending self;
   self.item = item;
+  self.submitted = std::chrono::steady_clock::now();
   std::unique_lock<std::mutex> lock(mutex_);
   queue_.push_back(&self);
   std::vector<Pending*> batch;
@@ -40,9 +41,8 @@ void GpuBatcher::submit(const BatchItem& item) {
   while (!self.done) {
     const bool first = !queue_.empty() && queue_.front() == &self;
     if (running_ || (!self.lead && !first)) {
-      self.wake.wait(lock, [&] {
-        return self.done || self.lead || (!running_ && !queue_.empty() && queue_.front() == &self);
-      });
+      self.wake.wait(
+          lock, [&] { return self.done || self.lead || (!running_ && !queue_.empty() && queue_.front() == &self); });
       continue;
     }
     running_ = true;  // lead one batch: everything queued now
@@ -54,8 +54,15 @@ void GpuBatcher::submit(const BatchItem& item) {
     for (auto* p : batch) items.push_back(p->item);
     std::exception_ptr error;
     try {
+      const auto started = std::chrono::steady_clock::now();
       runner_->run(items.data(), static_cast<int>(items.size()));
-      if (observer_) observer_(runner_->lastTiming());
+      if (observer_) {
+        BatchTiming t = runner_->lastTiming();
+        t.host_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+        t.waited_s.reserve(batch.size());
+        for (const auto* p : batch) t.waited_s.push_back(std::chrono::duration<double>(started - p->submitted).count());
+        observer_(t);
+      }
     } catch (...) {
       error = std::current_exception();
     }

@@ -5,6 +5,7 @@
 // hand-off, and sessions that arrive meanwhile form the next batch. A session waits only for
 // the batch it joined: one that sends no state (a slow or dead client) holds nobody up.
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <exception>
 #include <functional>
@@ -18,7 +19,7 @@ namespace mppi {
 
 class GpuBatcher {
  public:
-  /// Called after every batch with its size and device time (metrics).
+  /// Called after every batch with its size, device time, host time and each drone's wait (metrics).
   using BatchObserver = std::function<void(const BatchTiming&)>;
 
   explicit GpuBatcher(std::unique_ptr<BatchRunner> runner, BatchObserver observer = {});
@@ -39,6 +40,7 @@ class GpuBatcher {
   /// shared notify_all made every batch pay hundreds of wake-ups).
   struct Pending {
     BatchItem item;
+    std::chrono::steady_clock::time_point submitted;
     bool done = false;
     bool lead = false;  ///< told to lead the next batch
     std::exception_ptr error;

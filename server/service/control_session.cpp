@@ -191,6 +191,7 @@ void ControlSession::handleState(const v1::DroneState& state) {
 void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64_t stamp_ns,
                            std::optional<double> latency_s) {
   const auto t0 = std::chrono::steady_clock::now();
+  service_.metrics().observeExecutorQueue(std::chrono::duration<double>(t0 - state_received_).count());
   ControlStep step;
   try {
     step = controller_->update(state, static_cast<double>(stamp_ns) * 1e-9, latency_s);
@@ -256,7 +257,10 @@ void ControlSession::OnWriteDone(bool ok) {
     finish({grpc::StatusCode::CANCELLED, "write failed: client gone"});
     return;
   }
-  if (writing_command_) service_.metrics().observeControlLatency(secondsSince(state_received_));
+  if (writing_command_) {
+    service_.metrics().observeCommandWrite(secondsSince(write_started_));
+    service_.metrics().observeControlLatency(secondsSince(state_received_));
+  }
   StartRead(&in_);
 }
 
@@ -267,6 +271,7 @@ void ControlSession::write() {
     finish({grpc::StatusCode::INTERNAL, "response: cannot serialize"});
     return;
   }
+  write_started_ = std::chrono::steady_clock::now();
   StartWrite(&out_);
 }
 

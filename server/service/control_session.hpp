@@ -43,7 +43,8 @@ class ControlSession final : public grpc::ServerBidiReactor<grpc::ByteBuffer, gr
   core::DroneParameters drone_;
   std::string backend_name_;
   std::chrono::steady_clock::time_point state_received_;
-  std::chrono::steady_clock::time_point started_;  ///< when the config was accepted
+  std::chrono::steady_clock::time_point write_started_;  ///< the last write's StartWrite
+  std::chrono::steady_clock::time_point started_;        ///< when the config was accepted
   bool writing_command_ = false;
   bool bulk_ = false;  ///< more work than AdmissionLimits::bulk_work: solves at background priority
   std::uint64_t commands_ = 0;

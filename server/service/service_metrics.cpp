@@ -8,6 +8,11 @@ prometheus::Histogram::BucketBoundaries latencyBuckets() {
   return {20e-6, 50e-6, 100e-6, 200e-6, 500e-6, 1e-3, 2e-3, 3e-3, 5e-3, 7.5e-3, 10e-3, 20e-3, 40e-3};
 }
 
+// 1 us .. 40 ms: the host's hand-offs (a queue, a write) are microseconds when all is well.
+prometheus::Histogram::BucketBoundaries stageBuckets() {
+  return {1e-6, 2e-6, 5e-6, 10e-6, 20e-6, 50e-6, 100e-6, 200e-6, 500e-6, 1e-3, 2e-3, 5e-3, 10e-3, 40e-3};
+}
+
 }  // namespace
 
 ServiceMetrics::ServiceMetrics(const std::string& version)
@@ -60,7 +65,25 @@ ServiceMetrics::ServiceMetrics(const std::string& version)
               .Name("mppi_primitive_query_duration_seconds")
               .Help("Time to answer one primitive query (Alg. 6) from the in-memory index")
               .Register(*registry_)
-              .Add({}, prometheus::Histogram::BucketBoundaries{5e-6, 1e-5, 2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 5e-3})) {
+              .Add({}, prometheus::Histogram::BucketBoundaries{5e-6, 1e-5, 2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 5e-3})),
+      executor_queue_(prometheus::BuildHistogram()
+                          .Name("mppi_executor_queue_seconds")
+                          .Help("From a state being read to its solve starting on a session executor thread")
+                          .Register(*registry_)
+                          .Add({}, stageBuckets())),
+      command_write_(prometheus::BuildHistogram()
+                         .Name("mppi_command_write_seconds")
+                         .Help("From a command's write being started to gRPC reporting it written")
+                         .Register(*registry_)
+                         .Add({}, stageBuckets())),
+      gpu_batch_host_(prometheus::BuildHistogram()
+                          .Name("mppi_gpu_batch_host_seconds")
+                          .Help("Host wall time of one GPU batch (copies, launch, wait for the result), by GPU")
+                          .Register(*registry_)),
+      gpu_batch_wait_(prometheus::BuildHistogram()
+                          .Name("mppi_gpu_batch_wait_seconds")
+                          .Help("Per drone: from its iteration being submitted to its GPU batch starting, by GPU")
+                          .Register(*registry_)) {
   prometheus::BuildGauge()
       .Name("mppi_build_info")
       .Help("Build information; the value is always 1")
@@ -70,15 +93,34 @@ ServiceMetrics::ServiceMetrics(const std::string& version)
 }
 
 void ServiceMetrics::observeSolve(const std::string& backend, double seconds) {
-  solve_duration_.Add({{"backend", backend}}, latencyBuckets()).Observe(seconds);
+  prometheus::Histogram* series = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(series_mutex_);
+    auto [it, added] = solve_series_.try_emplace(backend, nullptr);
+    if (added) it->second = &solve_duration_.Add({{"backend", backend}}, latencyBuckets());
+    series = it->second;
+  }
+  series->Observe(seconds);
 }
 
-void ServiceMetrics::observeGpuBatch(int gpu, int drones, double gpu_seconds) {
-  const prometheus::Labels labels{{"gpu", std::to_string(gpu)}};
-  gpu_batch_duration_.Add(labels, latencyBuckets()).Observe(gpu_seconds);
-  gpu_batch_size_
-      .Add(labels, prometheus::Histogram::BucketBoundaries{1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024, 2048})
-      .Observe(drones);
+void ServiceMetrics::observeGpuBatch(int gpu, const BatchTiming& batch) {
+  GpuSeries series{};
+  {
+    std::lock_guard<std::mutex> lock(series_mutex_);
+    auto [it, added] = gpu_series_.try_emplace(gpu, GpuSeries{});
+    if (added) {
+      const prometheus::Labels labels{{"gpu", std::to_string(gpu)}};
+      it->second = {&gpu_batch_duration_.Add(labels, latencyBuckets()),
+                    &gpu_batch_size_.Add(labels, prometheus::Histogram::BucketBoundaries{1, 2, 4, 8, 16, 32, 64, 128,
+                                                                                         256, 512, 1024, 2048}),
+                    &gpu_batch_host_.Add(labels, latencyBuckets()), &gpu_batch_wait_.Add(labels, stageBuckets())};
+    }
+    series = it->second;
+  }
+  series.duration->Observe(batch.gpu_s);
+  series.drones->Observe(batch.drones);
+  series.host->Observe(batch.host_s);
+  for (const double w : batch.waited_s) series.wait->Observe(w);
 }
 
 void ServiceMetrics::observeControlLatency(double seconds) { control_latency_.Observe(seconds); }

@@ -8,8 +8,12 @@
 #include <prometheus/histogram.h>
 #include <prometheus/registry.h>
 
+#include <map>
 #include <memory>
+#include <mutex>
 #include <string>
+
+#include "server/mppi/cuda_batch_runner.hpp"
 
 namespace mppi::service {
 
@@ -25,11 +29,16 @@ class ServiceMetrics {
 
   void observeSolve(const std::string& backend, double seconds);
   void observeControlLatency(double seconds);
+  /// Where a step's server time goes besides the solve (docs/fleet.md): from the state's read to
+  /// its solve starting on an executor thread, and from the command's write to gRPC's write done.
+  void observeExecutorQueue(double seconds) { executor_queue_.Observe(seconds); }
+  void observeCommandWrite(double seconds) { command_write_.Observe(seconds); }
   void countCommand(const std::string& status);
   void countDeadlineMiss();
   void countRejected(grpc::StatusCode code);
-  /// One batch of the GPU with index `gpu` in the server's list (label gpu="0", ...).
-  void observeGpuBatch(int gpu, int drones, double gpu_seconds);
+  /// One batch of the GPU with index `gpu` in the server's list (label gpu="0", ...): its size,
+  /// device time, host time and every drone's wait for it.
+  void observeGpuBatch(int gpu, const BatchTiming& batch);
   void observePrimitiveQuery(double seconds) { primitive_query_.Observe(seconds); }
   void countIdleClosed(int sessions) { idle_closed_.Increment(sessions); }
   void countRefusedConnection() { refused_connections_.Increment(); }
@@ -49,6 +58,18 @@ class ServiceMetrics {
   prometheus::Family<prometheus::Histogram>& gpu_batch_duration_;
   prometheus::Family<prometheus::Histogram>& gpu_batch_size_;
   prometheus::Histogram& primitive_query_;
+  prometheus::Histogram& executor_queue_;
+  prometheus::Histogram& command_write_;
+  prometheus::Family<prometheus::Histogram>& gpu_batch_host_;
+  prometheus::Family<prometheus::Histogram>& gpu_batch_wait_;
+
+  /// A GPU's series, looked up once (Family::Add builds its labels and buckets on every call).
+  struct GpuSeries {
+    prometheus::Histogram *duration, *drones, *host, *wait;
+  };
+  std::mutex series_mutex_;
+  std::map<int, GpuSeries> gpu_series_;
+  std::map<std::string, prometheus::Histogram*> solve_series_;
 };
 
 }  // namespace mppi::service
