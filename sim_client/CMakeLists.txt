@@ -1,5 +1,5 @@
 add_library(mppi_sim STATIC flight_stats.cpp flight_runner.cpp airframe.cpp realistic_plant.cpp disturbances.cpp
-                     plant_options.cpp fleet_drone.cpp)
+                     plant_options.cpp fleet_drone.cpp flight_meta.cpp)
 add_library(mppi::sim ALIAS mppi_sim)
 add_library(mppi_plant_flags STATIC plant_flags.cpp)
 target_link_libraries(mppi_plant_flags PUBLIC mppi::sim CLI11::CLI11 PRIVATE mppi_warnings)
@@ -20,3 +20,8 @@ target_link_libraries(mppi-experiment PRIVATE mppi_experiment mppi_plant_flags m
 find_package(CURL REQUIRED)
 add_executable(mppi-fleet fleet_main.cpp)
 target_link_libraries(mppi-fleet PRIVATE mppi::sim CURL::libcurl CLI11::CLI11 mppi_warnings)
+
+# mppi-plot (Python + Debian's matplotlib): beside the other executables in the build tree, so
+# that mppi-experiment finds it next to itself.
+configure_file(mppi-plot ${CMAKE_CURRENT_BINARY_DIR}/mppi-plot COPYONLY
+               FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)

@@ -224,8 +224,9 @@ std::string experimentMarkdown(const ExperimentPlan& plan, const std::vector<Run
 std::string experimentRunsCsv(const ExperimentPlan& plan, const std::vector<RunRecord>& records) {
   std::string csv =
       "track,variant,run,seed,ran,success,crash,collisions,waypoints_passed,waypoints_total,distance_m,time_s,"
-      "speed_mean_m_s,speed_std_m_s,speed_max_m_s,failsafe_steps,primitive_steps,fallback_steps,reference_distance_mean_m,"
-      "reference_distance_std_m,reference_distance_max_m,failovers,longest_resume_s,error\n";
+      "speed_mean_m_s,speed_std_m_s,speed_max_m_s,failsafe_steps,primitive_steps,fallback_steps,reference_distance_"
+      "mean_m,"
+      "reference_distance_std_m,reference_distance_max_m,failovers,longest_resume_s,solve_p50_us,solve_p99_us,error\n";
   char buf[512];
   for (const auto& r : records) {
     const FlightResult& f = r.result;
@@ -233,13 +234,15 @@ std::string experimentRunsCsv(const ExperimentPlan& plan, const std::vector<RunR
     std::replace(error.begin(), error.end(), ',', ';');
     std::replace(error.begin(), error.end(), '\n', ' ');
     const std::uint64_t seed = plan.first_seed + static_cast<std::uint64_t>(r.run);
-    std::snprintf(buf, sizeof buf, "%s,%s,%d,%" PRIu64 ",%d,%d,%s,%d,%d,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%d,%d,%d,%.3f,%.3f,%.3f,%d,%.4f,",
+    std::snprintf(buf, sizeof buf,
+                  "%s,%s,%d,%" PRIu64
+                  ",%d,%d,%s,%d,%d,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%d,%d,%d,%.3f,%.3f,%.3f,%d,%.4f,%.1f,%.1f,",
                   plan.tracks[static_cast<size_t>(r.track)].name.c_str(),
                   plan.variants[static_cast<size_t>(r.variant)].name.c_str(), r.run, seed, r.ran ? 1 : 0,
                   f.success ? 1 : 0, f.crash.c_str(), f.collisions, f.waypoints_passed, f.waypoints_total, f.distance_m,
                   f.time_s, f.speed_mean_m_s, f.speed_std_m_s, f.speed_max_m_s, f.failsafe_steps, f.primitive_steps,
-                  f.fallback_steps, f.reference_distance_mean_m, f.reference_distance_std_m,
-                  f.reference_distance_max_m, f.failovers, f.longest_resume_s);
+                  f.fallback_steps, f.reference_distance_mean_m, f.reference_distance_std_m, f.reference_distance_max_m,
+                  f.failovers, f.longest_resume_s, 1e6 * percentile(f.solve_s, 50), 1e6 * percentile(f.solve_s, 99));
     csv += buf + error + "\n";
   }
   return csv;

@@ -1,8 +1,10 @@
 // mppi-experiment: the thesis's flight experiments in one command (issue 11). Flies tracks x
 // variants x runs against mppi-server as parallel sessions in lockstep, solves each track's
 // time-optimal flight for comparison, and writes experiment.md, runs.csv, paths.csv,
-// references.csv and time_optimal.csv into --out (scripts/plot_experiment.py draws the figures).
+// references.csv and time_optimal.csv into --out (mppi-plot experiment draws the figures).
 #include <grpcpp/grpcpp.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -105,6 +107,31 @@ void writeFile(const fs::path& path, const std::string& text) {
   if (!out) throw std::runtime_error("cannot write " + path.string());
 }
 
+/// mppi-plot beside this executable (the build tree, an install), else the one on PATH.
+std::string plotTool(const char* argv0) {
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  const fs::path beside = (ec ? fs::path(argv0).parent_path() : self.parent_path()) / "mppi-plot";
+  return fs::exists(beside) ? beside.string() : "mppi-plot";
+}
+
+/// `mppi-plot experiment OUT`, its output on stderr (stdout holds the tables). The figures are an
+/// extra: without matplotlib or mppi-plot the tables stay and a line says so.
+void drawPlots(const char* argv0, const std::string& out_dir) {
+  std::string tool = plotTool(argv0), what = "experiment", dir = out_dir;
+  char* args[] = {tool.data(), what.data(), dir.data(), nullptr};
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, STDERR_FILENO, STDOUT_FILENO);
+  pid_t pid = -1;
+  int status = 1;
+  const bool ran = posix_spawnp(&pid, tool.c_str(), &actions, nullptr, args, environ) == 0 &&
+                   waitpid(pid, &status, 0) == pid && WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  posix_spawn_file_actions_destroy(&actions);
+  if (!ran)
+    std::fprintf(stderr, "mppi-experiment: no figures drawn (mppi-plot failed or is missing; --no-plots skips it)\n");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -113,7 +140,8 @@ int main(int argc, char** argv) {
       "mppi-server.\n"
       "Flies every track under every variant --runs times (parallel sessions, lockstep), and writes the Table 5.3\n"
       "columns with the time-optimal flight time and lap ratio to OUT/experiment.md (and stdout), per-run rows to\n"
-      "OUT/runs.csv, paths and retrieved primitives for scripts/plot_experiment.py. The server needs --primitive-db."};
+      "OUT/runs.csv, paths and retrieved primitives, and their figures (mppi-plot experiment OUT). The server needs\n"
+      "--primitive-db."};
   app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   std::string server = "127.0.0.1:50051", variants = "linear,primitive,primitive-position,primitive-repeat-last";
   std::string out_dir = "experiment-out";
@@ -125,6 +153,7 @@ int main(int argc, char** argv) {
   bool skip_time_optimal = false;
   double solver_max_s = 120.0;
   int path_stride = 2;
+  bool no_plots = false;
   app.add_option("--server", server, "mppi-server address")->capture_default_str();
   app.add_option("--track", track_files, "track JSON files (obstacles in a file are flown and counted)")
       ->capture_default_str()
@@ -149,6 +178,7 @@ int main(int argc, char** argv) {
   app.add_option("--path-stride", path_stride, "paths.csv keeps every n-th step")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
+  app.add_flag("--no-plots", no_plots, "do not draw the figures (mppi-plot, beside this executable or on PATH)");
   sim::PlantFlags plant_flags;
   sim::addPlantFlags(app, plant_flags);
   const auto setting_flags = core::addSettingFlags(
@@ -179,8 +209,8 @@ int main(int argc, char** argv) {
   // (the x500's Table 5.7 has 1 m), else the default.
   auto channel = client::connect(server);
   double tolerance = plan.base.settings.costs.waypoint.radius_m;
-  const bool radius_given =
-      std::find(plan.base.overrides.begin(), plan.base.overrides.end(), "waypoint_radius_m") != plan.base.overrides.end();
+  const bool radius_given = std::find(plan.base.overrides.begin(), plan.base.overrides.end(), "waypoint_radius_m") !=
+                            plan.base.overrides.end();
   if (!radius_given && !plan.base.model && !skip_time_optimal) {
     v1::GetCapabilitiesResponse caps;
     if (client::getCapabilities(*channel, &caps).ok() && caps.preset_settings().count(plan.base.preset) > 0)
@@ -224,5 +254,6 @@ int main(int argc, char** argv) {
   std::printf("%s", md.c_str());
   std::fprintf(stderr, "wrote %s/{experiment.md,runs.csv,paths.csv,references.csv,time_optimal.csv}\n",
                out_dir.c_str());
+  if (!no_plots) drawPlots(argv[0], out_dir);
   return failed ? 1 : 0;
 }

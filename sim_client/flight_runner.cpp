@@ -11,6 +11,7 @@
 #include "core/waypoint_progress.hpp"
 #include "proto/wire/wire.hpp"
 #include "sim_client/disturbances.hpp"
+#include "sim_client/flight_meta.hpp"
 
 namespace mppi::sim {
 namespace {
@@ -99,6 +100,20 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
       return false;
     }
     csv.precision(9);  // floats round-trip exactly, so mppi-replay can reproduce the commands
+    FlightMeta meta;
+    meta.track = track;
+    meta.drone = params;
+    meta.waypoint_radius_m = radius;
+    meta.control_period_s = dt;
+    meta.reference_speed_m_s = speed;
+    meta.reference = accepted.settings().reference() == v1::REFERENCE_KIND_PRIMITIVE ? "primitive" : "linear";
+    try {
+      writeFlightMeta(meta, metaPathFor(options.csv_path));
+    } catch (const std::exception& e) {
+      *error = e.what();
+      stream->close();
+      return false;
+    }
     csv << "t_s,sequence,px,py,pz,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,thrust_cmd_n,wx_cmd,wy_cmd,wz_cmd,"
            "rotor1_n,rotor2_n,rotor3_n,rotor4_n,round_trip_us,solve_us,failsafe,next_waypoint,tracking,primitive_id\n";
   }
@@ -171,13 +186,13 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
       const float* rotor = sim.rotorThrusts();
       // The time in full (17 digits): mppi-replay sends the same stamp, which paces the reference,
       // so the replayed commands match to the last bit (with lambda 10 every rollout weighs in).
-      csv << std::setprecision(17) << t_sent << std::setprecision(9) << ',' << step << ',' << x.position.x << ',' << x.position.y << ',' << x.position.z << ','
-          << x.orientation.w << ',' << x.orientation.x << ',' << x.orientation.y << ',' << x.orientation.z << ','
-          << x.velocity.x << ',' << x.velocity.y << ',' << x.velocity.z << ',' << x.body_rate.x << ',' << x.body_rate.y
-          << ',' << x.body_rate.z << ',' << u.thrust << ',' << u.body_rate.x << ',' << u.body_rate.y << ','
-          << u.body_rate.z << ',' << rotor[0] << ',' << rotor[1] << ',' << rotor[2] << ',' << rotor[3]
-          << ',' << (failsafe ? 0.0 : rtt * 1e6) << ',' << (cmd ? cmd->solve_duration_s() * 1e6 : 0.0) << ','
-          << (failsafe ? 1 : 0) << ',' << progress.next() << ','
+      csv << std::setprecision(17) << t_sent << std::setprecision(9) << ',' << step << ',' << x.position.x << ','
+          << x.position.y << ',' << x.position.z << ',' << x.orientation.w << ',' << x.orientation.x << ','
+          << x.orientation.y << ',' << x.orientation.z << ',' << x.velocity.x << ',' << x.velocity.y << ','
+          << x.velocity.z << ',' << x.body_rate.x << ',' << x.body_rate.y << ',' << x.body_rate.z << ',' << u.thrust
+          << ',' << u.body_rate.x << ',' << u.body_rate.y << ',' << u.body_rate.z << ',' << rotor[0] << ',' << rotor[1]
+          << ',' << rotor[2] << ',' << rotor[3] << ',' << (failsafe ? 0.0 : rtt * 1e6) << ','
+          << (cmd ? cmd->solve_duration_s() * 1e6 : 0.0) << ',' << (failsafe ? 1 : 0) << ',' << progress.next() << ','
           << (cmd ? v1::TrackedReference_Name(cmd->tracking()) : std::string("none")) << ','
           << (cmd ? cmd->primitive_id() : 0) << '\n';
     }

@@ -114,3 +114,9 @@ mppi_test(sim_tests flight_crash_test.cpp)
 target_link_libraries(sim_tests PRIVATE mppi::sim)
 target_sources(sim_tests PRIVATE realistic_plant_test.cpp)
 target_compile_definitions(sim_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# mppi-plot on a flight and an experiment flown here (Debian's matplotlib; skips without it).
+add_test(NAME plots COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-sim>
+                            $<TARGET_FILE:mppi-experiment> ${PROJECT_BINARY_DIR}/sim_client/mppi-plot
+                            ${PROJECT_SOURCE_DIR}/data/tracks/obstacles-pillar.json)
+set_tests_properties(plots PROPERTIES TIMEOUT 300 LABELS integration)

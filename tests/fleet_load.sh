@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # mppi-fleet against a real server: 6 drones from 3 processes over 3 connections, 1 s at 100 Hz.
 # Every drone's recorded steps must come back (1 s = 100 steps, the first 50 warm up), none
-# failed, the server's /metrics read; a wrong address and a bad CPU list are one clear line each.
+# failed, the server's /metrics read (its stage means too); a wrong address and a bad CPU list are one clear line each.
 # No latency is asserted (a loaded machine is slow; the figure is what benchmarks report).
 #   usage: fleet_load.sh SERVER_EXE FLEET_EXE
 set -euo pipefail
@@ -23,6 +23,12 @@ IFS='|' read -r _ drones conns procs steps _ _ _ _ _ failed _ <<< "$row"
 [[ $((steps)) -eq 300 ]] || { echo "FAIL: $steps steps recorded, 6 drones x 50 expected"; exit 1; }
 [[ $((failed)) -eq 0 ]] || { echo "FAIL: $failed drones failed"; exit 1; }
 [[ $((procs)) -eq 3 && $((conns)) -eq 3 ]] || { echo "FAIL: $procs processes, $conns connections"; exit 1; }
+# The server's own account of the steps (its /metrics): every stage of the CPU path has samples.
+stage=$(grep -A3 "^Where the server's time goes" fleet.txt | grep -E "^\| 6 \|") || { echo "FAIL: no stage row"; exit 1; }
+IFS='|' read -r _ _ queue solve _ _ write latency _ <<< "$stage"
+for v in "$queue" "$solve" "$write" "$latency"; do
+  [[ $v =~ ^\ *[0-9]+\.[0-9]\ *$ ]] || { echo "FAIL: stage row '$stage' lacks a CPU-path mean"; exit 1; }
+done
 if "$fleet_exe" --server 127.0.0.1:1 --drones 1 >bad.txt 2>bad.err; then echo "FAIL: a dead address succeeded"; exit 1; fi
 grep -q "127.0.0.1:1" bad.err || { echo "FAIL: the dead address is not named"; cat bad.err; exit 1; }
 if "$fleet_exe" --server 127.0.0.1:$port --client-cpus 5-2 >bad.txt 2>bad.err; then echo "FAIL: a bad CPU list passed"; exit 1; fi

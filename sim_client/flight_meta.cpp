@@ -1,0 +1,36 @@
+#include "sim_client/flight_meta.hpp"
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+namespace mppi::sim {
+
+std::string metaPathFor(const std::string& csv_path) {
+  const std::string suffix = ".csv";
+  const bool has_suffix =
+      csv_path.size() >= suffix.size() && csv_path.compare(csv_path.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return (has_suffix ? csv_path.substr(0, csv_path.size() - suffix.size()) : csv_path) + ".meta.json";
+}
+
+void writeFlightMeta(const FlightMeta& meta, const std::string& path) {
+  const core::DroneModel m = core::makeDroneModel(meta.drone);
+  nlohmann::json j;
+  j["track"] = nlohmann::json::parse(core::trackToJson(meta.track));
+  j["drone"] = {{"name", meta.drone.name},
+                {"thrust_min_n", m.thrust_min},
+                {"thrust_max_n", m.thrust_max},
+                {"rotor_thrust_min_n", m.rotor_min},
+                {"rotor_thrust_max_n", m.rotor_max},
+                {"body_rate_xy_max_rad_s", m.rate_xy_max},
+                {"body_rate_z_max_rad_s", m.rate_z_max}};
+  j["settings"] = {{"waypoint_radius_m", meta.waypoint_radius_m},
+                   {"control_period_s", meta.control_period_s},
+                   {"reference_speed_m_s", meta.reference_speed_m_s},
+                   {"reference", meta.reference}};
+  std::ofstream out(path);
+  out << j.dump(2) << "\n";
+  if (!out) throw std::runtime_error("cannot write " + path);
+}
+
+}  // namespace mppi::sim
