@@ -9,7 +9,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev coinor-libipopt-dev prometheus
   clang-format clang-tidy clang libclang-rt-14-dev python3-matplotlib openssl
   slurmctld slurmd slurm-client munge python3-kubernetes python3-yaml libcurl4-openssl-dev
-  python3-grpcio python3-protobuf
+  python3-grpcio python3-protobuf chromium
 )
 missing=()
 for p in "${packages[@]}"; do

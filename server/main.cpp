@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
   int executor_threads = 256;
   mppi::core::MppiSettings defaults;
   bool print_settings = false;
+  bool print_metrics = false;
   std::string primitive_db;
   app.add_option("--listen", listen, "gRPC listen address (host:port)")->capture_default_str();
   app.add_option("--backend", backend, "rollout backend: auto (cuda when a usable GPU is present, else cpu), cpu, cuda")
@@ -101,6 +102,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-reflection", no_reflection, "do not serve gRPC server reflection");
   app.add_option("--tls-key", tls_key, "PEM private key for --tls-cert");
   app.add_flag("--print-settings-table", print_settings, "print the controller defaults as a markdown table and exit");
+  app.add_flag("--print-metrics", print_metrics, "print every metric /metrics can export as a markdown table and exit");
   mppi::CudaTuning cuda_tuning;
   app.add_option("--cuda-block-threads", cuda_tuning.block_threads, "CUDA threads per block (docs/gpu.md, block size)")
       ->capture_default_str()
@@ -123,6 +125,10 @@ int main(int argc, char** argv) {
 
   if (print_settings) {
     std::cout << mppi::core::settingsMarkdownTable(mppi::core::MppiSettings{});
+    return 0;
+  }
+  if (print_metrics) {
+    std::cout << mppi::service::ServiceMetrics::catalogMarkdown();
     return 0;
   }
   if (const std::string error = mppi::core::validateSettings(defaults); !error.empty()) {

@@ -103,6 +103,16 @@ if(PROMTOOL)
   add_test(NAME prometheus_rules COMMAND ${PROMTOOL} check config ${PROJECT_SOURCE_DIR}/deploy/prometheus/prometheus.yml)
   set_tests_properties(prometheus_rules PROPERTIES TIMEOUT 60)
 endif()
+# The dashboards and rules name only metrics the server exports, and show every one.
+add_test(NAME metric_names COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/metric_names_check.py
+                                   $<TARGET_FILE:mppi-server> ${PROJECT_SOURCE_DIR}/deploy)
+set_tests_properties(metric_names PROPERTIES TIMEOUT 60)
+# The Prometheus console, served by Prometheus scraping a real server, in headless Chromium
+# (skips without prometheus or chromium); the screenshot stays in build/tests/.
+add_test(NAME prometheus_console
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/prometheus_console_test.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-fleet>
+          $<TARGET_FILE:mppi-sim> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/prometheus-console.png)
+set_tests_properties(prometheus_console PROPERTIES TIMEOUT 300 LABELS integration)
 
 # deploy/k8s against the Kubernetes API types and the tools' own flags (Debian's python3, not a venv's).
 add_test(NAME k8s_manifests

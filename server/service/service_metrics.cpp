@@ -133,6 +133,32 @@ void ServiceMetrics::countRejected(grpc::StatusCode code) {
   rejected_.Add({{"code", statusCodeName(code)}}).Increment();
 }
 
+std::string ServiceMetrics::catalogMarkdown() {
+  // One sample in every family, through the same calls the server makes: the catalog cannot
+  // drift from what is registered. The label values are placeholders; the names are real.
+  ServiceMetrics m("catalog");
+  m.observeSolve("cpu", 0.0);
+  m.observeControlLatency(0.0);
+  m.countCommand("ok");
+  m.countRejected(grpc::StatusCode::INVALID_ARGUMENT);
+  BatchTiming batch;
+  batch.waited_s = {0.0};
+  m.observeGpuBatch(0, batch);
+  std::string table = "| metric | type | labels | meaning |\n| --- | --- | --- | --- |\n";
+  for (const auto& family : m.registry()->Collect()) {
+    if (family.name.rfind("mppi_", 0) != 0) continue;  // the exposer's own series are prometheus-cpp's
+    const char* type = family.type == prometheus::MetricType::Counter     ? "counter"
+                       : family.type == prometheus::MetricType::Gauge     ? "gauge"
+                       : family.type == prometheus::MetricType::Histogram ? "histogram"
+                                                                           : "other";
+    std::string labels;
+    if (!family.metric.empty())
+      for (const auto& label : family.metric.front().label) labels += (labels.empty() ? "" : ", ") + label.name;
+    table += "| " + family.name + " | " + type + " | " + (labels.empty() ? "-" : labels) + " | " + family.help + " |\n";
+  }
+  return table;
+}
+
 std::string statusCodeName(grpc::StatusCode code) {
   switch (code) {
     case grpc::StatusCode::INVALID_ARGUMENT:

@@ -25,6 +25,11 @@ class ServiceMetrics {
  public:
   explicit ServiceMetrics(const std::string& version);
 
+  /// Every metric the server can export, as a markdown table (name, type, labels, help), for
+  /// `mppi-server --print-metrics` and the check that dashboards and rules name real metrics.
+  /// A family appears on /metrics only once it has a sample (e.g. GPU series on a CPU server).
+  static std::string catalogMarkdown();
+
   std::shared_ptr<prometheus::Registry> registry() const { return registry_; }
 
   void observeSolve(const std::string& backend, double seconds);
