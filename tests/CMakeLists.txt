@@ -101,7 +101,8 @@ endif()
 find_program(PROMTOOL promtool)
 if(PROMTOOL)
   add_test(NAME prometheus_rules COMMAND ${PROMTOOL} check config ${PROJECT_SOURCE_DIR}/deploy/prometheus/prometheus.yml)
-  set_tests_properties(prometheus_rules PROPERTIES TIMEOUT 60)
+  add_test(NAME prometheus_alert_rules COMMAND ${PROMTOOL} check rules ${PROJECT_SOURCE_DIR}/deploy/prometheus/mppi_rules.yml)
+  set_tests_properties(prometheus_rules prometheus_alert_rules PROPERTIES TIMEOUT 60)
 endif()
 # The dashboards and rules name only metrics the server exports, and show every one.
 add_test(NAME metric_names COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/metric_names_check.py

@@ -3,7 +3,8 @@
 # (Debian's 2.42) scraping a real mppi-server (CPU backend, the shipped primitive database)
 # during a short fleet run and one primitive-guided flight; headless Chromium (Debian's) loads
 # it, takes a screenshot (SHOT, default build/tests/prometheus-console.png) and every graph
-# must have drawn a line: none may say "No timeseries returned" or "Error loading data".
+# must have drawn a line: none may say "No timeseries returned" or "Error loading data". Every
+# metric Prometheus scraped must be in the server's catalog (--print-metrics).
 #   usage: prometheus_console_test.sh SERVER_EXE FLEET_EXE SIM_EXE REPO_ROOT [SHOT]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -66,8 +67,20 @@ for _ in $(seq 60); do
   sleep 0.5
 done
 
+# What Prometheus scraped from the running server is all in the server's catalog (the names the
+# metric_names test checks the dashboards against).
+scraped=$(curl -sf --get http://127.0.0.1:$pport/api/v1/label/__name__/values | grep -oE 'mppi_[a-z0-9_]+' | sort -u)
+catalog=$("$server_exe" --print-metrics | grep -oE '^\| mppi_[a-z0-9_]+' | cut -c3-)
+for name in $scraped; do
+  base=$(sed -E 's/_(bucket|sum|count)$//' <<< "$name")
+  grep -qx "$name" <<< "$catalog" || grep -qx "$base" <<< "$catalog" ||
+    { echo "FAIL: the server exported $name, which --print-metrics does not list"; exit 1; }
+done
+[[ $(wc -w <<< "$scraped") -ge 10 ]] || { echo "FAIL: Prometheus scraped only: $scraped"; exit 1; }
+
 url="http://127.0.0.1:$pport/consoles/mppi.html?range_s=60"
 browse() { timeout 120 "$chromium" --headless --no-sandbox --disable-gpu --disable-dev-shm-usage --hide-scrollbars \
+  --disable-quic --no-first-run --disable-background-networking --disable-component-update --disable-sync \
   --user-data-dir="$work/chromium" --virtual-time-budget=15000 "$@" "$url"; }
 browse --window-size=1400,1300 --screenshot="$shot" > chromium.log 2>&1 ||
   { echo "FAIL: chromium's screenshot"; tail -20 chromium.log; exit 1; }
