@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Issue 14 on one GPU box: mppi-server (cuda backend) pinned to the first half of the cores,
 # mppi-fleet's load processes to the second half, K=512 N=20, 100 Hz per drone, a sweep of
-# fleet sizes; then, where the bundle carries perf (GPU_EXTRA=/usr/bin/perf scripts/gpu_bundle.sh),
-# a profile of the server at each of PROFILE_DRONES. Expects .gpu/ (scripts/gpu_bundle.sh with
-# mppi-server and mppi-fleet).
-#   usage: [DRONES="128 256 512 1024"] [SECONDS_PER=5] [PROFILE_DRONES="512 1024"] [SERVER_FLAGS=...]
-#          bench/gpu_fleet_run.sh OUT
+# fleet sizes for each server configuration of SERVER_VARIANTS (';'-separated flag sets, "" the
+# defaults); then, where the bundle carries perf (GPU_EXTRA=/usr/bin/perf scripts/gpu_bundle.sh),
+# a profile of the default server at each of PROFILE_DRONES. Expects .gpu/ (scripts/gpu_bundle.sh
+# with mppi-server and mppi-fleet).
+#   usage: [DRONES="128 256 512 1024"] [SECONDS_PER=5] [SERVER_VARIANTS="; --executor-threads 64"]
+#          [PROFILE_DRONES="512 1024"] bench/gpu_fleet_run.sh OUT
 set -uo pipefail
 out=${1:-${OUT:-/tmp/gpu-out}}
 mkdir -p "$out"
@@ -14,19 +15,38 @@ bin=$PWD/.gpu/bin
 cores=$(nproc)
 half=$((cores / 2))
 server_cpus="0-$((half - 1))" client_cpus="$half-$((cores - 1))"
-echo "== fleet: server on CPUs $server_cpus, load on CPUs $client_cpus, server flags: ${SERVER_FLAGS:-none}"
-# shellcheck disable=SC2086 # SERVER_FLAGS is a list of flags
-taskset -c "$server_cpus" "$bin/mppi-server" --backend cuda --listen 127.0.0.1:50061 --metrics 127.0.0.1:9464 \
-  --threads "$half" ${SERVER_FLAGS:-} > "$out/fleet-server.log" 2>&1 &
-server=$!
-sleep 3
+
+# usage: start_server LOG FLAGS...   (sets server)
+start_server() {
+  local log=$1
+  shift
+  taskset -c "$server_cpus" "$bin/mppi-server" --backend cuda --listen 127.0.0.1:50061 --metrics 127.0.0.1:9464 \
+    --threads "$half" "$@" > "$log" 2>&1 &
+  server=$!
+  sleep 3
+}
+stop_server() {
+  kill "$server"
+  wait "$server" 2>/dev/null
+}
 fleet() {
   timeout 300 "$bin/mppi-fleet" --server 127.0.0.1:50061 --metrics http://127.0.0.1:9464/metrics \
     --processes "$half" --connections 64 --client-cpus "$client_cpus" --rollouts 512 --horizon 20 "$@"
 }
-fleet --drones ${DRONES:-128 256 512 1024} --seconds "${SECONDS_PER:-5}" 2>&1 | tee "$out/fleet.txt"
+
+IFS=';' read -r -a variants <<< "${SERVER_VARIANTS:-}"
+[[ ${#variants[@]} -gt 0 ]] || variants=("")
+for i in "${!variants[@]}"; do
+  flags=${variants[$i]}
+  echo "== fleet: server on CPUs $server_cpus, load on CPUs $client_cpus, server flags: ${flags:-defaults}"
+  # shellcheck disable=SC2086 # a flag set
+  start_server "$out/fleet-server-$i.log" $flags
+  fleet --drones ${DRONES:-128 256 512 1024} --seconds "${SECONDS_PER:-5}" 2>&1 | tee "$out/fleet-$i.txt"
+  stop_server
+done
 
 if [[ -x $bin/perf ]]; then
+  start_server "$out/fleet-server-profile.log"
   for d in ${PROFILE_DRONES:-512 1024}; do
     echo "== profile of the server at $d drones (perf, 3 s, 997 Hz, user and kernel where allowed)"
     fleet --drones "$d" --seconds 9 > "$out/fleet-profile-$d.txt" 2>&1 &
@@ -44,5 +64,5 @@ if [[ -x $bin/perf ]]; then
       rm -f "$out/perf-$d.data"  # large; the reports stay
     fi
   done
+  stop_server
 fi
-kill "$server"; wait "$server" 2>/dev/null

@@ -6,10 +6,10 @@ packages=(
   build-essential cmake ninja-build pkg-config git curl
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libeigen3-dev prometheus-cpp-dev libsqlite3-dev sqlite3 libsqlitecpp-dev nlohmann-json3-dev libcli11-dev
-  libgtest-dev libgmock-dev libbenchmark-dev coinor-libipopt-dev prometheus
+  libgtest-dev libgmock-dev libbenchmark-dev coinor-libipopt-dev liblapack-dev libblas-dev prometheus
   clang-format clang-tidy clang libclang-rt-14-dev python3-matplotlib openssl
   slurmctld slurmd slurm-client munge python3-kubernetes python3-yaml libcurl4-openssl-dev
-  python3-grpcio python3-protobuf chromium
+  python3-grpcio python3-protobuf chromium podman runc debootstrap
 )
 missing=()
 for p in "${packages[@]}"; do

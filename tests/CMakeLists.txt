@@ -131,3 +131,8 @@ add_test(NAME plots COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.sh $<TARGET_FI
                             $<TARGET_FILE:mppi-experiment> ${PROJECT_BINARY_DIR}/sim_client/mppi-plot
                             ${PROJECT_SOURCE_DIR}/data/tracks/obstacles-pillar.json)
 set_tests_properties(plots PROPERTIES TIMEOUT 300 LABELS integration)
+
+# The CPU container image built with podman and flown against (skips without podman/debootstrap;
+# the image build compiles the server again: minutes).
+add_test(NAME container COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/container_test.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:mppi-sim>)
+set_tests_properties(container PROPERTIES TIMEOUT 2400 LABELS "integration;container")
