@@ -17,8 +17,7 @@ long stepsOver(const std::vector<double>& latency_s, double limit_s) {
   return std::count_if(latency_s.begin(), latency_s.end(), [limit_s](double s) { return s > limit_s; });
 }
 
-FleetDroneResult flyFleetDrone(const std::shared_ptr<grpc::Channel>& channel, const FleetDroneOptions& o) {
-  FleetDroneResult result;
+v1::SessionConfig fleetSessionConfig(const FleetDroneOptions& o) {
   v1::SessionConfig config;
   config.set_preset("thesis-sim");
   config.set_client_name("fleet-" + std::to_string(o.index));
@@ -31,6 +30,19 @@ FleetDroneResult flyFleetDrone(const std::shared_ptr<grpc::Channel>& channel, co
   w->set_x(2.0 * column);
   w->set_y(2.0 * row);
   w->set_z(5.0);
+  return config;
+}
+
+core::State fleetStartState(int index) {
+  core::State x0;
+  const int column = index % 32, row = index / 32;  // the grid place, as in fleetSessionConfig
+  x0.position = {2.0f * static_cast<float>(column), 2.0f * static_cast<float>(row), 5.0f};
+  return x0;
+}
+
+FleetDroneResult flyFleetDrone(const std::shared_ptr<grpc::Channel>& channel, const FleetDroneOptions& o) {
+  FleetDroneResult result;
+  const v1::SessionConfig config = fleetSessionConfig(o);
   v1::SessionAccepted accepted;
   grpc::Status status;
   auto stream = client::ControlStream::open(channel, config, &accepted, &status, std::chrono::milliseconds(30000));
@@ -39,9 +51,7 @@ FleetDroneResult flyFleetDrone(const std::shared_ptr<grpc::Channel>& channel, co
     return result;
   }
   const auto model = core::makeDroneModel(*core::findDronePreset("thesis-sim"));
-  core::State x0;
-  x0.position = {2.0f * static_cast<float>(column), 2.0f * static_cast<float>(row), 5.0f};
-  IdealSimulator drone(model, x0);
+  IdealSimulator drone(model, fleetStartState(o.index));
   std::mt19937 rng(static_cast<unsigned>(o.index));
   const auto period = std::chrono::microseconds(10000);
   auto next = o.start + std::chrono::microseconds(std::uniform_int_distribution<int>(0, 9999)(rng));

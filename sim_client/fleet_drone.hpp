@@ -9,6 +9,9 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include "core/state.hpp"
+#include "mppi/v1/control.pb.h"
+
 namespace mppi::sim {
 
 struct FleetDroneOptions {
@@ -24,6 +27,11 @@ struct FleetDroneResult {
   std::vector<double> latency_s;  ///< per recorded step
   bool failed = false;            ///< the session did not open, or a command never came
 };
+
+/// The drone's session: thesis-sim, K and N of the options, one waypoint 5 m up its grid point.
+v1::SessionConfig fleetSessionConfig(const FleetDroneOptions& options);
+/// Hovering at its grid point (2 m apart, 32 to a row, 5 m up).
+core::State fleetStartState(int index);
 
 FleetDroneResult flyFleetDrone(const std::shared_ptr<grpc::Channel>& channel, const FleetDroneOptions& options);
 

@@ -23,6 +23,7 @@
 
 #include "client/control_client.hpp"
 #include "sim_client/fleet_drone.hpp"
+#include "sim_client/fleet_reactors.hpp"
 #include "sim_client/flight_stats.hpp"
 
 namespace {
@@ -118,16 +119,7 @@ struct ChildResult {
   }
   std::vector<std::shared_ptr<grpc::Channel>> channels;
   for (int c = 0; c < std::max(1, connections); ++c) channels.push_back(client::connect(server, true));
-  std::vector<sim::FleetDroneResult> results(drones.size());
-  std::vector<std::thread> threads;
-  for (size_t i = 0; i < drones.size(); ++i) {
-    threads.emplace_back([&, i] {
-      sim::FleetDroneOptions o = base;
-      o.index = drones[i];
-      results[i] = sim::flyFleetDrone(channels[i % channels.size()], o);
-    });
-  }
-  for (auto& t : threads) t.join();
+  const std::vector<sim::FleetDroneResult> results = sim::flyFleetDronesPaced(channels, drones, base);
   std::ofstream out(path, std::ios::binary);
   for (const auto& r : results) {
     const int failed = r.failed ? 1 : 0;
