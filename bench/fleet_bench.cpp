@@ -27,6 +27,7 @@
 #include "server/service/backend_registry.hpp"
 #include "server/service/control_service.hpp"
 #include "sim_client/fleet_drone.hpp"
+#include "sim_client/fleet_reactors.hpp"
 #include "sim_client/flight_stats.hpp"
 #include "tests/support/loopback_server.hpp"
 
@@ -39,7 +40,7 @@ struct FleetResult {
   std::vector<double> latency_s;  ///< state sent -> command received, per recorded step
 };
 
-/// One drone (sim::flyFleetDrone), its steps added to `out`.
+/// One drone on a thread of its own (sim::flyFleetDrone: the abusive, unpaced ones), its steps added to `out`.
 void flyDrone(const std::shared_ptr<grpc::Channel>& channel, int index, int rollouts, int horizon, double seconds,
               bool paced, Clock::time_point start, FleetResult* out, std::mutex* mutex, std::atomic<int>* failures) {
   sim::FleetDroneOptions options;
@@ -192,9 +193,22 @@ int main(int argc, char** argv) {
     const auto start = Clock::now() + std::chrono::milliseconds(200 + 2 * d);  // all sessions open first
     std::vector<std::thread> drones;
     ResourceSampler resources(std::max(1.0, 0.1 * seconds), sample_s);
-    for (int i = 0; i < d; ++i)
-      drones.emplace_back(flyDrone, channels[i % channels.size()], i, rollouts, horizon, seconds, true, start, &result,
-                          &mutex, &failures);
+    // The paced fleet as callback reactors on one pacer thread (sim::flyFleetDronesPaced): a
+    // thread per drone made the clients, not the server, set the latency (docs/fleet.md).
+    drones.emplace_back([&, d] {
+      sim::FleetDroneOptions base;
+      base.rollouts = rollouts;
+      base.horizon = horizon;
+      base.seconds = seconds;
+      base.start = start;
+      std::vector<int> indices(static_cast<size_t>(d));
+      for (int i = 0; i < d; ++i) indices[static_cast<size_t>(i)] = i;
+      for (const auto& r : sim::flyFleetDronesPaced(channels, indices, base)) {
+        if (r.failed) failures.fetch_add(1);
+        std::lock_guard<std::mutex> lock(mutex);
+        result.latency_s.insert(result.latency_s.end(), r.latency_s.begin(), r.latency_s.end());
+      }
+    });
     std::atomic<int> abusive_failures{0};
     for (int i = 0; i < abusive; ++i) {  // their own connection each, as separate clients would have
       auto channel = client::connect(server.address(), true);
