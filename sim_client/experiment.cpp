@@ -224,9 +224,9 @@ std::string experimentMarkdown(const ExperimentPlan& plan, const std::vector<Run
 std::string experimentRunsCsv(const ExperimentPlan& plan, const std::vector<RunRecord>& records) {
   std::string csv =
       "track,variant,run,seed,ran,success,crash,collisions,waypoints_passed,waypoints_total,distance_m,time_s,"
-      "speed_mean_m_s,speed_std_m_s,speed_max_m_s,failsafe_steps,primitive_steps,fallback_steps,reference_distance_"
-      "mean_m,"
-      "reference_distance_std_m,reference_distance_max_m,failovers,longest_resume_s,solve_p50_us,solve_p99_us,error\n";
+      "speed_mean_m_s,speed_std_m_s,speed_max_m_s,failsafe_steps,primitive_steps,fallback_steps,"
+      "reference_distance_mean_m,reference_distance_std_m,reference_distance_max_m,failovers,longest_resume_s,"
+      "solve_p50_us,solve_p99_us,error\n";
   char buf[512];
   for (const auto& r : records) {
     const FlightResult& f = r.result;

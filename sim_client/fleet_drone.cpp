@@ -17,6 +17,13 @@ long stepsOver(const std::vector<double>& latency_s, double limit_s) {
   return std::count_if(latency_s.begin(), latency_s.end(), [limit_s](double s) { return s > limit_s; });
 }
 
+core::State fleetStartState(int index) {
+  core::State x0;
+  const int column = index % 32, row = index / 32;
+  x0.position = {2.0f * static_cast<float>(column), 2.0f * static_cast<float>(row), 5.0f};
+  return x0;
+}
+
 v1::SessionConfig fleetSessionConfig(const FleetDroneOptions& o) {
   v1::SessionConfig config;
   config.set_preset("thesis-sim");
@@ -25,19 +32,8 @@ v1::SessionConfig fleetSessionConfig(const FleetDroneOptions& o) {
   config.mutable_settings()->set_rollouts(o.rollouts);
   config.mutable_settings()->set_horizon_steps(o.horizon);
   config.mutable_settings()->set_seed(static_cast<std::uint64_t>(o.index) + 1);
-  const int column = o.index % 32, row = o.index / 32;
-  auto* w = config.add_waypoints_m();
-  w->set_x(2.0 * column);
-  w->set_y(2.0 * row);
-  w->set_z(5.0);
+  wire::toProto(fleetStartState(o.index).position, config.add_waypoints_m());  // hover where it starts
   return config;
-}
-
-core::State fleetStartState(int index) {
-  core::State x0;
-  const int column = index % 32, row = index / 32;  // the grid place, as in fleetSessionConfig
-  x0.position = {2.0f * static_cast<float>(column), 2.0f * static_cast<float>(row), 5.0f};
-  return x0;
 }
 
 FleetDroneResult flyFleetDrone(const std::shared_ptr<grpc::Channel>& channel, const FleetDroneOptions& o) {
