@@ -55,6 +55,8 @@ pod logs "$name" 2>&1 | grep -E "primitive|listening" | head -3
   --require-success > "$work/sim.txt" 2>&1 ||
   { echo "FAIL: the flight against the container"; cat "$work/sim.txt"; pod logs "$name" | tail; exit 1; }
 grep -E "^\| eval-1" "$work/sim.txt"
-curl -sf http://127.0.0.1:$mport/metrics | grep -q "^mppi_primitive_query_duration_seconds_count [1-9]" ||
+# Read whole, then searched: `curl | grep -q` under pipefail fails when grep stops reading early.
+metrics=$(curl -sf http://127.0.0.1:$mport/metrics) || { echo "FAIL: the container's /metrics did not answer"; exit 1; }
+grep -q "^mppi_primitive_query_duration_seconds_count [1-9]" <<< "$metrics" ||
   { echo "FAIL: the container's /metrics shows no primitive query"; exit 1; }
 echo "PASS"
