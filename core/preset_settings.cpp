@@ -21,12 +21,43 @@ void applyThesisTable57(MppiSettings* s) {
   s->reference_max_lead_m = 1.5f;
 }
 
+void applyMrsX500Defaults(MppiSettings* s) {
+  applyThesisTable57(s);
+  // Beyond Table 5.7 (docs/realistic-plant.md, x500 sweep, 20 runs each on the realistic plant):
+  // a 3 m leash lets the slow-turning x500 carry its speed through the corners (linear 2.05x ->
+  // 1.87x the time-optimal lap; 2 m gains nothing, 5 m overshoots), and its primitives' stored
+  // inputs, bang-bang at the rate limits, make a poor nominal tail for it (2.59x -> 2.05x at
+  // 1.5 m without them, 1.84x with the 3 m leash).
+  s->reference_max_lead_m = 3.0f;
+  s->input_init = InputInit::kRepeatLast;
+}
+
 bool applyPresetSettings(const std::string& preset, MppiSettings* settings) {
   if (preset == "mrs-x500") {
-    applyThesisTable57(settings);
+    applyMrsX500Defaults(settings);
     return true;
   }
   return false;
+}
+
+const std::vector<NamedSettings>& namedSettingsPresets() {
+  static const std::vector<NamedSettings> presets = {
+      {"thesis-table52", "thesis Table 5.2 (the simulated drone, 5.2) with the linear reference of 5.3",
+       [] { return thesisTable52Settings(); }},
+      {"thesis-table57", "thesis Table 5.7 (the MRS x500, 5.3)",
+       [] {
+         MppiSettings s;
+         applyThesisTable57(&s);
+         return s;
+       }},
+  };
+  return presets;
+}
+
+const NamedSettings* findNamedSettings(std::string_view name) {
+  for (const auto& p : namedSettingsPresets())
+    if (name == p.name) return &p;
+  return nullptr;
 }
 
 }  // namespace mppi::core

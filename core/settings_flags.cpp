@@ -1,8 +1,11 @@
 #include "core/settings_flags.hpp"
 
+#include "core/preset_settings.hpp"
+
 #include <algorithm>
 #include <map>
 #include <sstream>
+#include <stdexcept>
 
 namespace mppi::core {
 
@@ -65,6 +68,47 @@ std::vector<std::string> givenSettings(const std::vector<std::pair<const Setting
   for (const auto& [spec, option] : flags)
     if (option->count() > 0) names.push_back(spec->name);
   return names;
+}
+
+CLI::Option* addSettingsPresetFlag(CLI::App& app, std::string& name) {
+  std::string help = "start from a named set of settings (every setting sent; given setting flags win):";
+  std::vector<std::string> names;
+  for (const auto& p : namedSettingsPresets()) {
+    help += std::string(" ") + p.name + " = " + p.doc + ";";
+    names.emplace_back(p.name);
+  }
+  help.pop_back();
+  return app.add_option("--settings-preset", name, help)->check(CLI::IsMember(names));
+}
+
+namespace {
+
+void copySetting(const SettingSpec& spec, MppiSettings& from, MppiSettings& to) {
+  switch (spec.kind) {
+    case SettingKind::kInteger: *spec.integer(to) = *spec.integer(from); break;
+    case SettingKind::kReal: *spec.real(to) = *spec.real(from); break;
+    case SettingKind::kDiagonal: *spec.diagonal(to) = *spec.diagonal(from); break;
+    case SettingKind::kSeed: *spec.seed(to) = *spec.seed(from); break;
+    case SettingKind::kChoice: spec.set_choice(to, spec.get_choice(from)); break;
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> resolveSettings(const std::string& preset_name,
+                                         const std::vector<std::pair<const SettingSpec*, CLI::Option*>>& flags,
+                                         MppiSettings& settings, const std::vector<std::string>& skip) {
+  if (preset_name.empty()) return givenSettings(flags);
+  const NamedSettings* preset = findNamedSettings(preset_name);
+  if (!preset) throw std::invalid_argument("unknown settings preset '" + preset_name + "'");
+  MppiSettings resolved = preset->make();
+  for (const auto& [spec, option] : flags)
+    if (option->count() > 0) copySetting(*spec, settings, resolved);
+  settings = resolved;
+  std::vector<std::string> all;
+  for (const SettingSpec& spec : settingSpecs())
+    if (std::find(skip.begin(), skip.end(), spec.name) == skip.end()) all.emplace_back(spec.name);
+  return all;
 }
 
 }  // namespace mppi::core

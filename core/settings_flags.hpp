@@ -23,4 +23,14 @@ std::vector<std::pair<const SettingSpec*, CLI::Option*>> addSettingFlags(CLI::Ap
 /// The names of the settings whose flags were given on the command line (after parsing).
 std::vector<std::string> givenSettings(const std::vector<std::pair<const SettingSpec*, CLI::Option*>>& flags);
 
+/// `--settings-preset NAME` (core::namedSettingsPresets()) writing the name into `name`.
+CLI::Option* addSettingsPresetFlag(CLI::App& app, std::string& name);
+
+/// After parsing: with a named preset, `settings` becomes that preset with the given flags on top
+/// and every setting but those in `skip` is sent (returned as the overrides); without one, the
+/// given flags alone. Throws std::invalid_argument for an unknown name.
+std::vector<std::string> resolveSettings(const std::string& preset_name,
+                                         const std::vector<std::pair<const SettingSpec*, CLI::Option*>>& flags,
+                                         MppiSettings& settings, const std::vector<std::string>& skip = {});
+
 }  // namespace mppi::core

@@ -183,8 +183,10 @@ int main(int argc, char** argv) {
   sim::addPlantFlags(app, plant_flags);
   const auto setting_flags = core::addSettingFlags(
       app, plan.base.settings, "Controller settings for every variant (a variant's own changes win)", {"seed"});
+  std::string settings_preset;
+  core::addSettingsPresetFlag(app, settings_preset);
   CLI11_PARSE(app, argc, argv);
-  plan.base.overrides = core::givenSettings(setting_flags);
+  plan.base.overrides = core::resolveSettings(settings_preset, setting_flags, plan.base.settings, {"seed"});
   plan.base.record_path = true;
 
   try {

@@ -75,9 +75,11 @@ int main(int argc, char** argv) {
   // The seed is per run (--noise-seed); every other setting can be sent to the server.
   const auto setting_flags = core::addSettingFlags(
       app, options.settings, "Controller settings for the sessions (unset: the server's defaults)", {"seed"});
+  std::string settings_preset;
+  core::addSettingsPresetFlag(app, settings_preset);
   CLI11_PARSE(app, argc, argv);
 
-  options.overrides = core::givenSettings(setting_flags);
+  options.overrides = core::resolveSettings(settings_preset, setting_flags, options.settings, {"seed"});
   options.command_timeout = std::chrono::microseconds(static_cast<long>(command_timeout_ms * 1000.0));
 
   std::vector<core::Track> all;

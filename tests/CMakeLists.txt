@@ -8,7 +8,9 @@ endfunction()
 
 mppi_test(core_tests dynamics_test.cpp text_file_test.cpp)
 target_link_libraries(core_tests PRIVATE mppi::core)
-target_sources(core_tests PRIVATE weights_test.cpp cost_terms_test.cpp noise_test.cpp settings_test.cpp)
+target_sources(core_tests PRIVATE weights_test.cpp cost_terms_test.cpp noise_test.cpp settings_test.cpp
+                                  settings_preset_test.cpp)
+target_link_libraries(core_tests PRIVATE mppi::settings_flags)
 target_compile_definitions(core_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 mppi_test(wire_tests wire_test.cpp)

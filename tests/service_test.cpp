@@ -158,6 +158,9 @@ TEST_F(ControlServiceTest, PresetsComeWithTheirOwnSettingsAndSessionsOverrideThe
   EXPECT_NEAR(x500.lambda(), 1e-3, 1e-9);
   EXPECT_NEAR(x500.waypoint_distance_weight(), 100.0, 1e-6);
   EXPECT_NEAR(x500.waypoint_radius_m(), 1.0, 1e-6);
+  // Beyond Table 5.7: the x500's own leash and nominal tail (docs/realistic-plant.md).
+  EXPECT_NEAR(x500.reference_max_lead_m(), 3.0, 1e-6);
+  EXPECT_EQ(x500.input_init(), v1::INPUT_INIT_REPEAT_LAST);
   EXPECT_EQ(caps.preset_settings().at("thesis-sim").horizon_steps(), caps.default_settings().horizon_steps());
 
   v1::ControlRequest req = config();

@@ -1,0 +1,75 @@
+// Named settings presets (thesis Tables 5.2 and 5.7) as the simulator clients resolve them: the
+// preset whole, the given flags on top, every setting sent.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "core/preset_settings.hpp"
+#include "core/settings_flags.hpp"
+
+namespace mppi::core {
+namespace {
+
+struct Parsed {
+  MppiSettings settings;
+  std::vector<std::string> overrides;
+};
+
+Parsed parse(std::vector<std::string> args) {
+  CLI::App app;
+  Parsed out;
+  std::string preset;
+  addSettingsPresetFlag(app, preset);
+  const auto flags = addSettingFlags(app, out.settings, "settings", {"seed"});
+  std::reverse(args.begin(), args.end());
+  args.push_back("test");
+  std::reverse(args.begin(), args.end());
+  std::vector<const char*> argv;
+  for (const auto& a : args) argv.push_back(a.c_str());
+  app.parse(static_cast<int>(argv.size()), argv.data());
+  out.overrides = resolveSettings(preset, flags, out.settings, {"seed"});
+  return out;
+}
+
+TEST(SettingsPresets, Table57IsSentWholeWithTheGivenFlagsOnTop) {
+  const Parsed p = parse({"--settings-preset", "thesis-table57", "--rollouts", "1024"});
+  EXPECT_EQ(p.settings.horizon_steps, 15);
+  EXPECT_FLOAT_EQ(p.settings.step_s, 0.1f);
+  EXPECT_FLOAT_EQ(p.settings.lambda, 1e-3f);
+  EXPECT_FLOAT_EQ(p.settings.reference_max_lead_m, 1.5f);  // Table 5.7 itself, not the x500 preset's 3 m
+  EXPECT_EQ(p.settings.input_init, InputInit::kPrimitive);
+  EXPECT_EQ(p.settings.rollouts, 1024);  // the flag wins
+  EXPECT_EQ(p.overrides.size(), settingSpecs().size() - 1);  // everything but the seed
+  EXPECT_EQ(std::find(p.overrides.begin(), p.overrides.end(), "seed"), p.overrides.end());
+}
+
+TEST(SettingsPresets, WithoutAPresetOnlyTheGivenFlagsAreSent) {
+  const Parsed p = parse({"--lambda", "5"});
+  EXPECT_FLOAT_EQ(p.settings.lambda, 5.0f);
+  EXPECT_EQ(p.overrides, std::vector<std::string>{"lambda"});
+}
+
+TEST(SettingsPresets, Table52IsTheThesisSimulation) {
+  const Parsed p = parse({"--settings-preset", "thesis-table52"});
+  EXPECT_FLOAT_EQ(p.settings.lambda, 1e-5f);
+  EXPECT_FLOAT_EQ(p.settings.costs.primitive.position, 800.0f);
+  EXPECT_EQ(validateSettings(p.settings), "");
+}
+
+TEST(SettingsPresets, AnUnknownNameIsRefusedByTheFlag) {
+  EXPECT_THROW(parse({"--settings-preset", "table-99"}), CLI::ValidationError);
+  EXPECT_EQ(findNamedSettings("table-99"), nullptr);
+}
+
+TEST(SettingsPresets, TheX500PresetStartsFromTable57) {
+  MppiSettings x500;
+  ASSERT_TRUE(applyPresetSettings("mrs-x500", &x500));
+  const MppiSettings table57 = findNamedSettings("thesis-table57")->make();
+  EXPECT_EQ(x500.horizon_steps, table57.horizon_steps);
+  EXPECT_FLOAT_EQ(x500.lambda, table57.lambda);
+  EXPECT_FLOAT_EQ(x500.reference_max_lead_m, 3.0f);
+  EXPECT_EQ(x500.input_init, InputInit::kRepeatLast);
+}
+
+}  // namespace
+}  // namespace mppi::core
