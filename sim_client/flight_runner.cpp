@@ -115,7 +115,8 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
       return false;
     }
     csv << "t_s,sequence,px,py,pz,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,thrust_cmd_n,wx_cmd,wy_cmd,wz_cmd,"
-           "rotor1_n,rotor2_n,rotor3_n,rotor4_n,round_trip_us,solve_us,failsafe,next_waypoint,tracking,primitive_id\n";
+           "rotor1_n,rotor2_n,rotor3_n,rotor4_n,round_trip_us,solve_us,failsafe,next_waypoint,tracking,primitive_id,"
+           "ref_x,ref_y,ref_z\n";
   }
 
   *result = FlightResult{};
@@ -164,6 +165,8 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
       ++result->failsafe_steps;
       if (stream->ended()) break;
     }
+    // Where the reference was at this state's time (d_ref); the state itself without a command.
+    const core::Vec3 reference = cmd ? wire::fromProto(cmd->reference_position_m()) : sim.state().position;
     const core::State sent_state = sim.state();  // the row logs the state this command answered
     const double t_sent = t;
     // The command reaches the drone after the link's latency (the failsafe is on board: at once);
@@ -194,7 +197,8 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
           << ',' << rotor[2] << ',' << rotor[3] << ',' << (failsafe ? 0.0 : rtt * 1e6) << ','
           << (cmd ? cmd->solve_duration_s() * 1e6 : 0.0) << ',' << (failsafe ? 1 : 0) << ',' << progress.next() << ','
           << (cmd ? v1::TrackedReference_Name(cmd->tracking()) : std::string("none")) << ','
-          << (cmd ? cmd->primitive_id() : 0) << '\n';
+          << (cmd ? cmd->primitive_id() : 0) << ',' << reference.x << ',' << reference.y << ',' << reference.z
+          << '\n';
     }
     const bool inside = insideObstacle(track.obstacles, sim.state().position);
     if (inside && !was_inside) ++result->collisions;  // entries, not steps inside
