@@ -255,5 +255,26 @@ TEST(WaypointController, ChangingTheTaskKeepsThePlanAndStartsTheReferenceAtTheDr
   EXPECT_NEAR(ahead.x, 0.0f, 1e-3f);
 }
 
+// The server counts a waypoint passed only clearly inside d_w (kControllerPassMargin): at the edge
+// the state it sees may be off by the estimate's noise, and a waypoint it counted too early was
+// never flown again while the true drone had missed it.
+TEST(WaypointController, AWaypointAtTheEdgeOfItsNeighbourhoodIsNotCountedYet) {
+  const auto model = core::makeDroneModel(*core::findDronePreset("thesis-sim"));
+  core::MppiSettings settings;
+  settings.rollouts = 64;
+  settings.reference = core::ReferenceKind::kLinear;
+  const float d_w = settings.costs.waypoint.radius_m;
+  ThreadPool pool(2);
+  WaypointController controller(model, settings, ControlTask{{{5.0f, 0.0f, 5.0f}, {10.0f, 0.0f, 5.0f}}, {}},
+                                std::make_unique<CpuRolloutBackend>(pool));
+  core::State x;
+  x.position = {5.0f - 0.995f * d_w, 0.0f, 5.0f};  // inside d_w, within the margin of its edge
+  EXPECT_EQ(controller.update(x, 0.0).waypoints_passed, 0);
+  x.position = {5.0f - controllerPassRadius(d_w) + 1e-4f, 0.0f, 5.0f};
+  EXPECT_EQ(controller.update(x, 0.01).waypoints_passed, 1);
+  EXPECT_LT(controllerPassRadius(d_w), d_w);
+  EXPECT_GT(controllerPassRadius(d_w), 0.95f * d_w);
+}
+
 }  // namespace
 }  // namespace mppi
