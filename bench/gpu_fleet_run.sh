@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Issue 14 on one GPU box: mppi-server (cuda backend) pinned to the first half of the cores,
+# Issue 14 on one GPU box: mppi-server (cuda backend; admission limits raised: the whole load is
+# one peer) pinned to the first half of the cores,
 # mppi-fleet's load processes to the second half, K=512 N=20, 100 Hz per drone, a sweep of
 # fleet sizes for each server configuration of SERVER_VARIANTS (';'-separated flag sets, "" the
 # defaults); then, where the bundle carries perf (GPU_EXTRA=/usr/bin/perf scripts/gpu_bundle.sh),
-# a profile of the default server at each of PROFILE_DRONES. Expects .gpu/ (scripts/gpu_bundle.sh
+# a profile of the first configuration at each of PROFILE_DRONES ("": none). Expects .gpu/ (scripts/gpu_bundle.sh
 # with mppi-server and mppi-fleet).
 #   usage: [DRONES="128 256 512 1024"] [SECONDS_PER=5] [SERVER_VARIANTS="; --executor-threads 64"]
 #          [PROFILE_DRONES="512 1024"] bench/gpu_fleet_run.sh OUT
@@ -21,7 +22,7 @@ start_server() {
   local log=$1
   shift
   taskset -c "$server_cpus" "$bin/mppi-server" --backend cuda --listen 127.0.0.1:50061 --metrics 127.0.0.1:9464 \
-    --threads "$half" "$@" > "$log" 2>&1 &
+    --threads "$half" --max-sessions 8192 --max-sessions-per-peer 8192 "$@" > "$log" 2>&1 &
   server=$!
   sleep 3
 }
@@ -45,8 +46,10 @@ for i in "${!variants[@]}"; do
   stop_server
 done
 
-if [[ -x $bin/perf ]]; then
-  start_server "$out/fleet-server-profile.log"
+if [[ -x $bin/perf && -n ${PROFILE_DRONES-512 1024} ]]; then
+  # The first configuration of SERVER_VARIANTS (its admission limits, say) is the one profiled.
+  # shellcheck disable=SC2086 # a flag set
+  start_server "$out/fleet-server-profile.log" ${variants[0]}
   for d in ${PROFILE_DRONES:-512 1024}; do
     echo "== profile of the server at $d drones (perf, 3 s, 997 Hz, user and kernel where allowed)"
     fleet --drones "$d" --seconds 9 > "$out/fleet-profile-$d.txt" 2>&1 &
