@@ -85,11 +85,21 @@ namespace {
 
 void copySetting(const SettingSpec& spec, MppiSettings& from, MppiSettings& to) {
   switch (spec.kind) {
-    case SettingKind::kInteger: *spec.integer(to) = *spec.integer(from); break;
-    case SettingKind::kReal: *spec.real(to) = *spec.real(from); break;
-    case SettingKind::kDiagonal: *spec.diagonal(to) = *spec.diagonal(from); break;
-    case SettingKind::kSeed: *spec.seed(to) = *spec.seed(from); break;
-    case SettingKind::kChoice: spec.set_choice(to, spec.get_choice(from)); break;
+    case SettingKind::kInteger:
+      *spec.integer(to) = *spec.integer(from);
+      break;
+    case SettingKind::kReal:
+      *spec.real(to) = *spec.real(from);
+      break;
+    case SettingKind::kDiagonal:
+      *spec.diagonal(to) = *spec.diagonal(from);
+      break;
+    case SettingKind::kSeed:
+      *spec.seed(to) = *spec.seed(from);
+      break;
+    case SettingKind::kChoice:
+      spec.set_choice(to, spec.get_choice(from));
+      break;
   }
 }
 

@@ -197,8 +197,7 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
           << ',' << rotor[2] << ',' << rotor[3] << ',' << (failsafe ? 0.0 : rtt * 1e6) << ','
           << (cmd ? cmd->solve_duration_s() * 1e6 : 0.0) << ',' << (failsafe ? 1 : 0) << ',' << progress.next() << ','
           << (cmd ? v1::TrackedReference_Name(cmd->tracking()) : std::string("none")) << ','
-          << (cmd ? cmd->primitive_id() : 0) << ',' << reference.x << ',' << reference.y << ',' << reference.z
-          << '\n';
+          << (cmd ? cmd->primitive_id() : 0) << ',' << reference.x << ',' << reference.y << ',' << reference.z << '\n';
     }
     const bool inside = insideObstacle(track.obstacles, sim.state().position);
     if (inside && !was_inside) ++result->collisions;  // entries, not steps inside

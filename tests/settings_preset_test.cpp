@@ -38,7 +38,7 @@ TEST(SettingsPresets, Table57IsSentWholeWithTheGivenFlagsOnTop) {
   EXPECT_FLOAT_EQ(p.settings.lambda, 1e-3f);
   EXPECT_FLOAT_EQ(p.settings.reference_max_lead_m, 1.5f);  // Table 5.7 itself, not the x500 preset's 3 m
   EXPECT_EQ(p.settings.input_init, InputInit::kPrimitive);
-  EXPECT_EQ(p.settings.rollouts, 1024);  // the flag wins
+  EXPECT_EQ(p.settings.rollouts, 1024);                      // the flag wins
   EXPECT_EQ(p.overrides.size(), settingSpecs().size() - 1);  // everything but the seed
   EXPECT_EQ(std::find(p.overrides.begin(), p.overrides.end(), "seed"), p.overrides.end());
 }

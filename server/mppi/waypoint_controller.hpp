@@ -54,7 +54,9 @@ struct ControlStep {
 /// margin such a drone keeps the waypoint until it is clearly inside. 2 %: 2 cm at d_w 1 m, 1 cm
 /// at 0.5 m, three times the per-axis noise of the reference estimate (3.5 mm).
 inline constexpr float kControllerPassMargin = 0.02f;
-inline float controllerPassRadius(float waypoint_radius_m) { return waypoint_radius_m * (1.0f - kControllerPassMargin); }
+inline float controllerPassRadius(float waypoint_radius_m) {
+  return waypoint_radius_m * (1.0f - kControllerPassMargin);
+}
 
 class WaypointController {
  public:
