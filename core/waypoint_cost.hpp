@@ -17,4 +17,18 @@ MPPI_HD bool inWaypointNeighbourhood(const WaypointReward& w, Vec3 p, Vec3 waypo
   return squaredNorm(p - waypoint) <= w.radius_m * w.radius_m;
 }
 
+/// The controller aims at and counts a waypoint only inside d_w less this fraction of it - both
+/// the rollouts' reward (Eq. 4.8) and the server's "passed". The state it is sent carries
+/// estimation noise, and a drone that skims the edge (seen: 1.0004 m from the waypoint with d_w =
+/// 1 m) was counted as passed by the server while the truth - the simulator's judge, or the
+/// mission - says it missed: the reference moved on and the waypoint was never flown again (4 of
+/// 880 x500 runs with a 3 m leash). The reward shrinks with the count: with the reward at d_w the
+/// rollouts aimed exactly at its edge, and a count at less than d_w then made the agile drone
+/// fly back for waypoints it had passed (linear laps 1.44x -> 1.65x the time-optimal one).
+/// 2 %: 2 cm at d_w 1 m, 1 cm at 0.5 m, three times the per-axis noise of the reference estimate.
+inline constexpr float kControllerPassMargin = 0.02f;
+MPPI_HD float controllerPassRadius(float waypoint_radius_m) {
+  return waypoint_radius_m * (1.0f - kControllerPassMargin);
+}
+
 }  // namespace mppi::core

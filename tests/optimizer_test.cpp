@@ -255,7 +255,7 @@ TEST(WaypointController, ChangingTheTaskKeepsThePlanAndStartsTheReferenceAtTheDr
   EXPECT_NEAR(ahead.x, 0.0f, 1e-3f);
 }
 
-// The server counts a waypoint passed only clearly inside d_w (kControllerPassMargin): at the edge
+// The server counts a waypoint passed only clearly inside d_w (core::kControllerPassMargin): at the edge
 // the state it sees may be off by the estimate's noise, and a waypoint it counted too early was
 // never flown again while the true drone had missed it.
 TEST(WaypointController, AWaypointAtTheEdgeOfItsNeighbourhoodIsNotCountedYet) {
@@ -270,10 +270,10 @@ TEST(WaypointController, AWaypointAtTheEdgeOfItsNeighbourhoodIsNotCountedYet) {
   core::State x;
   x.position = {5.0f - 0.995f * d_w, 0.0f, 5.0f};  // inside d_w, within the margin of its edge
   EXPECT_EQ(controller.update(x, 0.0).waypoints_passed, 0);
-  x.position = {5.0f - controllerPassRadius(d_w) + 1e-4f, 0.0f, 5.0f};
+  x.position = {5.0f - core::controllerPassRadius(d_w) + 1e-4f, 0.0f, 5.0f};
   EXPECT_EQ(controller.update(x, 0.01).waypoints_passed, 1);
-  EXPECT_LT(controllerPassRadius(d_w), d_w);
-  EXPECT_GT(controllerPassRadius(d_w), 0.95f * d_w);
+  EXPECT_LT(core::controllerPassRadius(d_w), d_w);
+  EXPECT_GT(core::controllerPassRadius(d_w), 0.95f * d_w);
 }
 
 }  // namespace

@@ -30,6 +30,8 @@ MppiOptimizer::Output MppiOptimizer::iterate(const core::State& measured, const 
   p.model = model_;
   p.weights = settings_.costs;
   p.weights.tracking = reference_weights;
+  // The rollouts are rewarded where the controller counts a pass (core/waypoint_cost.hpp).
+  p.weights.waypoint.radius_m = core::controllerPassRadius(settings_.costs.waypoint.radius_m);
   p.start_target = start_target;
   p.initial_state = measured;
   p.previous_control = previous_;

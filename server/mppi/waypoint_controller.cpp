@@ -48,7 +48,7 @@ WaypointController::WaypointController(const core::DroneModel& model, const core
     : task_(std::move(task)),
       backend_(std::move(backend)),
       optimizer_(model, settings, *backend_),
-      progress_(task_.waypoints, controllerPassRadius(settings.costs.waypoint.radius_m)),
+      progress_(task_.waypoints, core::controllerPassRadius(settings.costs.waypoint.radius_m)),
       make_reference_(std::move(make_reference)),
       reference_samples_(static_cast<size_t>(settings.horizon_steps)) {}
 
@@ -112,7 +112,7 @@ void WaypointController::changeTask(std::optional<std::vector<core::Vec3>> remai
     task_.waypoints.resize(static_cast<size_t>(passed));
     task_.waypoints.insert(task_.waypoints.end(), remaining->begin(), remaining->end());
     progress_ = core::WaypointProgress(task_.waypoints,
-                                       controllerPassRadius(optimizer_.settings().costs.waypoint.radius_m), passed);
+                                       core::controllerPassRadius(optimizer_.settings().costs.waypoint.radius_m), passed);
   }
   if (obstacles) task_.obstacles = std::move(*obstacles);
   if (reference_speed_m_s) optimizer_.setReferenceSpeed(*reference_speed_m_s);

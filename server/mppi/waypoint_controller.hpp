@@ -46,18 +46,6 @@ struct ControlStep {
   IterationStats stats;
 };
 
-/// The controller counts a waypoint passed only well inside its neighbourhood: within d_w less
-/// this fraction of it. The state it is sent carries estimation noise, and a drone that skims the
-/// edge (seen: 1.0004 m from the waypoint with d_w = 1 m) was counted as passed by the server
-/// while the truth - the simulator's judge, or the mission - says it missed: the reference moved
-/// on and the waypoint was never flown again (3 of 480 x500 runs with a 3 m leash). With the
-/// margin such a drone keeps the waypoint until it is clearly inside. 2 %: 2 cm at d_w 1 m, 1 cm
-/// at 0.5 m, three times the per-axis noise of the reference estimate (3.5 mm).
-inline constexpr float kControllerPassMargin = 0.02f;
-inline float controllerPassRadius(float waypoint_radius_m) {
-  return waypoint_radius_m * (1.0f - kControllerPassMargin);
-}
-
 class WaypointController {
  public:
   WaypointController(const core::DroneModel& model, const core::MppiSettings& settings, ControlTask task,
