@@ -21,8 +21,10 @@ server_cpus="0-$((half - 1))" client_cpus="$half-$((cores - 1))"
 start_server() {
   local log=$1
   shift
+  local threads=(--threads "$half")
+  [[ " $* " == *" --threads "* ]] && threads=()  # a configuration that sets its own
   taskset -c "$server_cpus" "$bin/mppi-server" --backend cuda --listen 127.0.0.1:50061 --metrics 127.0.0.1:9464 \
-    --threads "$half" --max-sessions 8192 --max-sessions-per-peer 8192 "$@" > "$log" 2>&1 &
+    "${threads[@]}" --max-sessions 8192 --max-sessions-per-peer 8192 "$@" > "$log" 2>&1 &
   server=$!
   sleep 3
 }
