@@ -25,7 +25,8 @@ MPPI_HD bool inWaypointNeighbourhood(const WaypointReward& w, Vec3 p, Vec3 waypo
 /// 880 x500 runs with a 3 m leash). The reward shrinks with the count: with the reward at d_w the
 /// rollouts aimed exactly at its edge, and a count at less than d_w then made the agile drone
 /// fly back for waypoints it had passed (linear laps 1.44x -> 1.65x the time-optimal one).
-/// 2 %: 2 cm at d_w 1 m, 1 cm at 0.5 m, three times the per-axis noise of the reference estimate.
+/// 2 %: 2 cm at d_w 1 m, 1 cm at 0.5 m: at least three times the per-axis noise of the reference
+/// estimate (3.5 mm).
 inline constexpr float kControllerPassMargin = 0.02f;
 MPPI_HD float controllerPassRadius(float waypoint_radius_m) {
   return waypoint_radius_m * (1.0f - kControllerPassMargin);

@@ -165,9 +165,9 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
       ++result->failsafe_steps;
       if (stream->ended()) break;
     }
-    // Where the reference was at this state's time (d_ref); the state itself without a command.
-    const core::Vec3 reference = cmd ? wire::fromProto(cmd->reference_position_m()) : sim.state().position;
     const core::State sent_state = sim.state();  // the row logs the state this command answered
+    // Where the reference was at this state's time (d_ref); the state itself without a command.
+    const core::Vec3 reference = cmd ? wire::fromProto(cmd->reference_position_m()) : sent_state.position;
     const double t_sent = t;
     // The command reaches the drone after the link's latency (the failsafe is on board: at once);
     // the plant flies each command from its arrival, so a period may hold two.

@@ -21,9 +21,7 @@ Parsed parse(std::vector<std::string> args) {
   std::string preset;
   addSettingsPresetFlag(app, preset);
   const auto flags = addSettingFlags(app, out.settings, "settings", {"seed"});
-  std::reverse(args.begin(), args.end());
-  args.push_back("test");
-  std::reverse(args.begin(), args.end());
+  args.insert(args.begin(), "test");  // argv[0]
   std::vector<const char*> argv;
   for (const auto& a : args) argv.push_back(a.c_str());
   app.parse(static_cast<int>(argv.size()), argv.data());
