@@ -11,7 +11,8 @@ targets=${GPU_TARGETS:-"gpu_tests cuda_iteration_bench fleet_bench mppi-server m
 cmake --build "$build" --target $targets
 rm -rf "$root/.gpu"
 declare -A where=([gpu_tests]=tests [cuda_iteration_bench]=bench [fleet_bench]=bench [mppi-server]=server
-                  [mppi-sim]=sim_client [mppi-experiment]=sim_client [mppi-fleet]=sim_client)
+                  [mppi-sim]=sim_client [mppi-experiment]=sim_client [mppi-fleet]=sim_client
+                  [mppi-db]=db [db_density_bench]=bench)
 executables=()
 for t in $targets; do executables+=("$build/${where[$t]}/$t"); done
 for extra in ${GPU_EXTRA:-}; do executables+=("$extra"); done
