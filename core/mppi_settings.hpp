@@ -54,6 +54,9 @@ struct MppiSettings {
   /// How far the reference may run ahead of the drone's projection on the path; the thesis's
   /// reference is purely time-indexed and leaves a drone that fell behind for good.
   float reference_max_lead_m = 2.0f;
+  /// The linear reference's acceleration limit at the start, the corners and the end; 0: the
+  /// thesis's one speed throughout, which no drone can follow at a corner.
+  float reference_max_accel_m_s2 = 0.0f;
   std::uint64_t seed = 1;              ///< noise seed: same seed, same flight
   /// Motion primitives (thesis 4.2-4.3), the linear reference where the database has none: they
   /// fly the evaluation tracks in 1.24x the time-optimal lap against linear's 1.44x.

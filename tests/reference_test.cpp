@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <vector>
 
 #include "core/waypoint_progress.hpp"
@@ -40,6 +41,43 @@ TEST(LinearWaypointReference, WaitsAtAWaypointUntilItIsPassedAndStopsAtTheEnd) {
   ref.holdAtWaypoint(1);
   for (int i = 0; i < 300; ++i) ref.advance(test::stateAt(ref.pointAt(ref.progress())), 0.01f);
   EXPECT_NEAR(ref.progress(), 2.0f, 1e-4f);
+}
+
+TEST(PathSpeedProfile, WithoutAnAccelerationLimitTheSpeedIsTheCruiseSpeedThroughout) {
+  const PathSpeedProfile p({{0, 0, 0}, {10, 0, 0}, {10, 10, 0}}, 3.0f, {});
+  EXPECT_FLOAT_EQ(p.speedAt(0.0f), 3.0f);
+  EXPECT_FLOAT_EQ(p.speedAt(10.0f), 3.0f);  // the corner
+  EXPECT_FLOAT_EQ(p.speedAt(20.0f), 3.0f);  // the end
+}
+
+TEST(PathSpeedProfile, StartsFromTheDronesSpeedSlowsForACornerAndStopsAtTheEnd) {
+  const float a = 2.0f, cut = 0.5f;
+  const PathSpeedProfile p({{0, 0, 0}, {20, 0, 0}, {20, 20, 0}}, 5.0f, {a, cut, 1.0f});
+  EXPECT_FLOAT_EQ(p.speedAt(0.0f), 1.0f);
+  EXPECT_NEAR(p.speedAt(2.0f), std::sqrt(1.0f + 2 * a * 2.0f), 1e-5f);
+  EXPECT_FLOAT_EQ(p.speedAt(10.0f), 5.0f);  // cruising between
+  // A right angle: the arc passing 0.5 m from the corner has radius cut sin45 / (1 - sin45).
+  const float s45 = std::sqrt(0.5f);
+  const float corner = std::sqrt(a * cut * s45 / (1 - s45));
+  EXPECT_NEAR(PathSpeedProfile::cornerSpeed(0.0f, cut, a), corner, 1e-5f);
+  EXPECT_NEAR(p.speedAt(20.0f), corner, 1e-5f);
+  EXPECT_NEAR(p.speedAt(19.0f), std::sqrt(corner * corner + 2 * a), 1e-5f);  // braking for it
+  EXPECT_FLOAT_EQ(p.speedAt(40.0f), 0.0f);
+  EXPECT_TRUE(std::isinf(PathSpeedProfile::cornerSpeed(1.0f, cut, a)));  // straight on: no limit
+}
+
+TEST(LinearWaypointReference, WithAnAccelerationLimitItStartsFromRestAndComesToRestAtTheEnd) {
+  LinearWaypointReference ref({0, 0, 0}, {{5, 0, 0}}, 4.0f, 100.0f, {2.0f, 0.25f, 0.0f});
+  std::vector<core::State> out(10);
+  ref.sample(0.1f, 10, out.data());
+  EXPECT_NEAR(out[9].position.x, 1.0f, 0.1f);  // about a t^2 / 2 after 1 s
+  EXPECT_NEAR(out[9].velocity.x, 2.0f, 0.2f);
+  for (int i = 0; i < 100; ++i) ref.advance(test::stateAt(ref.pointAt(ref.progress())), 0.01f);
+  EXPECT_NEAR(ref.progress(), 1.0f, 0.05f);  // the same, advanced in control periods
+  for (int i = 0; i < 1000; ++i) ref.advance(test::stateAt(ref.pointAt(ref.progress())), 0.01f);
+  EXPECT_NEAR(ref.progress(), 5.0f, 1e-4f);
+  ref.sample(0.1f, 3, out.data());
+  EXPECT_FLOAT_EQ(out[2].velocity.x, 0.0f);
 }
 
 TEST(WaypointProgress, PassesOnlyInOrderWithinTheRadius) {

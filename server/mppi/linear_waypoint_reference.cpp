@@ -7,11 +7,17 @@ namespace mppi {
 
 using core::Vec3;
 
+namespace {
+std::vector<Vec3> polyline(Vec3 start, const std::vector<Vec3>& waypoints) {
+  std::vector<Vec3> points{start};
+  points.insert(points.end(), waypoints.begin(), waypoints.end());
+  return points;
+}
+}  // namespace
+
 LinearWaypointReference::LinearWaypointReference(Vec3 start, const std::vector<Vec3>& waypoints,
-                                                 float speed_m_s, float max_lead_m)
-    : speed_(speed_m_s), max_lead_(max_lead_m) {
-  points_.push_back(start);
-  points_.insert(points_.end(), waypoints.begin(), waypoints.end());
+                                                 float speed_m_s, float max_lead_m, SpeedLimits limits)
+    : points_(polyline(start, waypoints)), profile_(points_, speed_m_s, limits), max_lead_(max_lead_m) {
   cumulative_.push_back(0.0f);
   for (size_t i = 1; i < points_.size(); ++i)
     cumulative_.push_back(cumulative_.back() + core::norm(points_[i] - points_[i - 1]));
@@ -64,7 +70,7 @@ float LinearWaypointReference::project(Vec3 p) const {
 void LinearWaypointReference::advance(const core::State& measured, float dt) {
   const float along = project(measured.position);  // the drone's place on the path
   const float leash = along + max_lead_;
-  const float next = std::min({s_ + speed_ * dt, leash, hold_s_});
+  const float next = std::min({profile_.advance(s_, dt, length()), leash, hold_s_});
   s_ = std::clamp(next, s_, length());  // never moves backwards
   sample_allowance_ = std::max(0.0f, max_lead_ - core::norm(measured.position - pointAt(hold_s_)));
   // A drone already beyond the waypoint along the path has missed it: no samples beyond it, so
@@ -77,15 +83,16 @@ void LinearWaypointReference::advance(const core::State& measured, float dt) {
 
 void LinearWaypointReference::sample(float step, int count, core::State* out) const {
   const float cap = std::min(length(), hold_s_ + sample_allowance_);
+  float s = s_;
   for (int j = 0; j < count; ++j) {
-    const float s = std::min(s_ + speed_ * step * static_cast<float>(j + 1), cap);
+    s = std::min(profile_.advance(s, step, length()), cap);
     core::State ref;
     ref.position = pointAt(s);
     if (s < cap && points_.size() >= 2) {
       const int i = segmentAt(s);
       const Vec3 d = points_[i + 1] - points_[i];
       const float len = core::norm(d);
-      if (len > 0.0f) ref.velocity = (speed_ / len) * d;
+      if (len > 0.0f) ref.velocity = (profile_.speedAt(s) / len) * d;
     }
     out[j] = ref;  // level attitude and zero rates: the default State
   }

@@ -4,9 +4,12 @@
 // is tied to the drone: it never leads the drone's projection on the path by more than
 // `max_lead_m`, so a drone that falls behind is pulled along the path instead of across it, and
 // it waits at a waypoint the drone has not passed yet, so a missed waypoint is flown again
-// instead of lost (the thesis's reference ran on, and missed waypoints stayed missed).
+// instead of lost (the thesis's reference ran on, and missed waypoints stayed missed). With a
+// `max_accel` in its limits its speed follows a PathSpeedProfile (starts, corners and the end
+// within that acceleration) instead of the thesis's one speed throughout.
 #include <vector>
 
+#include "server/mppi/path_speed_profile.hpp"
 #include "server/mppi/reference_trajectory.hpp"
 
 namespace mppi {
@@ -14,7 +17,7 @@ namespace mppi {
 class LinearWaypointReference final : public ReferenceTrajectory {
  public:
   LinearWaypointReference(core::Vec3 start, const std::vector<core::Vec3>& waypoints, float speed_m_s,
-                          float max_lead_m);
+                          float max_lead_m, SpeedLimits limits = {});
   void holdAtWaypoint(int index) override;
   void advance(const core::State& measured, float dt) override;
   void sample(float step, int count, core::State* out) const override;
@@ -33,7 +36,7 @@ class LinearWaypointReference final : public ReferenceTrajectory {
 
   std::vector<core::Vec3> points_;   ///< start followed by the waypoints
   std::vector<float> cumulative_;    ///< arc length at each point
-  float speed_;
+  PathSpeedProfile profile_;
   float max_lead_;
   float s_ = 0.0f;
   float hold_s_ = 0.0f;  ///< arc length of the waypoint the reference waits at

@@ -12,12 +12,13 @@ using core::Vec3;
 
 PrimitiveWaypointReference::PrimitiveWaypointReference(const core::State& start, std::vector<Vec3> waypoints,
                                                        const PrimitiveSource& source, std::string model,
-                                                       float speed_m_s, float max_lead_m)
+                                                       float speed_m_s, float max_lead_m, SpeedLimits linear_limits)
     : waypoints_(std::move(waypoints)),
       source_(source),
       model_(std::move(model)),
       speed_(speed_m_s),
-      max_lead_(max_lead_m) {
+      max_lead_(max_lead_m),
+      linear_limits_(linear_limits) {
   startLinear(start);  // the first leg: no waypoint passed yet
   upcoming_ = query(0);
   upcoming_first_ = 0;
@@ -36,8 +37,11 @@ std::optional<PrimitiveMatch> PrimitiveWaypointReference::query(int first) {
 void PrimitiveWaypointReference::startLinear(const core::State& measured) {
   const int m = static_cast<int>(waypoints_.size());
   linear_first_ = std::min(next_, m - 1);  // after the last waypoint: hold at it
+  SpeedLimits limits = linear_limits_;
+  limits.start_speed_m_s = core::norm(measured.velocity);
   linear_ = std::make_unique<LinearWaypointReference>(
-      measured.position, std::vector<Vec3>(waypoints_.begin() + linear_first_, waypoints_.end()), speed_, max_lead_);
+      measured.position, std::vector<Vec3>(waypoints_.begin() + linear_first_, waypoints_.end()), speed_, max_lead_,
+      limits);
   linear_->reportAsFallback();
 }
 

@@ -44,10 +44,11 @@ class PrimitiveWaypointReference final : public ReferenceTrajectory {
   static constexpr float kOnCourseLookaheadS = 0.4f;
   static constexpr float kOnCourseMissM = 0.2f;
 
-  /// `source` must outlive the reference. `speed_m_s` and `max_lead_m` pace the linear stretches
-  /// and bound the lead along a primitive.
+  /// `source` must outlive the reference. `speed_m_s`, `max_lead_m` and `linear_limits` pace the
+  /// linear stretches (their start speed is the drone's there); `max_lead_m` also bounds the
+  /// lead along a primitive.
   PrimitiveWaypointReference(const core::State& start, std::vector<core::Vec3> waypoints, const PrimitiveSource& source,
-                             std::string model, float speed_m_s, float max_lead_m);
+                             std::string model, float speed_m_s, float max_lead_m, SpeedLimits linear_limits = {});
 
   void holdAtWaypoint(int index) override { next_ = index; }
   void advance(const core::State& measured, float dt) override;
@@ -83,6 +84,7 @@ class PrimitiveWaypointReference final : public ReferenceTrajectory {
   const PrimitiveSource& source_;
   std::string model_;
   float speed_, max_lead_;
+  SpeedLimits linear_limits_;
   int next_ = 0;     ///< next waypoint, as holdAtWaypoint said
   int handled_ = 0;  ///< next waypoint when the primitives were last chosen
   std::optional<Tracked> current_;

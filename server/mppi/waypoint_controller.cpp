@@ -16,10 +16,16 @@ SessionShape sessionShape(const core::MppiSettings& settings, const ControlTask&
 
 namespace {
 
+/// The linear reference's acceleration limit; its arcs pass the waypoints at half d_w, inside the
+/// neighbourhood with room for the tracking error.
+SpeedLimits linearLimits(const core::MppiSettings& s, const core::State& start) {
+  return {s.reference_max_accel_m_s2, 0.5f * s.costs.waypoint.radius_m, core::norm(start.velocity)};
+}
+
 std::unique_ptr<LinearWaypointReference> makeLinear(const core::State& start, const ControlTask& task,
                                                     const core::MppiSettings& s) {
   return std::make_unique<LinearWaypointReference>(start.position, task.waypoints, s.reference_speed_m_s,
-                                                   s.reference_max_lead_m);
+                                                   s.reference_max_lead_m, linearLimits(s, start));
 }
 
 }  // namespace
@@ -38,7 +44,7 @@ ReferenceFactory primitiveReference(const PrimitiveSource& source, std::string m
   return [&source, model = std::move(model)](const core::State& start, const ControlTask& task,
                                              const core::MppiSettings& s) {
     return std::make_unique<PrimitiveWaypointReference>(start, task.waypoints, source, model, s.reference_speed_m_s,
-                                                        s.reference_max_lead_m);
+                                                        s.reference_max_lead_m, linearLimits(s, start));
   };
 }
 
