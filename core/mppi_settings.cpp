@@ -72,6 +72,9 @@ std::vector<SettingSpec> makeSpecs() {
   return {
       integer("rollouts", "K", "rollouts per iteration", 1, 65536, [](M& m) { return &m.rollouts; }),
       integer("horizon_steps", "N", "prediction steps", 1, 200, [](M& m) { return &m.horizon_steps; }),
+      integer("input_smoothing_half_width", "",
+              "half width m of the Savitzky-Golay smoothing of the nominal after each update (0: off)", 0, 10,
+              [](M& m) { return &m.input_smoothing_half_width; }),
       real("step_s", "Δt", "s", "prediction step", 1e-3, 0.1, kClosed, [](M& m) { return &m.step_s; }),
       real("control_period_s", "", "s", "time between iterations; the nominal shifts by this much (at most N Δt)", 1e-3,
            1.0, kClosed, [](M& m) { return &m.control_period_s; }),

@@ -39,6 +39,9 @@ struct MppiSettings {
   /// references (primitive 1.36x -> 1.24x the time-optimal lap, linear 1.47x -> 1.44x: 10 runs
   /// per evaluation track, docs/experiments.md) at half the cost per iteration.
   int horizon_steps = 20;
+  /// Half width m of the Savitzky-Golay smoothing of the nominal after each update (window
+  /// 2m + 1 steps, the applied inputs before it included); 0: none, the thesis's Alg. 2.
+  int input_smoothing_half_width = 0;
   float step_s = 0.02f;                ///< Delta t of the prediction
   /// Time between two iterations (the client's state rate). When it differs from step_s the
   /// nominal sequence is shifted by control_period_s / step_s steps with linear interpolation

@@ -1,4 +1,5 @@
 #include "server/mppi/linear_waypoint_reference.hpp"
+#include "server/mppi/input_smoother.hpp"
 
 #include <gtest/gtest.h>
 
@@ -78,6 +79,48 @@ TEST(LinearWaypointReference, WithAnAccelerationLimitItStartsFromRestAndComesToR
   EXPECT_NEAR(ref.progress(), 5.0f, 1e-4f);
   ref.sample(0.1f, 3, out.data());
   EXPECT_FLOAT_EQ(out[2].velocity.x, 0.0f);
+}
+
+TEST(InputSmoother, KeepsAQuadraticAndDampsAlternatingInputs) {
+  for (int m = 2; m <= 6; ++m) {
+    float sum = 0.0f;
+    for (int i = -m; i <= m; ++i) sum += InputSmoother::weight(m, i);
+    EXPECT_NEAR(sum, 1.0f, 1e-5f) << m;
+  }
+  EXPECT_NEAR(InputSmoother::weight(2, 0), 17.0f / 35.0f, 1e-6f);  // the textbook 5-point window
+  EXPECT_NEAR(InputSmoother::weight(2, 2), -3.0f / 35.0f, 1e-6f);
+  // One nominal step per control period; the applied history continues the same quadratic.
+  InputSmoother smoother(2, 0.01f, 0.01f);
+  auto quadratic = [](int i) {
+    const auto j = static_cast<float>(i);
+    return core::Control{1.0f + 0.1f * j + 0.02f * j * j, {0.5f * j, 0, 0}};
+  };
+  for (int j = -2; j < 0; ++j) smoother.applied(quadratic(j));  // oldest first
+  std::vector<core::Control> nominal;
+  for (int j = 0; j < 8; ++j) nominal.push_back(quadratic(j));
+  smoother.smooth(nominal);
+  for (int j = 0; j < 6; ++j) {  // the last two windows run past the end (its last entry repeated)
+    EXPECT_NEAR(nominal[j].thrust, quadratic(j).thrust, 1e-4f) << j;
+    EXPECT_NEAR(nominal[j].body_rate.x, quadratic(j).body_rate.x, 1e-4f) << j;
+  }
+  InputSmoother chatter(2, 0.01f, 0.01f);
+  std::vector<core::Control> alternating;
+  for (int j = 0; j < 9; ++j) alternating.push_back({0.0f, {j % 2 ? 3.0f : -3.0f, 0, 0}});
+  chatter.smooth(alternating);
+  // The 5-point window passes 13/35 of an input that flips every step: +-3 rad/s to +-1.11.
+  EXPECT_NEAR(std::fabs(alternating[4].body_rate.x), 3.0f * 13.0f / 35.0f, 1e-5f);
+}
+
+TEST(InputSmoother, OffLeavesTheNominalAsItIs) {
+  InputSmoother off(0, 0.02f, 0.01f);
+  std::vector<core::Control> nominal{{1.0f, {3.0f, 0, 0}}, {2.0f, {-3.0f, 0, 0}}, {3.0f, {3.0f, 0, 0}}};
+  const auto before = nominal;
+  off.applied({9.0f, {9.0f, 9.0f, 9.0f}});
+  off.smooth(nominal);
+  for (size_t j = 0; j < nominal.size(); ++j) {
+    EXPECT_EQ(nominal[j].thrust, before[j].thrust);
+    EXPECT_EQ(nominal[j].body_rate.x, before[j].body_rate.x);
+  }
 }
 
 TEST(WaypointProgress, PassesOnlyInOrderWithinTheRadius) {

@@ -2,6 +2,7 @@ add_library(mppi_optimizer STATIC
   delay_compensator.cpp
   linear_waypoint_reference.cpp
   path_speed_profile.cpp
+  input_smoother.cpp
   primitive_waypoint_reference.cpp
   thread_pool.cpp
   cpu_rollout_backend.cpp

@@ -6,7 +6,10 @@
 namespace mppi {
 
 MppiOptimizer::MppiOptimizer(const core::DroneModel& model, const core::MppiSettings& settings, RolloutBackend& backend)
-    : model_(model), settings_(settings), backend_(backend) {
+    : model_(model),
+      settings_(settings),
+      backend_(backend),
+      smoother_(settings.input_smoothing_half_width, settings.step_s, settings.control_period_s) {
   const core::Control& v = settings.noise_variance;
   noise_std_ = {std::sqrt(v.thrust), {std::sqrt(v.body_rate.x), std::sqrt(v.body_rate.y), std::sqrt(v.body_rate.z)}};
   // Alg. 2 lines 1-2: start from hover (zero rates, thrust m g).
@@ -59,7 +62,10 @@ MppiOptimizer::Output MppiOptimizer::iterate(const core::State& measured, const 
     out.stats = backend_.improve(p, nominal_.data());
     if (!finitePlan()) throw NonFinitePlan("MPPI produced a non-finite plan, also from hover");
   }
+  smoother_.smooth(nominal_);
+  for (core::Control& u : nominal_) u = core::clampToLimits(model_, u);  // the smoothing may overshoot a limit
   out.command = nominal_.front();
+  smoother_.applied(out.command);
   previous_ = out.command;
   ++iteration_;
   shiftNominal(settings_.control_period_s / settings_.step_s);

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/mppi_settings.hpp"
+#include "server/mppi/input_smoother.hpp"
 #include "server/mppi/rollout_backend.hpp"
 
 namespace mppi {
@@ -61,6 +62,7 @@ class MppiOptimizer {
   std::vector<core::Control> nominal_;  ///< u_nom, N entries
   std::vector<core::Control> shifted_;  ///< scratch for fractional shifts
   core::Control previous_;              ///< last emitted command
+  InputSmoother smoother_;
   std::uint64_t iteration_ = 0;
   std::uint64_t recoveries_ = 0;
   int repeated_tail_ = 0;
