@@ -44,13 +44,14 @@ cat "$out/density.txt"
 
 echo "== flights: primitive variant, $runs runs per evaluation track, shipped file against $count"
 port=50093
+half=$((jobs / 2 > 1 ? jobs / 2 : 1))  # server threads and parallel flights
 for file in "$root/data/primitives.db" "$big"; do
   name=$(basename "$file" .db)
-  "$server" --threads "$((jobs / 2 > 1 ? jobs / 2 : 1))" --primitive-db "$file" --listen "127.0.0.1:$port" \
+  "$server" --threads "$half" --primitive-db "$file" --listen "127.0.0.1:$port" \
     --metrics "" > "$out/server-$name.txt" 2>&1 &
   pid=$!
   for _ in $(seq 100); do grep -q "listening" "$out/server-$name.txt" 2>/dev/null && break; sleep 0.2; done
-  "$experiment" --server "127.0.0.1:$port" --runs "$runs" --parallel "$((jobs / 2 > 1 ? jobs / 2 : 1))" \
+  "$experiment" --server "127.0.0.1:$port" --runs "$runs" --parallel "$half" \
     --variants primitive --no-plots --no-time-optimal --out "$out/flights-$name" \
     --track "$root"/data/tracks/eval-{1,2,3,4}.json > "$out/flights-$name.txt" 2>&1
   echo "-- $name (rc $?)"

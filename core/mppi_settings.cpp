@@ -110,8 +110,8 @@ std::vector<SettingSpec> makeSpecs() {
       real("reference_max_lead_m", "", "m", "how far the reference may lead the drone", 0, 100, kOpen,
            [](M& m) { return &m.reference_max_lead_m; }),
       real("reference_max_accel_m_s2", "", "m/s^2",
-           "the linear reference's acceleration limit at the start, corners and end (0: one speed throughout)", 0,
-           100, kClosed, [](M& m) { return &m.reference_max_accel_m_s2; }),
+           "the linear reference's acceleration limit at the start, corners and end (0: one speed throughout)", 0, 100,
+           kClosed, [](M& m) { return &m.reference_max_accel_m_s2; }),
       seed,
       choice(
           "reference", "what the rollouts track: linear waypoint reference or motion primitives",

@@ -1,5 +1,5 @@
-#include "server/mppi/linear_waypoint_reference.hpp"
 #include "server/mppi/input_smoother.hpp"
+#include "server/mppi/linear_waypoint_reference.hpp"
 
 #include <gtest/gtest.h>
 

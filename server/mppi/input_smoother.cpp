@@ -18,13 +18,13 @@ InputSmoother::InputSmoother(int half_width, float step_s, float control_period_
 void InputSmoother::applied(const core::Control& u) {
   if (m_ < 2) return;  // a quadratic through 3 points is the points themselves
   past_.push_front(u);
-  const size_t keep = static_cast<size_t>(m_ * periods_per_step_);
+  const size_t keep = static_cast<size_t>(m_) * static_cast<size_t>(periods_per_step_);
   while (past_.size() > keep) past_.pop_back();
 }
 
-void InputSmoother::smooth(std::vector<core::Control>& nominal) {
+bool InputSmoother::smooth(std::vector<core::Control>& nominal) {
   const int n = static_cast<int>(nominal.size());
-  if (m_ < 2 || n == 0) return;
+  if (m_ < 2 || n == 0) return false;
   // Entry j of the extended sequence: the nominal for j >= 0 (its last entry repeated past the
   // end), the input applied -j steps ago for j < 0 (the oldest known, or the nominal's first,
   // where there is no such history yet).
@@ -38,6 +38,7 @@ void InputSmoother::smooth(std::vector<core::Control>& nominal) {
   for (int j = 0; j < n; ++j)
     for (int i = -m_; i <= m_; ++i) scratch_[static_cast<size_t>(j)] = scratch_[j] + weight(m_, i) * at(j + i);
   nominal.swap(scratch_);
+  return true;
 }
 
 }  // namespace mppi

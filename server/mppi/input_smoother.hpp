@@ -20,8 +20,9 @@ class InputSmoother {
   /// inputs at the nominal's spacing before it.
   InputSmoother(int half_width, float step_s, float control_period_s);
 
-  /// Smooths `nominal` (horizon entries, the first applied next) in place.
-  void smooth(std::vector<core::Control>& nominal);
+  /// Smooths `nominal` (horizon entries, the first applied next) in place; false when off (the
+  /// nominal is left as it is).
+  bool smooth(std::vector<core::Control>& nominal);
   /// The input applied this control period (the history the next smoothing looks back on).
   void applied(const core::Control& u);
 

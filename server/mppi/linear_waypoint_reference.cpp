@@ -15,8 +15,8 @@ std::vector<Vec3> polyline(Vec3 start, const std::vector<Vec3>& waypoints) {
 }
 }  // namespace
 
-LinearWaypointReference::LinearWaypointReference(Vec3 start, const std::vector<Vec3>& waypoints,
-                                                 float speed_m_s, float max_lead_m, SpeedLimits limits)
+LinearWaypointReference::LinearWaypointReference(Vec3 start, const std::vector<Vec3>& waypoints, float speed_m_s,
+                                                 float max_lead_m, SpeedLimits limits)
     : points_(polyline(start, waypoints)), profile_(points_, speed_m_s, limits), max_lead_(max_lead_m) {
   cumulative_.push_back(0.0f);
   for (size_t i = 1; i < points_.size(); ++i)

@@ -16,8 +16,8 @@ namespace mppi {
 
 class LinearWaypointReference final : public ReferenceTrajectory {
  public:
-  LinearWaypointReference(core::Vec3 start, const std::vector<core::Vec3>& waypoints, float speed_m_s,
-                          float max_lead_m, SpeedLimits limits = {});
+  LinearWaypointReference(core::Vec3 start, const std::vector<core::Vec3>& waypoints, float speed_m_s, float max_lead_m,
+                          SpeedLimits limits = {});
   void holdAtWaypoint(int index) override;
   void advance(const core::State& measured, float dt) override;
   void sample(float step, int count, core::State* out) const override;

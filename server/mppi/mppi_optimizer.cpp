@@ -62,8 +62,8 @@ MppiOptimizer::Output MppiOptimizer::iterate(const core::State& measured, const 
     out.stats = backend_.improve(p, nominal_.data());
     if (!finitePlan()) throw NonFinitePlan("MPPI produced a non-finite plan, also from hover");
   }
-  smoother_.smooth(nominal_);
-  for (core::Control& u : nominal_) u = core::clampToLimits(model_, u);  // the smoothing may overshoot a limit
+  if (smoother_.smooth(nominal_))
+    for (core::Control& u : nominal_) u = core::clampToLimits(model_, u);  // the smoothing may overshoot a limit
   out.command = nominal_.front();
   smoother_.applied(out.command);
   previous_ = out.command;

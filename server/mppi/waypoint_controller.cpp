@@ -117,8 +117,8 @@ void WaypointController::changeTask(std::optional<std::vector<core::Vec3>> remai
   if (remaining) {
     task_.waypoints.resize(static_cast<size_t>(passed));
     task_.waypoints.insert(task_.waypoints.end(), remaining->begin(), remaining->end());
-    progress_ = core::WaypointProgress(task_.waypoints,
-                                       core::controllerPassRadius(optimizer_.settings().costs.waypoint.radius_m), passed);
+    progress_ = core::WaypointProgress(
+        task_.waypoints, core::controllerPassRadius(optimizer_.settings().costs.waypoint.radius_m), passed);
   }
   if (obstacles) task_.obstacles = std::move(*obstacles);
   if (reference_speed_m_s) optimizer_.setReferenceSpeed(*reference_speed_m_s);
