@@ -100,6 +100,11 @@ int main(int argc, char** argv) {
   generate->add_option("--tolerance", gen.tolerance_m, "waypoint tolerance [m]")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  generate
+      ->add_option("--limit-margin", gen.limit_margin,
+                   "share of the model's rotor thrust range and body-rate limits the flights may use (1: all)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.05, 1.0));
   generate->add_option("--nodes", gen.solver.nodes_per_segment, "shooting intervals per segment")
       ->capture_default_str()
       ->check(CLI::Range(2, 1000));

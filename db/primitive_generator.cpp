@@ -113,15 +113,28 @@ Attempt solveSeed(const core::DroneParameters& drone, std::uint64_t seed, const 
       a.reason = report.summary();
       return a;
     }
+    std::string solver = solverName(params.solver);
+    if (params.limit_margin < 1.0) {  // the provenance says which limits the flight kept to
+      char margin[48];
+      std::snprintf(margin, sizeof margin, ", limits x%.2f", params.limit_margin);
+      solver += margin;
+    }
     a.primitive = primitiveFromSolution(params.model, problem, solution,
-                                        {solverName(params.solver), params.tolerance_m, static_cast<std::int64_t>(seed),
-                                         a.solve_time_s});
+                                        {solver, params.tolerance_m, static_cast<std::int64_t>(seed), a.solve_time_s});
     a.stored = true;
   } catch (const std::exception& e) {
     a.reason = e.what();
     a.solve_time_s = secondsSince(t0);
   }
   return a;
+}
+
+core::DroneParameters withLimitMargin(core::DroneParameters drone, double margin) {
+  const auto f = static_cast<float>(margin);
+  drone.rotor_thrust_max_n = drone.rotor_thrust_min_n + f * (drone.rotor_thrust_max_n - drone.rotor_thrust_min_n);
+  drone.body_rate_xy_max_rad_s *= f;
+  drone.body_rate_z_max_rad_s *= f;
+  return drone;
 }
 
 std::set<std::uint64_t> finishedSeeds(PrimitiveStore& store, const std::string& model) {
@@ -171,6 +184,8 @@ GenerateSummary generatePrimitives(const std::string& path, const GeneratorParam
   if (params.shards < 1 || params.shard < 0 || params.shard >= params.shards)
     throw std::invalid_argument("--shard must be i/n with 0 <= i < n (got " + std::to_string(params.shard) + "/" +
                                 std::to_string(params.shards) + ")");
+  if (!(params.limit_margin > 0.0 && params.limit_margin <= 1.0))
+    throw std::invalid_argument("--limit-margin must be in (0, 1] (got " + std::to_string(params.limit_margin) + ")");
   const auto t0 = Clock::now();
   GenerateSummary summary;
   std::vector<std::uint64_t> pending;
@@ -178,7 +193,10 @@ GenerateSummary generatePrimitives(const std::string& path, const GeneratorParam
   const std::uint64_t last = params.first_seed + static_cast<std::uint64_t>(params.count) - 1;
   {
     PrimitiveStore store(path, OpenMode::kReadWrite);
-    drone = requireModel(store, params.model).drone;
+    drone = withLimitMargin(requireModel(store, params.model).drone, params.limit_margin);
+    if (const std::string e = core::validateDroneParameters(drone); !e.empty())
+      throw std::invalid_argument("--limit-margin " + std::to_string(params.limit_margin) +
+                                  " leaves no flyable drone: " + e);
     // Every seed's problem is the same but for its waypoints: fail here, not in every worker.
     if (const std::string e = trajopt::validateProblem(trackProblem(drone, params.first_seed, params), params.solver);
         !e.empty())

@@ -27,10 +27,17 @@ struct GeneratorParams {
   /// first_seed is shard modulo shards, so every shard gets easy and hard seeds alike.
   int shard = 0, shards = 1;
   double tolerance_m = 0.3;          ///< waypoint tolerance of the solver
+  /// Fraction of the model's rotor thrust range and body-rate limits the solver may use (1: all
+  /// of it, Alg. 3). Below 1 the flights keep a margin the tracking controller can catch up
+  /// with (a drone that lags a flight at its limits never closes the gap: docs/realistic-plant.md).
+  double limit_margin = 1.0;
   float time_step_s = 0.01f;         ///< the database's resampling step
   core::TrackGeneratorParams track;   ///< waypoints forced to 3
   trajopt::SolverOptions solver;
 };
+
+/// `drone` with the share `margin` of its rotor thrust range (above T_min) and body-rate limits.
+core::DroneParameters withLimitMargin(core::DroneParameters drone, double margin);
 
 /// One seed's outcome.
 struct Attempt {

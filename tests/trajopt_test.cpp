@@ -221,6 +221,26 @@ TEST(TimeOptimalGenerator, PrimitiveStartsAtTheStateClosestToW1) {
   }
 }
 
+TEST(TimeOptimalGenerator, LimitMarginKeepsTheFlightInsideTheNarrowedLimits) {
+  db::GeneratorParams gen;
+  gen.solver.nodes_per_segment = 12;
+  const core::DroneParameters full = *core::findDronePreset("mrs-x500");
+  const core::DroneParameters kept = db::withLimitMargin(full, 0.7);
+  EXPECT_FLOAT_EQ(kept.rotor_thrust_min_n, full.rotor_thrust_min_n);
+  EXPECT_FLOAT_EQ(kept.rotor_thrust_max_n,
+                  full.rotor_thrust_min_n + 0.7f * (full.rotor_thrust_max_n - full.rotor_thrust_min_n));
+  EXPECT_FLOAT_EQ(kept.body_rate_xy_max_rad_s, 0.7f * full.body_rate_xy_max_rad_s);
+  EXPECT_FLOAT_EQ(kept.body_rate_z_max_rad_s, 0.7f * full.body_rate_z_max_rad_s);
+  const trajopt::TimeOptimalSolution at_limits = trajopt::solveTimeOptimal(db::trackProblem(full, 2, gen), gen.solver);
+  const trajopt::TimeOptimalProblem p = db::trackProblem(kept, 2, gen);
+  const trajopt::TimeOptimalSolution s = trajopt::solveTimeOptimal(p, gen.solver);
+  ASSERT_TRUE(at_limits.converged && s.converged);
+  EXPECT_TRUE(trajopt::checkSolution(p, s).passed) << trajopt::checkSolution(p, s).summary();
+  EXPECT_GT(s.total_time_s, at_limits.total_time_s * 1.05);  // the margin costs time
+  for (const auto& rotors : s.rotor_thrusts)
+    for (double t : rotors) EXPECT_LE(t, kept.rotor_thrust_max_n + 1e-6);
+}
+
 TEST(TimeOptimalSlow, SplitSWithinHalfAPercentOfThePublishedOptimum) {
   const trajopt::TimeOptimalProblem p = trajopt::splitSProblem();
   const trajopt::TimeOptimalSolution s = trajopt::solveTimeOptimal(p, {});
