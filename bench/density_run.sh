@@ -10,6 +10,7 @@
 # rest, so a call with a time limit returns what it has. The large file stays in .density/.
 set -uo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+source "$root/scripts/server_process.sh"
 out=${1:?usage: bench/density_run.sh OUT}
 count=${COUNT:-16000} jobs=${JOBS:-$(nproc)} runs=${RUNS:-20} limit=${GEN_LIMIT_S:-0}
 mkdir -p "$out" "$root/.density"
@@ -47,15 +48,13 @@ port=50093
 half=$((jobs / 2 > 1 ? jobs / 2 : 1))  # server threads and parallel flights
 for file in "$root/data/primitives.db" "$big"; do
   name=$(basename "$file" .db)
-  "$server" --threads "$half" --primitive-db "$file" --listen "127.0.0.1:$port" \
-    --metrics "" > "$out/server-$name.txt" 2>&1 &
-  pid=$!
-  for _ in $(seq 100); do grep -q "listening" "$out/server-$name.txt" 2>/dev/null && break; sleep 0.2; done
+  server_start "$out/server-$name.txt" "$server" --threads "$half" --primitive-db "$file" \
+    --listen "127.0.0.1:$port" --metrics "" || exit 1
   "$experiment" --server "127.0.0.1:$port" --runs "$runs" --parallel "$half" \
     --variants primitive --no-plots --no-time-optimal --out "$out/flights-$name" \
     --track "$root"/data/tracks/eval-{1,2,3,4}.json > "$out/flights-$name.txt" 2>&1
   echo "-- $name (rc $?)"
   grep -E "^\| eval" "$out/flights-$name.txt"
-  kill "$pid"; wait "$pid" 2>/dev/null
+  server_stop
   port=$((port + 1))
 done

@@ -9,6 +9,7 @@
 #   usage: [DRONES="128 256 512 1024"] [SECONDS_PER=5] [SERVER_VARIANTS="; --executor-threads 64"]
 #          [PROFILE_DRONES="512 1024"] bench/gpu_fleet_run.sh OUT
 set -uo pipefail
+source "$(dirname "$0")/../scripts/server_process.sh"
 out=${1:-${OUT:-/tmp/gpu-out}}
 mkdir -p "$out"
 export LD_LIBRARY_PATH=$PWD/.gpu/lib
@@ -17,21 +18,16 @@ cores=$(nproc)
 half=$((cores / 2))
 server_cpus="0-$((half - 1))" client_cpus="$half-$((cores - 1))"
 
-# usage: start_server LOG FLAGS...   (sets server)
+# usage: start_server LOG FLAGS...   (sets server_pid)
 start_server() {
   local log=$1
   shift
   local threads=(--threads "$half")
   [[ " $* " == *" --threads "* ]] && threads=()  # a configuration that sets its own
-  taskset -c "$server_cpus" "$bin/mppi-server" --backend cuda --listen 127.0.0.1:50061 --metrics 127.0.0.1:9464 \
-    "${threads[@]}" --max-sessions 8192 --max-sessions-per-peer 8192 "$@" > "$log" 2>&1 &
-  server=$!
-  sleep 3
+  server_start "$log" taskset -c "$server_cpus" "$bin/mppi-server" --backend cuda --listen 127.0.0.1:50061 \
+    --metrics 127.0.0.1:9464 "${threads[@]}" --max-sessions 8192 --max-sessions-per-peer 8192 "$@"
 }
-stop_server() {
-  kill "$server"
-  wait "$server" 2>/dev/null
-}
+stop_server() { server_stop; }
 fleet() {
   timeout 300 "$bin/mppi-fleet" --server 127.0.0.1:50061 --metrics http://127.0.0.1:9464/metrics \
     --processes "$half" --connections 64 --client-cpus "$client_cpus" --rollouts 512 --horizon 20 "$@"
@@ -57,7 +53,7 @@ if [[ -x $bin/perf && -n ${PROFILE_DRONES-512 1024} ]]; then
     fleet --drones "$d" --seconds 9 > "$out/fleet-profile-$d.txt" 2>&1 &
     load=$!
     sleep $((4 + d / 300))  # sessions open first (mppi-fleet starts them 0.5 s + 3 ms per drone later)
-    "$bin/perf" record -F 997 -g -p "$server" -o "$out/perf-$d.data" -- sleep 3 > "$out/perf-$d.log" 2>&1 ||
+    "$bin/perf" record -F 997 -g -p "$server_pid" -o "$out/perf-$d.data" -- sleep 3 > "$out/perf-$d.log" 2>&1 ||
       tail -3 "$out/perf-$d.log"
     wait "$load"
     grep -E "^\| $d " "$out/fleet-profile-$d.txt"

@@ -1,5 +1,6 @@
 # Stages the device-call scripts share (sourced, not run): the call's setup, the GPU tests and
 # the interleaved K=512 N=20 iteration pair with and without the primitive reference's terms.
+source "$(dirname "${BASH_SOURCE[0]}")/../scripts/server_process.sh"
 
 # The bundle's executables and libraries (.gpu/, scripts/gpu_bundle.sh) and the card, recorded.
 # Sets bin and LD_LIBRARY_PATH for the stages below.    usage: gpu_call_setup OUT
@@ -43,15 +44,10 @@ abusive_stage() {
 # The server the experiment stages fly against (cuda backend, the shipped primitives, port 50061).
 # usage: experiment_server_start OUT ... experiment_server_stop
 experiment_server_start() {
-  "$bin/mppi-server" --backend cuda --primitive-db data/primitives.db --listen 127.0.0.1:50061 --metrics "" \
-    --executor-threads 64 >"$1/server.log" 2>&1 &
-  experiment_server=$!
-  sleep 3
+  server_start "$1/server.log" "$bin/mppi-server" --backend cuda --primitive-db data/primitives.db \
+    --listen 127.0.0.1:50061 --metrics "" --executor-threads 64
 }
-experiment_server_stop() {
-  kill "$experiment_server"
-  wait "$experiment_server" 2>/dev/null
-}
+experiment_server_stop() { server_stop; }
 
 # mppi-experiment on the cuda backend, 32 sessions at once, into OUT/NAME/ (and OUT/NAME.txt).
 # usage: experiment_stage OUT NAME TIMEOUT_S RUNS [mppi-experiment flags ...]

@@ -20,10 +20,9 @@ if [[ ! -f $db ]]; then
 fi
 port=${MPPI_DEMO_PORT:-50051}
 log=$(mktemp /tmp/mppi-server.XXXXXX.log)
-"$build/server/mppi-server" --listen "127.0.0.1:$port" --metrics "" --primitive-db "$db" >"$log" 2>&1 &
-server=$!
-trap 'kill $server 2>/dev/null; wait $server 2>/dev/null || true' EXIT
-for _ in $(seq 50); do grep -q listening "$log" && break; kill -0 $server 2>/dev/null || { cat "$log"; exit 1; }; sleep 0.1; done
+source "$root/scripts/server_process.sh"
+trap server_stop EXIT
+server_start "$log" "$build/server/mppi-server" --listen "127.0.0.1:$port" --metrics "" --primitive-db "$db"
 echo "demo: mppi-server running (log $log); flying data/tracks/ (eval-1..4, obstacles-slalom, obstacles-pillar)"
 cd "$root"
 "$build/sim_client/mppi-experiment" --server "127.0.0.1:$port" --variants linear,primitive --runs 2 \
