@@ -14,14 +14,17 @@ source "$root/scripts/server_process.sh"
 out=${1:?usage: bench/density_run.sh OUT}
 count=${COUNT:-16000} jobs=${JOBS:-$(nproc)} runs=${RUNS:-20} limit=${GEN_LIMIT_S:-0}
 mkdir -p "$out" "$root/.density"
-if [[ -d $root/.gpu/bin ]]; then
-  bin=$root/.gpu/bin
-  export LD_LIBRARY_PATH=$root/.gpu/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
-fi
-db_tool=${BIN:-${bin:-$root/build/db}}/mppi-db
-bench=${BIN:-${bin:-$root/build/bench}}/db_density_bench
-server=${BIN:-${bin:-$root/build/server}}/mppi-server
-experiment=${BIN:-${bin:-$root/build/sim_client}}/mppi-experiment
+# Each tool from BIN, else from the GPU bundle when it carries that tool (a device call), else
+# from build/ (a bundle made for another call may hold only some of them).
+[[ -d $root/.gpu/lib ]] && export LD_LIBRARY_PATH=$root/.gpu/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
+tool() {
+  if [[ -n ${BIN:-} ]]; then echo "$BIN/$2"; elif [[ -x $root/.gpu/bin/$2 ]]; then echo "$root/.gpu/bin/$2"
+  else echo "$root/build/$1/$2"; fi
+}
+db_tool=$(tool db mppi-db)
+bench=$(tool bench db_density_bench)
+server=$(tool server mppi-server)
+experiment=$(tool sim_client mppi-experiment)
 big=$root/.density/primitives-$count.db
 [[ -f $big ]] || cp "$root/data/primitives.db" "$big"
 
