@@ -10,6 +10,7 @@
 #include "db/primitive_json.hpp"
 #include "db/primitive_merge.hpp"
 #include "db/primitive_store.hpp"
+#include "db/track_seeding.hpp"
 #include "db/trajopt/solution_checks.hpp"
 
 namespace {
@@ -148,6 +149,22 @@ int main(int argc, char** argv) {
   solve->add_option("--time-step", solve_step, "with --import: resample to this time step [s]")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  auto* seed = app.add_subcommand(
+      "seed", "primitives for one course: every waypoint triplet of a track solved time-optimally and stored "
+              "(for a course flown again; a rerun skips the triplets already there)");
+  db::SeedParams seed_params;
+  std::string seed_track;
+  seed->add_option("--track", seed_track, "track JSON (mppi-sim --save-track; data/tracks/)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  seed->add_option("--model", seed_params.model, "drone model of the database")->capture_default_str();
+  seed->add_option("--tolerance", seed_params.tolerance_m,
+                   "waypoint tolerance [m] (small: the primitive's state at w2 stays in the bin Alg. 6 reads)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  seed->add_option("--nodes", seed_params.solver.nodes_per_segment, "shooting intervals per segment")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 1000));
   auto* merge = app.add_subcommand(
       "merge", "join primitive databases (e.g. generation shards) into --db without duplicates, provenance kept");
   std::vector<std::string> merge_sources;
@@ -283,6 +300,14 @@ int main(int argc, char** argv) {
         std::fclose(f);
       }
       return sol.converged && report.passed ? 0 : 1;
+    } else if (seed->parsed()) {
+      const core::Track track = core::loadTrack(seed_track);
+      const auto outcomes = db::seedTrackPrimitives(path, track, seed_params, std::cerr);
+      int stored = 0, there = 0, failed = 0;
+      for (const auto& o : outcomes) (o.stored ? stored : o.already_there ? there : failed) += 1;
+      std::printf("seed %s: %d stored, %d already there, %d failed into %s (model %s)\n", track.name.c_str(), stored,
+                  there, failed, path.c_str(), seed_params.model.c_str());
+      return failed == 0 ? 0 : 1;
     } else if (merge->parsed()) {
       const db::MergeSummary r = db::mergeDatabases(path, merge_sources, std::cerr);
       db::PrimitiveStore store(path, db::OpenMode::kReadOnly);

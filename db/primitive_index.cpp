@@ -16,6 +16,12 @@
 namespace mppi::db {
 namespace {
 
+/// A candidate that passes w2 and w3 within these is taken to be made for the triplet (mppi-db
+/// seed at its 0.05 m tolerance: w2 within 0.1 m, w3 within 0.25 m after the cut at w1 and the
+/// 0.01 s samples at speed).
+constexpr float kExactW2M = 0.15f;
+constexpr float kExactW3M = 0.3f;
+
 core::Vec3 rotateZ(core::Vec3 v, float angle) {
   const float c = std::cos(angle), s = std::sin(angle);
   return {c * v.x - s * v.y, s * v.x + c * v.y, v.z};
@@ -134,7 +140,8 @@ QueryResult PrimitiveIndex::query(const std::string& model, core::Vec3 w1, core:
   const float w2_r = std::sqrt(w2t.x * w2t.x + w2t.y * w2t.y);
   float best = INFINITY, best_delta = 0.0f;
   int best_p = -1, best_j2 = 0, best_j3 = 0;
-  auto tryCell = [&](BinKey b) {
+  // A candidate counts only where it passes w2 within sqrt(max_w2_sq) and w3 within sqrt(max_w3_sq).
+  auto tryCell = [&](BinKey b, float max_w2_sq, float max_w3_sq) {
     const auto cell = m.cells.find(key(b));
     if (cell == m.cells.end()) return false;
     for (const Run& run : cell->second) {
@@ -149,6 +156,7 @@ QueryResult PrimitiveIndex::query(const std::string& model, core::Vec3 w1, core:
           j2 = j;
         }
       }
+      if (d2 > max_w2_sq) continue;
       // Alg. 6 lines 9-12: the yaw delta that puts this state on w2's bearing, and w3 in the
       // primitive's frame; cos and sin of delta come from the two bearings without trigonometry.
       const float sx = pos.x[j2], sy = pos.y[j2];
@@ -169,7 +177,7 @@ QueryResult PrimitiveIndex::query(const std::string& model, core::Vec3 w1, core:
         const float dx = xs[j] - w3t.x, dy = ys[j] - w3t.y, dz = zs[j] - w3t.z;
         local = std::min(local, dx * dx + dy * dy + dz * dz);
       }
-      if (local < best) {
+      if (local < best && local <= max_w3_sq) {
         const float delta = std::atan2(sn, c);
         int j3 = j2 + 1;
         for (int j = j2 + 1; j < n; ++j) {
@@ -189,11 +197,27 @@ QueryResult PrimitiveIndex::query(const std::string& model, core::Vec3 w1, core:
     return !cell->second.empty();
   };
   QuerySource source = QuerySource::kBin;
-  if (!tryCell(center)) {  // the thesis fell back at once; the neighbours usually hold a close fit
+  if (!tryCell(center, INFINITY, INFINITY)) {  // the thesis fell back at once; the neighbours usually hold a close fit
     source = QuerySource::kNeighbourBin;
     for (int dxy = -1; dxy <= 1; ++dxy)
       for (int dz = -1; dz <= 1; ++dz)
-        if (dxy != 0 || dz != 0) tryCell({center.xy + dxy, center.z + dz});
+        if (dxy != 0 || dz != 0) tryCell({center.xy + dxy, center.z + dz}, INFINITY, INFINITY);
+  } else if (best > kExactW3M * kExactW3M) {
+    // A primitive made for this very triplet (mppi-db seed) has its state at w2 in a neighbour
+    // cell whenever w2 - w1 lies within its tolerance of a cell boundary - flat courses sit on
+    // one (dz = 0). Such an exact fit beats the centre's best; an inexact neighbour does not (a
+    // wider search by w3 alone made the shipped laps slower: docs/primitive-reference.md). Only
+    // the cells within kExactW2M of w2 can hold one.
+    const float r_in = w2_r - static_cast<float>(center.xy) * m.bins.alpha_xy_m;
+    const float z_in = w2t.z - m.bins.z_min_m - static_cast<float>(center.z) * m.bins.alpha_z_m;
+    const int xy_lo = r_in < kExactW2M ? -1 : 0, xy_hi = m.bins.alpha_xy_m - r_in < kExactW2M ? 1 : 0;
+    const int z_lo = z_in < kExactW2M ? -1 : 0, z_hi = m.bins.alpha_z_m - z_in < kExactW2M ? 1 : 0;
+    const int centre_best = best_p;
+    for (int dxy = xy_lo; dxy <= xy_hi; ++dxy)
+      for (int dz = z_lo; dz <= z_hi; ++dz)
+        if (dxy != 0 || dz != 0)
+          tryCell({center.xy + dxy, center.z + dz}, kExactW2M * kExactW2M, kExactW3M * kExactW3M);
+    if (best_p != centre_best) source = QuerySource::kNeighbourBin;
   }
   if (best_p < 0) return linearInterpolation(w1, w2, w3, fallback_speed_m_s, m.time_step_s);
 

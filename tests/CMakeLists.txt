@@ -77,6 +77,11 @@ set_tests_properties(generator_resume PROPERTIES TIMEOUT 300 LABELS integration)
 add_test(NAME solve_command COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/solve_command.sh $<TARGET_FILE:mppi-db>)
 set_tests_properties(solve_command PROPERTIES TIMEOUT 300 LABELS integration)
 
+# mppi-db seed: primitives for one course, found again by Alg. 6; reruns skip; bad input refused.
+add_test(NAME seed_command COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/seed_command.sh $<TARGET_FILE:mppi-db>
+                                    ${PROJECT_SOURCE_DIR}/data/primitives.db)
+set_tests_properties(seed_command PROPERTIES TIMEOUT 300 LABELS integration)
+
 # Generation as a Slurm job array on a one-node cluster started by the test (skips without Slurm).
 add_test(NAME slurm_generation COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_generation.sh $<TARGET_FILE:mppi-db>)
 set_tests_properties(slurm_generation PROPERTIES TIMEOUT 300 LABELS integration SKIP_RETURN_CODE 77)

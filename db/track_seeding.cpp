@@ -1,0 +1,81 @@
+#include "db/track_seeding.hpp"
+
+#include <SQLiteCpp/Statement.h>
+
+#include <chrono>
+#include <ostream>
+#include <stdexcept>
+
+#include "db/primitive_generator.hpp"
+#include "db/primitive_store.hpp"
+#include "db/trajopt/solution_checks.hpp"
+
+namespace mppi::db {
+
+std::string seedProvenance(const trajopt::SolverOptions& solver, const std::string& track_name, int triplet) {
+  return solverName(solver) + ", seeded: track " + track_name + " triplet " + std::to_string(triplet);
+}
+
+std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core::Track& track,
+                                             const SeedParams& params, std::ostream& progress) {
+  if (track.waypoints.size() < 3)
+    throw std::invalid_argument("track '" + track.name + "' has " + std::to_string(track.waypoints.size()) +
+                                " waypoints; a primitive passes 3");
+  if (track.name.empty()) throw std::invalid_argument("the track needs a name (it marks the seeded primitives)");
+  PrimitiveStore store(path, OpenMode::kReadWrite);
+  const std::optional<ModelRecord> model = store.model(params.model);
+  if (!model)
+    throw std::runtime_error("unknown drone model '" + params.model + "' (add it first: mppi-db init --model " +
+                             params.model + ")");
+  const int triplets = static_cast<int>(track.waypoints.size()) - 2;
+  std::vector<SeedOutcome> outcomes;
+  for (int k = 0; k < triplets; ++k) {
+    SeedOutcome o;
+    o.triplet = k;
+    const std::string provenance = seedProvenance(params.solver, track.name, k);
+    SQLite::Statement seen(store.database(),
+                           "SELECT id FROM primitive WHERE model_id = ?1 AND solver = ?2 ORDER BY id LIMIT 1");
+    seen.bind(1, model->id);
+    seen.bind(2, provenance);
+    if (seen.executeStep()) {
+      o.already_there = true;
+      o.primitive_id = seen.getColumn(0).getInt64();
+      progress << "seed " << track.name << " triplet " << k + 1 << "/" << triplets << ": already there (primitive "
+               << o.primitive_id << ")\n" << std::flush;
+      outcomes.push_back(o);
+      continue;
+    }
+    trajopt::TimeOptimalProblem problem;
+    problem.drone = model->drone;
+    problem.start.position = core::castVec<double>(k == 0 ? track.start : track.waypoints[k - 1]);
+    for (int i = k; i < k + 3; ++i) problem.waypoints.push_back(core::castVec<double>(track.waypoints[i]));
+    problem.tolerance_m = params.tolerance_m;
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      const trajopt::TimeOptimalSolution sol = trajopt::solveTimeOptimal(problem, params.solver);
+      const trajopt::SolutionReport report = trajopt::checkSolution(problem, sol);
+      const double solve_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      o.flight_time_s = sol.total_time_s;
+      if (!sol.converged || !report.passed) {
+        o.reason = sol.converged ? report.summary() : sol.message;
+      } else {
+        const RawPrimitive raw =
+            primitiveFromSolution(params.model, problem, sol, {provenance, params.tolerance_m, 0, solve_s});
+        o.primitive_id = store.importPrimitive(raw, params.time_step_s);
+        o.stored = true;
+      }
+    } catch (const std::exception& e) {
+      o.reason = e.what();
+    }
+    progress << "seed " << track.name << " triplet " << k + 1 << "/" << triplets << ": ";
+    if (o.stored)
+      progress << "primitive " << o.primitive_id << " (" << o.flight_time_s << " s flight)\n";
+    else
+      progress << "failed: " << o.reason << "\n";
+    progress << std::flush;
+    outcomes.push_back(o);
+  }
+  return outcomes;
+}
+
+}  // namespace mppi::db

@@ -1,0 +1,44 @@
+#pragma once
+// Primitives made for one course: the time-optimal flight through each consecutive waypoint
+// triplet of a track, solved as Alg. 3 solves a random one (start at rest at the waypoint before
+// the triplet, or at the track's start for the first; free end) and stored beside the rest.
+// Alg. 6 answers a triplet with the nearest stored primitive; for a course flown again (laps,
+// an inspection route) the exact one flies faster laps than the nearest of the random ones
+// (docs/primitive-reference.md, "Primitives for the course"). A small tolerance keeps the
+// primitive's state at w2 in the bin Alg. 6 looks in first.
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "core/track.hpp"
+#include "db/trajopt/time_optimal_solver.hpp"
+
+namespace mppi::db {
+
+struct SeedParams {
+  std::string model = "thesis-sim";  ///< a drone model of the database
+  double tolerance_m = 0.05;         ///< waypoint tolerance of the solver
+  float time_step_s = 0.01f;         ///< the database's resampling step
+  trajopt::SolverOptions solver;
+};
+
+/// One triplet's outcome.
+struct SeedOutcome {
+  int triplet = 0;                 ///< waypoints triplet .. triplet + 2 of the track
+  bool stored = false;
+  bool already_there = false;      ///< seeded before (same track name, triplet and model)
+  std::int64_t primitive_id = 0;
+  double flight_time_s = 0.0;
+  std::string reason;              ///< why it was not stored
+};
+
+/// The provenance that marks a seeded primitive (its `solver` column), so a rerun skips it.
+std::string seedProvenance(const trajopt::SolverOptions& solver, const std::string& track_name, int triplet);
+
+/// Solves and stores every triplet of `track` into the database at `path`, one line of progress
+/// per triplet on `progress`. A failed solve is reported, not thrown; the rest go on.
+std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core::Track& track,
+                                             const SeedParams& params, std::ostream& progress);
+
+}  // namespace mppi::db
