@@ -150,8 +150,9 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   auto* seed = app.add_subcommand(
-      "seed", "primitives for one course: every waypoint triplet of a track solved time-optimally and stored "
-              "(for a course flown again; a rerun skips the triplets already there)");
+      "seed",
+      "primitives for one course: every waypoint triplet of a track solved time-optimally and stored "
+      "(for a course flown again; a rerun skips the triplets already there)");
   db::SeedParams seed_params;
   std::string seed_track;
   seed->add_option("--track", seed_track, "track JSON (mppi-sim --save-track; data/tracks/)")

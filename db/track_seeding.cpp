@@ -41,7 +41,8 @@ std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core
       o.already_there = true;
       o.primitive_id = seen.getColumn(0).getInt64();
       progress << "seed " << track.name << " triplet " << k + 1 << "/" << triplets << ": already there (primitive "
-               << o.primitive_id << ")\n" << std::flush;
+               << o.primitive_id << ")\n"
+               << std::flush;
       outcomes.push_back(o);
       continue;
     }

@@ -25,12 +25,12 @@ struct SeedParams {
 
 /// One triplet's outcome.
 struct SeedOutcome {
-  int triplet = 0;                 ///< waypoints triplet .. triplet + 2 of the track
+  int triplet = 0;  ///< waypoints triplet .. triplet + 2 of the track
   bool stored = false;
-  bool already_there = false;      ///< seeded before (same track name, triplet and model)
+  bool already_there = false;  ///< seeded before (same track name, triplet and model)
   std::int64_t primitive_id = 0;
   double flight_time_s = 0.0;
-  std::string reason;              ///< why it was not stored
+  std::string reason;  ///< why it was not stored
 };
 
 /// The provenance that marks a seeded primitive (its `solver` column), so a rerun skips it.
