@@ -243,11 +243,7 @@ int main(int argc, char** argv) {
       const core::Track track = core::loadTrack(track_path);
       const auto preset = core::findDronePreset(solve_model);
       if (!preset) throw std::runtime_error("unknown drone preset '" + solve_model + "'");
-      trajopt::TimeOptimalProblem problem;
-      problem.drone = *preset;
-      problem.start.position = core::castVec<double>(track.start);
-      for (const core::Vec3& w : track.waypoints) problem.waypoints.push_back(core::castVec<double>(w));
-      problem.tolerance_m = solve_tolerance;
+      trajopt::TimeOptimalProblem problem = db::problemThrough(*preset, track.start, track.waypoints, solve_tolerance);
       if (end_at_rest || solve_end == "rest") problem.end_velocity = trajopt::Vec3d{0.0, 0.0, 0.0};
       if ((solve_import || !solve_json.empty()) && track.waypoints.size() != 3)
         throw std::invalid_argument("--json and --import write a primitive, which passes exactly 3 waypoints; " +

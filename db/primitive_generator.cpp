@@ -20,12 +20,6 @@ using Clock = std::chrono::steady_clock;
 
 double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-ModelRecord requireModel(PrimitiveStore& store, const std::string& model) {
-  const std::optional<ModelRecord> found = store.model(model);
-  if (!found) throw std::runtime_error("unknown drone model '" + model + "' (add it first: mppi-db init --model " + model + ")");
-  return *found;
-}
-
 std::string duration(double s) {
   char buf[32];
   if (s >= 3600)
@@ -51,6 +45,13 @@ std::string duration(double s) {
 }
 
 }  // namespace
+
+ModelRecord requireModel(PrimitiveStore& store, const std::string& model) {
+  const std::optional<ModelRecord> found = store.model(model);
+  if (!found)
+    throw std::runtime_error("unknown drone model '" + model + "' (add it first: mppi-db init --model " + model + ")");
+  return *found;
+}
 
 std::string solverName(const trajopt::SolverOptions& options) {
   return "ipopt-3.11 multiple-shooting " + std::to_string(options.nodes_per_segment) + " nodes/segment";
@@ -82,6 +83,16 @@ RawPrimitive primitiveFromSolution(const std::string& model, const trajopt::Time
   return raw;
 }
 
+trajopt::TimeOptimalProblem problemThrough(const core::DroneParameters& drone, core::Vec3 start,
+                                           const std::vector<core::Vec3>& waypoints, double tolerance_m) {
+  trajopt::TimeOptimalProblem problem;
+  problem.drone = drone;
+  problem.start.position = core::castVec<double>(start);
+  for (const core::Vec3& w : waypoints) problem.waypoints.push_back(core::castVec<double>(w));
+  problem.tolerance_m = tolerance_m;
+  return problem;
+}
+
 trajopt::TimeOptimalProblem trackProblem(const core::DroneParameters& drone, std::uint64_t seed,
                                          const GeneratorParams& params) {
   core::TrackGeneratorParams tp = params.track;
@@ -90,21 +101,15 @@ trajopt::TimeOptimalProblem trackProblem(const core::DroneParameters& drone, std
   // primitive): primitives are translation invariant, so their height above the ground is moot.
   tp.min_height_m = 0.0f;
   const core::Track track = core::generateTrack(tp, seed);
-  trajopt::TimeOptimalProblem problem;
-  problem.drone = drone;
-  problem.start.position = core::castVec<double>(track.start);
-  for (const core::Vec3& w : track.waypoints) problem.waypoints.push_back(core::castVec<double>(w));
-  problem.tolerance_m = params.tolerance_m;
-  return problem;
+  return problemThrough(drone, track.start, track.waypoints, params.tolerance_m);
 }
 
-Attempt solveSeed(const core::DroneParameters& drone, std::uint64_t seed, const GeneratorParams& params) {
+Attempt solvePrimitive(const std::string& model, const trajopt::TimeOptimalProblem& problem,
+                       const trajopt::SolverOptions& solver, Provenance provenance) {
   Attempt a;
-  a.seed = seed;
   const auto t0 = Clock::now();
   try {
-    const trajopt::TimeOptimalProblem problem = trackProblem(drone, seed, params);
-    const trajopt::TimeOptimalSolution solution = trajopt::solveTimeOptimal(problem, params.solver);
+    const trajopt::TimeOptimalSolution solution = trajopt::solveTimeOptimal(problem, solver);
     a.iterations = solution.point_mass.iterations + solution.full_model.iterations;
     a.flight_time_s = solution.total_time_s;
     const trajopt::SolutionReport report = trajopt::checkSolution(problem, solution);
@@ -113,19 +118,26 @@ Attempt solveSeed(const core::DroneParameters& drone, std::uint64_t seed, const 
       a.reason = report.summary();
       return a;
     }
-    std::string solver = solverName(params.solver);
-    if (params.limit_margin < 1.0) {  // the provenance says which limits the flight kept to
-      char margin[48];
-      std::snprintf(margin, sizeof margin, ", limits x%.2f", params.limit_margin);
-      solver += margin;
-    }
-    a.primitive = primitiveFromSolution(params.model, problem, solution,
-                                        {solver, params.tolerance_m, static_cast<std::int64_t>(seed), a.solve_time_s});
+    provenance.compute_time_s = a.solve_time_s;
+    a.primitive = primitiveFromSolution(model, problem, solution, provenance);
     a.stored = true;
   } catch (const std::exception& e) {
     a.reason = e.what();
     a.solve_time_s = secondsSince(t0);
   }
+  return a;
+}
+
+Attempt solveSeed(const core::DroneParameters& drone, std::uint64_t seed, const GeneratorParams& params) {
+  std::string solver = solverName(params.solver);
+  if (params.limit_margin < 1.0) {  // the provenance says which limits the flight kept to
+    char margin[48];
+    std::snprintf(margin, sizeof margin, ", limits x%.2f", params.limit_margin);
+    solver += margin;
+  }
+  Attempt a = solvePrimitive(params.model, trackProblem(drone, seed, params), params.solver,
+                             {solver, params.tolerance_m, static_cast<std::int64_t>(seed), 0.0});
+  a.seed = seed;
   return a;
 }
 

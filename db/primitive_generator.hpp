@@ -10,6 +10,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "db/primitive_store.hpp"
 #include "db/trajopt/solution_checks.hpp"
@@ -50,12 +51,25 @@ struct Attempt {
   std::optional<RawPrimitive> primitive;
 };
 
+/// The time-optimal flight of `drone` from rest at `start` through `waypoints` within
+/// `tolerance_m` of each, free end (Alg. 3's problem, for a generated track or a user's).
+trajopt::TimeOptimalProblem problemThrough(const core::DroneParameters& drone, core::Vec3 start,
+                                           const std::vector<core::Vec3>& waypoints, double tolerance_m);
+
 /// The time-optimal problem of `seed`: Fig. 4.2's track (start at rest, 3 waypoints, free end).
 trajopt::TimeOptimalProblem trackProblem(const core::DroneParameters& drone, std::uint64_t seed,
                                          const GeneratorParams& params);
 
+/// Solves and checks `problem` (3 waypoints) and, when it passes, makes the primitive with
+/// `provenance` (its compute time filled in); never throws for a solver failure.
+Attempt solvePrimitive(const std::string& model, const trajopt::TimeOptimalProblem& problem,
+                       const trajopt::SolverOptions& solver, Provenance provenance);
+
 /// Builds the track of `seed`, solves and checks it; never throws for a solver failure.
 Attempt solveSeed(const core::DroneParameters& drone, std::uint64_t seed, const GeneratorParams& params);
+
+/// The model's record, or std::runtime_error naming it and how to add it.
+ModelRecord requireModel(PrimitiveStore& store, const std::string& model);
 
 /// Alg. 3 lines 4-5: the part of the flight from the state closest to w1 on (the import moves it
 /// to the origin), with its waypoints and provenance.

@@ -196,12 +196,16 @@ QueryResult PrimitiveIndex::query(const std::string& model, core::Vec3 w1, core:
     }
     return !cell->second.empty();
   };
+  // The neighbours of the centre cell within [xy_lo, xy_hi] x [z_lo, z_hi] of it.
+  auto tryNeighbours = [&](int xy_lo, int xy_hi, int z_lo, int z_hi, float max_w2_sq, float max_w3_sq) {
+    for (int dxy = xy_lo; dxy <= xy_hi; ++dxy)
+      for (int dz = z_lo; dz <= z_hi; ++dz)
+        if (dxy != 0 || dz != 0) tryCell({center.xy + dxy, center.z + dz}, max_w2_sq, max_w3_sq);
+  };
   QuerySource source = QuerySource::kBin;
   if (!tryCell(center, INFINITY, INFINITY)) {  // the thesis fell back at once; the neighbours usually hold a close fit
     source = QuerySource::kNeighbourBin;
-    for (int dxy = -1; dxy <= 1; ++dxy)
-      for (int dz = -1; dz <= 1; ++dz)
-        if (dxy != 0 || dz != 0) tryCell({center.xy + dxy, center.z + dz}, INFINITY, INFINITY);
+    tryNeighbours(-1, 1, -1, 1, INFINITY, INFINITY);
   } else if (best > kExactW3M * kExactW3M) {
     // A primitive made for this very triplet (mppi-db seed) has its state at w2 in a neighbour
     // cell whenever w2 - w1 lies within its tolerance of a cell boundary - flat courses sit on
@@ -213,10 +217,7 @@ QueryResult PrimitiveIndex::query(const std::string& model, core::Vec3 w1, core:
     const int xy_lo = r_in < kExactW2M ? -1 : 0, xy_hi = m.bins.alpha_xy_m - r_in < kExactW2M ? 1 : 0;
     const int z_lo = z_in < kExactW2M ? -1 : 0, z_hi = m.bins.alpha_z_m - z_in < kExactW2M ? 1 : 0;
     const int centre_best = best_p;
-    for (int dxy = xy_lo; dxy <= xy_hi; ++dxy)
-      for (int dz = z_lo; dz <= z_hi; ++dz)
-        if (dxy != 0 || dz != 0)
-          tryCell({center.xy + dxy, center.z + dz}, kExactW2M * kExactW2M, kExactW3M * kExactW3M);
+    tryNeighbours(xy_lo, xy_hi, z_lo, z_hi, kExactW2M * kExactW2M, kExactW3M * kExactW3M);
     if (best_p != centre_best) source = QuerySource::kNeighbourBin;
   }
   if (best_p < 0) return linearInterpolation(w1, w2, w3, fallback_speed_m_s, m.time_step_s);

@@ -2,13 +2,11 @@
 
 #include <SQLiteCpp/Statement.h>
 
-#include <chrono>
 #include <ostream>
 #include <stdexcept>
 
 #include "db/primitive_generator.hpp"
 #include "db/primitive_store.hpp"
-#include "db/trajopt/solution_checks.hpp"
 
 namespace mppi::db {
 
@@ -23,10 +21,7 @@ std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core
                                 " waypoints; a primitive passes 3");
   if (track.name.empty()) throw std::invalid_argument("the track needs a name (it marks the seeded primitives)");
   PrimitiveStore store(path, OpenMode::kReadWrite);
-  const std::optional<ModelRecord> model = store.model(params.model);
-  if (!model)
-    throw std::runtime_error("unknown drone model '" + params.model + "' (add it first: mppi-db init --model " +
-                             params.model + ")");
+  const ModelRecord model = requireModel(store, params.model);
   const int triplets = static_cast<int>(track.waypoints.size()) - 2;
   std::vector<SeedOutcome> outcomes;
   for (int k = 0; k < triplets; ++k) {
@@ -35,7 +30,7 @@ std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core
     const std::string provenance = seedProvenance(params.solver, track.name, k);
     SQLite::Statement seen(store.database(),
                            "SELECT id FROM primitive WHERE model_id = ?1 AND solver = ?2 ORDER BY id LIMIT 1");
-    seen.bind(1, model->id);
+    seen.bind(1, model.id);
     seen.bind(2, provenance);
     if (seen.executeStep()) {
       o.already_there = true;
@@ -46,27 +41,19 @@ std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core
       outcomes.push_back(o);
       continue;
     }
-    trajopt::TimeOptimalProblem problem;
-    problem.drone = model->drone;
-    problem.start.position = core::castVec<double>(k == 0 ? track.start : track.waypoints[k - 1]);
-    for (int i = k; i < k + 3; ++i) problem.waypoints.push_back(core::castVec<double>(track.waypoints[i]));
-    problem.tolerance_m = params.tolerance_m;
-    const auto t0 = std::chrono::steady_clock::now();
-    try {
-      const trajopt::TimeOptimalSolution sol = trajopt::solveTimeOptimal(problem, params.solver);
-      const trajopt::SolutionReport report = trajopt::checkSolution(problem, sol);
-      const double solve_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      o.flight_time_s = sol.total_time_s;
-      if (!sol.converged || !report.passed) {
-        o.reason = sol.converged ? report.summary() : sol.message;
-      } else {
-        const RawPrimitive raw =
-            primitiveFromSolution(params.model, problem, sol, {provenance, params.tolerance_m, 0, solve_s});
-        o.primitive_id = store.importPrimitive(raw, params.time_step_s);
+    const core::Vec3 start = k == 0 ? track.start : track.waypoints[k - 1];
+    const std::vector<core::Vec3> triplet(track.waypoints.begin() + k, track.waypoints.begin() + k + 3);
+    Attempt a = solvePrimitive(params.model, problemThrough(model.drone, start, triplet, params.tolerance_m),
+                               params.solver, {provenance, params.tolerance_m, 0, 0.0});
+    o.flight_time_s = a.flight_time_s;
+    o.reason = a.reason;
+    if (a.stored) {
+      try {
+        o.primitive_id = store.importPrimitive(std::move(*a.primitive), params.time_step_s);
         o.stored = true;
+      } catch (const std::exception& e) {
+        o.reason = e.what();
       }
-    } catch (const std::exception& e) {
-      o.reason = e.what();
     }
     progress << "seed " << track.name << " triplet " << k + 1 << "/" << triplets << ": ";
     if (o.stored)

@@ -27,13 +27,14 @@ struct SeedParams {
 struct SeedOutcome {
   int triplet = 0;  ///< waypoints triplet .. triplet + 2 of the track
   bool stored = false;
-  bool already_there = false;  ///< seeded before (same track name, triplet and model)
+  bool already_there = false;  ///< seeded before (same model, track name, triplet and --nodes)
   std::int64_t primitive_id = 0;
   double flight_time_s = 0.0;
   std::string reason;  ///< why it was not stored
 };
 
-/// The provenance that marks a seeded primitive (its `solver` column), so a rerun skips it.
+/// The provenance that marks a seeded primitive (its `solver` column), so a rerun with the same
+/// solver settings skips it (another --nodes solves the triplet again).
 std::string seedProvenance(const trajopt::SolverOptions& solver, const std::string& track_name, int triplet);
 
 /// Solves and stores every triplet of `track` into the database at `path`, one line of progress
