@@ -29,4 +29,4 @@ for tuned in "${tuned_sets[@]}"; do
   # shellcheck disable=SC2086  # the set is a list of flags
   experiment_stage "$out" "experiment-tuned-$i" "${TIMEOUT_B:-150}" "$runs" --variants linear,primitive $tuned
 done
-experiment_server_stop
+server_stop

@@ -27,7 +27,6 @@ start_server() {
   server_start "$log" taskset -c "$server_cpus" "$bin/mppi-server" --backend cuda --listen 127.0.0.1:50061 \
     --metrics 127.0.0.1:9464 "${threads[@]}" --max-sessions 8192 --max-sessions-per-peer 8192 "$@"
 }
-stop_server() { server_stop; }
 fleet() {
   timeout 300 "$bin/mppi-fleet" --server 127.0.0.1:50061 --metrics http://127.0.0.1:9464/metrics \
     --processes "$half" --connections 64 --client-cpus "$client_cpus" --rollouts 512 --horizon 20 "$@"
@@ -41,7 +40,7 @@ for i in "${!variants[@]}"; do
   # shellcheck disable=SC2086 # a flag set
   start_server "$out/fleet-server-$i.log" $flags
   fleet --drones ${DRONES:-128 256 512 1024} --seconds "${SECONDS_PER:-5}" 2>&1 | tee "$out/fleet-$i.txt"
-  stop_server
+  server_stop
 done
 
 if [[ -x $bin/perf && -n ${PROFILE_DRONES-512 1024} ]]; then
@@ -65,5 +64,5 @@ if [[ -x $bin/perf && -n ${PROFILE_DRONES-512 1024} ]]; then
       rm -f "$out/perf-$d.data"  # large; the reports stay
     fi
   done
-  stop_server
+  server_stop
 fi

@@ -20,7 +20,7 @@ experiment_server_start "$out"
 # (docs/primitive-reference.md, third sweep); EXPERIMENT_ARGS replaces them.
 read -r -a experiment_args <<< "${EXPERIMENT_ARGS:---step-s 0.02 --horizon-steps 20 --lambda 10 --reference-max-lead-m 2}"
 experiment_stage "$out" experiment "${TIMEOUT_EXPERIMENT:-150}" "$runs" --variants linear,primitive "${experiment_args[@]}"
-experiment_server_stop
+server_stop
 echo "== soak: 64 drones, K=512 N=40, $soak_s s"
 timeout $((soak_s + 60)) $bin/fleet_bench --backend cuda --drones 64 --horizon 40 --seconds "$soak_s" --sample-s 10 \
   > "$out/soak.txt" 2>/dev/null

@@ -42,12 +42,11 @@ abusive_stage() {
 }
 
 # The server the experiment stages fly against (cuda backend, the shipped primitives, port 50061).
-# usage: experiment_server_start OUT ... experiment_server_stop
+# usage: experiment_server_start OUT ... server_stop
 experiment_server_start() {
   server_start "$1/server.log" "$bin/mppi-server" --backend cuda --primitive-db data/primitives.db \
     --listen 127.0.0.1:50061 --metrics "" --executor-threads 64
 }
-experiment_server_stop() { server_stop; }
 
 # mppi-experiment on the cuda backend, 32 sessions at once, into OUT/NAME/ (and OUT/NAME.txt).
 # usage: experiment_stage OUT NAME TIMEOUT_S RUNS [mppi-experiment flags ...]
