@@ -34,7 +34,8 @@ struct SeedOutcome {
 };
 
 /// The provenance that marks a seeded primitive (its `solver` column), so a rerun with the same
-/// solver settings skips it (another --nodes solves the triplet again).
+/// solver settings skips it (another --nodes solves the triplet again). A track file without a
+/// "name" is named by its path as given, so the same file by another path is seeded again.
 std::string seedProvenance(const trajopt::SolverOptions& solver, const std::string& track_name, int triplet);
 
 /// Solves and stores every triplet of `track` into the database at `path`, one line of progress
