@@ -1,4 +1,4 @@
-add_library(mppi_client STATIC control_client.cpp failover_session.cpp)
+add_library(mppi_client STATIC control_client.cpp failover_session.cpp mission_client.cpp)
 add_library(mppi::client ALIAS mppi_client)
 target_link_libraries(mppi_client PUBLIC mppi::core mppi::wire mppi::proto gRPC::grpc++ Threads::Threads PRIVATE mppi_warnings)
 

@@ -7,7 +7,7 @@ add_library(mppi::db ALIAS mppi_db)
 target_link_libraries(mppi_db PUBLIC mppi::core SQLiteCpp SQLite::SQLite3 PRIVATE nlohmann_json::nlohmann_json mppi_warnings mppi_cpu_arch)
 
 # Alg. 3: the generator that fills the database with solved primitives.
-add_library(mppi_generator STATIC primitive_generator.cpp track_seeding.cpp)
+add_library(mppi_generator STATIC primitive_generator.cpp track_seeding.cpp seeding_process.cpp)
 target_link_libraries(mppi_generator PUBLIC mppi::db mppi::trajopt PRIVATE mppi_warnings mppi_cpu_arch)
 
 add_executable(mppi-db mppi_db_main.cpp)

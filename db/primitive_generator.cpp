@@ -49,7 +49,8 @@ std::string duration(double s) {
 ModelRecord requireModel(PrimitiveStore& store, const std::string& model) {
   const std::optional<ModelRecord> found = store.model(model);
   if (!found)
-    throw std::runtime_error("unknown drone model '" + model + "' (add it first: mppi-db init --model " + model + ")");
+    throw std::invalid_argument("unknown drone model '" + model + "' (add it first: mppi-db init --model " + model +
+                                ")");
   return *found;
 }
 

@@ -68,7 +68,7 @@ Attempt solvePrimitive(const std::string& model, const trajopt::TimeOptimalProbl
 /// Builds the track of `seed`, solves and checks it; never throws for a solver failure.
 Attempt solveSeed(const core::DroneParameters& drone, std::uint64_t seed, const GeneratorParams& params);
 
-/// The model's record, or std::runtime_error naming it and how to add it.
+/// The model's record, or std::invalid_argument naming it and how to add it.
 ModelRecord requireModel(PrimitiveStore& store, const std::string& model);
 
 /// Alg. 3 lines 4-5: the part of the flight from the state closest to w1 on (the import moves it

@@ -4,6 +4,7 @@
 #include <grpcpp/health_check_service_interface.h>
 #include <prometheus/exposer.h>
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <csignal>
@@ -15,10 +16,12 @@
 #include "core/settings_flags.hpp"
 #include "core/text_file.hpp"
 #include "core/version.hpp"
+#include "db/seeding_process.hpp"
 #include "server/service/backend_registry.hpp"
 #include "server/service/control_service.hpp"
 #include "server/service/live_primitive_source.hpp"
 #include "server/service/log.hpp"
+#include "server/service/mission_queue.hpp"
 #include "server/service/plaintext_listener.hpp"
 #include "server/service/primitive_service.hpp"
 #include "server/service/token_auth.hpp"
@@ -91,6 +94,10 @@ int main(int argc, char** argv) {
   app.add_option("--primitive-db", primitive_db,
                  "serve mppi.v1.PrimitiveService from this primitive database (mppi-db)")
       ->check(CLI::ExistingFile);
+  bool no_mission_solver = false;
+  app.add_flag("--no-mission-solver", no_mission_solver,
+               "answer PrepareMission with FAILED_PRECONDITION instead of solving a mission's primitives into "
+               "--primitive-db (a file to keep as it is)");
   app.add_option("--tls-cert", tls_cert, "PEM certificate chain: serve TLS instead of plaintext");
   std::string tls_client_ca, token_file;
   bool no_reflection = false;
@@ -162,6 +169,22 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGHUP);  // logged, never fatal: there is no configuration file to reload
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  // PrepareMission's solver runs in a helper process, forked here while this process has one
+  // thread (db/seeding_process.hpp says why). It writes into --primitive-db.
+  std::unique_ptr<mppi::db::SeedingProcess> seeding;
+  std::string no_missions = "started with --no-mission-solver";
+  if (!primitive_db.empty() && !no_mission_solver) {
+    if (access(primitive_db.c_str(), W_OK) != 0) {
+      no_missions = primitive_db + " cannot be written";
+    } else {
+      try {
+        seeding = std::make_unique<mppi::db::SeedingProcess>(primitive_db);
+      } catch (const std::exception& e) {
+        no_missions = e.what();
+      }
+    }
+  }
 
   mppi::service::ServiceMetrics metrics(mppi::kVersion);
   mppi::ThreadPool rollout_pool(threads);
@@ -237,6 +260,7 @@ int main(int argc, char** argv) {
 
   std::unique_ptr<mppi::service::PrimitiveService> primitives;
   std::unique_ptr<mppi::service::LivePrimitiveSource> primitive_source;
+  std::unique_ptr<mppi::service::MissionQueue> missions;
   if (!primitive_db.empty()) {
     try {
       primitives = std::make_unique<mppi::service::PrimitiveService>(primitive_db, &metrics);
@@ -244,6 +268,13 @@ int main(int argc, char** argv) {
     } catch (const std::exception& e) {
       std::cerr << "mppi-server: --primitive-db: " << e.what() << "\n";
       return 1;
+    }
+    if (seeding) {
+      missions = std::make_unique<mppi::service::MissionQueue>(*seeding, primitives->index());
+      primitives->setMissionQueue(missions.get());
+    } else {
+      primitives->setMissionQueue(nullptr, no_missions);
+      if (!no_mission_solver) logLine("missions: PrepareMission is off: " + no_missions);
     }
     // Sessions with reference = primitive query the same live index (Alg. 6 in memory).
     primitive_source = std::make_unique<mppi::service::LivePrimitiveSource>(primitives->index(), &metrics);
@@ -302,6 +333,7 @@ int main(int argc, char** argv) {
     }
     logLine(std::string("signal ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ": shutting down");
     if (plaintext) plaintext->stop();
+    if (missions) missions->stop();  // a mission being solved is answered UNAVAILABLE; its solved primitives stay
     backends.cancelSolves();  // a long CPU solve stops within a chunk instead of delaying the exit
     // The metrics server takes about 2 s to stop after a scrape (its workers wait out a
     // keep-alive read): stop it beside the sessions' grace period, not after it.

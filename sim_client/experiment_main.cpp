@@ -16,6 +16,7 @@
 #include <iostream>
 #include <thread>
 
+#include "client/mission_client.hpp"
 #include "core/drone_model.hpp"
 #include "core/settings_flags.hpp"
 #include "db/trajopt/time_optimal_solver.hpp"
@@ -178,6 +179,10 @@ int main(int argc, char** argv) {
   app.add_option("--path-stride", path_stride, "paths.csv keeps every n-th step")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
+  bool prepare_missions = false;
+  app.add_flag("--prepare-mission", prepare_missions,
+               "before flying, have the server solve each track's own primitives into its database "
+               "(PrimitiveService.PrepareMission; a rerun finds them stored)");
   app.add_flag("--no-plots", no_plots, "do not draw the figures (mppi-plot, beside this executable or on PATH)");
   sim::PlantFlags plant_flags;
   sim::addPlantFlags(app, plant_flags);
@@ -224,6 +229,8 @@ int main(int argc, char** argv) {
     optimal_csv += plan.tracks[t].name + "," + (optimal[t].time_s ? std::to_string(*optimal[t].time_s) : "") + "," +
                    optimal[t].note + "\n";
   }
+
+  if (prepare_missions && !client::prepareMissions(*channel, plan.tracks, plan.base.preset, std::cerr)) return 1;
 
   ProgressBar bar("flights");
   std::fprintf(stderr, "%zu tracks x %zu variants x %d runs, %d sessions at once, against %s\n", plan.tracks.size(),

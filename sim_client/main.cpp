@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "client/mission_client.hpp"
 #include "core/settings_flags.hpp"
 #include "sim_client/flight_runner.hpp"
 #include "sim_client/plant_flags.hpp"
@@ -60,6 +61,10 @@ int main(int argc, char** argv) {
   app.add_option("--max-tilt-s", options.max_tilt_s, "... for longer than this [s] has crashed (tumbling)")
       ->capture_default_str()
       ->check(CLI::Range(0.0f, 1e4f));
+  bool prepare_missions = false;
+  app.add_flag("--prepare-mission", prepare_missions,
+               "before flying, have the server solve each track's own primitives into its database "
+               "(PrimitiveService.PrepareMission; a rerun finds them stored)");
   app.add_flag("--require-success", require_success, "exit 1 unless every run passes every waypoint");
   std::string tls_ca, tls_cert, tls_key, token_file;
   app.add_option("--tls-ca", tls_ca, "PEM CA that signed the server's certificate: connect with TLS")
@@ -104,6 +109,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   auto channel = client::connect(server, false, security);
+  if (prepare_missions && !client::prepareMissions(*channel, all, options.preset, std::cerr)) return 1;
   std::string table = sim::summaryHeader();
   std::vector<sim::FlightResult> everything;
   bool all_ok = true;

@@ -26,6 +26,14 @@ target_link_libraries(service_tests PRIVATE mppi::service mppi::sim mppi::experi
 target_sources(service_tests PRIVATE backend_registry_test.cpp)
 target_compile_definitions(service_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# Forks a helper process: a binary of its own, which has one thread when it does.
+mppi_test(seeding_process_tests seeding_process_test.cpp)
+target_link_libraries(seeding_process_tests PRIVATE mppi_generator)
+
+add_test(NAME mission_prepare
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mission_prepare.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-sim>
+          ${PROJECT_SOURCE_DIR}/data/primitives.db)
+
 add_test(NAME flight_integration
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/flight_integration.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-sim>)
 set_tests_properties(flight_integration PROPERTIES TIMEOUT 300 LABELS integration)

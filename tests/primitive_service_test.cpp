@@ -160,6 +160,41 @@ TEST_F(PrimitiveServiceTest, BadInputGetsInvalidArgumentOrNotFound) {
   }
 }
 
+TEST_F(PrimitiveServiceTest, PrepareMissionNamesTheBadFieldAndSaysWhenTheServerSolvesNone) {
+  // The solving itself (a forked helper) is tested in seeding_process_tests and mission_prepare.
+  auto prepare = [&](const std::string& model, int waypoints, double x, const std::string& name, bool start,
+                     std::string* message) {
+    v1::PrepareMissionRequest req;
+    req.set_model(model);
+    req.set_name(name);
+    if (start) set(req.mutable_start_m(), 0, 0, 5);
+    for (int i = 0; i < waypoints; ++i) set(req.add_waypoints_m(), i == 1 ? x : 4.0 * i, i % 2 ? 3.0 : 0.0, 5.0);
+    grpc::ClientContext ctx;
+    v1::PrepareMissionResponse resp;
+    const grpc::Status status = stub_->PrepareMission(&ctx, req, &resp);
+    *message = status.error_message();
+    return status.error_code();
+  };
+  std::string m;
+  EXPECT_EQ(prepare("thesis-sim", 2, 4.0, "", true, &m), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(m.find("waypoints_m: 2 given"), std::string::npos) << m;
+  EXPECT_EQ(prepare("thesis-sim", 65, 4.0, "", true, &m), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(prepare("thesis-sim", 4, std::numeric_limits<double>::quiet_NaN(), "", true, &m),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(m.find("waypoints_m[1] must be finite"), std::string::npos) << m;
+  EXPECT_EQ(prepare("thesis-sim", 4, 500.0, "", true, &m), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(m.find("at most 100 m apart"), std::string::npos) << m;
+  EXPECT_EQ(prepare("thesis-sim", 4, 4.0, "", false, &m), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(m.find("start_m is required"), std::string::npos) << m;
+  EXPECT_EQ(prepare("thesis-sim", 4, 4.0, "two\nlines", true, &m), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(prepare("thesis-sim", 4, 4.0, std::string(101, 'n'), true, &m), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(prepare("no-such-drone", 4, 4.0, "", true, &m), grpc::StatusCode::NOT_FOUND);
+  // A good request to a server without the solver: refused, with the reason it was given.
+  service_->setMissionQueue(nullptr, "started with --no-mission-solver");
+  EXPECT_EQ(prepare("thesis-sim", 4, 4.0, "course", true, &m), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_NE(m.find("prepares no missions: started with --no-mission-solver"), std::string::npos) << m;
+}
+
 TEST_F(PrimitiveServiceTest, ARunningServerSeesACuratorsDeleteWithoutARestart) {
   const auto before = service_->index().snapshot()->primitives("thesis-sim");
   {

@@ -27,6 +27,54 @@ void fillTrajectory(std::int64_t id, const std::string& model, float step, const
   for (const auto& r : rotors) out->mutable_rotor_thrusts_n()->Add(r.begin(), r.end());
 }
 
+constexpr int kMaxMissionWaypoints = 64;  ///< 62 triplets, about a minute of solving on one core
+constexpr size_t kMaxMissionName = 100;
+
+/// FNV-1a over the course, so that the same course asked again without a name is found stored.
+std::string courseHash(const std::string& model, const core::Track& track) {
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&h](const void* data, size_t n) {
+    for (size_t i = 0; i < n; ++i) h = (h ^ static_cast<const unsigned char*>(data)[i]) * 1099511628211ull;
+  };
+  mix(model.data(), model.size());
+  mix(&track.start, sizeof track.start);
+  for (const core::Vec3& w : track.waypoints) mix(&w, sizeof w);
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+/// The course of a PrepareMission request, or why it is refused ("").
+std::string parseMission(const v1::PrepareMissionRequest& req, core::Track* track) {
+  const double bound = RequestLimits{}.max_abs_position_m;
+  if (!req.has_start_m()) return "start_m is required";
+  if (!finiteWithin(req.start_m(), bound))
+    return "start_m must be finite with coordinates within +-" + std::to_string(static_cast<int>(bound)) + " m";
+  const int n = req.waypoints_m_size();
+  if (n < 3 || n > kMaxMissionWaypoints)
+    return "waypoints_m: " + std::to_string(n) + " given; a mission has 3.." + std::to_string(kMaxMissionWaypoints);
+  track->start = wire::fromProto(req.start_m());
+  for (int i = 0; i < n; ++i) {
+    if (!finiteWithin(req.waypoints_m(i), bound))
+      return "waypoints_m[" + std::to_string(i) + "] must be finite with coordinates within +-" +
+             std::to_string(static_cast<int>(bound)) + " m";
+    track->waypoints.push_back(wire::fromProto(req.waypoints_m(i)));
+    const core::Vec3 before = i == 0 ? track->start : track->waypoints[i - 1];
+    if (core::norm(track->waypoints[i] - before) > kMaxLegM)
+      return "waypoints_m[" + std::to_string(i) + "]: consecutive waypoints at most 100 m apart";
+  }
+  if (req.name().size() > kMaxMissionName) return "name: at most " + std::to_string(kMaxMissionName) + " characters";
+  for (const char c : req.name())
+    if (c < 0x20 || c == 0x7f) return "name: printable characters only";
+  track->name = req.name().empty() ? "mission-" + courseHash(req.model(), *track) : req.name();
+  return "";
+}
+
+v1::MissionTripletStatus toProto(const db::SeedOutcome& o) {
+  if (o.already_there) return v1::MISSION_TRIPLET_STATUS_ALREADY_THERE;
+  return o.stored ? v1::MISSION_TRIPLET_STATUS_STORED : v1::MISSION_TRIPLET_STATUS_FAILED;
+}
+
 v1::PrimitiveSource toProto(db::QuerySource s) {
   switch (s) {
     case db::QuerySource::kBin:
@@ -62,13 +110,16 @@ grpc::Status PrimitiveService::readStore(const std::function<grpc::Status(db::Pr
   }
 }
 
+void PrimitiveService::logRejection(grpc::CallbackServerContext* ctx, const grpc::Status& status) {
+  if (status.ok()) return;
+  if (metrics_) metrics_->countRejected(status.error_code());
+  const std::string peer = peer_name_ ? peer_name_(ctx->peer()) : ctx->peer();
+  logLine("primitive request rejected peer=" + logValue(peer) + " code=" + statusCodeName(status.error_code()) + ": " +
+          logValue(status.error_message(), 256));
+}
+
 grpc::ServerUnaryReactor* PrimitiveService::finish(grpc::CallbackServerContext* ctx, const grpc::Status& status) {
-  if (!status.ok()) {
-    if (metrics_) metrics_->countRejected(status.error_code());
-    const std::string peer = peer_name_ ? peer_name_(ctx->peer()) : ctx->peer();
-    logLine("primitive request rejected peer=" + logValue(peer) + " code=" + statusCodeName(status.error_code()) +
-            ": " + logValue(status.error_message(), 256));
-  }
+  logRejection(ctx, status);
   auto* reactor = ctx->DefaultReactor();
   reactor->Finish(status);
   return reactor;
@@ -203,6 +254,69 @@ grpc::ServerUnaryReactor* PrimitiveService::GetPrimitiveStats(grpc::CallbackServ
   resp->set_index_data_version(index_.snapshot()->dataVersion());
   if (!found) return finish(ctx, {grpc::StatusCode::NOT_FOUND, "model '" + req->model() + "' not found"});
   return finish(ctx, grpc::Status::OK);
+}
+
+grpc::ServerUnaryReactor* PrimitiveService::PrepareMission(grpc::CallbackServerContext* ctx,
+                                                           const v1::PrepareMissionRequest* req,
+                                                           v1::PrepareMissionResponse* resp) {
+  core::Track track;
+  if (const std::string error = parseMission(*req, &track); !error.empty())
+    return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, error});
+  if (!index_.snapshot()->hasModel(req->model()))
+    return finish(ctx, {grpc::StatusCode::NOT_FOUND, "model: no drone model '" + req->model() + "' in the database"});
+  if (!missions_)
+    return finish(ctx,
+                  {grpc::StatusCode::FAILED_PRECONDITION, "this server prepares no missions: " + no_missions_reason_});
+  db::SeedParams params;
+  params.model = req->model();
+  const std::string name = track.name;
+  const std::string peer = peer_name_ ? peer_name_(ctx->peer()) : ctx->peer();
+  auto* reactor = ctx->DefaultReactor();
+  const bool queued =
+      missions_->submit(std::move(track), params, [this, ctx, reactor, resp, name, peer](MissionResult r) {
+        grpc::Status status;
+        switch (r.failure) {
+          case MissionResult::Failure::kNone:
+            break;
+          case MissionResult::Failure::kRefused:
+            status = {grpc::StatusCode::FAILED_PRECONDITION, r.message};
+            break;
+          case MissionResult::Failure::kFailed:
+            status = {grpc::StatusCode::INTERNAL, "mission " + name + ": " + r.message};
+            break;
+          case MissionResult::Failure::kSolverGone:
+            status = {grpc::StatusCode::UNAVAILABLE, "mission " + name + ": " + r.message};
+            break;
+        }
+        int stored = 0, there = 0, failed = 0;
+        for (const db::SeedOutcome& o : r.outcomes) {
+          v1::MissionTriplet* t = resp->add_triplets();
+          t->set_first_waypoint(static_cast<std::uint32_t>(o.triplet));
+          t->set_status(toProto(o));
+          t->set_primitive_id(o.primitive_id);
+          t->set_flight_time_s(o.flight_time_s);
+          t->set_reason(o.reason);
+          (o.already_there ? there : o.stored ? stored : failed)++;
+        }
+        resp->set_name(name);
+        resp->set_wall_s(r.wall_s);
+        resp->set_index_data_version(index_.snapshot()->dataVersion());
+        if (status.ok()) {
+          char buf[160];
+          std::snprintf(buf, sizeof buf, " stored=%d already_there=%d failed=%d wall_s=%.1f", stored, there, failed,
+                        r.wall_s);
+          logLine("mission prepared peer=" + logValue(peer) + " name=" + logValue(name) + buf);
+        }
+        logRejection(ctx, status);
+        reactor->Finish(status);
+      });
+  if (!queued) {
+    const grpc::Status busy{grpc::StatusCode::RESOURCE_EXHAUSTED,
+                            "too many missions waiting for the solver; try later"};
+    logRejection(ctx, busy);
+    reactor->Finish(busy);
+  }
+  return reactor;
 }
 
 }  // namespace mppi::service

@@ -14,6 +14,7 @@
 #include "db/primitive_index.hpp"
 #include "db/primitive_store.hpp"
 #include "mppi/v1/primitives.grpc.pb.h"
+#include "server/service/mission_queue.hpp"
 #include "server/service/service_metrics.hpp"
 
 namespace mppi::service {
@@ -34,11 +35,22 @@ class PrimitiveService final : public v1::PrimitiveService::CallbackService {
   grpc::ServerUnaryReactor* GetPrimitiveStats(grpc::CallbackServerContext* ctx,
                                               const v1::GetPrimitiveStatsRequest* request,
                                               v1::GetPrimitiveStatsResponse* response) override;
+  /// Answered from `missions` (setMissionQueue); FAILED_PRECONDITION without one.
+  grpc::ServerUnaryReactor* PrepareMission(grpc::CallbackServerContext* ctx, const v1::PrepareMissionRequest* request,
+                                           v1::PrepareMissionResponse* response) override;
+  /// Where PrepareMission queues its solves; null (the default): the server prepares no missions,
+  /// and `why_not` says why in the refusal.
+  void setMissionQueue(MissionQueue* missions, std::string why_not = "") {
+    missions_ = missions;
+    no_missions_reason_ = std::move(why_not);
+  }
 
   db::LivePrimitiveIndex& index() { return index_; }
 
  private:
   grpc::ServerUnaryReactor* finish(grpc::CallbackServerContext* ctx, const grpc::Status& status);
+  /// Logs and counts a refused call (finish() does it for the calls answered at once).
+  void logRejection(grpc::CallbackServerContext* ctx, const grpc::Status& status);
   /// Runs `read` on the store under its lock, reopening it first when the path names another file;
   /// an exception from SQLite becomes DATA_LOSS.
   grpc::Status readStore(const std::function<grpc::Status(db::PrimitiveStore&)>& read);
@@ -49,6 +61,8 @@ class PrimitiveService final : public v1::PrimitiveService::CallbackService {
   db::FileIdentity store_file_;  ///< the file store_ has open
   ServiceMetrics* metrics_;
   std::function<std::string(const std::string&)> peer_name_;
+  MissionQueue* missions_ = nullptr;
+  std::string no_missions_reason_;
 };
 
 }  // namespace mppi::service

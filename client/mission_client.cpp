@@ -1,0 +1,52 @@
+#include "client/mission_client.hpp"
+
+#include <cstdio>
+#include <ostream>
+
+#include "proto/wire/wire.hpp"
+
+namespace mppi::client {
+
+grpc::Status prepareMission(grpc::Channel& channel, const core::Track& track, const std::string& model,
+                            MissionSummary* summary, std::chrono::seconds timeout) {
+  auto stub = v1::PrimitiveService::NewStub(std::shared_ptr<grpc::Channel>(&channel, [](grpc::Channel*) {}));
+  v1::PrepareMissionRequest request;
+  request.set_model(model);
+  request.set_name(track.name);
+  wire::toProto(track.start, request.mutable_start_m());
+  for (const core::Vec3& w : track.waypoints) wire::toProto(w, request.add_waypoints_m());
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + timeout);
+  v1::PrepareMissionResponse response;
+  const grpc::Status status = stub->PrepareMission(&context, request, &response);
+  *summary = {};
+  for (const v1::MissionTriplet& t : response.triplets()) {
+    if (t.status() == v1::MISSION_TRIPLET_STATUS_STORED) ++summary->stored;
+    if (t.status() == v1::MISSION_TRIPLET_STATUS_ALREADY_THERE) ++summary->already_there;
+    if (t.status() == v1::MISSION_TRIPLET_STATUS_FAILED) ++summary->failed;
+  }
+  summary->wall_s = response.wall_s();
+  return status;
+}
+
+bool prepareMissions(grpc::Channel& channel, const std::vector<core::Track>& tracks, const std::string& model,
+                     std::ostream& log) {
+  for (const core::Track& track : tracks) {
+    log << "preparing " << track.name << " for " << model << " (" << track.waypoints.size() - 2
+        << " triplets solved on the server) ..." << std::endl;
+    MissionSummary s;
+    const grpc::Status status = prepareMission(channel, track, model, &s);
+    if (!status.ok()) {
+      log << "prepare " << track.name << ": " << status.error_message() << " (code " << status.error_code() << ")"
+          << std::endl;
+      return false;
+    }
+    char line[200];
+    std::snprintf(line, sizeof line, "prepared %s for %s: %d stored, %d already there, %d failed, %.1f s",
+                  track.name.c_str(), model.c_str(), s.stored, s.already_there, s.failed, s.wall_s);
+    log << line << std::endl;
+  }
+  return true;
+}
+
+}  // namespace mppi::client

@@ -1,0 +1,223 @@
+#include "db/seeding_process.hpp"
+
+#include <sys/prctl.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <csignal>
+#include <cstdlib>
+#include <cstring>
+#include <sstream>
+#include <stdexcept>
+
+namespace mppi::db {
+namespace {
+
+// The wire between the server and its helper is text, one field per line, numbers printed so
+// that they read back bit for bit: a request is
+//   seed / model / name / tolerance time_step nodes max_iterations max_cpu_s / start / n / n waypoints
+// and the replies are "outcome k stored already id flight_time reason" lines, then one of
+// "done", "invalid <message>" (a request refused) or "error <message>".
+
+void sendAll(int fd, const std::string& text) {
+  size_t sent = 0;
+  while (sent < text.size()) {
+    const ssize_t n = ::send(fd, text.data() + sent, text.size() - sent, MSG_NOSIGNAL);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw SeedingHelperGone("the seeding helper is gone");
+    sent += static_cast<size_t>(n);
+  }
+}
+
+std::string number(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+std::string vec(core::Vec3 v) { return number(v.x) + " " + number(v.y) + " " + number(v.z); }
+
+/// One line without its newline; false at the end of the stream.
+bool readLine(std::FILE* in, std::string* line) {
+  char* buf = nullptr;
+  size_t cap = 0;
+  const ssize_t n = ::getline(&buf, &cap, in);
+  if (n < 0) {
+    std::free(buf);
+    return false;
+  }
+  line->assign(buf, static_cast<size_t>(n));
+  std::free(buf);
+  if (!line->empty() && line->back() == '\n') line->pop_back();
+  return true;
+}
+
+struct Request {
+  core::Track track;
+  SeedParams params;
+};
+
+bool readVec(std::FILE* in, core::Vec3* v) {
+  std::string line;
+  if (!readLine(in, &line)) return false;
+  std::istringstream s(line);
+  double x, y, z;
+  if (!(s >> x >> y >> z)) return false;
+  *v = {static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)};
+  return true;
+}
+
+bool readRequest(std::FILE* in, Request* r) {
+  std::string line;
+  if (!readLine(in, &line) || line != "seed") return false;
+  if (!readLine(in, &r->params.model) || !readLine(in, &r->track.name) || !readLine(in, &line)) return false;
+  std::istringstream s(line);
+  double step = 0;
+  if (!(s >> r->params.tolerance_m >> step >> r->params.solver.nodes_per_segment >> r->params.solver.max_iterations >>
+        r->params.solver.max_cpu_seconds))
+    return false;
+  r->params.time_step_s = static_cast<float>(step);
+  if (!readVec(in, &r->track.start) || !readLine(in, &line)) return false;
+  const long n = std::strtol(line.c_str(), nullptr, 10);
+  if (n < 0 || n > 100000) return false;
+  r->track.waypoints.resize(static_cast<size_t>(n));
+  for (core::Vec3& w : r->track.waypoints)
+    if (!readVec(in, &w)) return false;
+  return true;
+}
+
+std::string oneLine(std::string text) {
+  for (char& c : text)
+    if (c == '\n' || c == '\r') c = ' ';
+  return text;
+}
+
+/// The solve, in a child of the helper: the outcomes, then "done" (or why not).
+[[noreturn]] void solveInChild(const std::string& path, const Request& r, int out) {
+  prctl(PR_SET_PDEATHSIG, SIGKILL);  // the helper gone: stop, never run on orphaned
+  try {
+    std::ostringstream progress;  // the server logs one line per mission, not one per triplet
+    std::string reply;
+    for (const SeedOutcome& o : seedTrackPrimitives(path, r.track, r.params, progress))
+      reply += "outcome " + std::to_string(o.triplet) + " " + (o.stored ? "1" : "0") + " " +
+               (o.already_there ? "1" : "0") + " " + std::to_string(o.primitive_id) + " " + number(o.flight_time_s) +
+               " " + oneLine(o.reason) + "\n";
+    sendAll(out, reply + "done\n");
+  } catch (const std::invalid_argument& e) {
+    sendAll(out, "invalid " + oneLine(e.what()) + "\n");
+  } catch (const std::exception& e) {
+    sendAll(out, "error " + oneLine(e.what()) + "\n");
+  }
+  std::_Exit(0);
+}
+
+/// The helper: single-threaded, one request at a time, each solved in a fresh child.
+[[noreturn]] void helperMain(const std::string& path, int fd, pid_t server) {
+  prctl(PR_SET_PDEATHSIG, SIGKILL);
+  if (getppid() != server) std::_Exit(0);  // the server died before the line above
+  std::signal(SIGINT, SIG_IGN);            // a Ctrl-C on the server's terminal is the server's to handle
+  prctl(PR_SET_NAME, "mppi-seeding");      // what ps -o comm and top show
+  std::FILE* in = fdopen(fd, "r");
+  if (!in) std::_Exit(1);
+  Request r;
+  while (readRequest(in, &r)) {
+    std::fflush(nullptr);
+    const pid_t child = fork();
+    if (child == 0) solveInChild(path, r, fd);
+    if (child < 0) {
+      sendAll(fd, "error cannot start a solver process: " + std::string(std::strerror(errno)) + "\n");
+      continue;
+    }
+    int status = 0;
+    while (waitpid(child, &status, 0) < 0 && errno == EINTR) {
+    }
+    if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0))
+      sendAll(fd, "error the solver process died (" +
+                      (WIFSIGNALED(status) ? "signal " + std::to_string(WTERMSIG(status))
+                                           : "exit " + std::to_string(WEXITSTATUS(status))) +
+                      "); the primitives solved before are stored\n");
+    r = Request{};
+  }
+  std::_Exit(0);
+}
+
+}  // namespace
+
+SeedingProcess::SeedingProcess(std::string db_path) : path_(std::move(db_path)) {
+  int fds[2];
+  if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, fds) != 0)
+    throw std::runtime_error(std::string("cannot start the seeding helper: ") + std::strerror(errno));
+  const pid_t server = getpid();
+  std::fflush(nullptr);
+  helper_ = fork();
+  if (helper_ < 0) {
+    const int e = errno;
+    ::close(fds[0]);
+    ::close(fds[1]);
+    throw std::runtime_error(std::string("cannot start the seeding helper: ") + std::strerror(e));
+  }
+  if (helper_ == 0) {
+    ::close(fds[0]);
+    helperMain(path_, fds[1], server);
+  }
+  ::close(fds[1]);
+  socket_ = fds[0];
+  replies_ = fdopen(socket_, "r");
+}
+
+SeedingProcess::~SeedingProcess() {
+  stop();
+  {
+    std::lock_guard<std::mutex> lock(call_mutex_);
+    if (replies_) std::fclose(replies_);  // closes socket_
+    replies_ = nullptr;
+  }
+  int status = 0;
+  while (waitpid(helper_, &status, 0) < 0 && errno == EINTR) {
+  }
+}
+
+void SeedingProcess::stop() {
+  if (helper_ > 0) ::kill(helper_, SIGKILL);  // its solver child follows (PR_SET_PDEATHSIG)
+}
+
+std::vector<SeedOutcome> SeedingProcess::seed(const core::Track& track, const SeedParams& params) {
+  for (const std::string* text : {&track.name, &params.model})
+    if (text->find_first_of("\r\n") != std::string::npos)
+      throw std::invalid_argument("a track name or model holds a line break");
+  std::lock_guard<std::mutex> lock(call_mutex_);
+  if (!replies_) throw SeedingHelperGone("the seeding helper is not running");
+  std::string request = "seed\n" + params.model + "\n" + track.name + "\n" + number(params.tolerance_m) + " " +
+                        number(params.time_step_s) + " " + std::to_string(params.solver.nodes_per_segment) + " " +
+                        std::to_string(params.solver.max_iterations) + " " + number(params.solver.max_cpu_seconds) +
+                        "\n" + vec(track.start) + "\n" + std::to_string(track.waypoints.size()) + "\n";
+  for (const core::Vec3& w : track.waypoints) request += vec(w) + "\n";
+  sendAll(socket_, request);
+
+  std::vector<SeedOutcome> outcomes;
+  std::string line;
+  while (readLine(replies_, &line)) {
+    if (line == "done") return outcomes;
+    if (line.rfind("invalid ", 0) == 0) throw std::invalid_argument(line.substr(8));
+    if (line.rfind("error ", 0) == 0) throw std::runtime_error(line.substr(6));
+    std::istringstream s(line);
+    std::string tag;
+    int stored = 0, there = 0;
+    SeedOutcome o;
+    if (!(s >> tag >> o.triplet >> stored >> there >> o.primitive_id >> o.flight_time_s) || tag != "outcome")
+      throw std::runtime_error("the seeding helper sent '" + line + "'");
+    o.stored = stored != 0;
+    o.already_there = there != 0;
+    std::getline(s >> std::ws, o.reason);
+    outcomes.push_back(o);
+  }
+  // The helper is gone (stop(), a kill): no further request can be served.
+  std::fclose(replies_);
+  replies_ = nullptr;
+  socket_ = -1;
+  throw SeedingHelperGone("the seeding helper is gone; the primitives solved before are stored");
+}
+
+}  // namespace mppi::db

@@ -1,0 +1,86 @@
+#include "server/service/mission_queue.hpp"
+
+#include <chrono>
+#include <stdexcept>
+
+namespace mppi::service {
+
+MissionQueue::MissionQueue(db::SeedingProcess& solver, db::LivePrimitiveIndex& index, size_t max_waiting)
+    : solver_(solver), index_(index), max_waiting_(max_waiting), worker_([this] { serve(); }) {}
+
+MissionQueue::~MissionQueue() {
+  stop();
+  worker_.join();
+}
+
+void MissionQueue::stop() {
+  std::deque<Mission> left;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+    left.swap(waiting_);
+  }
+  solver_.stop();
+  wake_.notify_all();
+  for (Mission& m : left) m.done(stoppedResult());
+}
+
+MissionResult MissionQueue::stoppedResult() {
+  MissionResult r;
+  r.failure = MissionResult::Failure::kSolverGone;
+  r.message = "the server is stopping";
+  return r;
+}
+
+bool MissionQueue::submit(core::Track track, db::SeedParams params, Done done) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!stopping_) {
+      if (waiting_.size() >= max_waiting_) return false;
+      waiting_.push_back({std::move(track), std::move(params), std::move(done)});
+      wake_.notify_one();
+      return true;
+    }
+  }
+  done(stoppedResult());
+  return true;
+}
+
+void MissionQueue::serve() {
+  for (;;) {
+    Mission m;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      wake_.wait(lock, [this] { return stopping_ || !waiting_.empty(); });
+      if (stopping_) return;
+      m = std::move(waiting_.front());
+      waiting_.pop_front();
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    MissionResult r;
+    try {
+      r.outcomes = solver_.seed(m.track, m.params);
+    } catch (const std::invalid_argument& e) {
+      r.failure = MissionResult::Failure::kRefused;
+      r.message = e.what();
+    } catch (const db::SeedingHelperGone& e) {
+      r.failure = MissionResult::Failure::kSolverGone;
+      r.message = e.what();
+    } catch (const std::exception& e) {
+      r.failure = MissionResult::Failure::kFailed;
+      r.message = e.what();
+    }
+    try {
+      index_.refresh();  // the answer promises that queries see the new primitives
+    } catch (const std::exception& e) {
+      if (r.failure == MissionResult::Failure::kNone) {
+        r.failure = MissionResult::Failure::kFailed;
+        r.message = std::string("stored, but the index cannot reload the file: ") + e.what();
+      }
+    }
+    r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    m.done(std::move(r));
+  }
+}
+
+}  // namespace mppi::service

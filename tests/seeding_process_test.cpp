@@ -1,0 +1,88 @@
+// db::SeedingProcess: a mission's triplets solved in a helper process and stored once; a refused
+// request leaves the helper serving; a stopped helper says so instead of hanging. Its own test
+// executable: the helper is forked, which is only safe while the process has one thread.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "core/drone_model.hpp"
+#include "db/primitive_store.hpp"
+#include "db/seeding_process.hpp"
+
+namespace mppi {
+namespace {
+
+namespace fs = std::filesystem;
+
+class SeedingProcessTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    path_ = (fs::temp_directory_path() / ("mppi-seeding-" + std::to_string(::getpid()) + ".db")).string();
+    fs::remove(path_);
+    db::PrimitiveStore store(path_, db::OpenMode::kCreate);
+    store.putModel(*core::findDronePreset("thesis-sim"), db::BinParams{});
+    track_.name = "course";
+    track_.start = {0, 0, 5};
+    track_.waypoints = {{4, 0, 5}, {7, 3, 5}, {5, 7, 6}, {1, 7, 6}};
+    params_.solver.nodes_per_segment = 10;  // a quick solve; the server uses the default
+  }
+  void TearDown() override {
+    for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(path_ + suffix);
+  }
+  std::int64_t primitiveRows() {
+    db::PrimitiveStore store(path_, db::OpenMode::kReadOnly);
+    SQLite::Statement q(store.database(), "SELECT count(*) FROM primitive WHERE solver LIKE '%seeded: track course%'");
+    q.executeStep();
+    return q.getColumn(0).getInt64();
+  }
+
+  std::string path_;
+  core::Track track_;
+  db::SeedParams params_;
+};
+
+TEST_F(SeedingProcessTest, SolvesEachTripletOnceAndStoresItForTheCaller) {
+  db::SeedingProcess helper(path_);
+  const auto first = helper.seed(track_, params_);
+  ASSERT_EQ(first.size(), 2u);
+  for (const auto& o : first) {
+    EXPECT_TRUE(o.stored) << o.reason;
+    EXPECT_FALSE(o.already_there);
+    EXPECT_GT(o.primitive_id, 0);
+    EXPECT_GT(o.flight_time_s, 0.5);  // 4-5 m legs: no drone flies them in less
+  }
+  EXPECT_EQ(primitiveRows(), 2);
+  const auto again = helper.seed(track_, params_);
+  ASSERT_EQ(again.size(), 2u);
+  for (size_t k = 0; k < again.size(); ++k) {
+    EXPECT_TRUE(again[k].already_there);
+    EXPECT_EQ(again[k].primitive_id, first[k].primitive_id);
+  }
+  EXPECT_EQ(primitiveRows(), 2);
+}
+
+TEST_F(SeedingProcessTest, ARefusedRequestLeavesTheHelperServing) {
+  db::SeedingProcess helper(path_);
+  db::SeedParams unknown = params_;
+  unknown.model = "no-such-drone";
+  EXPECT_THROW(helper.seed(track_, unknown), std::invalid_argument);
+  core::Track short_track = track_;
+  short_track.waypoints.resize(2);
+  EXPECT_THROW(helper.seed(short_track, params_), std::invalid_argument);
+  core::Track line_break = track_;
+  line_break.name = "a\nb";
+  EXPECT_THROW(helper.seed(line_break, params_), std::invalid_argument);
+  EXPECT_EQ(helper.seed(track_, params_).size(), 2u);
+}
+
+TEST_F(SeedingProcessTest, AStoppedHelperSaysItIsGone) {
+  db::SeedingProcess helper(path_);
+  helper.stop();
+  EXPECT_THROW(helper.seed(track_, params_), db::SeedingHelperGone);
+  EXPECT_THROW(helper.seed(track_, params_), db::SeedingHelperGone);
+  EXPECT_EQ(primitiveRows(), 0);
+}
+
+}  // namespace
+}  // namespace mppi
