@@ -67,7 +67,8 @@ namespace detail {
 /// core::rollout for one combination of the optional terms, chosen once per rollout: a test
 /// inside the step loop cost an H100 4.5 us of a 32 us iteration at K=512 N=20 even when the
 /// terms were off (docs/gpu.md, "Stored inputs"), the branches splitting the loop body.
-template <bool kStartTarget, bool kApproach>
+/// Obstacles are one of them: without any, the loop holds no collision test at all.
+template <bool kStartTarget, bool kApproach, bool kObstacles>
 MPPI_HD float rolloutWith(const RolloutProblem& p, std::uint32_t k, Control* controls) {
   State x = p.initial_state;
   Control u_prev = p.previous_control;
@@ -87,7 +88,8 @@ MPPI_HD float rolloutWith(const RolloutProblem& p, std::uint32_t k, Control* con
     u_prev = u;
     x = step(p.model, x, u, p.dt);
     cost += trackingCost(p.weights.tracking, x, p.reference[j]);                          // Eq. 4.3-4.4
-    cost += obstacleCost(p.weights.obstacle, p.obstacles, p.obstacle_count, x.position);  // Eq. 5.1
+    if constexpr (kObstacles)
+      cost += obstacleCost(p.weights.obstacle, p.obstacles, p.obstacle_count, x.position);  // Eq. 5.1
     if (target < rewarded && inWaypointNeighbourhood(p.weights.waypoint, x.position, p.waypoints[target])) {
       cost -= p.weights.waypoint.reward;  // Eq. 4.8, once per waypoint, in order
       ++target;
@@ -106,11 +108,19 @@ MPPI_HD float rolloutWith(const RolloutProblem& p, std::uint32_t k, Control* con
 /// actually applied, whose offsets from the nominal are the disturbances of Eq. 2.9.
 MPPI_HD float rollout(const RolloutProblem& p, std::uint32_t k, Control* controls) {
   const bool approach = p.weights.waypoint.distance_weight > 0.0f && p.waypoint_count > 0;
-  if (p.start_target.active)
-    return approach ? detail::rolloutWith<true, true>(p, k, controls)
-                    : detail::rolloutWith<true, false>(p, k, controls);
-  return approach ? detail::rolloutWith<false, true>(p, k, controls)
-                  : detail::rolloutWith<false, false>(p, k, controls);
+  const bool obstacles = p.obstacle_count > 0;
+  if (p.start_target.active) {
+    if (approach)
+      return obstacles ? detail::rolloutWith<true, true, true>(p, k, controls)
+                       : detail::rolloutWith<true, true, false>(p, k, controls);
+    return obstacles ? detail::rolloutWith<true, false, true>(p, k, controls)
+                     : detail::rolloutWith<true, false, false>(p, k, controls);
+  }
+  if (approach)
+    return obstacles ? detail::rolloutWith<false, true, true>(p, k, controls)
+                     : detail::rolloutWith<false, true, false>(p, k, controls);
+  return obstacles ? detail::rolloutWith<false, false, true>(p, k, controls)
+                   : detail::rolloutWith<false, false, false>(p, k, controls);
 }
 
 }  // namespace mppi::core
