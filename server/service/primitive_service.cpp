@@ -301,6 +301,7 @@ grpc::ServerUnaryReactor* PrimitiveService::PrepareMission(grpc::CallbackServerC
         resp->set_name(name);
         resp->set_wall_s(r.wall_s);
         resp->set_index_data_version(index_.snapshot()->dataVersion());
+        if (metrics_) metrics_->observeMissionPreparation(status.ok() && failed == 0, r.wall_s);
         if (status.ok()) {
           char buf[160];
           std::snprintf(buf, sizeof buf, " stored=%d already_there=%d failed=%d wall_s=%.1f", stored, there, failed,

@@ -66,6 +66,10 @@ ServiceMetrics::ServiceMetrics(const std::string& version)
               .Help("Time to answer one primitive query (Alg. 6) from the in-memory index")
               .Register(*registry_)
               .Add({}, prometheus::Histogram::BucketBoundaries{5e-6, 1e-5, 2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 5e-3})),
+      mission_preparation_(prometheus::BuildHistogram()
+                               .Name("mppi_mission_preparation_seconds")
+                               .Help("Time to solve and load one mission's own primitives (PrepareMission), by outcome")
+                               .Register(*registry_)),
       executor_queue_(prometheus::BuildHistogram()
                           .Name("mppi_executor_queue_seconds")
                           .Help("From a state being read to its solve starting on a session executor thread")
@@ -123,6 +127,13 @@ void ServiceMetrics::observeGpuBatch(int gpu, const BatchTiming& batch) {
   for (const double w : batch.waited_s) series.wait->Observe(w);
 }
 
+void ServiceMetrics::observeMissionPreparation(bool prepared, double seconds) {
+  // 0.1 s (found stored) .. 10 min (64 waypoints on a busy core)
+  mission_preparation_.Add({{"outcome", prepared ? "prepared" : "failed"}},
+                           prometheus::Histogram::BucketBoundaries{0.1, 0.5, 1, 2, 5, 10, 20, 50, 100, 200, 600})
+      .Observe(seconds);
+}
+
 void ServiceMetrics::observeControlLatency(double seconds) { control_latency_.Observe(seconds); }
 
 void ServiceMetrics::countCommand(const std::string& status) { commands_.Add({{"status", status}}).Increment(); }
@@ -144,6 +155,7 @@ std::string ServiceMetrics::catalogMarkdown() {
   BatchTiming batch;
   batch.waited_s = {0.0};
   m.observeGpuBatch(0, batch);
+  m.observeMissionPreparation(true, 0.0);
   std::string table = "| metric | type | labels | meaning |\n| --- | --- | --- | --- |\n";
   for (const auto& family : m.registry()->Collect()) {
     if (family.name.rfind("mppi_", 0) != 0) continue;  // the exposer's own series are prometheus-cpp's

@@ -45,6 +45,9 @@ class ServiceMetrics {
   /// device time, host time and every drone's wait for it.
   void observeGpuBatch(int gpu, const BatchTiming& batch);
   void observePrimitiveQuery(double seconds) { primitive_query_.Observe(seconds); }
+  /// One PrepareMission answered: `prepared` (every triplet stored or found) or not, and its
+  /// solve-and-load time.
+  void observeMissionPreparation(bool prepared, double seconds);
   void countIdleClosed(int sessions) { idle_closed_.Increment(sessions); }
   void countRefusedConnection() { refused_connections_.Increment(); }
   void sessionStarted() { active_sessions_.Increment(); }
@@ -63,6 +66,7 @@ class ServiceMetrics {
   prometheus::Family<prometheus::Histogram>& gpu_batch_duration_;
   prometheus::Family<prometheus::Histogram>& gpu_batch_size_;
   prometheus::Histogram& primitive_query_;
+  prometheus::Family<prometheus::Histogram>& mission_preparation_;
   prometheus::Histogram& executor_queue_;
   prometheus::Histogram& command_write_;
   prometheus::Family<prometheus::Histogram>& gpu_batch_host_;
