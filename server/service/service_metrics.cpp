@@ -129,8 +129,9 @@ void ServiceMetrics::observeGpuBatch(int gpu, const BatchTiming& batch) {
 
 void ServiceMetrics::observeMissionPreparation(bool prepared, double seconds) {
   // 0.1 s (found stored) .. 10 min (64 waypoints on a busy core)
-  mission_preparation_.Add({{"outcome", prepared ? "prepared" : "failed"}},
-                           prometheus::Histogram::BucketBoundaries{0.1, 0.5, 1, 2, 5, 10, 20, 50, 100, 200, 600})
+  mission_preparation_
+      .Add({{"outcome", prepared ? "prepared" : "failed"}},
+           prometheus::Histogram::BucketBoundaries{0.1, 0.5, 1, 2, 5, 10, 20, 50, 100, 200, 600})
       .Observe(seconds);
 }
 
