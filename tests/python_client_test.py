@@ -1,14 +1,16 @@
 #!/usr/bin/python3
 """The Python client (client/python, issue 16) against a real mppi-server: capabilities, the
-example flight through every waypoint, primitive queries on the shipped database, and errors
-(an unknown setting, a non-finite waypoint) as the user sees them.
+example flight through every waypoint, primitive queries on (a copy of) the shipped database, a
+mission prepared, and errors (an unknown setting, a non-finite waypoint) as the user sees them.
   usage: python_client_test.py MPPI_SERVER PYTHON_PACKAGE_DIR EXAMPLES_DIR PRIMITIVE_DB
 """
 import math
 import os
+import shutil
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 import unittest
 
@@ -32,11 +34,15 @@ def free_port():
 class PythonClientTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
+        # A copy: PrepareMission writes into the file the server serves.
+        cls.workdir = tempfile.mkdtemp(prefix="python-client-")
+        cls.db = os.path.join(cls.workdir, "primitives.db")
+        shutil.copy(DB, cls.db)
         for _ in range(5):
             cls.address = f"127.0.0.1:{free_port()}"
             cls.log = open(os.path.join(os.environ.get("TMPDIR", "/tmp"), f"python-client-{os.getpid()}.log"), "w+")
             cls.server = subprocess.Popen([SERVER, "--listen", cls.address, "--metrics", "", "--threads", "2",
-                                           "--primitive-db", DB], stdout=cls.log, stderr=subprocess.STDOUT)
+                                           "--primitive-db", cls.db], stdout=cls.log, stderr=subprocess.STDOUT)
             for _ in range(300):  # a loaded machine starts slowly: wait for its line, not a time
                 cls.log.seek(0)
                 if "listening" in cls.log.read() or cls.server.poll() is not None:
@@ -50,6 +56,22 @@ class PythonClientTest(unittest.TestCase):
     def tearDownClass(cls):
         cls.server.terminate()
         cls.server.wait(timeout=30)
+        shutil.rmtree(cls.workdir, ignore_errors=True)
+
+    def test_a_mission_is_prepared_once(self):
+        course = [(4, 0, 5), (7, 3, 5), (5, 7, 6), (1, 7, 6)]
+        with mppi_client.Client(self.address) as client:
+            first = client.prepare_mission("thesis-sim", (0, 0, 5), course, name="python-course")
+            again = client.prepare_mission("thesis-sim", (0, 0, 5), course, name="python-course")
+            with self.assertRaises(grpc.RpcError) as bad:
+                client.prepare_mission("thesis-sim", (0, 0, 5), course[:2])
+        stored = mppi_client.primitives_pb2.MISSION_TRIPLET_STATUS_STORED
+        there = mppi_client.primitives_pb2.MISSION_TRIPLET_STATUS_ALREADY_THERE
+        self.assertEqual([t.status for t in first.triplets], [stored, stored])
+        self.assertEqual([t.status for t in again.triplets], [there, there])
+        self.assertEqual([t.primitive_id for t in again.triplets], [t.primitive_id for t in first.triplets])
+        self.assertEqual(bad.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertIn("waypoints_m", bad.exception.details())
 
     def test_capabilities_list_the_presets(self):
         with mppi_client.Client(self.address) as client:

@@ -184,3 +184,14 @@ class Client:
         _vec(w2, request.w2_m)
         _vec(w3, request.w3_m)
         return self.primitives.QueryPrimitive(request, timeout=self.timeout_s)
+
+    def prepare_mission(self, model: str, start: Vec3, waypoints: Iterable[Vec3], name: str = "",
+                        timeout_s: float = 600.0) -> primitives_pb2.PrepareMissionResponse:
+        """Has the server solve and store the course's own primitives before take-off (one per
+        waypoint triplet; about half a second each on one core); a rerun of the same course is
+        answered from the database. Blocks until the server's index holds them."""
+        request = primitives_pb2.PrepareMissionRequest(model=model, name=name)
+        _vec(start, request.start_m)
+        for w in waypoints:
+            _vec(w, request.waypoints_m.add())
+        return self.primitives.PrepareMission(request, timeout=timeout_s)
