@@ -32,6 +32,13 @@ grpc::Status prepareMission(grpc::Channel& channel, const core::Track& track, co
 bool prepareMissions(grpc::Channel& channel, const std::vector<core::Track>& tracks, const std::string& model,
                      std::ostream& log) {
   for (const core::Track& track : tracks) {
+    if (!track.obstacles.empty()) {
+      // The time-optimal solver knows no obstacles: its exact fit runs through them, and the
+      // obstacle cost then fights the reference (slalom, 20 runs: 4.28 s against 3.90 s with the
+      // random primitives, no collision either way).
+      log << "not preparing " << track.name << ": the solver does not know its obstacles" << std::endl;
+      continue;
+    }
     log << "preparing " << track.name << " for " << model << " (" << track.waypoints.size() - 2
         << " triplets solved on the server) ..." << std::endl;
     MissionSummary s;
