@@ -34,7 +34,7 @@ bool prepareMissions(grpc::Channel& channel, const std::vector<core::Track>& tra
   for (const core::Track& track : tracks) {
     if (!track.obstacles.empty()) {
       // The time-optimal solver knows no obstacles: its exact fit runs through them, and the
-      // obstacle cost then fights the reference (slalom, 20 runs: 4.28 s against 3.90 s with the
+      // obstacle cost then fights the reference (slalom, 20 runs: 4.28 s against 3.96 s with the
       // random primitives, no collision either way).
       log << "not preparing " << track.name << ": the solver does not know its obstacles" << std::endl;
       continue;
