@@ -2,6 +2,7 @@
 
 #include <SQLiteCpp/Statement.h>
 
+#include <cstdio>
 #include <ostream>
 #include <stdexcept>
 
@@ -10,8 +11,19 @@
 
 namespace mppi::db {
 
-std::string seedProvenance(const trajopt::SolverOptions& solver, const std::string& track_name, int triplet) {
-  return solverName(solver) + ", seeded: track " + track_name + " triplet " + std::to_string(triplet);
+std::string seedProvenance(const trajopt::SolverOptions& solver, const std::string& track_name, int triplet,
+                           core::Vec3 start, const core::Vec3* waypoints) {
+  std::uint64_t h = 1469598103934665603ull;  // FNV-1a over the coordinates' bits
+  auto mix = [&h](core::Vec3 v) {
+    const float xyz[3] = {v.x, v.y, v.z};
+    const auto* bytes = reinterpret_cast<const unsigned char*>(xyz);
+    for (size_t i = 0; i < sizeof xyz; ++i) h = (h ^ bytes[i]) * 1099511628211ull;
+  };
+  mix(start);
+  for (int w = 0; w < 3; ++w) mix(waypoints[w]);
+  char course[24];
+  std::snprintf(course, sizeof course, " (course %08llx)", static_cast<unsigned long long>(h & 0xffffffffull));
+  return solverName(solver) + ", seeded: track " + track_name + " triplet " + std::to_string(triplet) + course;
 }
 
 std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core::Track& track,
@@ -27,7 +39,8 @@ std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core
   for (int k = 0; k < triplets; ++k) {
     SeedOutcome o;
     o.triplet = k;
-    const std::string provenance = seedProvenance(params.solver, track.name, k);
+    const core::Vec3 start = k == 0 ? track.start : track.waypoints[k - 1];
+    const std::string provenance = seedProvenance(params.solver, track.name, k, start, &track.waypoints[k]);
     SQLite::Statement seen(store.database(),
                            "SELECT id FROM primitive WHERE model_id = ?1 AND solver = ?2 ORDER BY id LIMIT 1");
     seen.bind(1, model.id);
@@ -41,7 +54,6 @@ std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core
       outcomes.push_back(o);
       continue;
     }
-    const core::Vec3 start = k == 0 ? track.start : track.waypoints[k - 1];
     const std::vector<core::Vec3> triplet(track.waypoints.begin() + k, track.waypoints.begin() + k + 3);
     Attempt a = solvePrimitive(params.model, problemThrough(model.drone, start, triplet, params.tolerance_m),
                                params.solver, {provenance, params.tolerance_m, 0, 0.0});

@@ -33,10 +33,13 @@ struct SeedOutcome {
   std::string reason;  ///< why it was not stored
 };
 
-/// The provenance that marks a seeded primitive (its `solver` column), so a rerun with the same
-/// solver settings skips it (another --nodes solves the triplet again). A track file without a
-/// "name" is named by its path as given, so the same file by another path is seeded again.
-std::string seedProvenance(const trajopt::SolverOptions& solver, const std::string& track_name, int triplet);
+/// The provenance that marks a seeded primitive (its `solver` column): the solver settings, the
+/// track's name, the triplet and a hash of the triplet's start and waypoints, so that a rerun
+/// skips exactly the triplets solved before with the same settings - a course edited under the
+/// same name gets its changed triplets solved again. A track file without a "name" is named by
+/// its path as given, so the same file by another path is seeded again.
+std::string seedProvenance(const trajopt::SolverOptions& solver, const std::string& track_name, int triplet,
+                           core::Vec3 start, const core::Vec3* waypoints);
 
 /// Solves and stores every triplet of `track` into the database at `path`, one line of progress
 /// per triplet on `progress`. A failed solve is reported, not thrown; the rest go on.

@@ -2,7 +2,7 @@
 # `mppi-db seed`: every waypoint triplet of a track solved and stored; Alg. 6 then answers each
 # triplet of that track from its bin with the seeded primitive (w3 within 0.3 m: the tolerance,
 # the cut at w1 and the 0.01 s samples at speed; a random primitive misses by 1.4 m median); a
-# rerun skips them; a track with fewer than 3 waypoints or an unknown model is
+# rerun skips them, and an edited course gets only its changed triplets solved; a track with fewer than 3 waypoints or an unknown model is
 # refused with a clear line and stores nothing.
 # With SHIPPED_DB (data/primitives.db) the same course is seeded into a copy of the shipped file,
 # whose centre cells are full: the seeded primitive must still win where its state at w2 lies
@@ -38,6 +38,11 @@ grep -q "seed course: 0 stored, 3 already there, 0 failed" again.log || fail "th
 [[ $(sqlite3 p.db "SELECT count(*) FROM primitive") -eq 3 ]] || fail "a rerun stored duplicates"
 [[ $(sqlite3 p.db "SELECT count(*) FROM primitive WHERE solver LIKE '%seeded: track course triplet%'") -eq 3 ]] ||
   fail "the provenance does not name the track"
+# The course edited under the same name: only the triplet through the moved waypoint is solved.
+sed 's/\[0, 3, 5\]\]/[0, 2, 5]]/' course.json > edited.json
+"$tool" --db p.db seed --track edited.json --nodes 10 >edited.log 2>&1 || fail "seeding the edited course failed"
+grep -q "seed course: 1 stored, 2 already there, 0 failed" edited.log || fail "the edit was not solved alone: $(tail -1 edited.log)"
+sqlite3 p.db "PRAGMA foreign_keys = ON; DELETE FROM primitive WHERE id = (SELECT max(id) FROM primitive)"
 if "$tool" --db p.db seed --track short.json >short.log 2>&1; then fail "a 2-waypoint track was accepted"; fi
 grep -q "has 2 waypoints; a primitive passes 3" short.log || fail "no clear line for a short track: $(cat short.log)"
 if "$tool" --db p.db seed --track course.json --model nosuch >model.log 2>&1; then fail "an unknown model was accepted"; fi
