@@ -2,7 +2,8 @@
 # The main job: set up, build, start mppi-server (CPU backend when no GPU is present) with the
 # shipped primitive database, fly the four evaluation tracks and the two obstacle scenarios with
 # the linear and the primitive reference (mppi-experiment, ideal simulator, lockstep) and print
-# the linear-vs-primitive table with each track's time-optimal flight time.
+# the linear-vs-primitive table with each track's time-optimal flight time; the tracks' own
+# primitives are solved on the server before they fly (MPPI_DEMO_PREPARE=0: not).
 #   usage: scripts/demo.sh [extra mppi-experiment flags, e.g. --runs 10 --variants linear,primitive,primitive-position]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -18,6 +19,17 @@ if [[ ! -f $db ]]; then
   "$build/db/mppi-db" --db "$db" init --model thesis-sim mrs-x500
   "$build/db/mppi-db" --db "$db" generate --model thesis-sim --count 1000 --jobs "$(nproc)"
 fi
+out=${MPPI_DEMO_OUT:-$root/experiment-out}
+mkdir -p "$out"
+# Missions are prepared (README, "Missions"): the server writes the tracks' own primitives into
+# the file it serves, so it serves a copy in the output folder and the shipped file stays as it
+# is. MPPI_DEMO_PREPARE=0 flies the shipped primitives alone.
+prepare=()
+if [[ ${MPPI_DEMO_PREPARE:-1} != 0 ]]; then
+  cp -u "$db" "$out/primitives.db"  # kept while newer than the shipped file: prepared missions stay
+  db=$out/primitives.db
+  prepare=(--prepare-mission)
+fi
 port=${MPPI_DEMO_PORT:-50051}
 log=$(mktemp /tmp/mppi-server.XXXXXX.log)
 source "$root/scripts/server_process.sh"
@@ -26,4 +38,4 @@ server_start "$log" "$build/server/mppi-server" --listen "127.0.0.1:$port" --met
 echo "demo: mppi-server running (log $log); flying data/tracks/ (eval-1..4, obstacles-slalom, obstacles-pillar)"
 cd "$root"
 "$build/sim_client/mppi-experiment" --server "127.0.0.1:$port" --variants linear,primitive --runs 2 \
-  --out "${MPPI_DEMO_OUT:-$root/experiment-out}" "$@"
+  "${prepare[@]}" --out "$out" "$@"
