@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
@@ -32,6 +33,7 @@ void sendAll(int fd, const std::string& text) {
 }
 
 std::string number(double v) {
+  if (!std::isfinite(v)) v = 0.0;  // a failed solve's time: nothing to read back
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
@@ -76,7 +78,7 @@ bool readRequest(std::FILE* in, Request* r) {
   std::istringstream s(line);
   double step = 0;
   if (!(s >> r->params.tolerance_m >> step >> r->params.solver.nodes_per_segment >> r->params.solver.max_iterations >>
-        r->params.solver.max_cpu_seconds))
+        r->params.solver.max_cpu_seconds >> r->params.solver.tolerance >> r->params.solver.print_level))
     return false;
   r->params.time_step_s = static_cast<float>(step);
   if (!readVec(in, &r->track.start) || !readLine(in, &line)) return false;
@@ -95,8 +97,9 @@ std::string oneLine(std::string text) {
 }
 
 /// The solve, in a child of the helper: the outcomes, then "done" (or why not).
-[[noreturn]] void solveInChild(const std::string& path, const Request& r, int out) {
+[[noreturn]] void solveInChild(const std::string& path, const Request& r, int out, pid_t helper) {
   prctl(PR_SET_PDEATHSIG, SIGKILL);  // the helper gone: stop, never run on orphaned
+  if (getppid() != helper) std::_Exit(1);  // it died before the line above
   try {
     std::ostringstream progress;  // the server logs one line per mission, not one per triplet
     std::string reply;
@@ -124,8 +127,9 @@ std::string oneLine(std::string text) {
   Request r;
   while (readRequest(in, &r)) {
     std::fflush(nullptr);
+    const pid_t self = getpid();
     const pid_t child = fork();
-    if (child == 0) solveInChild(path, r, fd);
+    if (child == 0) solveInChild(path, r, fd, self);
     if (child < 0) {
       sendAll(fd, "error cannot start a solver process: " + std::string(std::strerror(errno)) + "\n");
       continue;
@@ -165,6 +169,13 @@ SeedingProcess::SeedingProcess(std::string db_path) : path_(std::move(db_path)) 
   ::close(fds[1]);
   socket_ = fds[0];
   replies_ = fdopen(socket_, "r");
+  if (!replies_) {
+    const int e = errno;
+    stop();
+    ::close(socket_);
+    waitpid(helper_, nullptr, 0);
+    throw std::runtime_error(std::string("cannot start the seeding helper: ") + std::strerror(e));
+  }
 }
 
 SeedingProcess::~SeedingProcess() {
@@ -181,6 +192,9 @@ SeedingProcess::~SeedingProcess() {
 
 void SeedingProcess::stop() {
   if (helper_ > 0) ::kill(helper_, SIGKILL);  // its solver child follows (PR_SET_PDEATHSIG)
+  // Wakes a seed() blocked on the replies whoever still holds the other end; the descriptor
+  // stays open (closed by the destructor only), so its number cannot be reused meanwhile.
+  ::shutdown(socket_, SHUT_RDWR);
 }
 
 std::vector<SeedOutcome> SeedingProcess::seed(const core::Track& track, const SeedParams& params) {
@@ -188,35 +202,41 @@ std::vector<SeedOutcome> SeedingProcess::seed(const core::Track& track, const Se
     if (text->find_first_of("\r\n") != std::string::npos)
       throw std::invalid_argument("a track name or model holds a line break");
   std::lock_guard<std::mutex> lock(call_mutex_);
-  if (!replies_) throw SeedingHelperGone("the seeding helper is not running");
+  if (gone_) throw SeedingHelperGone("the seeding helper is gone; the primitives solved before are stored");
   std::string request = "seed\n" + params.model + "\n" + track.name + "\n" + number(params.tolerance_m) + " " +
                         number(params.time_step_s) + " " + std::to_string(params.solver.nodes_per_segment) + " " +
                         std::to_string(params.solver.max_iterations) + " " + number(params.solver.max_cpu_seconds) +
-                        "\n" + vec(track.start) + "\n" + std::to_string(track.waypoints.size()) + "\n";
+                        " " + number(params.solver.tolerance) + " " + std::to_string(params.solver.print_level) + "\n" +
+                        vec(track.start) + "\n" + std::to_string(track.waypoints.size()) + "\n";
   for (const core::Vec3& w : track.waypoints) request += vec(w) + "\n";
   sendAll(socket_, request);
 
+  // Every reply is read up to its last line, even past a line that does not parse, so that the
+  // next request never reads this one's rest.
   std::vector<SeedOutcome> outcomes;
-  std::string line;
+  std::string line, garbled;
   while (readLine(replies_, &line)) {
-    if (line == "done") return outcomes;
+    if (line == "done") {
+      if (!garbled.empty()) throw std::runtime_error("the seeding helper sent '" + garbled + "'");
+      return outcomes;
+    }
     if (line.rfind("invalid ", 0) == 0) throw std::invalid_argument(line.substr(8));
     if (line.rfind("error ", 0) == 0) throw std::runtime_error(line.substr(6));
-    std::istringstream s(line);
-    std::string tag;
-    int stored = 0, there = 0;
     SeedOutcome o;
-    if (!(s >> tag >> o.triplet >> stored >> there >> o.primitive_id >> o.flight_time_s) || tag != "outcome")
-      throw std::runtime_error("the seeding helper sent '" + line + "'");
+    int stored = 0, there = 0, used = 0;
+    long long id = 0;
+    if (std::sscanf(line.c_str(), "outcome %d %d %d %lld %lf %n", &o.triplet, &stored, &there, &id, &o.flight_time_s,
+                    &used) < 5) {
+      if (garbled.empty()) garbled = line;
+      continue;
+    }
     o.stored = stored != 0;
     o.already_there = there != 0;
-    std::getline(s >> std::ws, o.reason);
+    o.primitive_id = id;
+    o.reason = line.substr(static_cast<size_t>(used));
     outcomes.push_back(o);
   }
-  // The helper is gone (stop(), a kill): no further request can be served.
-  std::fclose(replies_);
-  replies_ = nullptr;
-  socket_ = -1;
+  gone_ = true;  // the helper is gone (stop(), a kill): no further request can be served
   throw SeedingHelperGone("the seeding helper is gone; the primitives solved before are stored");
 }
 

@@ -51,6 +51,7 @@ class SeedingProcess {
   pid_t helper_ = -1;
   int socket_ = -1;               ///< requests out; outcome lines back, then "done", "invalid ..." or "error ..."
   std::FILE* replies_ = nullptr;  ///< socket_ read line by line
+  bool gone_ = false;             ///< the replies ended: the helper is dead
   std::mutex call_mutex_;
 };
 

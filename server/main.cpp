@@ -8,6 +8,7 @@
 
 #include <CLI/CLI.hpp>
 #include <csignal>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -175,8 +176,10 @@ int main(int argc, char** argv) {
   std::unique_ptr<mppi::db::SeedingProcess> seeding;
   std::string no_missions = "started with --no-mission-solver";
   if (!primitive_db.empty() && !no_mission_solver) {
-    if (access(primitive_db.c_str(), W_OK) != 0) {
-      no_missions = primitive_db + " cannot be written";
+    // SQLite writes its journal beside the file: the folder must be writable too.
+    const std::string folder = std::filesystem::path(primitive_db).parent_path().string();
+    if (access(primitive_db.c_str(), W_OK) != 0 || access(folder.empty() ? "." : folder.c_str(), W_OK) != 0) {
+      no_missions = primitive_db + " (or its folder) cannot be written";
     } else {
       try {
         seeding = std::make_unique<mppi::db::SeedingProcess>(primitive_db);

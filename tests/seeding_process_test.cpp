@@ -1,10 +1,13 @@
 // db::SeedingProcess: a mission's triplets solved in a helper process and stored once; a refused
-// request leaves the helper serving; a stopped helper says so instead of hanging. Its own test
+// request leaves the helper serving; a stopped helper says so instead of hanging, also to a
+// caller already waiting on it. Its own test
 // executable: the helper is forked, which is only safe while the process has one thread.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
+#include <thread>
 
 #include "core/drone_model.hpp"
 #include "db/primitive_store.hpp"
@@ -82,6 +85,26 @@ TEST_F(SeedingProcessTest, AStoppedHelperSaysItIsGone) {
   EXPECT_THROW(helper.seed(track_, params_), db::SeedingHelperGone);
   EXPECT_THROW(helper.seed(track_, params_), db::SeedingHelperGone);
   EXPECT_EQ(primitiveRows(), 0);
+}
+
+TEST_F(SeedingProcessTest, StopWakesACallerWaitingOnASolve) {
+  db::SeedingProcess helper(path_);
+  core::Track longer = track_;
+  for (int i = 0; i < 8; ++i) longer.waypoints.push_back({float(i % 3), float(7 - i % 2), 5.0f + float(i % 2)});
+  bool gone = false;
+  size_t outcomes = 0;
+  std::thread caller([&] {
+    try {
+      outcomes = helper.seed(longer, params_).size();
+    } catch (const db::SeedingHelperGone&) {
+      gone = true;
+    }
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // most likely mid-solve; either way it ends
+  helper.stop();
+  caller.join();  // the check: this returns (a blocked read would hang here)
+  EXPECT_TRUE(gone || outcomes == longer.waypoints.size() - 2);
+  EXPECT_THROW(helper.seed(track_, params_), db::SeedingHelperGone);
 }
 
 }  // namespace

@@ -3,6 +3,8 @@
 #include <chrono>
 #include <stdexcept>
 
+#include "server/service/log.hpp"
+
 namespace mppi::service {
 
 MissionQueue::MissionQueue(db::SeedingProcess& solver, db::LivePrimitiveIndex& index, size_t max_waiting)
@@ -22,7 +24,7 @@ void MissionQueue::stop() {
   }
   solver_.stop();
   wake_.notify_all();
-  for (Mission& m : left) m.done(stoppedResult());
+  for (Mission& m : left) answer(m, stoppedResult());
 }
 
 MissionResult MissionQueue::stoppedResult() {
@@ -32,12 +34,12 @@ MissionResult MissionQueue::stoppedResult() {
   return r;
 }
 
-bool MissionQueue::submit(core::Track track, db::SeedParams params, Done done) {
+bool MissionQueue::submit(core::Track track, db::SeedParams params, Done done, std::function<bool()> cancelled) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!stopping_) {
       if (waiting_.size() >= max_waiting_) return false;
-      waiting_.push_back({std::move(track), std::move(params), std::move(done)});
+      waiting_.push_back({std::move(track), std::move(params), std::move(done), std::move(cancelled)});
       wake_.notify_one();
       return true;
     }
@@ -58,6 +60,12 @@ void MissionQueue::serve() {
     }
     const auto t0 = std::chrono::steady_clock::now();
     MissionResult r;
+    if (m.cancelled && m.cancelled()) {
+      r.failure = MissionResult::Failure::kCancelled;
+      r.message = "the caller left before its turn";
+      answer(m, std::move(r));
+      continue;
+    }
     try {
       r.outcomes = solver_.seed(m.track, m.params);
     } catch (const std::invalid_argument& e) {
@@ -79,7 +87,15 @@ void MissionQueue::serve() {
       }
     }
     r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    answer(m, std::move(r));
+  }
+}
+
+void MissionQueue::answer(Mission& m, MissionResult r) {
+  try {
     m.done(std::move(r));
+  } catch (const std::exception& e) {  // the thread serves the others: never let one end it
+    logLine(std::string("mission queue: answering a mission failed: ") + e.what());
   }
 }
 

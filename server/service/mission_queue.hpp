@@ -23,6 +23,7 @@ struct MissionResult {
     kRefused,     ///< the request cannot be served as it is (unknown model, ...)
     kFailed,      ///< the solve failed (its process died, the file could not be written)
     kSolverGone,  ///< the helper is gone: the server solves no more missions
+    kCancelled,   ///< the caller left (deadline, cancel) while it waited: not solved
   };
   Failure failure = Failure::kNone;
   std::string message;  ///< why, when it failed
@@ -45,15 +46,19 @@ class MissionQueue {
   void stop();
 
   /// Queues a mission; false (and `done` never called) when max_waiting are already waiting.
-  bool submit(core::Track track, db::SeedParams params, Done done);
+  /// `cancelled` is asked when its turn comes: a caller that left is answered kCancelled
+  /// instead of keeping the solver (one mission at a time) from the others.
+  bool submit(core::Track track, db::SeedParams params, Done done, std::function<bool()> cancelled = {});
 
  private:
   struct Mission {
     core::Track track;
     db::SeedParams params;
     Done done;
+    std::function<bool()> cancelled;
   };
   void serve();
+  static void answer(Mission& m, MissionResult r);
   static MissionResult stoppedResult();
 
   db::SeedingProcess& solver_;

@@ -65,7 +65,7 @@ std::string parseMission(const v1::PrepareMissionRequest& req, core::Track* trac
   }
   if (req.name().size() > kMaxMissionName) return "name: at most " + std::to_string(kMaxMissionName) + " characters";
   for (const char c : req.name())
-    if (c < 0x20 || c == 0x7f) return "name: printable characters only";
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return "name: no control characters";
   track->name = req.name().empty() ? "mission-" + courseHash(req.model(), *track) : req.name();
   return "";
 }
@@ -256,6 +256,48 @@ grpc::ServerUnaryReactor* PrimitiveService::GetPrimitiveStats(grpc::CallbackServ
   return finish(ctx, grpc::Status::OK);
 }
 
+grpc::Status PrimitiveService::answerMission(const MissionResult& r, const std::string& name, const std::string& peer,
+                                             v1::PrepareMissionResponse* resp) {
+  grpc::Status status;
+  switch (r.failure) {
+    case MissionResult::Failure::kNone:
+      break;
+    case MissionResult::Failure::kRefused:
+      status = {grpc::StatusCode::FAILED_PRECONDITION, r.message};
+      break;
+    case MissionResult::Failure::kFailed:
+      status = {grpc::StatusCode::INTERNAL, "mission " + name + ": " + r.message};
+      break;
+    case MissionResult::Failure::kSolverGone:
+      status = {grpc::StatusCode::UNAVAILABLE, "mission " + name + ": " + r.message};
+      break;
+    case MissionResult::Failure::kCancelled:
+      status = {grpc::StatusCode::CANCELLED, "mission " + name + ": " + r.message};
+      break;
+  }
+  int stored = 0, there = 0, failed = 0;
+  for (const db::SeedOutcome& o : r.outcomes) {
+    v1::MissionTriplet* t = resp->add_triplets();
+    t->set_first_waypoint(static_cast<std::uint32_t>(o.triplet));
+    t->set_status(toProto(o));
+    t->set_primitive_id(o.primitive_id);
+    t->set_flight_time_s(o.flight_time_s);
+    t->set_reason(o.reason);
+    (o.already_there ? there : o.stored ? stored : failed)++;
+  }
+  resp->set_name(name);
+  resp->set_wall_s(r.wall_s);
+  resp->set_index_data_version(index_.snapshot()->dataVersion());
+  if (metrics_) metrics_->observeMissionPreparation(status.ok() && failed == 0, r.wall_s);
+  if (status.ok()) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, " stored=%d already_there=%d failed=%d wall_s=%.1f", stored, there, failed,
+                  r.wall_s);
+    logLine("mission prepared peer=" + logValue(peer) + " name=" + logValue(name) + buf);
+  }
+  return status;
+}
+
 grpc::ServerUnaryReactor* PrimitiveService::PrepareMission(grpc::CallbackServerContext* ctx,
                                                            const v1::PrepareMissionRequest* req,
                                                            v1::PrepareMissionResponse* resp) {
@@ -269,48 +311,25 @@ grpc::ServerUnaryReactor* PrimitiveService::PrepareMission(grpc::CallbackServerC
                   {grpc::StatusCode::FAILED_PRECONDITION, "this server prepares no missions: " + no_missions_reason_});
   db::SeedParams params;
   params.model = req->model();
+  // A triplet solves in about a second; a minute bounds a pathological one, so that one mission
+  // cannot hold the queue for hours (the default is the generator's 600 s per stage).
+  params.solver.max_cpu_seconds = 60.0;
   const std::string name = track.name;
   const std::string peer = peer_name_ ? peer_name_(ctx->peer()) : ctx->peer();
   auto* reactor = ctx->DefaultReactor();
-  const bool queued =
-      missions_->submit(std::move(track), params, [this, ctx, reactor, resp, name, peer](MissionResult r) {
+  const bool queued = missions_->submit(
+      std::move(track), params,
+      [this, ctx, reactor, resp, name, peer](MissionResult r) {
         grpc::Status status;
-        switch (r.failure) {
-          case MissionResult::Failure::kNone:
-            break;
-          case MissionResult::Failure::kRefused:
-            status = {grpc::StatusCode::FAILED_PRECONDITION, r.message};
-            break;
-          case MissionResult::Failure::kFailed:
-            status = {grpc::StatusCode::INTERNAL, "mission " + name + ": " + r.message};
-            break;
-          case MissionResult::Failure::kSolverGone:
-            status = {grpc::StatusCode::UNAVAILABLE, "mission " + name + ": " + r.message};
-            break;
-        }
-        int stored = 0, there = 0, failed = 0;
-        for (const db::SeedOutcome& o : r.outcomes) {
-          v1::MissionTriplet* t = resp->add_triplets();
-          t->set_first_waypoint(static_cast<std::uint32_t>(o.triplet));
-          t->set_status(toProto(o));
-          t->set_primitive_id(o.primitive_id);
-          t->set_flight_time_s(o.flight_time_s);
-          t->set_reason(o.reason);
-          (o.already_there ? there : o.stored ? stored : failed)++;
-        }
-        resp->set_name(name);
-        resp->set_wall_s(r.wall_s);
-        resp->set_index_data_version(index_.snapshot()->dataVersion());
-        if (metrics_) metrics_->observeMissionPreparation(status.ok() && failed == 0, r.wall_s);
-        if (status.ok()) {
-          char buf[160];
-          std::snprintf(buf, sizeof buf, " stored=%d already_there=%d failed=%d wall_s=%.1f", stored, there, failed,
-                        r.wall_s);
-          logLine("mission prepared peer=" + logValue(peer) + " name=" + logValue(name) + buf);
+        try {
+          status = answerMission(r, name, peer, resp);
+        } catch (const std::exception& e) {  // the reactor is finished whatever happens
+          status = {grpc::StatusCode::INTERNAL, "mission " + name + ": " + e.what()};
         }
         logRejection(ctx, status);
         reactor->Finish(status);
-      });
+      },
+      [ctx] { return ctx->IsCancelled(); });
   if (!queued) {
     const grpc::Status busy{grpc::StatusCode::RESOURCE_EXHAUSTED,
                             "too many missions waiting for the solver; try later"};

@@ -49,6 +49,9 @@ class PrimitiveService final : public v1::PrimitiveService::CallbackService {
 
  private:
   grpc::ServerUnaryReactor* finish(grpc::CallbackServerContext* ctx, const grpc::Status& status);
+  /// PrepareMission's status and response for a mission's result (logged and counted).
+  grpc::Status answerMission(const MissionResult& r, const std::string& name, const std::string& peer,
+                             v1::PrepareMissionResponse* resp);
   /// Logs and counts a refused call (finish() does it for the calls answered at once).
   void logRejection(grpc::CallbackServerContext* ctx, const grpc::Status& status);
   /// Runs `read` on the store under its lock, reopening it first when the path names another file;
