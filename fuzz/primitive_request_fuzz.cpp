@@ -1,5 +1,5 @@
-// libFuzzer target (issue 12): bytes -> a PrimitiveService request (Query, Get or List, by the
-// first byte) -> the service over loopback gRPC, against a synthetic database made once.
+// libFuzzer target (issue 12): bytes -> a PrimitiveService request (Query, Get, List or
+// PrepareMission, by the first byte; PrepareMission's validation only: no solver runs here) -> the service over loopback gRPC, against a synthetic database made once.
 // Crashes, sanitizer reports and non-finite states in an OK answer are findings.
 #include <grpcpp/grpcpp.h>
 #include <unistd.h>
@@ -57,7 +57,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const int body_size = static_cast<int>(size - 1);
   grpc::ClientContext ctx;
   ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
-  switch (data[0] % 3) {
+  switch (data[0] % 4) {
     case 0: {
       v1::QueryPrimitiveRequest req;
       if (!req.ParseFromArray(body, body_size)) return 0;
@@ -72,6 +72,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       if (!req.ParseFromArray(body, body_size)) return 0;
       v1::GetPrimitiveResponse resp;
       f.stub->GetPrimitive(&ctx, req, &resp);
+      return 0;
+    }
+    case 3: {
+      v1::PrepareMissionRequest req;
+      if (!req.ParseFromArray(body, body_size)) return 0;
+      v1::PrepareMissionResponse resp;
+      const grpc::Status status = f.stub->PrepareMission(&ctx, req, &resp);
+      // Without a solver the best a valid request can get is FAILED_PRECONDITION.
+      if (status.ok()) std::abort();
       return 0;
     }
     default: {
