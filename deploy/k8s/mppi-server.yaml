@@ -3,7 +3,8 @@
 # and a session stays on the pod that accepted its stream. Readiness is gRPC's health service
 # (grpc.health.v1, which mppi-server serves), so a pod gets drones only once it answers.
 # The image is the project's CUDA image (docs/operations.md); the primitive database comes from
-# the generation job's volume (generate-job.yaml), read-only.
+# the generation job's volume (generate-job.yaml), read-only: several pods share it, so none
+# prepares missions (PrepareMission answers FAILED_PRECONDITION saying the file cannot be written).
 apiVersion: apps/v1
 kind: Deployment
 metadata:
