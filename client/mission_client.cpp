@@ -18,7 +18,7 @@ grpc::Status prepareMission(grpc::Channel& channel, const core::Track& track, co
   grpc::ClientContext context;
   context.set_deadline(std::chrono::system_clock::now() + timeout);
   v1::PrepareMissionResponse response;
-  const grpc::Status status = stub->PrepareMission(&context, request, &response);
+  grpc::Status status = stub->PrepareMission(&context, request, &response);
   *summary = {};
   for (const v1::MissionTriplet& t : response.triplets()) {
     if (t.status() == v1::MISSION_TRIPLET_STATUS_STORED) ++summary->stored;

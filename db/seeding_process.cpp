@@ -98,7 +98,7 @@ std::string oneLine(std::string text) {
 
 /// The solve, in a child of the helper: the outcomes, then "done" (or why not).
 [[noreturn]] void solveInChild(const std::string& path, const Request& r, int out, pid_t helper) {
-  prctl(PR_SET_PDEATHSIG, SIGKILL);  // the helper gone: stop, never run on orphaned
+  prctl(PR_SET_PDEATHSIG, SIGKILL);        // the helper gone: stop, never run on orphaned
   if (getppid() != helper) std::_Exit(1);  // it died before the line above
   try {
     std::ostringstream progress;  // the server logs one line per mission, not one per triplet

@@ -319,7 +319,7 @@ grpc::ServerUnaryReactor* PrimitiveService::PrepareMission(grpc::CallbackServerC
   auto* reactor = ctx->DefaultReactor();
   const bool queued = missions_->submit(
       std::move(track), params,
-      [this, ctx, reactor, resp, name, peer](MissionResult r) {
+      [this, ctx, reactor, resp, name, peer](const MissionResult& r) {
         grpc::Status status;
         try {
           status = answerMission(r, name, peer, resp);
