@@ -18,7 +18,8 @@ namespace {
 
 // The wire between the server and its helper is text, one field per line, numbers printed so
 // that they read back bit for bit: a request is
-//   seed / model / name / tolerance time_step nodes max_iterations max_cpu_s / start / n / n waypoints
+//   seed / model / name / tolerance_m time_step nodes max_iterations max_cpu_s ipopt_tol print_level /
+//   start / n / n waypoints
 // and the replies are "outcome k stored already id flight_time reason" lines, then one of
 // "done", "invalid <message>" (a request refused) or "error <message>".
 

@@ -11,18 +11,26 @@
 
 namespace mppi::db {
 
+std::uint64_t courseHash(core::Vec3 start, const core::Vec3* waypoints, size_t count, const std::string& salt) {
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&h](const void* data, size_t n) {
+    for (size_t i = 0; i < n; ++i) h = (h ^ static_cast<const unsigned char*>(data)[i]) * 1099511628211ull;
+  };
+  mix(salt.data(), salt.size());
+  auto mixVec = [&mix](core::Vec3 v) {
+    const float xyz[3] = {v.x, v.y, v.z};
+    mix(xyz, sizeof xyz);
+  };
+  mixVec(start);
+  for (size_t w = 0; w < count; ++w) mixVec(waypoints[w]);
+  return h;
+}
+
 std::string seedProvenance(const trajopt::SolverOptions& solver, const std::string& track_name, int triplet,
                            core::Vec3 start, const core::Vec3* waypoints) {
-  std::uint64_t h = 1469598103934665603ull;  // FNV-1a over the coordinates' bits
-  auto mix = [&h](core::Vec3 v) {
-    const float xyz[3] = {v.x, v.y, v.z};
-    const auto* bytes = reinterpret_cast<const unsigned char*>(xyz);
-    for (size_t i = 0; i < sizeof xyz; ++i) h = (h ^ bytes[i]) * 1099511628211ull;
-  };
-  mix(start);
-  for (int w = 0; w < 3; ++w) mix(waypoints[w]);
   char course[24];
-  std::snprintf(course, sizeof course, " (course %08llx)", static_cast<unsigned long long>(h & 0xffffffffull));
+  std::snprintf(course, sizeof course, " (course %08llx)",
+                static_cast<unsigned long long>(courseHash(start, waypoints, 3) & 0xffffffffull));
   return solverName(solver) + ", seeded: track " + track_name + " triplet " + std::to_string(triplet) + course;
 }
 

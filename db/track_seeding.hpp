@@ -33,6 +33,10 @@ struct SeedOutcome {
   std::string reason;  ///< why it was not stored
 };
 
+/// FNV-1a over `salt` and then the bits of the course's coordinates (start, then `count`
+/// waypoints): the same course gives the same value on every run and machine.
+std::uint64_t courseHash(core::Vec3 start, const core::Vec3* waypoints, size_t count, const std::string& salt = "");
+
 /// The provenance that marks a seeded primitive (its `solver` column): the solver settings, the
 /// track's name, the triplet and a hash of the triplet's start and waypoints, so that a rerun
 /// skips exactly the triplets solved before with the same settings - a course edited under the

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "db/track_seeding.hpp"
 #include "proto/wire/wire.hpp"
 #include "server/service/log.hpp"
 #include "server/service/request_validation.hpp"
@@ -30,17 +31,13 @@ void fillTrajectory(std::int64_t id, const std::string& model, float step, const
 constexpr int kMaxMissionWaypoints = 64;  ///< 62 triplets, about a minute of solving on one core
 constexpr size_t kMaxMissionName = 100;
 
-/// FNV-1a over the course, so that the same course asked again without a name is found stored.
-std::string courseHash(const std::string& model, const core::Track& track) {
-  std::uint64_t h = 1469598103934665603ull;
-  auto mix = [&h](const void* data, size_t n) {
-    for (size_t i = 0; i < n; ++i) h = (h ^ static_cast<const unsigned char*>(data)[i]) * 1099511628211ull;
-  };
-  mix(model.data(), model.size());
-  mix(&track.start, sizeof track.start);
-  for (const core::Vec3& w : track.waypoints) mix(&w, sizeof w);
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+/// "mission-" and a hash of the model and the course, so that the same course asked again
+/// without a name is found stored.
+std::string missionName(const std::string& model, const core::Track& track) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "mission-%016llx",
+                static_cast<unsigned long long>(
+                    db::courseHash(track.start, track.waypoints.data(), track.waypoints.size(), model)));
   return buf;
 }
 
@@ -66,7 +63,7 @@ std::string parseMission(const v1::PrepareMissionRequest& req, core::Track* trac
   if (req.name().size() > kMaxMissionName) return "name: at most " + std::to_string(kMaxMissionName) + " characters";
   for (const char c : req.name())
     if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return "name: no control characters";
-  track->name = req.name().empty() ? "mission-" + courseHash(req.model(), *track) : req.name();
+  track->name = req.name().empty() ? missionName(req.model(), *track) : req.name();
   return "";
 }
 
@@ -110,12 +107,15 @@ grpc::Status PrimitiveService::readStore(const std::function<grpc::Status(db::Pr
   }
 }
 
+std::string PrimitiveService::peerName(grpc::CallbackServerContext* ctx) const {
+  return peer_name_ ? peer_name_(ctx->peer()) : ctx->peer();
+}
+
 void PrimitiveService::logRejection(grpc::CallbackServerContext* ctx, const grpc::Status& status) {
   if (status.ok()) return;
   if (metrics_) metrics_->countRejected(status.error_code());
-  const std::string peer = peer_name_ ? peer_name_(ctx->peer()) : ctx->peer();
-  logLine("primitive request rejected peer=" + logValue(peer) + " code=" + statusCodeName(status.error_code()) + ": " +
-          logValue(status.error_message(), 256));
+  logLine("primitive request rejected peer=" + logValue(peerName(ctx)) +
+          " code=" + statusCodeName(status.error_code()) + ": " + logValue(status.error_message(), 256));
 }
 
 grpc::ServerUnaryReactor* PrimitiveService::finish(grpc::CallbackServerContext* ctx, const grpc::Status& status) {
@@ -315,7 +315,7 @@ grpc::ServerUnaryReactor* PrimitiveService::PrepareMission(grpc::CallbackServerC
   // cannot hold the queue for hours (the default is the generator's 600 s per stage).
   params.solver.max_cpu_seconds = 60.0;
   const std::string name = track.name;
-  const std::string peer = peer_name_ ? peer_name_(ctx->peer()) : ctx->peer();
+  const std::string peer = peerName(ctx);
   auto* reactor = ctx->DefaultReactor();
   const bool queued = missions_->submit(
       std::move(track), params,

@@ -52,6 +52,8 @@ class PrimitiveService final : public v1::PrimitiveService::CallbackService {
   /// PrepareMission's status and response for a mission's result (logged and counted).
   grpc::Status answerMission(const MissionResult& r, const std::string& name, const std::string& peer,
                              v1::PrepareMissionResponse* resp);
+  /// The caller as the logs name it (setPeerName).
+  std::string peerName(grpc::CallbackServerContext* ctx) const;
   /// Logs and counts a refused call (finish() does it for the calls answered at once).
   void logRejection(grpc::CallbackServerContext* ctx, const grpc::Status& status);
   /// Runs `read` on the store under its lock, reopening it first when the path names another file;
