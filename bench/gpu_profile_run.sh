@@ -3,11 +3,13 @@
 # terms, lambda 10) at each block size, then Nsight Compute over a few of its launches (stall
 # reasons per SASS instruction) and the kernel's SASS, for reading here without device time.
 # Six files come back (the device tool returns 8 at most). Expects .gpu/ (scripts/gpu_bundle.sh, built with -lineinfo for the source view).
-#   usage: [ROUNDS=2] [BLOCKS="32 64 128"] bench/gpu_profile_run.sh OUT
+#   usage: [TESTS=0] [ROUNDS=2] [BLOCKS="32 64 128"] bench/gpu_profile_run.sh OUT
+# TESTS=1 runs the bundle's gpu_tests first (gpu_tests.txt: a seventh file).
 set -uo pipefail
 out=${1:-${OUT:-/tmp/gpu-out}}
 source "$(dirname "$0")/gpu_stages.sh"
 gpu_call_setup "$out"
+[[ ${TESTS:-0} == 0 ]] || gpu_tests_stage "$out"
 args=(--iterations 3000 --rollouts 512 --horizons 20 --primitive-terms --lambda 10)
 
 echo "== K=512 N=20 primitive terms lambda 10, median / p99 [us], by block threads, rounds interleaved"

@@ -64,30 +64,33 @@ MPPI_HD Control perturbedControl(const RolloutProblem& p, std::uint32_t k, int j
 
 namespace detail {
 
-/// core::rollout for one combination of the optional terms, chosen once per rollout: a test
-/// inside the step loop cost an H100 4.5 us of a 32 us iteration at K=512 N=20 even when the
-/// terms were off (docs/gpu.md, "Stored inputs"), the branches splitting the loop body.
-/// Obstacles are one of them: without any, the loop holds no collision test at all.
+/// The cost S_k of one rollout (Eq. 4.2-4.9, 5.1, c_p^w), fed the rollout's states one step at a
+/// time, for one combination of the optional terms, chosen once per rollout: a test inside the
+/// step loop cost an H100 4.5 us of a 32 us iteration at K=512 N=20 even when the terms were off
+/// (docs/gpu.md, "Stored inputs"), the branches splitting the loop body. Obstacles are one of
+/// them: without any, the loop holds no collision test at all. It is its own type so that the
+/// GPU can sum the costs on one warp while another integrates (docs/gpu.md, "Split rollouts"),
+/// with the very same terms in the very same order as the one-thread rollout below.
 template <bool kStartTarget, bool kApproach, bool kObstacles>
-MPPI_HD float rolloutWith(const RolloutProblem& p, std::uint32_t k, Control* controls) {
-  State x = p.initial_state;
-  Control u_prev = p.previous_control;
+struct RolloutCost {
   float cost = 0.0f;
+  Control u_prev;
   int target = 0;  // next waypoint this rollout has not reached yet
-  const int rewarded = p.waypoint_count < kRewardedWaypoints ? p.waypoint_count : kRewardedWaypoints;
+  int rewarded = 0;
   NearestStartState nearest;  // Eq. 4.9 over j = 0..N, the measured state included
   float closest_sq = 0.0f;    // c_p^w over j = 0..N
-  if constexpr (kApproach) closest_sq = squaredNorm(x.position - p.waypoints[0]);
-  if constexpr (kStartTarget) nearest.visit(p.weights.primitive, x, p.start_target.state);
-  // The input is drawn in the step that applies it; drawing step j + 1's during step j was
-  // slower (docs/gpu.md, "Input order"): the compiler already overlaps the two.
-  for (int j = 0; j < p.horizon_steps; ++j) {
-    const Control u = perturbedControl(p, k, j);
-    if (controls != nullptr) controls[j] = u;
+
+  /// Starts at the measured state x-hat (x_0).
+  MPPI_HD explicit RolloutCost(const RolloutProblem& p) : u_prev(p.previous_control) {
+    rewarded = p.waypoint_count < kRewardedWaypoints ? p.waypoint_count : kRewardedWaypoints;
+    if constexpr (kApproach) closest_sq = squaredNorm(p.initial_state.position - p.waypoints[0]);
+    if constexpr (kStartTarget) nearest.visit(p.weights.primitive, p.initial_state, p.start_target.state);
+  }
+  /// Step j: input u applied, state x reached at t + (j+1) dt.
+  MPPI_HD void add(const RolloutProblem& p, int j, const Control& u, const State& x) {
     cost += inputCost(p.weights.input, u, u_prev, p.model.hover_thrust);  // Eq. 4.2
     u_prev = u;
-    x = step(p.model, x, u, p.dt);
-    cost += trackingCost(p.weights.tracking, x, p.reference[j]);                          // Eq. 4.3-4.4
+    cost += trackingCost(p.weights.tracking, x, p.reference[j]);  // Eq. 4.3-4.4
     if constexpr (kObstacles)
       cost += obstacleCost(p.weights.obstacle, p.obstacles, p.obstacle_count, x.position);  // Eq. 5.1
     if (target < rewarded && inWaypointNeighbourhood(p.weights.waypoint, x.position, p.waypoints[target])) {
@@ -97,30 +100,61 @@ MPPI_HD float rolloutWith(const RolloutProblem& p, std::uint32_t k, Control* con
     if constexpr (kStartTarget) nearest.visit(p.weights.primitive, x, p.start_target.state);
     if constexpr (kApproach) closest_sq = fminf(closest_sq, squaredNorm(x.position - p.waypoints[0]));
   }
-  if constexpr (kApproach) cost += p.weights.waypoint.distance_weight * sqrtf(closest_sq);  // c_p^w (thesis 5.3)
-  return cost + nearest.term;  // Eq. 4.9 (0 without a target)
+  MPPI_HD float total(const RolloutProblem& p) const {
+    float out = cost;
+    if constexpr (kApproach) out += p.weights.waypoint.distance_weight * sqrtf(closest_sq);  // c_p^w (thesis 5.3)
+    return out + nearest.term;  // Eq. 4.9 (0 without a target)
+  }
+};
+
+template <bool kStartTarget, bool kApproach, bool kObstacles>
+MPPI_HD float rolloutWith(const RolloutProblem& p, std::uint32_t k, Control* controls) {
+  State x = p.initial_state;
+  RolloutCost<kStartTarget, kApproach, kObstacles> cost(p);
+  // The input is drawn in the step that applies it; drawing step j + 1's during step j was
+  // slower (docs/gpu.md, "Input order"): the compiler already overlaps the two.
+  for (int j = 0; j < p.horizon_steps; ++j) {
+    const Control u = perturbedControl(p, k, j);
+    if (controls != nullptr) controls[j] = u;
+    x = step(p.model, x, u, p.dt);
+    cost.add(p, j, u, x);
+  }
+  return cost.total(p);
 }
 
+struct OneThreadRollout {
+  const RolloutProblem& p;
+  std::uint32_t k;
+  Control* controls;
+  template <bool kStartTarget, bool kApproach, bool kObstacles>
+  MPPI_HD float run() const {
+    return rolloutWith<kStartTarget, kApproach, kObstacles>(p, k, controls);
+  }
+};
+
 }  // namespace detail
+
+/// Calls `f.template run<kStartTarget, kApproach, kObstacles>()` for the problem's combination
+/// of optional terms, so a caller instantiates its loop once per combination.
+template <class F>
+MPPI_HD auto withCostTerms(const RolloutProblem& p, const F& f) {
+  const bool approach = p.weights.waypoint.distance_weight > 0.0f && p.waypoint_count > 0;
+  const bool obstacles = p.obstacle_count > 0;
+  if (p.start_target.active) {
+    if (approach)
+      return obstacles ? f.template run<true, true, true>() : f.template run<true, true, false>();
+    return obstacles ? f.template run<true, false, true>() : f.template run<true, false, false>();
+  }
+  if (approach)
+    return obstacles ? f.template run<false, true, true>() : f.template run<false, true, false>();
+  return obstacles ? f.template run<false, false, true>() : f.template run<false, false, false>();
+}
 
 /// Simulates rollout k (k = 0 is the noise-free nominal, so the update never loses the current
 /// plan) and returns its cost S_k. When `controls` is not null it receives the clamped inputs
 /// actually applied, whose offsets from the nominal are the disturbances of Eq. 2.9.
 MPPI_HD float rollout(const RolloutProblem& p, std::uint32_t k, Control* controls) {
-  const bool approach = p.weights.waypoint.distance_weight > 0.0f && p.waypoint_count > 0;
-  const bool obstacles = p.obstacle_count > 0;
-  if (p.start_target.active) {
-    if (approach)
-      return obstacles ? detail::rolloutWith<true, true, true>(p, k, controls)
-                       : detail::rolloutWith<true, true, false>(p, k, controls);
-    return obstacles ? detail::rolloutWith<true, false, true>(p, k, controls)
-                     : detail::rolloutWith<true, false, false>(p, k, controls);
-  }
-  if (approach)
-    return obstacles ? detail::rolloutWith<false, true, true>(p, k, controls)
-                     : detail::rolloutWith<false, true, false>(p, k, controls);
-  return obstacles ? detail::rolloutWith<false, false, true>(p, k, controls)
-                   : detail::rolloutWith<false, false, false>(p, k, controls);
+  return withCostTerms(p, detail::OneThreadRollout{p, k, controls});
 }
 
 }  // namespace mppi::core

@@ -107,7 +107,8 @@ std::vector<std::pair<std::string, CudaTuning>> kernelConfigurations() {
           {"32 threads", {32, CudaInputPath::kAuto}},
           {"inputs copied", {128, CudaInputPath::kCopy}},
           {"inputs mapped", {128, CudaInputPath::kMapped}},
-          {"inputs regenerated", {128, CudaInputPath::kAuto, false}}};
+          {"inputs regenerated", {128, CudaInputPath::kAuto, false}},
+          {"one rollout a thread (not split)", {128, CudaInputPath::kAuto, true, 0, false}}};
 }
 
 TEST(GpuParity, RolloutCostsAndUpdatedNominalMatchTheCpuBackend) {
@@ -263,6 +264,55 @@ TEST(GpuParity, StoredAndRegeneratedInputsGiveTheSameBits) {
         EXPECT_EQ(a[j].body_rate.x, b[j].body_rate.x) << "j " << j;
         EXPECT_EQ(a[j].body_rate.y, b[j].body_rate.y) << "j " << j;
         EXPECT_EQ(a[j].body_rate.z, b[j].body_rate.z) << "j " << j;
+      }
+    }
+  }
+}
+
+// Split blocks (inputs, dynamics and costs on different warps) and one rollout a thread compute
+// the same costs with the same functions and combine the same groups of 32: the same bits, so a
+// drone's results do not depend on whether its batch was small enough to split (docs/gpu.md,
+// "Split rollouts"). Costs too, bit for bit.
+TEST(GpuParity, SplitAndOneRolloutAThreadGiveTheSameBits) {
+  SKIP_WITHOUT_GPU();
+  std::mt19937 rng(std::random_device{}());
+  const auto model = test::thesisModel();
+  CudaBatchRunner split128({128, CudaInputPath::kAuto, true, 0, true}), split64({64, CudaInputPath::kAuto, true, 0, true});
+  CudaBatchRunner one({128, CudaInputPath::kAuto, true, 0, false});
+  for (const auto& [rollouts, horizon] : {std::pair{512, 20}, std::pair{1000, 33}, std::pair{4096, 40}}) {
+    for (const float lambda : {1e-5f, 10.0f, 1000.0f}) {
+      for (const bool primitive : {false, true}) {
+        RandomProblem rp(rng, horizon, model, primitive);
+        rp.problem.rollouts = rollouts;
+        rp.problem.lambda = lambda;
+        std::vector<core::Control> expected(horizon, core::Control{kNaN, {}});
+        std::vector<float> expected_costs(rollouts, kNaN);
+        IterationStats expected_stats;
+        BatchItem reference{&rp.problem, expected.data(), &expected_stats, expected_costs.data()};
+        one.run(&reference, 1);
+        for (CudaBatchRunner* runner : {&split128, &split64}) {
+          std::vector<core::Control> got(horizon, core::Control{kNaN, {}});
+          std::vector<float> costs(rollouts, kNaN);
+          IterationStats stats;
+          BatchItem item{&rp.problem, got.data(), &stats, costs.data()};
+          runner->run(&item, 1);
+          SCOPED_TRACE(testing::Message() << "K=" << rollouts << " N=" << horizon << " lambda " << lambda
+                                          << (primitive ? " primitive" : " linear")
+                                          << (runner == &split64 ? ", 64 threads" : ", 128 threads"));
+          EXPECT_EQ(stats.weights.normalizer, expected_stats.weights.normalizer);
+          EXPECT_EQ(stats.weights.best_rollout, expected_stats.weights.best_rollout);
+          EXPECT_EQ(stats.nominal_cost, expected_stats.nominal_cost);
+          int cost_mismatches = 0;
+          for (int k = 0; k < rollouts; ++k) cost_mismatches += costs[k] != expected_costs[k];
+          EXPECT_EQ(cost_mismatches, 0);
+          for (int j = 0; j < horizon; ++j) {
+            ASSERT_TRUE(std::isfinite(got[j].thrust)) << "j " << j;
+            EXPECT_EQ(got[j].thrust, expected[j].thrust) << "j " << j;
+            EXPECT_EQ(got[j].body_rate.x, expected[j].body_rate.x) << "j " << j;
+            EXPECT_EQ(got[j].body_rate.y, expected[j].body_rate.y) << "j " << j;
+            EXPECT_EQ(got[j].body_rate.z, expected[j].body_rate.z) << "j " << j;
+          }
+        }
       }
     }
   }

@@ -25,6 +25,7 @@
 //      may overwrite them for the next batch.
 // Nothing depends on the order in which blocks run or on the other drones of the batch, so a
 // drone gets bit-identical results alone and in any batch.
+#include <cuda/atomic>
 #include <cuda_pipeline_primitives.h>
 
 #include <climits>
@@ -41,20 +42,21 @@ namespace mppi::cuda {
 struct DroneTask {
   core::RolloutProblem problem;  ///< K and lambda included
   RegionLayout layout;
-  int blocks;            ///< ceil(K / block threads)
-  int first_block;       ///< this drone's first entry in the block partials
-  int partial_controls;  ///< offset of its first block's partial sums (blocks x horizon)
+  int blocks;            ///< ceil(K / rollouts a block)
+  int groups;            ///< ceil(K / 32): the partials to combine
+  int first_group;       ///< this drone's first entry in the group partials
+  int partial_controls;  ///< offset of its first group's partial sums (groups x horizon)
   int output_controls;   ///< offset of its new nominal in the output controls
   int stats_index;
   int cost_offset;  ///< into the optional cost copy
 };
 
-/// One block's share of the weighting, relative to its own minimum cost.
+/// One group's share of the weighting (32 rollouts), relative to its own minimum cost.
 struct BlockPartial {
-  float min_cost;    ///< rho_b; +inf when no rollout of the block has a finite cost
+  float min_cost;    ///< rho_g; +inf when no rollout of the group has a finite cost
   float eta;         ///< sum of exp(-(S_k - rho_b) / lambda)
   float eta_sq;      ///< sum of their squares
-  float first_cost;  ///< the cost of the block's first rollout (S_0 for block 0)
+  float first_cost;  ///< the cost of the group's first rollout (S_0 for group 0)
   int best_rollout;
   int pad[3];
 };
@@ -100,7 +102,97 @@ struct BatchArgs {
   /// accesses fall in distinct banks.
   int stored_inputs_at;
   int stored_row;
+  /// Split rollouts (kernels with kSplit): the states the integrating warp hands to the costing
+  /// warp, 4 planes of N x 32 float4 at this shared byte offset, then the progress counter and
+  /// the 32 costs.
+  int split_states_at;
 };
+
+/// Split rollouts: a block of kThreads (64 or 128) holds 32 rollouts. Every warp draws their inputs
+/// into the stored rows; then warp 0 integrates them (core::step alone) and hands each state over
+/// through shared memory, while warp 1 sums their costs (core::detail::RolloutCost, the terms of the
+/// one-thread rollout in the same order) a step behind, so the dynamics' chain no longer waits for
+/// the noise or the costs: docs/gpu.md, "Split rollouts".
+constexpr int kSplitRollouts = 32;
+
+/// A state as 4 float4 planes (13 floats and 3 unused), so that the two warps' 16-byte accesses
+/// are consecutive across lanes: no bank conflicts.
+struct SplitStates {
+  float4* planes;  ///< plane c, step j, lane: planes[(c * n + j) * 32 + lane]
+  int n;
+  __device__ void put(int j, int lane, const core::State& x) const {
+    planes[(0 * n + j) * 32 + lane] = make_float4(x.position.x, x.position.y, x.position.z, x.orientation.w);
+    planes[(1 * n + j) * 32 + lane] = make_float4(x.orientation.x, x.orientation.y, x.orientation.z, x.velocity.x);
+    planes[(2 * n + j) * 32 + lane] = make_float4(x.velocity.y, x.velocity.z, x.body_rate.x, x.body_rate.y);
+    planes[(3 * n + j) * 32 + lane].x = x.body_rate.z;
+  }
+  MPPI_HD core::State get(int j, int lane) const {  // host-callable only so withCostTerms can take it
+    const float4 a = planes[(0 * n + j) * 32 + lane], b = planes[(1 * n + j) * 32 + lane];
+    const float4 c = planes[(2 * n + j) * 32 + lane];
+    const float d = planes[(3 * n + j) * 32 + lane].x;
+    core::State x;
+    x.position = {a.x, a.y, a.z};
+    x.orientation = {a.w, b.x, b.y, b.z};
+    x.velocity = {b.w, c.x, c.y};
+    x.body_rate = {c.z, c.w, d};
+    return x;
+  }
+};
+
+/// The costing warp's loop for one combination of the optional terms: waits for each state the
+/// integrating warp publishes (its release after the warp's own barrier; this acquire).
+struct SplitCosts {
+  const core::RolloutProblem& p;
+  const SplitStates& states;
+  const core::Control* row;  ///< this lane's stored inputs
+  int* progress;
+  int lane;
+  template <bool kStartTarget, bool kApproach, bool kObstacles>
+  MPPI_HD float run() const {
+    core::detail::RolloutCost<kStartTarget, kApproach, kObstacles> cost(p);
+    ::cuda::atomic_ref<int, ::cuda::thread_scope_block> published(*progress);
+    int ready = 0;
+    for (int j = 0; j < p.horizon_steps; ++j) {
+      while (ready <= j) ready = published.load(::cuda::memory_order_acquire);
+      cost.add(p, j, row[j], states.get(j, lane));
+    }
+    return cost.total(p);
+  }
+};
+
+/// Phase 2 of a split block: inputs by every warp, states by warp 0, costs by warp 1. Returns
+/// the cost of this thread's rollout (threads 0..31; +inf for the rest, which hold none).
+template <int kThreads>
+__device__ float splitRollouts(const BatchArgs& a, const core::RolloutProblem& p, unsigned char* shared,
+                               core::Control* stored) {
+  const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
+  const int n = p.horizon_steps;
+  const int first = static_cast<int>(blockIdx.x) * kSplitRollouts;
+  for (int i = threadIdx.x; i < kSplitRollouts * n; i += kThreads) {
+    const int t = i / n, j = i - t * n;
+    stored[t * a.stored_row + j] = core::perturbedControl(p, static_cast<std::uint32_t>(first + t), j);
+  }
+  const SplitStates states{reinterpret_cast<float4*>(shared + a.split_states_at), n};
+  int* progress = reinterpret_cast<int*>(shared + a.split_states_at + sizeof(float4) * 4 * 32 * n);
+  float* costs = reinterpret_cast<float*>(progress + 1);
+  if (threadIdx.x == 0) *progress = 0;
+  __syncthreads();
+  const core::Control* row = stored + lane * a.stored_row;
+  if (warp == 0) {
+    ::cuda::atomic_ref<int, ::cuda::thread_scope_block> published(*progress);
+    core::State x = p.initial_state;
+    for (int j = 0; j < n; ++j) {
+      x = core::step(p.model, x, row[j], p.dt);
+      states.put(j, lane, x);
+      __syncwarp();  // orders every lane's state before lane 0's release
+      if (lane == 0) published.store(j + 1, ::cuda::memory_order_release);
+    }
+  } else if (warp == 1) {
+    costs[lane] = core::withCostTerms(p, SplitCosts{p, states, row, progress, lane});
+  }
+  __syncthreads();
+  return threadIdx.x < kSplitRollouts ? costs[threadIdx.x] : INFINITY;
+}
 
 __device__ __forceinline__ unsigned long long globalTimer() {
   unsigned long long t;
@@ -205,26 +297,33 @@ struct BlockScratch {
   int index[kThreads / 32];
 };
 
-/// Phase 3 (reduce): this block's partial log-sum-exp (rho_b, eta_b, sum w^2) and the
-/// weighted sum of its rollouts' inputs for every step, written to the block's partial slots.
-/// `stored`: the block's input rows (kStoredInputs), else the inputs are regenerated.
-template <int kThreads, bool kStoredInputs>
-__device__ void reduceBlock(const BatchArgs& a, const DroneTask& task, const core::RolloutProblem& p, int k,
-                            bool active, float cost, const core::Control* stored, core::Control* warp_controls,
-                            BlockScratch<kThreads>& scratch) {
-  constexpr int kWarps = kThreads / 32;
-  const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
+/// Phase 3 (reduce), by every warp that holds rollouts: its group of 32 rollouts' partial
+/// log-sum-exp (rho_g, eta_g, sum w^2) and the weighted sum of the group's inputs for every step,
+/// written to the group's partial slots. Groups of 32 whatever the block's shape, so that split
+/// and one-rollout-a-thread blocks (and any block size) combine the very same partials in the same
+/// order and give the same bits. `group`: the warp's group within its drone, -1 for none.
+/// `stored`: the warp's input rows (kStoredInputs), else the inputs are regenerated.
+template <bool kStoredInputs>
+__device__ void reduceGroup(const BatchArgs& a, const DroneTask& task, const core::RolloutProblem& p, int group,
+                            int k, bool active, float cost, const core::Control* stored) {
+  const int lane = threadIdx.x & 31;
   const int n = p.horizon_steps;
   const float lambda = p.lambda;
-  float block_min = active && isfinite(cost) ? cost : INFINITY;
-  int block_best = active ? k : INT_MAX;
-  blockArgMin<kThreads>(block_min, block_best, scratch.value, scratch.index);
-  const float w = active && isfinite(cost) ? core::unnormalizedWeight(cost, block_min, lambda) : 0.0f;
-  const float eta = blockSum<kThreads>(w, scratch.value);
-  const float eta_sq = blockSum<kThreads>(w * w, scratch.value);
+  float group_min = active && isfinite(cost) ? cost : INFINITY;
+  int group_best = active ? k : INT_MAX;
+  for (int o = 16; o > 0; o >>= 1)
+    keepSmaller(group_min, group_best, __shfl_xor_sync(0xffffffffu, group_min, o),
+                __shfl_xor_sync(0xffffffffu, group_best, o));
+  const float w = active && isfinite(cost) ? core::unnormalizedWeight(cost, group_min, lambda) : 0.0f;
+  float eta = w, eta_sq = w * w;
+  for (int o = 16; o > 0; o >>= 1) {  // a butterfly: every lane gets the same bits
+    eta += __shfl_xor_sync(0xffffffffu, eta, o);
+    eta_sq += __shfl_xor_sync(0xffffffffu, eta_sq, o);
+  }
   const unsigned nonzero = __ballot_sync(0xffffffffu, w > 0.0f);
-  const int warp_first = static_cast<int>(blockIdx.x) * kThreads + warp * 32;
+  const int group_first = group * 32;
   if (kStoredInputs) __syncwarp();  // a warp reads only its own lanes' rows
+  core::Control* group_controls = a.partial_controls + task.partial_controls + static_cast<size_t>(group) * n;
   for (int j0 = 0; j0 < n; j0 += 32) {
     const int j = j0 + lane;
     core::Control acc{0.0f, {}};
@@ -233,68 +332,75 @@ __device__ void reduceBlock(const BatchArgs& a, const DroneTask& task, const cor
       const float wk = __shfl_sync(0xffffffffu, w, src);
       if (j < n) {
         // The same clamped inputs either way, so both paths give the same bits.
-        const core::Control u = kStoredInputs
-                                    ? stored[(warp * 32 + src) * a.stored_row + j]
-                                    : core::perturbedControl(p, static_cast<std::uint32_t>(warp_first + src), j);
+        const core::Control u = kStoredInputs ? stored[src * a.stored_row + j]
+                                              : core::perturbedControl(p, static_cast<std::uint32_t>(group_first + src), j);
         acc = acc + wk * u;
       }
     }
-    if (j < n) warp_controls[warp * n + j] = acc;
+    if (j < n) group_controls[j] = acc;
   }
-  __syncthreads();
-  core::Control* block_controls = a.partial_controls + task.partial_controls + static_cast<size_t>(blockIdx.x) * n;
-  for (int j = threadIdx.x; j < n; j += kThreads) block_controls[j] = sumOverWarps<kWarps>(warp_controls, n, j);
-  if (threadIdx.x == 0) {
-    BlockPartial& out = a.partials[task.first_block + blockIdx.x];
-    out.min_cost = block_min;
+  if (lane == 0) {
+    BlockPartial& out = a.partials[task.first_group + group];
+    out.min_cost = group_min;
     out.eta = eta;
     out.eta_sq = eta_sq;
     out.first_cost = cost;
-    out.best_rollout = block_best;
+    out.best_rollout = group_best;
   }
 }
 
-/// Phase 4 (combine), by the drone's last block: every partial rescaled by
-/// exp(-(rho_b - rho) / lambda) (Eq. 2.7-2.9 over all K), the new nominal and the statistics
+/// Phase 4 (combine), by the drone's last block: every group's partial rescaled by
+/// exp(-(rho_g - rho) / lambda) (Eq. 2.7-2.9 over all K), the new nominal and the statistics
 /// written into mapped host memory.
 template <int kThreads>
 __device__ void combineDrone(const BatchArgs& a, const DroneTask& task, int n, float lambda,
                              core::Control* warp_controls, BlockScratch<kThreads>& scratch) {
   constexpr int kWarps = kThreads / 32;
   const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
-  // Every partial is read once, all loads independent (dependent L2 reads per block were slow,
-  // docs/gpu.md "combine"); the scales and best indices wait in shared memory.
-  const BlockPartial* parts = a.partials + task.first_block;
+  // Every partial is read once and every load is issued before any is used: the block's
+  // statistics into shared memory, and each thread's first partial sum into a register, so the
+  // combine waits for one round trip to L2 instead of one per stage (dependent L2 reads were
+  // slow, docs/gpu.md "combine").
+  const BlockPartial* parts = a.partials + task.first_group;
+  const core::Control* sums = a.partial_controls + task.partial_controls;
   float* block_scale = reinterpret_cast<float*>(warp_controls + kWarps * n);
-  int* block_best_rollout = reinterpret_cast<int*>(block_scale + task.blocks);
+  int* block_best_rollout = reinterpret_cast<int*>(block_scale + task.groups);
+  float* block_eta = reinterpret_cast<float*>(block_best_rollout + task.groups);
+  float* block_eta_sq = block_eta + task.groups;
+  const bool preloaded = warp < task.groups && lane < n;
+  const float4 first_sum = preloaded ? __ldcg(reinterpret_cast<const float4*>(sums + static_cast<size_t>(warp) * n + lane))
+                                     : float4{0.0f, 0.0f, 0.0f, 0.0f};
   float min_cost = INFINITY;
   int best_block = INT_MAX;
-  for (int b = threadIdx.x; b < task.blocks; b += kThreads) {
+  for (int b = threadIdx.x; b < task.groups; b += kThreads) {
     const float m = __ldcg(&parts[b].min_cost);
-    block_scale[b] = m;
     block_best_rollout[b] = __ldcg(&parts[b].best_rollout);
+    block_eta[b] = __ldcg(&parts[b].eta);
+    block_eta_sq[b] = __ldcg(&parts[b].eta_sq);
+    block_scale[b] = m;
     keepSmaller(min_cost, best_block, m, b);
   }
   const float nominal_cost = __ldcg(&parts[0].first_cost);
   blockArgMin<kThreads>(min_cost, best_block, scratch.value, scratch.index);
   float total = 0.0f, total_sq = 0.0f;
-  for (int b = threadIdx.x; b < task.blocks; b += kThreads) {
+  for (int b = threadIdx.x; b < task.groups; b += kThreads) {
     const float scale = blockScale(block_scale[b], min_cost, lambda);  // block_scale held rho_b
     block_scale[b] = scale;
-    total += scale * __ldcg(&parts[b].eta);
-    total_sq += scale * scale * __ldcg(&parts[b].eta_sq);
+    total += scale * block_eta[b];
+    total_sq += scale * scale * block_eta_sq[b];
   }
   total = blockSum<kThreads>(total, scratch.value);  // its barrier publishes block_scale
   total_sq = blockSum<kThreads>(total_sq, scratch.value);
   if (kWarps == 1) __syncwarp();
-  const core::Control* sums = a.partial_controls + task.partial_controls;
   for (int j0 = 0; j0 < n; j0 += 32) {
     const int j = j0 + lane;
     core::Control acc{0.0f, {}};
-    for (int b = warp; b < task.blocks; b += kWarps) {
+    for (int b = warp; b < task.groups; b += kWarps) {
       const float scale = block_scale[b];
       if (scale > 0.0f && j < n) {
-        const float4 v = __ldcg(reinterpret_cast<const float4*>(sums + static_cast<size_t>(b) * n + j));
+        const float4 v = j0 == 0 && b == warp
+                             ? first_sum
+                             : __ldcg(reinterpret_cast<const float4*>(sums + static_cast<size_t>(b) * n + j));
         acc = acc + scale * core::Control{v.x, {v.y, v.z, v.w}};
       }
     }
@@ -310,7 +416,7 @@ __device__ void combineDrone(const BatchArgs& a, const DroneTask& task, int n, f
     s.normalizer = total;
     s.effective_samples = total * total / total_sq;
     s.nominal_cost = nominal_cost;
-    s.best_rollout = best_block < task.blocks ? block_best_rollout[best_block] : 0;
+    s.best_rollout = best_block < task.groups ? block_best_rollout[best_block] : 0;
     a.stats[task.stats_index] = s;
     atomicExch(&a.drone_counters[blockIdx.y], 0u);  // every block has counted: ready for the next launch
     atomicMax(&a.phase_end[kCombined], globalTimer());
@@ -319,8 +425,9 @@ __device__ void combineDrone(const BatchArgs& a, const DroneTask& task, int n, f
 
 /// The batch kernel: stage, roll out, reduce, combine (the drone's last block), publish (the
 /// grid's last block). kInline: the regions come in `inline_regions` (a.regions unused).
-/// kStoredInputs: the rollouts keep their inputs in shared memory for the reduction.
-template <int kThreads, bool kInline, bool kStoredInputs>
+/// kStoredInputs: the rollouts keep their inputs in shared memory for the reduction. kSplit
+/// (with kStoredInputs): 32 rollouts a block, split over its warps (splitRollouts).
+template <int kThreads, bool kInline, bool kStoredInputs, bool kSplit = false>
 __global__ void __launch_bounds__(kThreads)
     mppiBatchKernel(BatchArgs a, const __grid_constant__ InlineRegions inline_regions) {
   extern __shared__ __align__(16) unsigned char shared[];
@@ -343,15 +450,29 @@ __global__ void __launch_bounds__(kThreads)
   // Per-warp sums over the horizon, after the region.
   auto* warp_controls = reinterpret_cast<core::Control*>(shared + a.region_stride);
 
-  // Phase 2 (roll out): one rollout per thread, core::rollout as on the CPU.
-  const int k = static_cast<int>(blockIdx.x) * kThreads + static_cast<int>(threadIdx.x);
-  const bool active = k < p.rollouts;
+  // Phase 2 (roll out): one rollout per thread, core::rollout as on the CPU, or split.
+  constexpr int kRolloutsPerBlock = kSplit ? kSplitRollouts : kThreads;
+  const int k = static_cast<int>(blockIdx.x) * kRolloutsPerBlock + static_cast<int>(threadIdx.x);
+  const bool active = static_cast<int>(threadIdx.x) < kRolloutsPerBlock && k < p.rollouts;
   auto* stored = kStoredInputs ? reinterpret_cast<core::Control*>(shared + a.stored_inputs_at) : nullptr;
-  core::Control* own_row = kStoredInputs ? stored + threadIdx.x * a.stored_row : nullptr;
-  const float cost = active ? core::rollout(p, static_cast<std::uint32_t>(k), own_row) : INFINITY;
+  float cost;
+  if constexpr (kSplit) {
+    cost = splitRollouts<kThreads>(a, p, shared, stored);
+    if (!active) cost = INFINITY;
+  } else {
+    core::Control* own_row = kStoredInputs ? stored + threadIdx.x * a.stored_row : nullptr;
+    cost = active ? core::rollout(p, static_cast<std::uint32_t>(k), own_row) : INFINITY;
+  }
   if (a.costs != nullptr && active) a.costs[task.cost_offset + k] = cost;
 
-  reduceBlock<kThreads, kStoredInputs>(a, task, p, k, active, cost, stored, warp_controls, scratch);
+  {
+    const int warp = static_cast<int>(threadIdx.x) >> 5;
+    const int group = kSplit ? (warp == 0 ? static_cast<int>(blockIdx.x) : -1)
+                             : static_cast<int>(blockIdx.x) * (kThreads / 32) + warp;
+    if (group >= 0 && group < task.groups)
+      reduceGroup<kStoredInputs>(a, task, p, group, k, active, cost,
+                                 kStoredInputs ? stored + (kSplit ? 0 : warp * 32) * a.stored_row : nullptr);
+  }
 
   // The drone's last block combines the partials (threadFenceReduction pattern). Costs written
   // to host memory must be visible before the sequence number, hence the system fence.
@@ -372,8 +493,11 @@ __global__ void __launch_bounds__(kThreads)
   __threadfence();
   combineDrone<kThreads>(a, task, p.horizon_steps, p.lambda, warp_controls, scratch);
 
-  // The drone's results reach host memory before the block counts itself done.
-  __threadfence_system();
+  // The drone's results are ordered before the block counts itself done. A device-scope fence
+  // is enough: the grid's last block fences at system scope before it writes the sequence, and
+  // that fence is cumulative (PTX memory model), so the host that reads the sequence also sees
+  // every result ordered before it, this block's included.
+  __threadfence();
   __syncthreads();
   if (threadIdx.x == 0) publishWhenLast(a);
 }

@@ -43,6 +43,11 @@ struct CudaTuning {
   /// bits either way, false only to measure the difference (docs/gpu.md, "Stored inputs").
   bool store_inputs = true;
   int device = 0;  ///< the CUDA ordinal this runner launches on (mppi-server --gpus)
+  /// Split each block's 32 rollouts over its warps (inputs by all, dynamics on one, costs on
+  /// another) where the batch's blocks then still fit one per multiprocessor and the states fit
+  /// in shared memory; 64 and 128 threads only (docs/gpu.md, "Split rollouts"). False: one
+  /// rollout per thread always, to measure the difference.
+  bool split_rollouts = true;
 };
 
 /// Empty when valid, else what is wrong.
