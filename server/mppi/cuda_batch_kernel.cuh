@@ -8,23 +8,25 @@
 //      inside the launch, else with asynchronous 16-byte copies from device memory (or mapped
 //      host memory), all in flight at once;
 //   2. runs one rollout per thread with core::rollout, the function the CPU backend runs, each
-//      keeping the inputs it applied in a shared-memory row when the batch's rows fit;
-//   3. reduces its own rollouts to a partial log-sum-exp: its minimum cost rho_b, eta_b =
-//      sum exp(-(S_k - rho_b) / lambda), the sum of squares and sum_k w_k u_kj for every step j
-//      over the rollouts whose weight is not zero, their inputs read back from the rows (or,
-//      where the rows do not fit, regenerated from their noise counters: cheap with the
-//      thesis's lambda, where almost every weight underflows to zero, but with lambda 10 almost
-//      none does, and regenerating 32 rollouts' noise per lane cost 10 us of a 37 us iteration
-//      on an H100: docs/gpu.md, "Stored inputs");
-//   4. the last block of a drone to finish (an atomic counter) combines the partials,
-//      rescaling each by exp(-(rho_b - rho) / lambda), and writes the new nominal and the
+//      keeping the inputs it applied in a shared-memory row when the batch's rows fit; or, in
+//      a small batch, splits 32 rollouts over its warps (splitRollouts: the same functions);
+//   3. reduces each group of 32 rollouts (one warp's) to a partial log-sum-exp: its minimum
+//      cost rho_g, eta_g = sum exp(-(S_k - rho_g) / lambda), the sum of squares and
+//      sum_k w_k u_kj for every step j over the rollouts whose weight is not zero, their inputs
+//      read back from the rows (or, where the rows do not fit, regenerated from their noise
+//      counters: cheap with the thesis's lambda, where almost every weight underflows to zero,
+//      but with lambda 10 almost none does, and regenerating 32 rollouts' noise per lane cost
+//      10 us of a 37 us iteration on an H100: docs/gpu.md, "Stored inputs");
+//   4. the last block of a drone to finish (an atomic counter) combines the group partials,
+//      rescaling each by exp(-(rho_g - rho) / lambda), and writes the new nominal and the
 //      statistics straight into mapped host memory;
 //   5. every block, also one a drone with a smaller K does not need, counts itself done; the
 //      last one writes the batch's device time and the sequence number the host waits for. So
 //      the host sees the number only once no block of the launch reads its inputs any more, and
 //      may overwrite them for the next batch.
-// Nothing depends on the order in which blocks run or on the other drones of the batch, so a
-// drone gets bit-identical results alone and in any batch.
+// Nothing depends on the order in which blocks run, on the other drones of the batch or on the
+// block's shape (groups of 32 either way), so a drone gets bit-identical results alone and in
+// any batch.
 #include <cuda/atomic>
 #include <cuda_pipeline_primitives.h>
 
@@ -395,13 +397,22 @@ __device__ void combineDrone(const BatchArgs& a, const DroneTask& task, int n, f
   for (int j0 = 0; j0 < n; j0 += 32) {
     const int j = j0 + lane;
     core::Control acc{0.0f, {}};
-    for (int b = warp; b < task.groups; b += kWarps) {
-      const float scale = block_scale[b];
-      if (scale > 0.0f && j < n) {
-        const float4 v = j0 == 0 && b == warp
-                             ? first_sum
-                             : __ldcg(reinterpret_cast<const float4*>(sums + static_cast<size_t>(b) * n + j));
-        acc = acc + scale * core::Control{v.x, {v.y, v.z, v.w}};
+    // Four groups' loads in flight at a time, then added in order (the same bits as one by one).
+    constexpr int kInFlight = 4;
+    for (int b0 = warp; b0 < task.groups; b0 += kInFlight * kWarps) {
+      float4 v[kInFlight];
+#pragma unroll
+      for (int u = 0; u < kInFlight; ++u) {
+        const int b = b0 + u * kWarps;
+        v[u] = b >= task.groups || j >= n ? float4{0.0f, 0.0f, 0.0f, 0.0f}
+               : j0 == 0 && b == warp     ? first_sum
+                                          : __ldcg(reinterpret_cast<const float4*>(sums + static_cast<size_t>(b) * n + j));
+      }
+#pragma unroll
+      for (int u = 0; u < kInFlight; ++u) {
+        const int b = b0 + u * kWarps;
+        const float scale = b < task.groups ? block_scale[b] : 0.0f;
+        if (scale > 0.0f && j < n) acc = acc + scale * core::Control{v[u].x, {v[u].y, v[u].z, v[u].w}};
       }
     }
     if (j < n) warp_controls[warp * n + j] = acc;
