@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "core/input_cost.hpp"
@@ -73,6 +74,58 @@ TEST(StartStateTerm, RolloutAddsTheTermOfItsNearestStateOnlyWithATarget) {
   }
   EXPECT_GT(expected.term, 0.0f);
   EXPECT_NEAR(with - without, expected.term, 1e-3f * (1.0f + expected.term));
+}
+
+/// The split GPU rollout's order of work on the CPU: every input first, then every state, then
+/// the costs over the stored states (core::detail::RolloutCost, as the costing warp runs it).
+struct StatesThenCosts {
+  const core::RolloutProblem& p;
+  std::uint32_t k;
+  template <bool kStartTarget, bool kApproach, bool kObstacles>
+  float run() const {
+    std::vector<core::Control> u(p.horizon_steps);
+    for (int j = 0; j < p.horizon_steps; ++j) u[j] = core::perturbedControl(p, k, j);
+    std::vector<core::State> x(p.horizon_steps);
+    core::State state = p.initial_state;
+    for (int j = 0; j < p.horizon_steps; ++j) x[j] = state = core::step(p.model, state, u[j], p.dt);
+    core::detail::RolloutCost<kStartTarget, kApproach, kObstacles> cost(p);
+    for (int j = 0; j < p.horizon_steps; ++j) cost.add(p, j, u[j], x[j]);
+    return cost.total(p);
+  }
+};
+
+// The GPU's split rollouts (docs/gpu.md, "Split rollouts") reorder the work, not the arithmetic:
+// states computed first and costed afterwards give core::rollout's cost bit for bit, with every
+// combination of the optional terms (start target, c_p^w, obstacles).
+TEST(RolloutCost, StatesFirstThenCostsIsTheOneThreadRolloutBitForBit) {
+  const auto model = test::thesisModel();
+  const int n = 25;
+  std::vector<core::Control> nominal;
+  std::vector<core::State> reference;
+  for (int j = 0; j < n; ++j) {
+    nominal.push_back({model.hover_thrust + 0.3f * static_cast<float>(j % 5), {0.4f, -0.2f, 0.05f}});
+    reference.push_back(test::stateAt({0.1f * static_cast<float>(j), 0.0f, 1.0f}));
+  }
+  core::RolloutProblem p = singleRollout(model, {0.0f, 0.0f, 1.0f}, nominal, reference);
+  p.noise_std = {2.0f, {1.87f, 1.87f, 1.22f}};
+  p.noise_key = core::noiseKey(7, 3);
+  const std::vector<core::Vec3> waypoints{{0.3f, 0.0f, 1.0f}, {1.0f, 0.2f, 1.0f}};
+  const std::vector<core::Obstacle> obstacles{core::Obstacle::sphere({0.5f, 0.1f, 1.0f}, 0.3f),
+                                              core::Obstacle::cylinder(1.5f, 0.0f, 0.2f)};
+  p.waypoints = waypoints.data();
+  p.waypoint_count = 2;
+  for (const bool target : {false, true})
+    for (const float approach : {0.0f, 100.0f})
+      for (const int obstacle_count : {0, 2}) {
+        p.start_target.active = target;
+        p.start_target.state = test::stateAt({0.6f, 0.1f, 1.1f});
+        p.weights.waypoint.distance_weight = approach;
+        p.obstacles = obstacles.data();
+        p.obstacle_count = obstacle_count;
+        for (std::uint32_t k = 0; k < 16; ++k)
+          EXPECT_EQ(core::withCostTerms(p, StatesThenCosts{p, k}), core::rollout(p, k, nullptr))
+              << "target " << target << " approach " << approach << " obstacles " << obstacle_count << " k " << k;
+      }
 }
 
 TEST(QuaternionDistance, ZeroForSameRotationIncludingNegatedQuaternion) {
