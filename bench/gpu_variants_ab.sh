@@ -2,7 +2,7 @@
 # Interleaved A/B of kernel variants in one device call, then the bundle's GPU tests (parity of
 # the newest build) and a Nsight Compute profile of the first two variants. Each VARIANTS line
 # is "label executable [flags...]", run from .gpu/bin at K=512 N=20 with the primitive terms
-# and lambda 10. At most 8 files come back: device.txt, bench.txt, gpu_tests.txt, details.txt,
+# and lambda 10 (NCU_VARIANTS=2 profiles the second as well). At most 8 files come back: device.txt, bench.txt, gpu_tests.txt, details.txt,
 # source-sass.csv.gz and the profile itself.
 #   usage: VARIANTS=$'main cuda_iteration_bench_main\nsplit cuda_iteration_bench' [ROUNDS=3] [NCU=1]
 #          bench/gpu_variants_ab.sh OUT
@@ -31,8 +31,8 @@ rm -f "$out/one.txt"
 
 ncu=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu 2>/dev/null | head -1)
 if [[ ${NCU:-1} == 1 && -n $ncu ]]; then
-  echo "== ncu: 3 launches of the batch kernel per variant (first two), full set"
-  for line in "${variants[@]:0:2}"; do
+  echo "== ncu: 3 launches of the batch kernel of the first ${NCU_VARIANTS:-1} variant(s), full set"
+  for line in "${variants[@]:0:${NCU_VARIANTS:-1}}"; do
     read -r label exe flags <<< "$line"
     # shellcheck disable=SC2086
     timeout 240 "$ncu" --clock-control none -k regex:mppiBatchKernel --launch-skip 50 --launch-count 3 --set full \
@@ -45,5 +45,5 @@ if [[ ${NCU:-1} == 1 && -n $ncu ]]; then
   done
   "$ncu" --import "$out/profile-${variants[0]%% *}.ncu-rep" --page source --print-source sass --csv 2>&1 \
     | gzip > "$out/source-sass.csv.gz"
-  rm -f "$out/profile-${variants[1]%% *}.ncu-rep"  # the file count: one profile comes back
+  [[ ${NCU_VARIANTS:-1} -lt 2 ]] || rm -f "$out/profile-${variants[1]%% *}.ncu-rep"  # the file count: one profile back
 fi
