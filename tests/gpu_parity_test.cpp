@@ -270,48 +270,78 @@ TEST(GpuParity, StoredAndRegeneratedInputsGiveTheSameBits) {
 }
 
 // Split blocks (inputs, dynamics and costs on different warps) and one rollout a thread compute
-// the same costs with the same functions and combine the same groups of 32: the same bits, so a
-// drone's results do not depend on whether its batch was small enough to split (docs/gpu.md,
-// "Split rollouts"). Costs too, bit for bit.
+// the same costs with the same functions and combine the same groups of 32 in the same order at
+// one block size: the same bits, so a drone's results do not depend on whether its batch was
+// small enough to split (docs/gpu.md, "Split rollouts"). Costs too, bit for bit. Shapes: K below
+// 32, K not a multiple of 32 (warps without rollouts), and the largest that still splits on a
+// 132-SM card; and a drone alone (split) against the same drone beside a large one (not split).
 TEST(GpuParity, SplitAndOneRolloutAThreadGiveTheSameBits) {
   SKIP_WITHOUT_GPU();
-  std::mt19937 rng(std::random_device{}());
+  const unsigned seed = std::random_device{}();
+  std::mt19937 rng(seed);
   const auto model = test::thesisModel();
-  CudaBatchRunner split128({128, CudaInputPath::kAuto, true, 0, true}), split64({64, CudaInputPath::kAuto, true, 0, true});
-  CudaBatchRunner one({128, CudaInputPath::kAuto, true, 0, false});
-  for (const auto& [rollouts, horizon] : {std::pair{512, 20}, std::pair{1000, 33}, std::pair{4096, 40}}) {
-    for (const float lambda : {1e-5f, 10.0f, 1000.0f}) {
-      for (const bool primitive : {false, true}) {
-        RandomProblem rp(rng, horizon, model, primitive);
-        rp.problem.rollouts = rollouts;
-        rp.problem.lambda = lambda;
-        std::vector<core::Control> expected(horizon, core::Control{kNaN, {}});
-        std::vector<float> expected_costs(rollouts, kNaN);
-        IterationStats expected_stats;
-        BatchItem reference{&rp.problem, expected.data(), &expected_stats, expected_costs.data()};
-        one.run(&reference, 1);
-        for (CudaBatchRunner* runner : {&split128, &split64}) {
-          std::vector<core::Control> got(horizon, core::Control{kNaN, {}});
-          std::vector<float> costs(rollouts, kNaN);
-          IterationStats stats;
-          BatchItem item{&rp.problem, got.data(), &stats, costs.data()};
-          runner->run(&item, 1);
-          SCOPED_TRACE(testing::Message() << "K=" << rollouts << " N=" << horizon << " lambda " << lambda
-                                          << (primitive ? " primitive" : " linear")
-                                          << (runner == &split64 ? ", 64 threads" : ", 128 threads"));
-          EXPECT_EQ(stats.weights.normalizer, expected_stats.weights.normalizer);
-          EXPECT_EQ(stats.weights.best_rollout, expected_stats.weights.best_rollout);
-          EXPECT_EQ(stats.nominal_cost, expected_stats.nominal_cost);
-          int cost_mismatches = 0;
-          for (int k = 0; k < rollouts; ++k) cost_mismatches += costs[k] != expected_costs[k];
-          EXPECT_EQ(cost_mismatches, 0);
-          for (int j = 0; j < horizon; ++j) {
-            ASSERT_TRUE(std::isfinite(got[j].thrust)) << "j " << j;
-            EXPECT_EQ(got[j].thrust, expected[j].thrust) << "j " << j;
-            EXPECT_EQ(got[j].body_rate.x, expected[j].body_rate.x) << "j " << j;
-            EXPECT_EQ(got[j].body_rate.y, expected[j].body_rate.y) << "j " << j;
-            EXPECT_EQ(got[j].body_rate.z, expected[j].body_rate.z) << "j " << j;
-          }
+  const int sms = probeCudaDevice().multiprocessors;
+  struct Result {
+    std::vector<core::Control> nominal;
+    std::vector<float> costs;
+    IterationStats stats;
+    bool split = false;
+  };
+  const auto run = [](CudaBatchRunner& runner, std::vector<core::RolloutProblem*> problems) {
+    std::vector<Result> out(problems.size());
+    std::vector<BatchItem> items;
+    for (size_t i = 0; i < problems.size(); ++i) {
+      out[i].nominal.assign(problems[i]->horizon_steps, core::Control{kNaN, {kNaN, kNaN, kNaN}});
+      out[i].costs.assign(problems[i]->rollouts, kNaN);
+      out[i].stats.weights.normalizer = kNaN;
+    }
+    for (size_t i = 0; i < problems.size(); ++i)
+      items.push_back({problems[i], out[i].nominal.data(), &out[i].stats, out[i].costs.data()});
+    runner.run(items.data(), static_cast<int>(items.size()));
+    for (auto& r : out) r.split = runner.lastTiming().split;
+    return out;
+  };
+  const auto expectSameBits = [](const Result& got, const Result& expected) {
+    EXPECT_EQ(got.stats.weights.normalizer, expected.stats.weights.normalizer);
+    EXPECT_EQ(got.stats.weights.min_cost, expected.stats.weights.min_cost);
+    EXPECT_EQ(got.stats.weights.effective_samples, expected.stats.weights.effective_samples);
+    EXPECT_EQ(got.stats.weights.best_rollout, expected.stats.weights.best_rollout);
+    EXPECT_EQ(got.stats.nominal_cost, expected.stats.nominal_cost);
+    int cost_mismatches = 0;
+    for (size_t k = 0; k < got.costs.size(); ++k) cost_mismatches += !(got.costs[k] == expected.costs[k]);
+    EXPECT_EQ(cost_mismatches, 0);
+    for (size_t j = 0; j < got.nominal.size(); ++j) {
+      ASSERT_TRUE(std::isfinite(got.nominal[j].thrust)) << "j " << j;
+      EXPECT_EQ(got.nominal[j].thrust, expected.nominal[j].thrust) << "j " << j;
+      EXPECT_EQ(got.nominal[j].body_rate.x, expected.nominal[j].body_rate.x) << "j " << j;
+      EXPECT_EQ(got.nominal[j].body_rate.y, expected.nominal[j].body_rate.y) << "j " << j;
+      EXPECT_EQ(got.nominal[j].body_rate.z, expected.nominal[j].body_rate.z) << "j " << j;
+    }
+  };
+  for (const int threads : {64, 128}) {
+    CudaBatchRunner split({threads, CudaInputPath::kAuto, true, 0, true});
+    CudaBatchRunner one({threads, CudaInputPath::kAuto, true, 0, false});
+    for (const auto& [rollouts, horizon] : {std::pair{20, 12}, std::pair{300, 20}, std::pair{512, 20},
+                                            std::pair{1000, 33}, std::pair{32 * sms, 40}}) {
+      for (const float lambda : {1e-5f, 10.0f, 1000.0f}) {
+        for (const bool primitive : {false, true}) {
+          SCOPED_TRACE(testing::Message() << "seed " << seed << ", " << threads << " threads, K=" << rollouts
+                                          << " N=" << horizon << " lambda " << lambda
+                                          << (primitive ? " primitive" : " linear"));
+          RandomProblem rp(rng, horizon, model, primitive);
+          rp.problem.rollouts = rollouts;
+          rp.problem.lambda = lambda;
+          const Result alone_one = run(one, {&rp.problem})[0];
+          const Result alone_split = run(split, {&rp.problem})[0];
+          ASSERT_FALSE(alone_one.split);
+          ASSERT_TRUE(alone_split.split);  // the shape must really have split
+          expectSameBits(alone_split, alone_one);
+          // Beside a drone with more groups than the card has multiprocessors: not split.
+          RandomProblem big(rng, 20, model, primitive);
+          big.problem.rollouts = 32 * sms + 32;
+          const Result batched = run(split, {&big.problem, &rp.problem})[1];
+          ASSERT_FALSE(batched.split);
+          expectSameBits(batched, alone_split);
         }
       }
     }

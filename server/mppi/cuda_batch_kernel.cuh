@@ -24,9 +24,9 @@
 //      last one writes the batch's device time and the sequence number the host waits for. So
 //      the host sees the number only once no block of the launch reads its inputs any more, and
 //      may overwrite them for the next batch.
-// Nothing depends on the order in which blocks run, on the other drones of the batch or on the
-// block's shape (groups of 32 either way), so a drone gets bit-identical results alone and in
-// any batch.
+// Nothing depends on the order in which blocks run, on the other drones of the batch or on
+// whether its blocks were split (groups of 32 either way, combined alike at one block size), so a
+// drone gets bit-identical results alone and in any batch of its runner.
 #include <cuda/atomic>
 #include <cuda_pipeline_primitives.h>
 
@@ -56,7 +56,7 @@ struct DroneTask {
 /// One group's share of the weighting (32 rollouts), relative to its own minimum cost.
 struct BlockPartial {
   float min_cost;    ///< rho_g; +inf when no rollout of the group has a finite cost
-  float eta;         ///< sum of exp(-(S_k - rho_b) / lambda)
+  float eta;         ///< sum of exp(-(S_k - rho_g) / lambda)
   float eta_sq;      ///< sum of their squares
   float first_cost;  ///< the cost of the group's first rollout (S_0 for group 0)
   int best_rollout;
@@ -105,8 +105,7 @@ struct BatchArgs {
   int stored_inputs_at;
   int stored_row;
   /// Split rollouts (kernels with kSplit): the states the integrating warp hands to the costing
-  /// warp, 4 planes of N x 32 float4 at this shared byte offset, then the progress counter and
-  /// the 32 costs.
+  /// warp (SplitStates) at this shared byte offset, then the progress counter and the 32 costs.
   int split_states_at;
 };
 
@@ -117,29 +116,34 @@ struct BatchArgs {
 /// the noise or the costs: docs/gpu.md, "Split rollouts".
 constexpr int kSplitRollouts = 32;
 
-/// A state as 4 float4 planes (13 floats and 3 unused), so that the two warps' 16-byte accesses
-/// are consecutive across lanes: no bank conflicts.
+/// The states as 3 float4 planes (12 floats) and one float plane (the 13th), each laid out step by
+/// step with the 32 lanes consecutive, so that the two warps' accesses have no bank conflicts.
 struct SplitStates {
   float4* planes;  ///< plane c, step j, lane: planes[(c * n + j) * 32 + lane]
+  float* rate_z;   ///< body_rate.z at [j * 32 + lane], after the planes
   int n;
+  MPPI_HD SplitStates(unsigned char* at, int steps)
+      : planes(reinterpret_cast<float4*>(at)), rate_z(reinterpret_cast<float*>(planes + 3 * 32 * steps)), n(steps) {}
   __device__ void put(int j, int lane, const core::State& x) const {
     planes[(0 * n + j) * 32 + lane] = make_float4(x.position.x, x.position.y, x.position.z, x.orientation.w);
     planes[(1 * n + j) * 32 + lane] = make_float4(x.orientation.x, x.orientation.y, x.orientation.z, x.velocity.x);
     planes[(2 * n + j) * 32 + lane] = make_float4(x.velocity.y, x.velocity.z, x.body_rate.x, x.body_rate.y);
-    planes[(3 * n + j) * 32 + lane].x = x.body_rate.z;
+    rate_z[j * 32 + lane] = x.body_rate.z;
   }
   MPPI_HD core::State get(int j, int lane) const {  // host-callable only so withCostTerms can take it
     const float4 a = planes[(0 * n + j) * 32 + lane], b = planes[(1 * n + j) * 32 + lane];
     const float4 c = planes[(2 * n + j) * 32 + lane];
-    const float d = planes[(3 * n + j) * 32 + lane].x;
     core::State x;
     x.position = {a.x, a.y, a.z};
     x.orientation = {a.w, b.x, b.y, b.z};
     x.velocity = {b.w, c.x, c.y};
-    x.body_rate = {c.z, c.w, d};
+    x.body_rate = {c.z, c.w, rate_z[j * 32 + lane]};
     return x;
   }
 };
+
+/// Shared bytes of a split block's states for N steps.
+constexpr size_t splitStateBytes(int n) { return (sizeof(float4) * 3 + sizeof(float)) * 32 * static_cast<size_t>(n); }
 
 /// The costing warp's loop for one combination of the optional terms: waits for each state the
 /// integrating warp publishes (its release after the warp's own barrier; this acquire).
@@ -174,8 +178,8 @@ __device__ float splitRollouts(const BatchArgs& a, const core::RolloutProblem& p
     const int t = i / n, j = i - t * n;
     stored[t * a.stored_row + j] = core::perturbedControl(p, static_cast<std::uint32_t>(first + t), j);
   }
-  const SplitStates states{reinterpret_cast<float4*>(shared + a.split_states_at), n};
-  int* progress = reinterpret_cast<int*>(shared + a.split_states_at + sizeof(float4) * 4 * 32 * n);
+  const SplitStates states(shared + a.split_states_at, n);
+  int* progress = reinterpret_cast<int*>(shared + a.split_states_at + splitStateBytes(n));
   float* costs = reinterpret_cast<float*>(progress + 1);
   if (threadIdx.x == 0) *progress = 0;
   __syncthreads();
@@ -302,8 +306,8 @@ struct BlockScratch {
 /// Phase 3 (reduce), by every warp that holds rollouts: its group of 32 rollouts' partial
 /// log-sum-exp (rho_g, eta_g, sum w^2) and the weighted sum of the group's inputs for every step,
 /// written to the group's partial slots. Groups of 32 whatever the block's shape, so that split
-/// and one-rollout-a-thread blocks (and any block size) combine the very same partials in the same
-/// order and give the same bits. `group`: the warp's group within its drone, -1 for none.
+/// and one-rollout-a-thread blocks of one block size combine the very same partials in the same
+/// order and give the same bits (the combine's order depends on the block size).
 /// `stored`: the warp's input rows (kStoredInputs), else the inputs are regenerated.
 template <bool kStoredInputs>
 __device__ void reduceGroup(const BatchArgs& a, const DroneTask& task, const core::RolloutProblem& p, int group,
@@ -441,6 +445,7 @@ __device__ void combineDrone(const BatchArgs& a, const DroneTask& task, int n, f
 template <int kThreads, bool kInline, bool kStoredInputs, bool kSplit = false>
 __global__ void __launch_bounds__(kThreads)
     mppiBatchKernel(BatchArgs a, const __grid_constant__ InlineRegions inline_regions) {
+  static_assert(!kSplit || (kStoredInputs && kThreads >= 64), "split blocks read stored inputs and need two warps");
   extern __shared__ __align__(16) unsigned char shared[];
   __shared__ BlockScratch<kThreads> scratch;
   __shared__ bool last_block;
@@ -485,13 +490,11 @@ __global__ void __launch_bounds__(kThreads)
                                  kStoredInputs ? stored + (kSplit ? 0 : warp * 32) * a.stored_row : nullptr);
   }
 
-  // The drone's last block combines the partials (threadFenceReduction pattern). Costs written
-  // to host memory must be visible before the sequence number, hence the system fence.
+  // The drone's last block combines the partials (threadFenceReduction pattern). The costs
+  // written to host memory reach the host before the sequence number through the grid's last
+  // block's system fence (cumulative, as for the results below), so a device fence does here.
   if (threadIdx.x == 0) atomicMax(&a.phase_end[kRolledOut], globalTimer());  // fenced below
-  if (a.costs != nullptr)
-    __threadfence_system();
-  else
-    __threadfence();
+  __threadfence();
   __syncthreads();
   if (threadIdx.x == 0) {
     last_block = atomicAdd(&a.drone_counters[blockIdx.y], 1u) == static_cast<unsigned>(task.blocks) - 1;

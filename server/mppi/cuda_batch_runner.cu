@@ -11,6 +11,7 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "server/mppi/cuda_batch_kernel.cuh"
@@ -94,39 +95,46 @@ constexpr auto kBatchTimeout = std::chrono::seconds(10);
 /// same per-block limit as the dynamic part.
 constexpr size_t kStaticSharedSlack = 64;
 
+/// The dynamic shared memory each kernel may use on the runner's device, raised as launches need
+/// it: the limit is an attribute of the function on the current device, so it is tracked per
+/// runner (one device each), not per process.
+using SharedOptIns = std::unordered_map<const void*, size_t>;
+
 template <int kThreads, bool kInline, bool kStoredInputs, bool kSplit = false>
 void launch(const dim3& grid, size_t shared_bytes, cudaStream_t stream, const BatchArgs& args,
-            const cuda::InlineRegions& inline_regions) {
-  static size_t opted_in = 48 * 1024 - kStaticSharedSlack;  // under the default limit, static part included
+            const cuda::InlineRegions& inline_regions, SharedOptIns& opted_in) {
   const auto kernel = cuda::mppiBatchKernel<kThreads, kInline, kStoredInputs, kSplit>;
-  if (shared_bytes > opted_in) {
+  // Under the default limit (48 KB, the static part included) no opt-in is needed.
+  auto [it, fresh] = opted_in.try_emplace(reinterpret_cast<const void*>(kernel), 48 * 1024 - kStaticSharedSlack);
+  if (shared_bytes > it->second) {
     check(cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, static_cast<int>(shared_bytes)),
           "shared memory opt-in");
-    opted_in = shared_bytes;
+    it->second = shared_bytes;
   }
   kernel<<<grid, kThreads, shared_bytes, stream>>>(args, inline_regions);
 }
 
 template <int kThreads>
 void launch(bool inline_input, bool stored_inputs, bool split, const dim3& grid, size_t shared_bytes,
-            cudaStream_t stream, const BatchArgs& args, const cuda::InlineRegions& inline_regions) {
+            cudaStream_t stream, const BatchArgs& args, const cuda::InlineRegions& inline_regions,
+            SharedOptIns& opted_in) {
   if constexpr (kThreads >= 64) {  // split blocks need a warp for the dynamics and one for the costs
     if (split) {  // planBatch splits only where the inputs are stored
       if (inline_input)
-        launch<kThreads, true, true, true>(grid, shared_bytes, stream, args, inline_regions);
+        launch<kThreads, true, true, true>(grid, shared_bytes, stream, args, inline_regions, opted_in);
       else
-        launch<kThreads, false, true, true>(grid, shared_bytes, stream, args, inline_regions);
+        launch<kThreads, false, true, true>(grid, shared_bytes, stream, args, inline_regions, opted_in);
       return;
     }
   }
   if (inline_input && stored_inputs)
-    launch<kThreads, true, true>(grid, shared_bytes, stream, args, inline_regions);
+    launch<kThreads, true, true>(grid, shared_bytes, stream, args, inline_regions, opted_in);
   else if (inline_input)
-    launch<kThreads, true, false>(grid, shared_bytes, stream, args, inline_regions);
+    launch<kThreads, true, false>(grid, shared_bytes, stream, args, inline_regions, opted_in);
   else if (stored_inputs)
-    launch<kThreads, false, true>(grid, shared_bytes, stream, args, inline_regions);
+    launch<kThreads, false, true>(grid, shared_bytes, stream, args, inline_regions, opted_in);
   else
-    launch<kThreads, false, false>(grid, shared_bytes, stream, args, inline_regions);
+    launch<kThreads, false, false>(grid, shared_bytes, stream, args, inline_regions, opted_in);
 }
 
 }  // namespace
@@ -189,6 +197,7 @@ struct CudaBatchRunner::Impl {
   BatchTiming timing;
   std::vector<DroneTask> tasks;        ///< host copy: the input buffer is write-combined, never read back
   cuda::InlineRegions inline_regions;  ///< the launch's parameter copy of small batches
+  SharedOptIns opted_in;               ///< per kernel, on this runner's device
 };
 
 CudaBatchRunner::CudaBatchRunner(const CudaTuning& tuning) : impl_(std::make_unique<Impl>()) {
@@ -292,8 +301,7 @@ static BatchPlan planBatch(const BatchItem* items, int count, int threads, CudaI
   if (split_rollouts && store_inputs && threads >= 64 && total_groups <= multiprocessors) {
     const size_t rows_at = (shared_before_rows + 15) / 16 * 16;
     const size_t states_at = rows_at + sizeof(core::Control) * cuda::kSplitRollouts * row;
-    const size_t bytes = states_at + sizeof(float4) * 4 * cuda::kSplitRollouts * n + sizeof(int) +
-                         sizeof(float) * cuda::kSplitRollouts;
+    const size_t bytes = states_at + cuda::splitStateBytes(n) + sizeof(int) + sizeof(float) * cuda::kSplitRollouts;
     if (bytes + kStaticSharedSlack <= max_shared) {
       plan.split = true;
       plan.rollouts_per_block = cuda::kSplitRollouts;
@@ -417,13 +425,16 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
     const bool stored = plan.stored_row > 0;
     switch (threads) {
       case 32:
-        launch<32>(plan.inline_input, stored, plan.split, grid, plan.shared_bytes, m.stream, args, m.inline_regions);
+        launch<32>(plan.inline_input, stored, plan.split, grid, plan.shared_bytes, m.stream, args, m.inline_regions,
+                    m.opted_in);
         break;
       case 64:
-        launch<64>(plan.inline_input, stored, plan.split, grid, plan.shared_bytes, m.stream, args, m.inline_regions);
+        launch<64>(plan.inline_input, stored, plan.split, grid, plan.shared_bytes, m.stream, args, m.inline_regions,
+                    m.opted_in);
         break;
       default:
-        launch<128>(plan.inline_input, stored, plan.split, grid, plan.shared_bytes, m.stream, args, m.inline_regions);
+        launch<128>(plan.inline_input, stored, plan.split, grid, plan.shared_bytes, m.stream, args, m.inline_regions,
+                    m.opted_in);
         break;
     }
     check(cudaGetLastError(), "batch kernel launch");
@@ -449,6 +460,7 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   const auto* header = reinterpret_cast<const OutputHeader*>(output);
   m.timing.gpu_s = static_cast<double>(header->device_ns) * 1e-9;
   m.timing.drones = count;
+  m.timing.split = plan.split;
   m.timing.staged_s = static_cast<double>(header->phase_ns[cuda::kStaged]) * 1e-9;
   m.timing.rolled_out_s = static_cast<double>(header->phase_ns[cuda::kRolledOut]) * 1e-9;
   m.timing.combined_s = static_cast<double>(header->phase_ns[cuda::kCombined]) * 1e-9;

@@ -68,6 +68,7 @@ struct BatchItem {
 struct BatchTiming {
   double gpu_s = 0.0;  ///< device time of the batch: first block start to last block end
   int drones = 0;
+  bool split = false;  ///< the batch's rollouts were split over each block's warps
   /// From the first block start until the last block had staged its inputs, finished its
   /// rollouts and partial sums, and combined its drone's update.
   double staged_s = 0.0, rolled_out_s = 0.0, combined_s = 0.0;
