@@ -141,12 +141,10 @@ MPPI_HD auto withCostTerms(const RolloutProblem& p, const F& f) {
   const bool approach = p.weights.waypoint.distance_weight > 0.0f && p.waypoint_count > 0;
   const bool obstacles = p.obstacle_count > 0;
   if (p.start_target.active) {
-    if (approach)
-      return obstacles ? f.template run<true, true, true>() : f.template run<true, true, false>();
+    if (approach) return obstacles ? f.template run<true, true, true>() : f.template run<true, true, false>();
     return obstacles ? f.template run<true, false, true>() : f.template run<true, false, false>();
   }
-  if (approach)
-    return obstacles ? f.template run<false, true, true>() : f.template run<false, true, false>();
+  if (approach) return obstacles ? f.template run<false, true, true>() : f.template run<false, true, false>();
   return obstacles ? f.template run<false, false, true>() : f.template run<false, false, false>();
 }
 

@@ -321,13 +321,12 @@ TEST(GpuParity, SplitAndOneRolloutAThreadGiveTheSameBits) {
   for (const int threads : {64, 128}) {
     CudaBatchRunner split({threads, CudaInputPath::kAuto, true, 0, true});
     CudaBatchRunner one({threads, CudaInputPath::kAuto, true, 0, false});
-    for (const auto& [rollouts, horizon] : {std::pair{20, 12}, std::pair{300, 20}, std::pair{512, 20},
-                                            std::pair{1000, 33}, std::pair{32 * sms, 40}}) {
+    for (const auto& [rollouts, horizon] :
+         {std::pair{20, 12}, std::pair{300, 20}, std::pair{512, 20}, std::pair{1000, 33}, std::pair{32 * sms, 40}}) {
       for (const float lambda : {1e-5f, 10.0f, 1000.0f}) {
         for (const bool primitive : {false, true}) {
-          SCOPED_TRACE(testing::Message() << "seed " << seed << ", " << threads << " threads, K=" << rollouts
-                                          << " N=" << horizon << " lambda " << lambda
-                                          << (primitive ? " primitive" : " linear"));
+          SCOPED_TRACE(testing::Message() << "seed " << seed << ", " << threads << " threads, K=" << rollouts << " N="
+                                          << horizon << " lambda " << lambda << (primitive ? " primitive" : " linear"));
           RandomProblem rp(rng, horizon, model, primitive);
           rp.problem.rollouts = rollouts;
           rp.problem.lambda = lambda;

@@ -27,8 +27,8 @@
 // Nothing depends on the order in which blocks run, on the other drones of the batch or on
 // whether its blocks were split (groups of 32 either way, combined alike at one block size), so a
 // drone gets bit-identical results alone and in any batch of its runner.
-#include <cuda/atomic>
 #include <cuda_pipeline_primitives.h>
+#include <cuda/atomic>
 
 #include <climits>
 #include <cstdint>
@@ -310,8 +310,8 @@ struct BlockScratch {
 /// order and give the same bits (the combine's order depends on the block size).
 /// `stored`: the warp's input rows (kStoredInputs), else the inputs are regenerated.
 template <bool kStoredInputs>
-__device__ void reduceGroup(const BatchArgs& a, const DroneTask& task, const core::RolloutProblem& p, int group,
-                            int k, bool active, float cost, const core::Control* stored) {
+__device__ void reduceGroup(const BatchArgs& a, const DroneTask& task, const core::RolloutProblem& p, int group, int k,
+                            bool active, float cost, const core::Control* stored) {
   const int lane = threadIdx.x & 31;
   const int n = p.horizon_steps;
   const float lambda = p.lambda;
@@ -338,8 +338,9 @@ __device__ void reduceGroup(const BatchArgs& a, const DroneTask& task, const cor
       const float wk = __shfl_sync(0xffffffffu, w, src);
       if (j < n) {
         // The same clamped inputs either way, so both paths give the same bits.
-        const core::Control u = kStoredInputs ? stored[src * a.stored_row + j]
-                                              : core::perturbedControl(p, static_cast<std::uint32_t>(group_first + src), j);
+        const core::Control u = kStoredInputs
+                                    ? stored[src * a.stored_row + j]
+                                    : core::perturbedControl(p, static_cast<std::uint32_t>(group_first + src), j);
         acc = acc + wk * u;
       }
     }
@@ -374,8 +375,9 @@ __device__ void combineDrone(const BatchArgs& a, const DroneTask& task, int n, f
   float* block_eta = reinterpret_cast<float*>(block_best_rollout + task.groups);
   float* block_eta_sq = block_eta + task.groups;
   const bool preloaded = warp < task.groups && lane < n;
-  const float4 first_sum = preloaded ? __ldcg(reinterpret_cast<const float4*>(sums + static_cast<size_t>(warp) * n + lane))
-                                     : float4{0.0f, 0.0f, 0.0f, 0.0f};
+  const float4 first_sum = preloaded
+                               ? __ldcg(reinterpret_cast<const float4*>(sums + static_cast<size_t>(warp) * n + lane))
+                               : float4{0.0f, 0.0f, 0.0f, 0.0f};
   float min_cost = INFINITY;
   int best_block = INT_MAX;
   for (int b = threadIdx.x; b < task.groups; b += kThreads) {
@@ -410,7 +412,7 @@ __device__ void combineDrone(const BatchArgs& a, const DroneTask& task, int n, f
         const int b = b0 + u * kWarps;
         v[u] = b >= task.groups || j >= n ? float4{0.0f, 0.0f, 0.0f, 0.0f}
                : j0 == 0 && b == warp     ? first_sum
-                                          : __ldcg(reinterpret_cast<const float4*>(sums + static_cast<size_t>(b) * n + j));
+                                      : __ldcg(reinterpret_cast<const float4*>(sums + static_cast<size_t>(b) * n + j));
       }
 #pragma unroll
       for (int u = 0; u < kInFlight; ++u) {

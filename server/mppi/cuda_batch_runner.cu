@@ -119,7 +119,7 @@ void launch(bool inline_input, bool stored_inputs, bool split, const dim3& grid,
             cudaStream_t stream, const BatchArgs& args, const cuda::InlineRegions& inline_regions,
             SharedOptIns& opted_in) {
   if constexpr (kThreads >= 64) {  // split blocks need a warp for the dynamics and one for the costs
-    if (split) {  // planBatch splits only where the inputs are stored
+    if (split) {                   // planBatch splits only where the inputs are stored
       if (inline_input)
         launch<kThreads, true, true, true>(grid, shared_bytes, stream, args, inline_regions, opted_in);
       else
@@ -258,9 +258,9 @@ struct BatchPlan {
   size_t stored_inputs_at = 0;  ///< shared byte offset of the stored-input rows
   int stored_row = 0;           ///< controls per row; 0: the rows do not fit, inputs are regenerated
   bool want_costs = false;
-  bool split = false;           ///< 32 rollouts a block, split over its warps
-  size_t split_states_at = 0;   ///< shared byte offset of the split blocks' states
-  int rollouts_per_block = 0;   ///< 32 when split, else the block's threads
+  bool split = false;          ///< 32 rollouts a block, split over its warps
+  size_t split_states_at = 0;  ///< shared byte offset of the split blocks' states
+  int rollouts_per_block = 0;  ///< 32 when split, else the block's threads
   bool inline_input = false;  ///< the regions travel in the launch's parameters
   bool copy_input = false;    ///< the regions are copied to the device before the kernel
 };
@@ -426,11 +426,11 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
     switch (threads) {
       case 32:
         launch<32>(plan.inline_input, stored, plan.split, grid, plan.shared_bytes, m.stream, args, m.inline_regions,
-                    m.opted_in);
+                   m.opted_in);
         break;
       case 64:
         launch<64>(plan.inline_input, stored, plan.split, grid, plan.shared_bytes, m.stream, args, m.inline_regions,
-                    m.opted_in);
+                   m.opted_in);
         break;
       default:
         launch<128>(plan.inline_input, stored, plan.split, grid, plan.shared_bytes, m.stream, args, m.inline_regions,
