@@ -28,13 +28,13 @@
 // whether its blocks were split (groups of 32 either way, combined alike at one block size), so a
 // drone gets bit-identical results alone and in any batch of its runner.
 #include <cuda_pipeline_primitives.h>
-#include <cuda/atomic>
 
 #include <climits>
 #include <cstdint>
 
 #include "core/rollout.hpp"
 #include "core/weights.hpp"
+#include "server/mppi/cuda_split_rollouts.cuh"
 #include "server/mppi/problem_layout.hpp"
 
 namespace mppi::cuda {
@@ -108,97 +108,6 @@ struct BatchArgs {
   /// warp (SplitStates) at this shared byte offset, then the progress counter and the 32 costs.
   int split_states_at;
 };
-
-/// Split rollouts: a block of kThreads (64 or 128) holds 32 rollouts. Every warp draws their inputs
-/// into the stored rows; then warp 0 integrates them (core::step alone) and hands each state over
-/// through shared memory, while warp 1 sums their costs (core::detail::RolloutCost, the terms of the
-/// one-thread rollout in the same order) a step behind, so the dynamics' chain no longer waits for
-/// the noise or the costs: docs/gpu.md, "Split rollouts".
-constexpr int kSplitRollouts = 32;
-
-/// The states as 3 float4 planes (12 floats) and one float plane (the 13th), each laid out step by
-/// step with the 32 lanes consecutive, so that the two warps' accesses have no bank conflicts.
-struct SplitStates {
-  float4* planes;  ///< plane c, step j, lane: planes[(c * n + j) * 32 + lane]
-  float* rate_z;   ///< body_rate.z at [j * 32 + lane], after the planes
-  int n;
-  MPPI_HD SplitStates(unsigned char* at, int steps)
-      : planes(reinterpret_cast<float4*>(at)), rate_z(reinterpret_cast<float*>(planes + 3 * 32 * steps)), n(steps) {}
-  __device__ void put(int j, int lane, const core::State& x) const {
-    planes[(0 * n + j) * 32 + lane] = make_float4(x.position.x, x.position.y, x.position.z, x.orientation.w);
-    planes[(1 * n + j) * 32 + lane] = make_float4(x.orientation.x, x.orientation.y, x.orientation.z, x.velocity.x);
-    planes[(2 * n + j) * 32 + lane] = make_float4(x.velocity.y, x.velocity.z, x.body_rate.x, x.body_rate.y);
-    rate_z[j * 32 + lane] = x.body_rate.z;
-  }
-  MPPI_HD core::State get(int j, int lane) const {  // host-callable only so withCostTerms can take it
-    const float4 a = planes[(0 * n + j) * 32 + lane], b = planes[(1 * n + j) * 32 + lane];
-    const float4 c = planes[(2 * n + j) * 32 + lane];
-    core::State x;
-    x.position = {a.x, a.y, a.z};
-    x.orientation = {a.w, b.x, b.y, b.z};
-    x.velocity = {b.w, c.x, c.y};
-    x.body_rate = {c.z, c.w, rate_z[j * 32 + lane]};
-    return x;
-  }
-};
-
-/// Shared bytes of a split block's states for N steps.
-constexpr size_t splitStateBytes(int n) { return (sizeof(float4) * 3 + sizeof(float)) * 32 * static_cast<size_t>(n); }
-
-/// The costing warp's loop for one combination of the optional terms: waits for each state the
-/// integrating warp publishes (its release after the warp's own barrier; this acquire).
-struct SplitCosts {
-  const core::RolloutProblem& p;
-  const SplitStates& states;
-  const core::Control* row;  ///< this lane's stored inputs
-  int* progress;
-  int lane;
-  template <bool kStartTarget, bool kApproach, bool kObstacles>
-  MPPI_HD float run() const {
-    core::detail::RolloutCost<kStartTarget, kApproach, kObstacles> cost(p);
-    ::cuda::atomic_ref<int, ::cuda::thread_scope_block> published(*progress);
-    int ready = 0;
-    for (int j = 0; j < p.horizon_steps; ++j) {
-      while (ready <= j) ready = published.load(::cuda::memory_order_acquire);
-      cost.add(p, j, row[j], states.get(j, lane));
-    }
-    return cost.total(p);
-  }
-};
-
-/// Phase 2 of a split block: inputs by every warp, states by warp 0, costs by warp 1. Returns
-/// the cost of this thread's rollout (threads 0..31; +inf for the rest, which hold none).
-template <int kThreads>
-__device__ float splitRollouts(const BatchArgs& a, const core::RolloutProblem& p, unsigned char* shared,
-                               core::Control* stored) {
-  const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
-  const int n = p.horizon_steps;
-  const int first = static_cast<int>(blockIdx.x) * kSplitRollouts;
-  for (int i = threadIdx.x; i < kSplitRollouts * n; i += kThreads) {
-    const int t = i / n, j = i - t * n;
-    stored[t * a.stored_row + j] = core::perturbedControl(p, static_cast<std::uint32_t>(first + t), j);
-  }
-  const SplitStates states(shared + a.split_states_at, n);
-  int* progress = reinterpret_cast<int*>(shared + a.split_states_at + splitStateBytes(n));
-  float* costs = reinterpret_cast<float*>(progress + 1);
-  if (threadIdx.x == 0) *progress = 0;
-  __syncthreads();
-  const core::Control* row = stored + lane * a.stored_row;
-  if (warp == 0) {
-    ::cuda::atomic_ref<int, ::cuda::thread_scope_block> published(*progress);
-    core::State x = p.initial_state;
-    for (int j = 0; j < n; ++j) {
-      x = core::step(p.model, x, row[j], p.dt);
-      states.put(j, lane, x);
-      __syncwarp();  // orders every lane's state before lane 0's release
-      if (lane == 0) published.store(j + 1, ::cuda::memory_order_release);
-    }
-  } else if (warp == 1) {
-    costs[lane] = core::withCostTerms(p, SplitCosts{p, states, row, progress, lane});
-  }
-  __syncthreads();
-  return threadIdx.x < kSplitRollouts ? costs[threadIdx.x] : INFINITY;
-}
 
 __device__ __forceinline__ unsigned long long globalTimer() {
   unsigned long long t;
@@ -475,7 +384,7 @@ __global__ void __launch_bounds__(kThreads)
   auto* stored = kStoredInputs ? reinterpret_cast<core::Control*>(shared + a.stored_inputs_at) : nullptr;
   float cost;
   if constexpr (kSplit) {
-    cost = splitRollouts<kThreads>(a, p, shared, stored);
+    cost = splitRollouts<kThreads>(p, stored, a.stored_row, shared + a.split_states_at);
     if (!active) cost = INFINITY;
   } else {
     core::Control* own_row = kStoredInputs ? stored + threadIdx.x * a.stored_row : nullptr;
