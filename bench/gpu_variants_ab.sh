@@ -4,7 +4,7 @@
 # is "label executable [flags...]", run from .gpu/bin at K=512 N=20 with the primitive terms
 # and lambda 10 (NCU_VARIANTS=2 profiles the second as well). At most 8 files come back: device.txt, bench.txt, gpu_tests.txt, details.txt,
 # source-sass.csv.gz and the profile itself.
-#   usage: VARIANTS=$'main cuda_iteration_bench_main\nsplit cuda_iteration_bench' [ROUNDS=3] [NCU=1]
+#   usage: VARIANTS=$'new cuda_iteration_bench\nmain cuda_iteration_bench_main' [ROUNDS=3] [NCU=1]
 #          bench/gpu_variants_ab.sh OUT
 set -uo pipefail
 out=${1:-${OUT:-/tmp/gpu-out}}

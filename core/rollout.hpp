@@ -68,9 +68,10 @@ namespace detail {
 /// time, for one combination of the optional terms, chosen once per rollout: a test inside the
 /// step loop cost an H100 4.5 us of a 32 us iteration at K=512 N=20 even when the terms were off
 /// (docs/gpu.md, "Stored inputs"), the branches splitting the loop body. Obstacles are one of
-/// them: without any, the loop holds no collision test at all. It is its own type so that the
-/// GPU can sum the costs on one warp while another integrates (docs/gpu.md, "Split rollouts"),
-/// with the very same terms in the very same order as the one-thread rollout below.
+/// them: without any, the loop holds no collision test at all. It is its own type so that a GPU
+/// kernel can sum the costs on one warp while another integrates, with the very same terms in the
+/// very same order as the one-thread rollout below (docs/gpu.md, "Split rollouts": built, not yet
+/// run on a GPU).
 template <bool kStartTarget, bool kApproach, bool kObstacles>
 struct RolloutCost {
   float cost = 0.0f;

@@ -94,9 +94,9 @@ struct StatesThenCosts {
   }
 };
 
-// The GPU's split rollouts (docs/gpu.md, "Split rollouts") reorder the work, not the arithmetic:
-// states computed first and costed afterwards give core::rollout's cost bit for bit, with every
-// combination of the optional terms (start target, c_p^w, obstacles).
+// Split rollouts (docs/gpu.md, "Split rollouts": a GPU kernel built on this seam) reorder the
+// work, not the arithmetic: states computed first and costed afterwards give core::rollout's cost
+// bit for bit, with every combination of the optional terms (start target, c_p^w, obstacles).
 TEST(RolloutCost, StatesFirstThenCostsIsTheOneThreadRolloutBitForBit) {
   const auto model = test::thesisModel();
   const int n = 25;

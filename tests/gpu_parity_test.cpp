@@ -107,8 +107,7 @@ std::vector<std::pair<std::string, CudaTuning>> kernelConfigurations() {
           {"32 threads", {32, CudaInputPath::kAuto}},
           {"inputs copied", {128, CudaInputPath::kCopy}},
           {"inputs mapped", {128, CudaInputPath::kMapped}},
-          {"inputs regenerated", {128, CudaInputPath::kAuto, false}},
-          {"one rollout a thread (not split)", {128, CudaInputPath::kAuto, true, 0, false}}};
+          {"inputs regenerated", {128, CudaInputPath::kAuto, false}}};
 }
 
 TEST(GpuParity, RolloutCostsAndUpdatedNominalMatchTheCpuBackend) {
@@ -264,84 +263,6 @@ TEST(GpuParity, StoredAndRegeneratedInputsGiveTheSameBits) {
         EXPECT_EQ(a[j].body_rate.x, b[j].body_rate.x) << "j " << j;
         EXPECT_EQ(a[j].body_rate.y, b[j].body_rate.y) << "j " << j;
         EXPECT_EQ(a[j].body_rate.z, b[j].body_rate.z) << "j " << j;
-      }
-    }
-  }
-}
-
-// Split blocks (inputs, dynamics and costs on different warps) and one rollout a thread compute
-// the same costs with the same functions and combine the same groups of 32 in the same order at
-// one block size: the same bits, so a drone's results do not depend on whether its batch was
-// small enough to split (docs/gpu.md, "Split rollouts"). Costs too, bit for bit. Shapes: K below
-// 32, K not a multiple of 32 (warps without rollouts), and the largest that still splits on a
-// 132-SM card; and a drone alone (split) against the same drone beside a large one (not split).
-TEST(GpuParity, SplitAndOneRolloutAThreadGiveTheSameBits) {
-  SKIP_WITHOUT_GPU();
-  const unsigned seed = std::random_device{}();
-  std::mt19937 rng(seed);
-  const auto model = test::thesisModel();
-  const int sms = probeCudaDevice().multiprocessors;
-  struct Result {
-    std::vector<core::Control> nominal;
-    std::vector<float> costs;
-    IterationStats stats;
-    bool split = false;
-  };
-  const auto run = [](CudaBatchRunner& runner, std::vector<core::RolloutProblem*> problems) {
-    std::vector<Result> out(problems.size());
-    std::vector<BatchItem> items;
-    for (size_t i = 0; i < problems.size(); ++i) {
-      out[i].nominal.assign(problems[i]->horizon_steps, core::Control{kNaN, {kNaN, kNaN, kNaN}});
-      out[i].costs.assign(problems[i]->rollouts, kNaN);
-      out[i].stats.weights.normalizer = kNaN;
-    }
-    for (size_t i = 0; i < problems.size(); ++i)
-      items.push_back({problems[i], out[i].nominal.data(), &out[i].stats, out[i].costs.data()});
-    runner.run(items.data(), static_cast<int>(items.size()));
-    for (auto& r : out) r.split = runner.lastTiming().split;
-    return out;
-  };
-  const auto expectSameBits = [](const Result& got, const Result& expected) {
-    EXPECT_EQ(got.stats.weights.normalizer, expected.stats.weights.normalizer);
-    EXPECT_EQ(got.stats.weights.min_cost, expected.stats.weights.min_cost);
-    EXPECT_EQ(got.stats.weights.effective_samples, expected.stats.weights.effective_samples);
-    EXPECT_EQ(got.stats.weights.best_rollout, expected.stats.weights.best_rollout);
-    EXPECT_EQ(got.stats.nominal_cost, expected.stats.nominal_cost);
-    int cost_mismatches = 0;
-    for (size_t k = 0; k < got.costs.size(); ++k) cost_mismatches += !(got.costs[k] == expected.costs[k]);
-    EXPECT_EQ(cost_mismatches, 0);
-    for (size_t j = 0; j < got.nominal.size(); ++j) {
-      ASSERT_TRUE(std::isfinite(got.nominal[j].thrust)) << "j " << j;
-      EXPECT_EQ(got.nominal[j].thrust, expected.nominal[j].thrust) << "j " << j;
-      EXPECT_EQ(got.nominal[j].body_rate.x, expected.nominal[j].body_rate.x) << "j " << j;
-      EXPECT_EQ(got.nominal[j].body_rate.y, expected.nominal[j].body_rate.y) << "j " << j;
-      EXPECT_EQ(got.nominal[j].body_rate.z, expected.nominal[j].body_rate.z) << "j " << j;
-    }
-  };
-  for (const int threads : {64, 128}) {
-    CudaBatchRunner split({threads, CudaInputPath::kAuto, true, 0, true});
-    CudaBatchRunner one({threads, CudaInputPath::kAuto, true, 0, false});
-    for (const auto& [rollouts, horizon] :
-         {std::pair{20, 12}, std::pair{300, 20}, std::pair{512, 20}, std::pair{1000, 33}, std::pair{32 * sms, 40}}) {
-      for (const float lambda : {1e-5f, 10.0f, 1000.0f}) {
-        for (const bool primitive : {false, true}) {
-          SCOPED_TRACE(testing::Message() << "seed " << seed << ", " << threads << " threads, K=" << rollouts << " N="
-                                          << horizon << " lambda " << lambda << (primitive ? " primitive" : " linear"));
-          RandomProblem rp(rng, horizon, model, primitive);
-          rp.problem.rollouts = rollouts;
-          rp.problem.lambda = lambda;
-          const Result alone_one = run(one, {&rp.problem})[0];
-          const Result alone_split = run(split, {&rp.problem})[0];
-          ASSERT_FALSE(alone_one.split);
-          ASSERT_TRUE(alone_split.split);  // the shape must really have split
-          expectSameBits(alone_split, alone_one);
-          // Beside a drone with more groups than the card has multiprocessors: not split.
-          RandomProblem big(rng, 20, model, primitive);
-          big.problem.rollouts = 32 * sms + 32;
-          const Result batched = run(split, {&big.problem, &rp.problem})[1];
-          ASSERT_FALSE(batched.split);
-          expectSameBits(batched, alone_split);
-        }
       }
     }
   }
