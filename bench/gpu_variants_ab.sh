@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Interleaved A/B of kernel variants in one device call, then the bundle's GPU tests (parity of
-# the newest build) and a Nsight Compute profile of the first two variants. Each VARIANTS line
-# is "label executable [flags...]", run from .gpu/bin at K=512 N=20 with the primitive terms
-# and lambda 10 (NCU_VARIANTS=2 profiles the second as well). At most 8 files come back: device.txt, bench.txt, gpu_tests.txt, details.txt,
-# source-sass.csv.gz and the profile itself.
-#   usage: VARIANTS=$'new cuda_iteration_bench\nmain cuda_iteration_bench_main' [ROUNDS=3] [NCU=1]
-#          bench/gpu_variants_ab.sh OUT
+# the newest build), a Nsight Compute profile of the first variant (stall reasons per SASS
+# instruction; NCU_VARIANTS=2 profiles the second as well) and the first variant's SASS. Each
+# VARIANTS line is "label executable [flags...]", run from .gpu/bin at K=512 N=20 with the
+# primitive terms and lambda 10; a block-size sweep is lines like "t64 cuda_iteration_bench
+# --block-threads 64". Seven files come back (the device tool returns 8 at most): device.txt,
+# bench.txt, gpu_tests.txt, details.txt, source-sass.csv.gz, the profile and sass.txt.gz.
+#   usage: VARIANTS=$'new cuda_iteration_bench\nmain cuda_iteration_bench_main' [ROUNDS=3] [TESTS=1]
+#          [NCU=1] [NCU_VARIANTS=1] bench/gpu_variants_ab.sh OUT
 set -uo pipefail
 out=${1:-${OUT:-/tmp/gpu-out}}
 source "$(dirname "$0")/gpu_stages.sh"
@@ -46,4 +48,8 @@ if [[ ${NCU:-1} == 1 && -n $ncu ]]; then
   "$ncu" --import "$out/profile-${variants[0]%% *}.ncu-rep" --page source --print-source sass --csv 2>&1 \
     | gzip > "$out/source-sass.csv.gz"
   [[ ${NCU_VARIANTS:-1} -lt 2 ]] || rm -f "$out/profile-${variants[1]%% *}.ncu-rep"  # the file count: one profile back
+fi
+if command -v cuobjdump >/dev/null; then
+  read -r _ exe _ <<< "${variants[0]}"
+  cuobjdump -sass "$bin/$exe" 2>/dev/null | gzip > "$out/sass.txt.gz"
 fi

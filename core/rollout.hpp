@@ -76,14 +76,15 @@ template <bool kStartTarget, bool kApproach, bool kObstacles>
 struct RolloutCost {
   float cost = 0.0f;
   Control u_prev;
-  int target = 0;  // next waypoint this rollout has not reached yet
-  int rewarded = 0;
+  int target = 0;             // next waypoint this rollout has not reached yet
+  const int rewarded;         // waypoints that can earn the Eq. 4.8 reward
   NearestStartState nearest;  // Eq. 4.9 over j = 0..N, the measured state included
   float closest_sq = 0.0f;    // c_p^w over j = 0..N
 
   /// Starts at the measured state x-hat (x_0).
-  MPPI_HD explicit RolloutCost(const RolloutProblem& p) : u_prev(p.previous_control) {
-    rewarded = p.waypoint_count < kRewardedWaypoints ? p.waypoint_count : kRewardedWaypoints;
+  MPPI_HD explicit RolloutCost(const RolloutProblem& p)
+      : u_prev(p.previous_control),
+        rewarded(p.waypoint_count < kRewardedWaypoints ? p.waypoint_count : kRewardedWaypoints) {
     if constexpr (kApproach) closest_sq = squaredNorm(p.initial_state.position - p.waypoints[0]);
     if constexpr (kStartTarget) nearest.visit(p.weights.primitive, p.initial_state, p.start_target.state);
   }
