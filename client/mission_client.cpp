@@ -56,4 +56,10 @@ bool prepareMissions(grpc::Channel& channel, const std::vector<core::Track>& tra
   return true;
 }
 
+CLI::Option* addPrepareMissionFlag(CLI::App& app, bool& prepare) {
+  return app.add_flag("--prepare-mission", prepare,
+                      "before flying, have the server solve each track's own primitives into its database "
+                      "(PrimitiveService.PrepareMission; a rerun finds them stored)");
+}
+
 }  // namespace mppi::client

@@ -2,6 +2,7 @@
 // PrepareMission for a track (mppi.v1.PrimitiveService): the server solves and stores the
 // course's own primitives before take-off, so that the primitive reference flies exact fits.
 #include <grpcpp/grpcpp.h>
+#include <CLI/CLI.hpp>
 
 #include <chrono>
 #include <iosfwd>
@@ -33,5 +34,9 @@ grpc::Status prepareMission(grpc::Channel& channel, const core::Track& track, co
 /// its status on `log`.
 bool prepareMissions(grpc::Channel& channel, const std::vector<core::Track>& tracks, const std::string& model,
                      std::ostream& log);
+
+/// The `--prepare-mission` flag of mppi-sim and mppi-experiment: sets `prepare` to call
+/// prepareMissions before the flights.
+CLI::Option* addPrepareMissionFlag(CLI::App& app, bool& prepare);
 
 }  // namespace mppi::client

@@ -180,9 +180,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   bool prepare_missions = false;
-  app.add_flag("--prepare-mission", prepare_missions,
-               "before flying, have the server solve each track's own primitives into its database "
-               "(PrimitiveService.PrepareMission; a rerun finds them stored)");
+  client::addPrepareMissionFlag(app, prepare_missions);
   app.add_flag("--no-plots", no_plots, "do not draw the figures (mppi-plot, beside this executable or on PATH)");
   sim::PlantFlags plant_flags;
   sim::addPlantFlags(app, plant_flags);

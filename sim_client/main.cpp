@@ -62,9 +62,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0.0f, 1e4f));
   bool prepare_missions = false;
-  app.add_flag("--prepare-mission", prepare_missions,
-               "before flying, have the server solve each track's own primitives into its database "
-               "(PrimitiveService.PrepareMission; a rerun finds them stored)");
+  client::addPrepareMissionFlag(app, prepare_missions);
   app.add_flag("--require-success", require_success, "exit 1 unless every run passes every waypoint");
   std::string tls_ca, tls_cert, tls_key, token_file;
   app.add_option("--tls-ca", tls_ca, "PEM CA that signed the server's certificate: connect with TLS")
