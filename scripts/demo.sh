@@ -18,6 +18,9 @@ if [[ ! -f $db ]]; then
   echo "demo: $db missing; generating it (Alg. 3, 1000 primitives)"
   "$build/db/mppi-db" --db "$db" init --model thesis-sim mrs-x500
   "$build/db/mppi-db" --db "$db" generate --model thesis-sim --count 1000 --jobs "$(nproc)"
+  # The demo flies thesis-sim only; the x500's primitives (shipped beside them) take as long again.
+  echo "demo: mrs-x500 has no primitives in $db (it flies the fallback); for them:" \
+    "$build/db/mppi-db --db $db generate --model mrs-x500 --count 1000"
 fi
 out=${MPPI_DEMO_OUT:-$root/experiment-out}
 mkdir -p "$out"
