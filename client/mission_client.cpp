@@ -33,10 +33,10 @@ bool prepareMissions(grpc::Channel& channel, const std::vector<core::Track>& tra
                      std::ostream& log) {
   for (const core::Track& track : tracks) {
     if (!track.obstacles.empty()) {
-      // The time-optimal solver knows no obstacles: its exact fit runs through them, and the
-      // obstacle cost then fights the reference (slalom, 20 runs: 4.28 s against 3.96 s with the
-      // random primitives, no collision either way).
-      log << "not preparing " << track.name << ": the solver does not know its obstacles" << std::endl;
+      // PrepareMission carries no obstacles (the solver knows them, the request does not yet):
+      // an exact fit through them makes the obstacle cost fight the reference (slalom, 20 runs:
+      // 4.28 s against 3.96 s with the random primitives, no collision either way).
+      log << "not preparing " << track.name << ": PrepareMission carries no obstacles" << std::endl;
       continue;
     }
     log << "preparing " << track.name << " for " << model << " (" << track.waypoints.size() - 2

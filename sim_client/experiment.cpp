@@ -150,17 +150,19 @@ std::string experimentMarkdown(const ExperimentPlan& plan, const std::vector<Run
   }
   // Per variant: the free tracks (those with a time-optimal flight) for speed, the obstacle
   // tracks for collisions and waypoints passed, as issue 11 states its targets.
-  md +=
-      "\nPer variant, over the tracks with a time-optimal flight (a track's lap time: the mean of its runs):\n\n"
-      "| variant | successful [%] | worst track [%] | mean lap / time-optimal | lap time vs " +
+  std::string free_md =
+      "\nPer variant, over the tracks without obstacles that have a time-optimal flight (a track's lap time: the "
+      "mean of its runs):\n\n| variant | successful [%] | worst track [%] | mean lap / time-optimal | lap time vs " +
       plan.variants.front().name + " |\n| --- | --- | --- | --- | --- |\n";
   std::string obstacle_md =
-      "\nPer variant, over the tracks with obstacles:\n\n"
-      "| variant | successful [%] | collisions | waypoints passed [%] |\n| --- | --- | --- | --- |\n";
-  bool any_obstacles = false;
+      "\nPer variant, over the tracks with obstacles (time-optimal: around them, db/trajopt):\n\n"
+      "| variant | successful [%] | collisions | waypoints passed [%] | mean lap / time-optimal |\n"
+      "| --- | --- | --- | --- | --- |\n";
+  bool any_obstacles = false, any_free = false;
   for (int v = 0; v < variants; ++v) {
-    double ratio_sum = 0.0, vs_first_sum = 0.0, success_sum = 0.0, worst = 1.0;
+    double ratio_sum = 0.0, vs_first_sum = 0.0, success_sum = 0.0, worst = 1.0, obstacle_ratio_sum = 0.0;
     int free_tracks = 0, vs_first_count = 0, collisions = 0, obstacle_runs = 0, obstacle_success = 0;
+    int obstacle_timed_tracks = 0;
     long passed = 0, total_waypoints = 0;
     for (int t = 0; t < tracks; ++t) {
       const auto& runs = resultsOf(t, v);
@@ -175,6 +177,10 @@ std::string experimentMarkdown(const ExperimentPlan& plan, const std::vector<Run
           total_waypoints += r.waypoints_total;
         }
         obstacle_runs += static_cast<int>(runs.size());
+        if (opt.time_s) {
+          obstacle_ratio_sum += meanLapTime(runs) / *opt.time_s;
+          ++obstacle_timed_tracks;
+        }
         continue;
       }
       if (!opt.time_s) continue;
@@ -195,15 +201,21 @@ std::string experimentMarkdown(const ExperimentPlan& plan, const std::vector<Run
         std::snprintf(vs_first, sizeof vs_first, "%+.1f %%", 100.0 * (vs_first_sum / vs_first_count - 1.0));
       std::snprintf(buf, sizeof buf, "| %s | %.1f | %.0f | %.2fx | %s |\n", name, 100.0 * success_sum / free_tracks,
                     100.0 * worst, ratio_sum / free_tracks, vs_first);
-      md += buf;
+      free_md += buf;
+      any_free = true;
     }
     if (obstacle_runs > 0) {
-      std::snprintf(buf, sizeof buf, "| %s | %.1f | %d | %.1f |\n", name, 100.0 * obstacle_success / obstacle_runs,
+      char ratio[32] = "-";
+      if (obstacle_timed_tracks)
+        std::snprintf(ratio, sizeof ratio, "%.2fx", obstacle_ratio_sum / obstacle_timed_tracks);
+      std::snprintf(buf, sizeof buf, "| %s | %.1f | %d | %.1f | %s |\n", name, 100.0 * obstacle_success / obstacle_runs,
                     collisions,
-                    total_waypoints ? 100.0 * static_cast<double>(passed) / static_cast<double>(total_waypoints) : 0.0);
+                    total_waypoints ? 100.0 * static_cast<double>(passed) / static_cast<double>(total_waypoints) : 0.0,
+                    ratio);
       obstacle_md += buf;
     }
   }
+  if (any_free) md += free_md;
   if (any_obstacles) md += obstacle_md;
   md += "\nStep latency per variant (client round trip, server solve; the steps that queried the database):\n\n";
   for (int v = 0; v < variants; ++v) {

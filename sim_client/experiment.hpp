@@ -51,8 +51,8 @@ struct RunRecord {
 std::vector<RunRecord> runExperiment(const std::shared_ptr<grpc::Channel>& channel, const ExperimentPlan& plan,
                                      const std::function<void(int, int)>& progress);
 
-/// The time-optimal flight time of each track (nullopt where there is none to compare with:
-/// obstacles, which the solver does not know, or no convergence).
+/// The time-optimal flight time of each track, around its obstacles (nullopt where there is none
+/// to compare with: no convergence).
 struct TimeOptimal {
   std::optional<double> time_s;
   std::string note;  ///< why there is none, or how it was solved

@@ -55,8 +55,8 @@ class ProgressBar {
 
 sim::TimeOptimal solveTrack(const core::Track& track, const core::DroneParameters& drone, double tolerance_m,
                             double max_seconds) {
-  if (!track.obstacles.empty()) return {std::nullopt, "n/a (obstacles)"};
   trajopt::TimeOptimalProblem problem;
+  problem.obstacles = track.obstacles;  // kept out of with the controller's default clearance
   problem.drone = drone;
   problem.start.position = core::castVec<double>(track.start);
   for (const core::Vec3& w : track.waypoints) problem.waypoints.push_back(core::castVec<double>(w));

@@ -58,7 +58,7 @@ mppi_test(db_tests db_test.cpp)
 target_link_libraries(db_tests PRIVATE mppi::db)
 
 # The time-optimal solver; the split-S reference runs on its own, labelled slow (still in CI).
-add_executable(trajopt_tests trajopt_test.cpp point_mass_bound_test.cpp)
+add_executable(trajopt_tests trajopt_test.cpp point_mass_bound_test.cpp keep_out_test.cpp)
 target_link_libraries(trajopt_tests PRIVATE mppi_generator GTest::gtest_main mppi::test_support mppi_warnings)
 gtest_discover_tests(trajopt_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-TimeOptimalSlow.*")
 add_test(NAME TimeOptimalSlow.SplitS COMMAND trajopt_tests --gtest_filter=TimeOptimalSlow.*)

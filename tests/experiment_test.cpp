@@ -48,14 +48,18 @@ TEST(ExperimentReport, RatiosAndComparisonsComeFromTheRuns) {
   const std::vector<sim::RunRecord> records = {record(0, 0, 0, 8.0, true, 0), record(0, 0, 1, 8.0, true, 0),
                                                record(0, 1, 0, 6.0, true, 0), record(0, 1, 1, 7.0, false, 0),
                                                record(1, 0, 0, 3.0, true, 0), record(1, 1, 0, 3.0, false, 1)};
-  const std::vector<sim::TimeOptimal> optimal = {{5.0, "solved"}, {std::nullopt, "n/a (obstacles)"}};
+  const std::vector<sim::TimeOptimal> optimal = {{5.0, "solved"}, {2.0, "solved"}};
   const std::string md = sim::experimentMarkdown(plan, records, optimal);
   EXPECT_NE(md.find("| free | linear | 2 | 100 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| 5.000 | 1.60 |"), std::string::npos) << md;                             // linear 8 / 5
   EXPECT_NE(md.find("| 5.000 | 1.30 |"), std::string::npos) << md;                             // primitive 6.5 / 5
   EXPECT_NE(md.find("| primitive | 50.0 | 50 | 1.30x | -18.8 % |"), std::string::npos) << md;  // 6.5 / 8
-  EXPECT_NE(md.find("n/a (obstacles) | - |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| primitive | 0.0 | 1 | 75.0 |"), std::string::npos) << md;  // the obstacle summary
+  EXPECT_NE(md.find("| 2.000 | 1.50 |"), std::string::npos) << md;                             // pillar 3 / 2
+  EXPECT_NE(md.find("| primitive | 0.0 | 1 | 75.0 | 1.50x |"), std::string::npos) << md;       // the obstacle summary
+  const std::string unsolved =
+      sim::experimentMarkdown(plan, records, {{5.0, "solved"}, {std::nullopt, "n/a (no convergence)"}});
+  EXPECT_NE(unsolved.find("n/a (no convergence) | - |"), std::string::npos) << unsolved;
+  EXPECT_NE(unsolved.find("| primitive | 0.0 | 1 | 75.0 | - |"), std::string::npos) << unsolved;
   const std::string csv = sim::experimentRunsCsv(plan, records);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 7);  // header + 6 runs
 }

@@ -12,6 +12,7 @@
 //   x_{k+1} - F(x_k, u_k, h_s(k)) = 0           (kStates per interval)
 //   c(u_k) <= 0                                 (kPath per interval)
 //   |p_{(s+1) M} - w_s|^2 <= tolerance^2        (one per segment)
+//   g_o(p_k) >= 1                               (per interior node and obstacle, keep_out.hpp)
 // Bounds: x_0 fixed to the start; state and input bounds; the end node's own bounds (end
 // velocity, end attitude); h in [h_min, h_max].
 #include <IpTNLP.hpp>
@@ -22,6 +23,7 @@
 #include <vector>
 
 #include "db/trajopt/interval_derivatives.hpp"
+#include "db/trajopt/keep_out.hpp"
 
 namespace mppi::trajopt {
 
@@ -36,6 +38,7 @@ struct ShootingSpec {
   std::array<double, Model::kStates> end_lower{}, end_upper{};      ///< node K
   std::array<double, Model::kInputs> input_lower{}, input_upper{};
   double h_min = 1e-4, h_max = 0.5;
+  std::vector<KeepOut> keep_outs;     ///< obstacles, at nodes 1 .. K-1 (the end lies at the last waypoint)
   std::vector<double> initial_guess;  ///< the full variable vector
 };
 
@@ -70,8 +73,8 @@ class ShootingNlp : public Ipopt::TNLP {
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
                     IndexStyleEnum& style) override {
     n = variableCount();
-    m = intervals_ * (kX + kC) + segments_;
-    nnz_jac = intervals_ * (kX + kX * (kZ + 1) + kC * kU) + segments_ * 3;
+    m = intervals_ * (kX + kC) + segments_ + keepOutRows();
+    nnz_jac = intervals_ * (kX + kX * (kZ + 1) + kC * kU) + segments_ * 3 + keepOutRows() * 3;
     nnz_h = intervals_ * (kZ * (kZ + 1) / 2 + kZ) + segments_ + 3;
     style = C_STYLE;
     return true;
@@ -107,6 +110,10 @@ class ShootingNlp : public Ipopt::TNLP {
       gl[r] = -2e19;
       gu[r] = spec_.tolerance * spec_.tolerance;
     }
+    for (int i = 0; i < keepOutRows(); ++i, ++r) {
+      gl[r] = 1.0;
+      gu[r] = 2e19;
+    }
     return r == m && n == variableCount();
   }
 
@@ -141,6 +148,8 @@ class ShootingNlp : public Ipopt::TNLP {
     int r = intervals_ * kX;
     for (int k = 0; k < intervals_; ++k, r += kC) spec_.model.pathConstraints(x + inputIndex(k), g + r);
     for (int s = 0; s < segments_; ++s, ++r) g[r] = waypointGap(x, s);
+    for (int k = 1; k < intervals_; ++k)
+      for (const KeepOut& o : spec_.keep_outs) g[r++] = keepOutValue(o, x + stateIndex(k) + Model::kPosition);
     times_.value_s += seconds(t0);
     return true;
   }
@@ -177,6 +186,12 @@ class ShootingNlp : public Ipopt::TNLP {
           row[e] = r;
           col[e] = stateIndex(endNode(s)) + Model::kPosition + j;
         }
+      for (int k = 1; k < intervals_; ++k)
+        for (size_t o = 0; o < spec_.keep_outs.size(); ++o, ++r)
+          for (int j = 0; j < 3; ++j, ++e) {
+            row[e] = r;
+            col[e] = stateIndex(k) + Model::kPosition + j;
+          }
       return true;
     }
     const auto t0 = std::chrono::steady_clock::now();
@@ -197,6 +212,11 @@ class ShootingNlp : public Ipopt::TNLP {
       const double* p = x + stateIndex(endNode(s)) + Model::kPosition;
       for (int j = 0; j < 3; ++j) values[e++] = 2.0 * (p[j] - spec_.waypoints[s][j]);
     }
+    for (int k = 1; k < intervals_; ++k)
+      for (const KeepOut& o : spec_.keep_outs) {
+        keepOutValue(o, x + stateIndex(k) + Model::kPosition, values + e);
+        e += 3;
+      }
     times_.jacobian_s += seconds(t0);
     return true;
   }
@@ -241,6 +261,7 @@ class ShootingNlp : public Ipopt::TNLP {
       if (wp_segment >= 0)
         for (int j = 0; j < 3; ++j)
           hess[(Model::kPosition + j) * kV + Model::kPosition + j] += 2.0 * lambda[waypointRow(wp_segment)];
+      if (k > 0) addKeepOutHessian(x + stateIndex(k) + Model::kPosition, lambda + keepOutRow(k, 0), hess);
       int base = k * (kZ * (kZ + 1) / 2 + kZ);
       for (int a = 0; a < kZ; ++a)
         for (int b = 0; b <= a; ++b) values[base++] = hess[a * kV + b];
@@ -263,6 +284,21 @@ class ShootingNlp : public Ipopt::TNLP {
  private:
   int endNode(int segment) const { return (segment + 1) * spec_.nodes_per_segment; }
   int waypointRow(int segment) const { return intervals_ * (kX + kC) + segment; }
+  int keepOutRows() const { return (intervals_ - 1) * static_cast<int>(spec_.keep_outs.size()); }
+  /// The row of obstacle o at interior node k (1 .. K-1).
+  int keepOutRow(int k, int o) const {
+    return waypointRow(segments_) + (k - 1) * static_cast<int>(spec_.keep_outs.size()) + o;
+  }
+  /// Adds sum_o lambda_o d2g_o/dp2 at node position p to an interval's (x, u, h) Hessian.
+  void addKeepOutHessian(const double* p, const double* lambda, double* hess) const {
+    double gradient[3], d2[9];
+    for (size_t o = 0; o < spec_.keep_outs.size(); ++o) {
+      keepOutValue(spec_.keep_outs[o], p, gradient, d2);
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+          hess[(Model::kPosition + a) * kV + Model::kPosition + b] += lambda[o] * d2[a * 3 + b];
+    }
+  }
   /// The segment whose end node starts interval k (k > 0), or -1.
   int waypointEndingAt(int k) const {
     return k > 0 && k % spec_.nodes_per_segment == 0 ? k / spec_.nodes_per_segment - 1 : -1;

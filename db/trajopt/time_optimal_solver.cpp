@@ -69,6 +69,32 @@ Quatd attitudeAlong(const Vec3d& f) {
   return core::normalized(Quatd{1.0 + d.z, -d.y, d.x, 0.0});
 }
 
+/// Moves a straight-line guess's node out of every keep-out region, sideways to its segment
+/// (`along`: the segment's unit direction): IPOPT cannot push a node out of a region whose
+/// constraint has no gradient at it (a pillar's axis on the line), and a node far inside one
+/// starts the solve deep in infeasibility. The side is the one the node already leans to,
+/// else the left of the segment seen from above.
+Vec3d outsideKeepOuts(Vec3d p, const Vec3d& along, const std::vector<KeepOut>& keep_outs) {
+  Vec3d side{-along.y, along.x, 0.0};
+  if (core::norm(side) < 1e-6) side = {1.0, 0.0, 0.0};  // a vertical segment
+  side = (1.0 / core::norm(side)) * side;
+  for (const KeepOut& k : keep_outs) {
+    const double pos[3] = {p.x, p.y, p.z};
+    if (keepOutValue(k, pos) >= 1.1) continue;
+    const Vec3d offset = p - Vec3d{k.center[0], k.center[1], p.z};
+    const double sign = core::dot(offset, side) < 0.0 ? -1.0 : 1.0;
+    for (int step = 1; step <= 400; ++step) {  // 5 cm steps, up to 20 m
+      const Vec3d q = p + (sign * 0.05 * step) * side;
+      const double qpos[3] = {q.x, q.y, q.z};
+      if (keepOutValue(k, qpos) >= 1.1) {
+        p = q;
+        break;
+      }
+    }
+  }
+  return p;
+}
+
 }  // namespace
 
 core::DroneModel solverModel(const TimeOptimalProblem& problem) { return core::makeDroneModel(problem.drone); }
@@ -88,6 +114,9 @@ std::string validateProblem(const TimeOptimalProblem& p, const SolverOptions& o)
   if (std::abs(qn - 1.0) > 1e-3) return "start.orientation must be a unit quaternion";
   if (o.nodes_per_segment < 2 || o.nodes_per_segment > 1000) return "nodes_per_segment must be in [2, 1000]";
   if (o.max_iterations < 1) return "max_iterations must be positive";
+  if (!(p.obstacle_clearance_m >= 0.0) || !std::isfinite(p.obstacle_clearance_m))
+    return "obstacle_clearance_m must be finite and not negative";
+  if (const std::string e = validateObstacles(p.obstacles); !e.empty()) return e;
   return {};
 }
 
@@ -120,6 +149,7 @@ TimeOptimalSolution solveTimeOptimal(const TimeOptimalProblem& problem, const So
   pm.input_lower.fill(-a_max);
   pm.input_upper.fill(a_max);
   pm.h_max = 1.0;
+  for (const core::Obstacle& o : problem.obstacles) pm.keep_outs.push_back(keepOutOf(o, problem.obstacle_clearance_m));
   const ShootingNlp<PointMassInterval> pm_layout(pm);  // indices only; the guess comes next
   {
     const ShootingNlp<PointMassInterval>& layout = pm_layout;
@@ -134,7 +164,8 @@ TimeOptimalSolution solveTimeOptimal(const TimeOptimalProblem& problem, const So
       for (int i = 0; i <= m; ++i) {
         const int k = s * m + i;
         if (i == 0 && s > 0) continue;  // shared with the previous segment's end
-        const Vec3d p = from + (static_cast<double>(i) / m) * (to - from);
+        Vec3d p = from + (static_cast<double>(i) / m) * (to - from);
+        if (k > 0 && k < intervals) p = outsideKeepOuts(p, (1.0 / std::max(length, 1e-9)) * (to - from), pm.keep_outs);
         double* x = pm.initial_guess.data() + layout.stateIndex(k);
         x[0] = p.x, x[1] = p.y, x[2] = p.z, x[3] = velocity.x, x[4] = velocity.y, x[5] = velocity.z;
         if (k < intervals) pm.initial_guess[layout.inputIndex(k) + 2] = g;
@@ -186,6 +217,7 @@ TimeOptimalSolution solveTimeOptimal(const TimeOptimalProblem& problem, const So
   full.input_lower.fill(model.rotor_min);
   full.input_upper.fill(model.rotor_max);
   full.h_max = 0.5;
+  full.keep_outs = pm.keep_outs;
   ShootingNlp<QuadrotorInterval> layout(full);
   full.initial_guess.assign(layout.variableCount(), 0.0);
   std::vector<Quatd> attitude(intervals + 1);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/drone_model.hpp"
+#include "core/obstacle_cost.hpp"
 #include "core/state.hpp"
 #include "db/trajopt/shooting_model.hpp"
 #include "db/trajopt/shooting_nlp.hpp"
@@ -27,6 +28,10 @@ struct TimeOptimalProblem {
   double tolerance_m = 0.3;            ///< every waypoint within this distance (> 0)
   std::optional<Vec3d> end_velocity;   ///< empty: free; {0, 0, 0}: end at rest
   std::optional<Quatd> end_attitude;   ///< empty: free
+  /// Kept out of at every node but the start and the end (keep_out.hpp: boxes as their
+  /// containing 8-norm ball, cylinders as columns), each grown by the clearance.
+  std::vector<core::Obstacle> obstacles;
+  double obstacle_clearance_m = 0.2;  ///< the controller's own default (core::ObstacleCostParams)
 };
 
 struct SolverOptions {
