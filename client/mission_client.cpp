@@ -15,6 +15,7 @@ grpc::Status prepareMission(grpc::Channel& channel, const core::Track& track, co
   request.set_name(track.name);
   wire::toProto(track.start, request.mutable_start_m());
   for (const core::Vec3& w : track.waypoints) wire::toProto(w, request.add_waypoints_m());
+  for (const core::Obstacle& o : track.obstacles) wire::addObstacle(o, &request);
   grpc::ClientContext context;
   context.set_deadline(std::chrono::system_clock::now() + timeout);
   v1::PrepareMissionResponse response;
@@ -32,13 +33,6 @@ grpc::Status prepareMission(grpc::Channel& channel, const core::Track& track, co
 bool prepareMissions(grpc::Channel& channel, const std::vector<core::Track>& tracks, const std::string& model,
                      std::ostream& log) {
   for (const core::Track& track : tracks) {
-    if (!track.obstacles.empty()) {
-      // PrepareMission carries no obstacles (the solver knows them, the request does not yet):
-      // an exact fit through them makes the obstacle cost fight the reference (slalom, 20 runs:
-      // 4.28 s against 3.96 s with the random primitives, no collision either way).
-      log << "not preparing " << track.name << ": PrepareMission carries no obstacles" << std::endl;
-      continue;
-    }
     log << "preparing " << track.name << " for " << model << " (" << track.waypoints.size() - 2
         << " triplets solved on the server) ..." << std::endl;
     MissionSummary s;

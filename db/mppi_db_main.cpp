@@ -149,6 +149,10 @@ int main(int argc, char** argv) {
   solve->add_option("--time-step", solve_step, "with --import: resample to this time step [s]")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  double solve_clearance = trajopt::TimeOptimalProblem{}.obstacle_clearance_m;
+  solve->add_option("--obstacle-clearance", solve_clearance, "distance kept from the track's obstacles [m]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 100.0));
   auto* seed = app.add_subcommand(
       "seed",
       "primitives for one course: every waypoint triplet of a track solved time-optimally and stored "
@@ -166,6 +170,11 @@ int main(int argc, char** argv) {
   seed->add_option("--nodes", seed_params.solver.nodes_per_segment, "shooting intervals per segment")
       ->capture_default_str()
       ->check(CLI::Range(2, 1000));
+  seed->add_option("--obstacle-clearance", seed_params.obstacle_clearance_m,
+                   "distance kept from the track's obstacles [m] (more than the controller's 0.2 m: room for the "
+                   "rollouts)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 100.0));
   auto* merge = app.add_subcommand(
       "merge", "join primitive databases (e.g. generation shards) into --db without duplicates, provenance kept");
   std::vector<std::string> merge_sources;
@@ -244,6 +253,8 @@ int main(int argc, char** argv) {
       const auto preset = core::findDronePreset(solve_model);
       if (!preset) throw std::runtime_error("unknown drone preset '" + solve_model + "'");
       trajopt::TimeOptimalProblem problem = db::problemThrough(*preset, track.start, track.waypoints, solve_tolerance);
+      problem.obstacles = track.obstacles;  // kept out of (docs/time-optimal.md, "Obstacles")
+      problem.obstacle_clearance_m = solve_clearance;
       if (end_at_rest || solve_end == "rest") problem.end_velocity = trajopt::Vec3d{0.0, 0.0, 0.0};
       if ((solve_import || !solve_json.empty()) && track.waypoints.size() != 3)
         throw std::invalid_argument("--json and --import write a primitive, which passes exactly 3 waypoints; " +

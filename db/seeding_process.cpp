@@ -18,8 +18,9 @@ namespace {
 
 // The wire between the server and its helper is text, one field per line, numbers printed so
 // that they read back bit for bit: a request is
-//   seed / model / name / tolerance_m time_step nodes max_iterations max_cpu_s ipopt_tol print_level /
-//   start / n / n waypoints
+//   seed / model / name / tolerance_m time_step nodes max_iterations max_cpu_s ipopt_tol print_level
+//   obstacle_clearance_m /
+//   start / n / n waypoints / m / m obstacles ("shape cx cy cz radius hx hy hz z_min z_max")
 // and the replies are "outcome k stored already id flight_time reason" lines, then one of
 // "done", "invalid <message>" (a request refused) or "error <message>".
 
@@ -79,7 +80,8 @@ bool readRequest(std::FILE* in, Request* r) {
   std::istringstream s(line);
   double step = 0;
   if (!(s >> r->params.tolerance_m >> step >> r->params.solver.nodes_per_segment >> r->params.solver.max_iterations >>
-        r->params.solver.max_cpu_seconds >> r->params.solver.tolerance >> r->params.solver.print_level))
+        r->params.solver.max_cpu_seconds >> r->params.solver.tolerance >> r->params.solver.print_level >>
+        r->params.obstacle_clearance_m))
     return false;
   r->params.time_step_s = static_cast<float>(step);
   if (!readVec(in, &r->track.start) || !readLine(in, &line)) return false;
@@ -88,6 +90,24 @@ bool readRequest(std::FILE* in, Request* r) {
   r->track.waypoints.resize(static_cast<size_t>(n));
   for (core::Vec3& w : r->track.waypoints)
     if (!readVec(in, &w)) return false;
+  if (!readLine(in, &line)) return false;
+  const long m = std::strtol(line.c_str(), nullptr, 10);
+  if (m < 0 || m > 100000) return false;
+  r->track.obstacles.resize(static_cast<size_t>(m));
+  for (core::Obstacle& o : r->track.obstacles) {
+    if (!readLine(in, &line)) return false;
+    std::istringstream s(line);
+    int shape = 0;
+    double v[9];
+    if (!(s >> shape >> v[0] >> v[1] >> v[2] >> v[3] >> v[4] >> v[5] >> v[6] >> v[7] >> v[8]) || shape < 0 || shape > 2)
+      return false;
+    o.shape = static_cast<core::ObstacleShape>(shape);
+    o.center = {static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])};
+    o.radius = static_cast<float>(v[3]);
+    o.half_size = {static_cast<float>(v[4]), static_cast<float>(v[5]), static_cast<float>(v[6])};
+    o.z_min = static_cast<float>(v[7]);
+    o.z_max = static_cast<float>(v[8]);
+  }
   return true;
 }
 
@@ -207,9 +227,14 @@ std::vector<SeedOutcome> SeedingProcess::seed(const core::Track& track, const Se
   std::string request = "seed\n" + params.model + "\n" + track.name + "\n" + number(params.tolerance_m) + " " +
                         number(params.time_step_s) + " " + std::to_string(params.solver.nodes_per_segment) + " " +
                         std::to_string(params.solver.max_iterations) + " " + number(params.solver.max_cpu_seconds) +
-                        " " + number(params.solver.tolerance) + " " + std::to_string(params.solver.print_level) + "\n" +
+                        " " + number(params.solver.tolerance) + " " + std::to_string(params.solver.print_level) + " " +
+                        number(params.obstacle_clearance_m) + "\n" +
                         vec(track.start) + "\n" + std::to_string(track.waypoints.size()) + "\n";
   for (const core::Vec3& w : track.waypoints) request += vec(w) + "\n";
+  request += std::to_string(track.obstacles.size()) + "\n";
+  for (const core::Obstacle& o : track.obstacles)
+    request += std::to_string(static_cast<int>(o.shape)) + " " + vec(o.center) + " " + number(o.radius) + " " +
+               vec(o.half_size) + " " + number(o.z_min) + " " + number(o.z_max) + "\n";
   sendAll(socket_, request);
 
   // Every reply is read up to its last line, even past a line that does not parse, so that the

@@ -26,11 +26,24 @@ std::uint64_t courseHash(core::Vec3 start, const core::Vec3* waypoints, size_t c
   return h;
 }
 
+std::string obstacleKey(const std::vector<core::Obstacle>& obstacles, double clearance_m) {
+  if (obstacles.empty()) return "";
+  char buf[160];
+  std::snprintf(buf, sizeof buf, " clearance %a", clearance_m);
+  std::string key = buf;
+  for (const core::Obstacle& o : obstacles) {
+    std::snprintf(buf, sizeof buf, " obstacle %d %a %a %a %a %a %a %a %a %a", static_cast<int>(o.shape), o.center.x,
+                  o.center.y, o.center.z, o.radius, o.half_size.x, o.half_size.y, o.half_size.z, o.z_min, o.z_max);
+    key += buf;
+  }
+  return key;
+}
+
 std::string seedProvenance(const trajopt::SolverOptions& solver, const std::string& track_name, int triplet,
-                           core::Vec3 start, const core::Vec3* waypoints) {
+                           core::Vec3 start, const core::Vec3* waypoints, const std::string& obstacles) {
   char course[24];
   std::snprintf(course, sizeof course, " (course %08llx)",
-                static_cast<unsigned long long>(courseHash(start, waypoints, 3) & 0xffffffffull));
+                static_cast<unsigned long long>(courseHash(start, waypoints, 3, obstacles) & 0xffffffffull));
   return solverName(solver) + ", seeded: track " + track_name + " triplet " + std::to_string(triplet) + course;
 }
 
@@ -48,7 +61,9 @@ std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core
     SeedOutcome o;
     o.triplet = k;
     const core::Vec3 start = k == 0 ? track.start : track.waypoints[k - 1];
-    const std::string provenance = seedProvenance(params.solver, track.name, k, start, &track.waypoints[k]);
+    const std::string provenance =
+        seedProvenance(params.solver, track.name, k, start, &track.waypoints[k],
+                       obstacleKey(track.obstacles, params.obstacle_clearance_m));
     SQLite::Statement seen(store.database(),
                            "SELECT id FROM primitive WHERE model_id = ?1 AND solver = ?2 ORDER BY id LIMIT 1");
     seen.bind(1, model.id);
@@ -63,8 +78,10 @@ std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core
       continue;
     }
     const std::vector<core::Vec3> triplet(track.waypoints.begin() + k, track.waypoints.begin() + k + 3);
-    Attempt a = solvePrimitive(params.model, problemThrough(model.drone, start, triplet, params.tolerance_m),
-                               params.solver, {provenance, params.tolerance_m, 0, 0.0});
+    trajopt::TimeOptimalProblem problem = problemThrough(model.drone, start, triplet, params.tolerance_m);
+    problem.obstacles = track.obstacles;
+    problem.obstacle_clearance_m = params.obstacle_clearance_m;
+    Attempt a = solvePrimitive(params.model, problem, params.solver, {provenance, params.tolerance_m, 0, 0.0});
     o.flight_time_s = a.flight_time_s;
     o.reason = a.reason;
     if (a.stored) {

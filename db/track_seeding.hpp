@@ -20,6 +20,10 @@ struct SeedParams {
   std::string model = "thesis-sim";  ///< a drone model of the database
   double tolerance_m = 0.05;         ///< waypoint tolerance of the solver
   float time_step_s = 0.01f;         ///< the database's resampling step
+  /// The solver keeps this far from the track's obstacles: more than the controller's own 0.2 m,
+  /// so that the rollouts spread about the primitive without touching them (obstacle scenarios,
+  /// 20 runs: slalom 4.10 / 3.70 / 3.85 s at 0.2 / 0.5 / 0.8 m, docs/primitive-reference.md).
+  double obstacle_clearance_m = 0.5;
   trajopt::SolverOptions solver;
 };
 
@@ -37,16 +41,23 @@ struct SeedOutcome {
 /// waypoints): the same course gives the same value on every run and machine.
 std::uint64_t courseHash(core::Vec3 start, const core::Vec3* waypoints, size_t count, const std::string& salt = "");
 
+/// The obstacles and the clearance kept from them as text that marks a course (shape and the
+/// bits of every field); "" for none, so that a course without obstacles keeps the marks it had
+/// before they were solved around.
+std::string obstacleKey(const std::vector<core::Obstacle>& obstacles, double clearance_m);
+
 /// The provenance that marks a seeded primitive (its `solver` column): the solver settings, the
 /// track's name, the triplet and a hash of the triplet's start and waypoints, so that a rerun
 /// skips exactly the triplets solved before with the same settings - a course edited under the
 /// same name gets its changed triplets solved again. A track file without a "name" is named by
-/// its path as given, so the same file by another path is seeded again.
+/// its path as given, so the same file by another path is seeded again. `obstacles`
+/// (obstacleKey) enter the hash.
 std::string seedProvenance(const trajopt::SolverOptions& solver, const std::string& track_name, int triplet,
-                           core::Vec3 start, const core::Vec3* waypoints);
+                           core::Vec3 start, const core::Vec3* waypoints, const std::string& obstacles = "");
 
 /// Solves and stores every triplet of `track` into the database at `path`, one line of progress
-/// per triplet on `progress`. A failed solve is reported, not thrown; the rest go on.
+/// per triplet on `progress`, around the track's obstacles (trajopt's keep-out constraints,
+/// the controller's default clearance). A failed solve is reported, not thrown; the rest go on.
 std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core::Track& track,
                                              const SeedParams& params, std::ostream& progress);
 

@@ -140,3 +140,16 @@ TEST(TimeOptimalObstacles, RejectsAnObstacleWithoutSize) {
   p.obstacle_clearance_m = -1.0;
   EXPECT_NE(trajopt::validateProblem(p, {}).find("obstacle_clearance_m"), std::string::npos);
 }
+
+TEST(TimeOptimalObstacles, ThePointMassStartsFromSeveralPacesAndKeepsTheFastest) {
+  // A 0.9 m pillar (1.1 m with the clearance) on the line, tolerance 0.05 m: from the usual
+  // pace alone the relaxation fell into a loop behind the first waypoint (2.99 s); pillars of
+  // 0.8 and 1.0 m are flown around in 1.45 and 1.53 s.
+  trajopt::TimeOptimalProblem p = throughWaypoints({{0.0, 4.0, 5.0}, {0.0, 8.0, 5.0}, {0.0, 12.0, 5.0}});
+  p.tolerance_m = 0.05;
+  p.obstacles = {core::Obstacle::cylinder(0.0f, 6.0f, 0.9f, 0.0f, 10.0f)};
+  const trajopt::TimeOptimalSolution s = trajopt::solveTimeOptimal(p);
+  ASSERT_TRUE(s.converged) << s.message;
+  EXPECT_LT(s.total_time_s, 1.6);
+  EXPECT_GE(closestApproach(s, trajopt::keepOutOf(p.obstacles[0], p.obstacle_clearance_m)), 1.0 - 1e-6);
+}

@@ -1,5 +1,7 @@
 // mppi.v1.PrimitiveService on loopback: answers, paging, and the status codes of bad input.
 #include <gtest/gtest.h>
+
+#include <functional>
 #include <unistd.h>
 
 #include <filesystem>
@@ -163,12 +165,13 @@ TEST_F(PrimitiveServiceTest, BadInputGetsInvalidArgumentOrNotFound) {
 TEST_F(PrimitiveServiceTest, PrepareMissionNamesTheBadFieldAndSaysWhenTheServerSolvesNone) {
   // The solving itself (a forked helper) is tested in seeding_process_tests and mission_prepare.
   auto prepare = [&](const std::string& model, int waypoints, double x, const std::string& name, bool start,
-                     std::string* message) {
+                     std::string* message, const std::function<void(v1::PrepareMissionRequest*)>& edit = {}) {
     v1::PrepareMissionRequest req;
     req.set_model(model);
     req.set_name(name);
     if (start) set(req.mutable_start_m(), 0, 0, 5);
     for (int i = 0; i < waypoints; ++i) set(req.add_waypoints_m(), i == 1 ? x : 4.0 * i, i % 2 ? 3.0 : 0.0, 5.0);
+    if (edit) edit(&req);
     grpc::ClientContext ctx;
     v1::PrepareMissionResponse resp;
     const grpc::Status status = stub_->PrepareMission(&ctx, req, &resp);
@@ -189,6 +192,23 @@ TEST_F(PrimitiveServiceTest, PrepareMissionNamesTheBadFieldAndSaysWhenTheServerS
   EXPECT_EQ(prepare("thesis-sim", 4, 4.0, "two\nlines", true, &m), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(prepare("thesis-sim", 4, 4.0, std::string(101, 'n'), true, &m), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(prepare("no-such-drone", 4, 4.0, "", true, &m), grpc::StatusCode::NOT_FOUND);
+  // Obstacles are checked as a session's are.
+  EXPECT_EQ(prepare("thesis-sim", 4, 4.0, "", true, &m,
+                    [](v1::PrepareMissionRequest* r) {
+                      v1::SphereObstacle* o = r->add_sphere_obstacles();
+                      set(o->mutable_center_m(), 2, 0, 5);
+                      o->set_radius_m(0.0);
+                    }),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(m.find("request.sphere_obstacles[0].radius_m"), std::string::npos) << m;
+  EXPECT_EQ(prepare("thesis-sim", 4, 4.0, "", true, &m,
+                    [](v1::PrepareMissionRequest* r) {
+                      v1::BoxObstacle* o = r->add_box_obstacles();
+                      set(o->mutable_min_m(), 2, 0, 5);
+                      set(o->mutable_max_m(), 1, 1, 6);
+                    }),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(m.find("min_m must be below max_m"), std::string::npos) << m;
   // A good request to a server without the solver: refused, with the reason it was given.
   service_->setMissionQueue(nullptr, "started with --no-mission-solver");
   EXPECT_EQ(prepare("thesis-sim", 4, 4.0, "course", true, &m), grpc::StatusCode::FAILED_PRECONDITION);

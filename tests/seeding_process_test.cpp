@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <thread>
 
@@ -63,6 +64,53 @@ TEST_F(SeedingProcessTest, SolvesEachTripletOnceAndStoresItForTheCaller) {
     EXPECT_EQ(again[k].primitive_id, first[k].primitive_id);
   }
   EXPECT_EQ(primitiveRows(), 2);
+}
+
+TEST_F(SeedingProcessTest, ObstaclesReachTheSolverAndMarkTheCourse) {
+  // Triplet 0 solved without obstacles first; then a pillar stands on that flight, a quarter
+  // of the way along, and the course is seeded again around it.
+  db::SeedingProcess helper(path_);
+  const auto without = helper.seed(track_, params_);
+  ASSERT_EQ(without.size(), 2u);
+  ASSERT_TRUE(without[0].stored) << without[0].reason;
+  // The stored states are in the primitive's frame (w1 at the origin, turned about z): back
+  // onto the track, in the horizontal plane.
+  auto flownOnTrack = [this](std::int64_t id) {
+    db::PrimitiveStore store(path_, db::OpenMode::kReadOnly);
+    const std::optional<db::Primitive> p = store.get(id);
+    std::vector<core::Vec3> on_track;
+    if (!p) return on_track;
+    const core::Vec3 world_w1 = track_.waypoints[0], world_leg = track_.waypoints[1] - track_.waypoints[0];
+    const core::Vec3 frame_leg = p->waypoints[1] - p->waypoints[0];
+    const float turn = std::atan2(world_leg.y, world_leg.x) - std::atan2(frame_leg.y, frame_leg.x);
+    for (const core::State& x : p->states) {
+      const core::Vec3 local = x.position - p->waypoints[0];
+      on_track.push_back({world_w1.x + std::cos(turn) * local.x - std::sin(turn) * local.y,
+                          world_w1.y + std::sin(turn) * local.x + std::cos(turn) * local.y, 0.0f});
+    }
+    return on_track;
+  };
+  const std::vector<core::Vec3> free_flight = flownOnTrack(without[0].primitive_id);
+  ASSERT_GT(free_flight.size(), 20u);
+  const core::Vec3 axis = free_flight[free_flight.size() / 4];
+  const float radius = 0.3f;
+
+  core::Track with_pillar = track_;
+  with_pillar.obstacles = {core::Obstacle::cylinder(axis.x, axis.y, radius, 0.0f, 10.0f)};
+  const auto around = helper.seed(with_pillar, params_);
+  ASSERT_EQ(around.size(), 2u);
+  for (const auto& o : around) {
+    EXPECT_TRUE(o.stored) << o.reason;
+    EXPECT_FALSE(o.already_there) << "the same waypoints around an obstacle are another course";
+  }
+  EXPECT_EQ(primitiveRows(), 4);
+  EXPECT_TRUE(helper.seed(with_pillar, params_)[0].already_there);
+  float closest = 1e9f;
+  for (const core::Vec3& p : flownOnTrack(around[0].primitive_id))
+    closest = std::min(closest, std::hypot(p.x - axis.x, p.y - axis.y));
+  // Kept out of at the solver's nodes with the seeding clearance (0.5 m); between them, at
+  // 0.01 s, the chord may cut a few centimetres of that, never into the pillar.
+  EXPECT_GT(closest, radius + static_cast<float>(params_.obstacle_clearance_m) - 0.1f);
 }
 
 TEST_F(SeedingProcessTest, ARefusedRequestLeavesTheHelperServing) {

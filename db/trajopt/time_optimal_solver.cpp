@@ -151,14 +151,15 @@ TimeOptimalSolution solveTimeOptimal(const TimeOptimalProblem& problem, const So
   pm.h_max = 1.0;
   for (const core::Obstacle& o : problem.obstacles) pm.keep_outs.push_back(keepOutOf(o, problem.obstacle_clearance_m));
   const ShootingNlp<PointMassInterval> pm_layout(pm);  // indices only; the guess comes next
-  {
+  // The straight-line guess, each segment's duration scaled by `pace`.
+  auto straightLineGuess = [&](double pace) {
     const ShootingNlp<PointMassInterval>& layout = pm_layout;
     pm.initial_guess.assign(layout.variableCount(), 0.0);
     Vec3d from = problem.start.position;
     for (int s = 0; s < segments; ++s) {
       const Vec3d to = problem.waypoints[s];
       const double length = core::norm(to - from);
-      const double duration = std::max(2.0 * std::sqrt(std::max(length, 0.1) / (a_max - g)), 0.05);
+      const double duration = pace * std::max(2.0 * std::sqrt(std::max(length, 0.1) / (a_max - g)), 0.05);
       const Vec3d velocity = (1.0 / duration) * (to - from);
       pm.initial_guess[layout.stepIndex(s)] = duration / m;
       for (int i = 0; i <= m; ++i) {
@@ -172,11 +173,35 @@ TimeOptimalSolution solveTimeOptimal(const TimeOptimalProblem& problem, const So
       }
       from = to;
     }
-  }
+  };
   TimeOptimalSolution out;
   out.nodes_per_segment = m;
   std::vector<double> pm_x;
-  out.point_mass = runIpopt(pm, options, &pm_x);
+  // Around obstacles the relaxation has local optima that one guess can fall into (a pillar of
+  // 0.9 m on a straight line: a 2.99 s loop from the usual pace, 1.49 s from 0.7x or 1.4x of it),
+  // so it starts from three paces and keeps the fastest; without obstacles one start suffices.
+  const std::vector<double> paces = problem.obstacles.empty() ? std::vector<double>{1.0}
+                                                              : std::vector<double>{1.0, 0.7, 1.4};
+  double pm_wall_s = 0.0, best_time = INFINITY;
+  for (const double pace : paces) {
+    straightLineGuess(pace);
+    std::vector<double> x;
+    const SolveStage stage = runIpopt(pm, options, &x);
+    pm_wall_s += stage.wall_s;
+    if (x.empty()) {
+      if (pm_x.empty()) out.point_mass = stage;
+      continue;
+    }
+    double time = 0.0;
+    for (int s = 0; s < segments; ++s) time += m * x[pm_layout.stepIndex(s)];
+    const bool better = stage.converged && (!out.point_mass.converged || time < best_time);
+    if (pm_x.empty() || better) {
+      out.point_mass = stage;
+      pm_x = std::move(x);
+      best_time = time;
+    }
+  }
+  out.point_mass.wall_s = pm_wall_s;  // every start's time
   if (pm_x.empty()) {
     out.message = "point-mass stage failed: " + out.point_mass.status;
     return out;

@@ -88,7 +88,11 @@ core::Obstacle fromProto(const v1::BoxObstacle& o) {
   return core::Obstacle::box(fromProto(o.min_m()), fromProto(o.max_m()));
 }
 
-void addObstacle(const core::Obstacle& o, v1::SessionConfig* out) {
+namespace {
+
+/// Both messages that carry obstacles name their three lists alike.
+template <class Message>
+void addObstacleTo(const core::Obstacle& o, Message* out) {
   switch (o.shape) {
     case core::ObstacleShape::kCylinder: {
       v1::CylinderObstacle* c = out->add_obstacles();
@@ -115,6 +119,11 @@ void addObstacle(const core::Obstacle& o, v1::SessionConfig* out) {
     }
   }
 }
+
+}  // namespace
+
+void addObstacle(const core::Obstacle& o, v1::SessionConfig* out) { addObstacleTo(o, out); }
+void addObstacle(const core::Obstacle& o, v1::PrepareMissionRequest* out) { addObstacleTo(o, out); }
 
 core::Control commandControl(const v1::Command& c) {
   return {static_cast<float>(c.collective_thrust_n()), fromProto(c.body_rate_rad_s())};

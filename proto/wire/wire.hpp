@@ -10,6 +10,7 @@
 #include "core/obstacle_cost.hpp"
 #include "core/state.hpp"
 #include "mppi/v1/control.pb.h"
+#include "mppi/v1/primitives.pb.h"
 
 namespace mppi::wire {
 
@@ -34,6 +35,7 @@ core::Obstacle fromProto(const v1::SphereObstacle& o);
 core::Obstacle fromProto(const v1::BoxObstacle& o);
 /// Appends `o` to the config's list of its shape (obstacles, sphere_obstacles, box_obstacles).
 void addObstacle(const core::Obstacle& o, v1::SessionConfig* out);
+void addObstacle(const core::Obstacle& o, v1::PrepareMissionRequest* out);
 
 /// The (collective thrust, body rates) a command carries.
 core::Control commandControl(const v1::Command& c);

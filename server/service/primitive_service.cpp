@@ -37,7 +37,8 @@ std::string missionName(const std::string& model, const core::Track& track) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "mission-%016llx",
                 static_cast<unsigned long long>(
-                    db::courseHash(track.start, track.waypoints.data(), track.waypoints.size(), model)));
+                    db::courseHash(track.start, track.waypoints.data(), track.waypoints.size(),
+                                   model + db::obstacleKey(track.obstacles, db::SeedParams{}.obstacle_clearance_m))));
   return buf;
 }
 
@@ -60,6 +61,8 @@ std::string parseMission(const v1::PrepareMissionRequest& req, core::Track* trac
     if (core::norm(track->waypoints[i] - before) > kMaxLegM)
       return "waypoints_m[" + std::to_string(i) + "]: consecutive waypoints at most 100 m apart";
   }
+  if (const grpc::Status st = parseMissionObstacles(req, RequestLimits{}, &track->obstacles); !st.ok())
+    return st.error_message();
   if (req.name().size() > kMaxMissionName) return "name: at most " + std::to_string(kMaxMissionName) + " characters";
   for (const char c : req.name())
     if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return "name: no control characters";

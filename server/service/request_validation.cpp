@@ -101,6 +101,11 @@ grpc::Status parseObstacles(const Message& config, const std::string& prefix, co
 
 }  // namespace
 
+grpc::Status parseMissionObstacles(const v1::PrepareMissionRequest& request, const RequestLimits& limits,
+                                   std::vector<core::Obstacle>* out) {
+  return parseObstacles(request, "request", limits, out);
+}
+
 bool finiteWithin(const v1::Vector3& v, double bound) {
   return finite(v) && std::abs(v.x()) <= bound && std::abs(v.y()) <= bound && std::abs(v.z()) <= bound;
 }

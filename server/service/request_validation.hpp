@@ -11,6 +11,7 @@
 #include "core/drone_model.hpp"
 #include "core/mppi_settings.hpp"
 #include "mppi/v1/control.pb.h"
+#include "mppi/v1/primitives.pb.h"
 #include "server/mppi/waypoint_controller.hpp"
 
 namespace mppi::service {
@@ -38,6 +39,10 @@ struct ParsedSession {
 
 /// Every coordinate finite and within +-bound (the check of waypoints, positions, primitive queries).
 bool finiteWithin(const v1::Vector3& v, double bound);
+
+/// The obstacles of a PrepareMission request, checked (as a SessionConfig's) and converted.
+grpc::Status parseMissionObstacles(const v1::PrepareMissionRequest& request, const RequestLimits& limits,
+                                   std::vector<core::Obstacle>* out);
 
 /// Validates a SessionConfig and resolves it against the server defaults.
 grpc::Status parseSessionConfig(const v1::SessionConfig& config, const core::MppiSettings& defaults,

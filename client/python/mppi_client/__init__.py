@@ -186,12 +186,18 @@ class Client:
         return self.primitives.QueryPrimitive(request, timeout=self.timeout_s)
 
     def prepare_mission(self, model: str, start: Vec3, waypoints: Iterable[Vec3], name: str = "",
-                        timeout_s: float = 600.0) -> primitives_pb2.PrepareMissionResponse:
+                        timeout_s: float = 600.0,
+                        cylinders: Iterable[Tuple[float, float, float, float, float]] = ()
+                        ) -> primitives_pb2.PrepareMissionResponse:
         """Has the server solve and store the course's own primitives before take-off (one per
         waypoint triplet; about half a second each on one core); a rerun of the same course is
-        answered from the database. Blocks until the server's index holds them."""
+        answered from the database. Blocks until the server's index holds them. `cylinders`:
+        (x, y, radius, z_min, z_max) obstacles the solver keeps out of, as in open_session."""
         request = primitives_pb2.PrepareMissionRequest(model=model, name=name)
         _vec(start, request.start_m)
         for w in waypoints:
             _vec(w, request.waypoints_m.add())
+        for x, y, radius, z_min, z_max in cylinders:
+            o = request.obstacles.add()
+            o.center_x_m, o.center_y_m, o.radius_m, o.z_min_m, o.z_max_m = x, y, radius, z_min, z_max
         return self.primitives.PrepareMission(request, timeout=timeout_s)
