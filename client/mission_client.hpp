@@ -28,9 +28,9 @@ struct MissionSummary {
 grpc::Status prepareMission(grpc::Channel& channel, const core::Track& track, const std::string& model,
                             MissionSummary* summary, std::chrono::seconds timeout = std::chrono::seconds(600));
 
-/// prepareMission for each track in turn (with its obstacles, which the solver keeps out of), a line each on `log` ("prepared eval-1 for
-/// thesis-sim: 9 stored, 0 already there, 0 failed, 8.4 s"); false at the first that fails,
-/// its status on `log`.
+/// prepareMission for each track in turn (with its obstacles, which the solver keeps out of), a line each on `log`
+/// ("prepared eval-1 for thesis-sim: 9 stored, 0 already there, 0 failed, 8.4 s"); false at the first that fails, its
+/// status on `log`.
 bool prepareMissions(grpc::Channel& channel, const std::vector<core::Track>& tracks, const std::string& model,
                      std::ostream& log);
 

@@ -228,8 +228,8 @@ std::vector<SeedOutcome> SeedingProcess::seed(const core::Track& track, const Se
                         number(params.time_step_s) + " " + std::to_string(params.solver.nodes_per_segment) + " " +
                         std::to_string(params.solver.max_iterations) + " " + number(params.solver.max_cpu_seconds) +
                         " " + number(params.solver.tolerance) + " " + std::to_string(params.solver.print_level) + " " +
-                        number(params.obstacle_clearance_m) + "\n" +
-                        vec(track.start) + "\n" + std::to_string(track.waypoints.size()) + "\n";
+                        number(params.obstacle_clearance_m) + "\n" + vec(track.start) + "\n" +
+                        std::to_string(track.waypoints.size()) + "\n";
   for (const core::Vec3& w : track.waypoints) request += vec(w) + "\n";
   request += std::to_string(track.obstacles.size()) + "\n";
   for (const core::Obstacle& o : track.obstacles)

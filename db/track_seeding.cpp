@@ -61,9 +61,8 @@ std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core
     SeedOutcome o;
     o.triplet = k;
     const core::Vec3 start = k == 0 ? track.start : track.waypoints[k - 1];
-    const std::string provenance =
-        seedProvenance(params.solver, track.name, k, start, &track.waypoints[k],
-                       obstacleKey(track.obstacles, params.obstacle_clearance_m));
+    const std::string provenance = seedProvenance(params.solver, track.name, k, start, &track.waypoints[k],
+                                                  obstacleKey(track.obstacles, params.obstacle_clearance_m));
     SQLite::Statement seen(store.database(),
                            "SELECT id FROM primitive WHERE model_id = ?1 AND solver = ?2 ORDER BY id LIMIT 1");
     seen.bind(1, model.id);

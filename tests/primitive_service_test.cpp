@@ -1,8 +1,8 @@
 // mppi.v1.PrimitiveService on loopback: answers, paging, and the status codes of bad input.
 #include <gtest/gtest.h>
 
-#include <functional>
 #include <unistd.h>
+#include <functional>
 
 #include <filesystem>
 #include <fstream>

@@ -180,8 +180,8 @@ TimeOptimalSolution solveTimeOptimal(const TimeOptimalProblem& problem, const So
   // Around obstacles the relaxation has local optima that one guess can fall into (a pillar of
   // 0.9 m on a straight line: a 2.99 s loop from the usual pace, 1.49 s from 0.7x or 1.4x of it),
   // so it starts from three paces and keeps the fastest; without obstacles one start suffices.
-  const std::vector<double> paces = problem.obstacles.empty() ? std::vector<double>{1.0}
-                                                              : std::vector<double>{1.0, 0.7, 1.4};
+  const std::vector<double> paces =
+      problem.obstacles.empty() ? std::vector<double>{1.0} : std::vector<double>{1.0, 0.7, 1.4};
   double pm_wall_s = 0.0, best_time = INFINITY;
   for (const double pace : paces) {
     straightLineGuess(pace);
