@@ -1,5 +1,6 @@
 #include "server/service/mission_queue.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 
@@ -78,8 +79,15 @@ void MissionQueue::serve() {
       r.failure = MissionResult::Failure::kFailed;
       r.message = e.what();
     }
+    // The answer promises that queries see the new primitives. A refused request stored none,
+    // nor did a course whose triplets were all there; a helper that failed or went away may
+    // have stored some before.
+    const bool may_have_stored =
+        r.failure == MissionResult::Failure::kNone
+            ? std::any_of(r.outcomes.begin(), r.outcomes.end(), [](const db::SeedOutcome& o) { return o.stored; })
+            : r.failure != MissionResult::Failure::kRefused;
     try {
-      index_.refresh();  // the answer promises that queries see the new primitives
+      if (may_have_stored) index_.refresh();
     } catch (const std::exception& e) {
       if (r.failure == MissionResult::Failure::kNone) {
         r.failure = MissionResult::Failure::kFailed;
