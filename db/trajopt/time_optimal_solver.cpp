@@ -100,7 +100,7 @@ Vec3d outsideKeepOuts(Vec3d p, const Vec3d& along, const std::vector<KeepOut>& k
 core::DroneModel solverModel(const TimeOptimalProblem& problem) { return core::makeDroneModel(problem.drone); }
 
 std::string validateProblem(const TimeOptimalProblem& p, const SolverOptions& o) {
-  if (const std::string e = core::validateDroneParameters(p.drone); !e.empty()) return e;
+  if (std::string e = core::validateDroneParameters(p.drone); !e.empty()) return e;
   if (p.waypoints.empty()) return "waypoints: at least one is needed";
   if (!(p.tolerance_m > 0.0) || !std::isfinite(p.tolerance_m)) return "tolerance_m must be positive";
   for (size_t i = 0; i < p.waypoints.size(); ++i) {
@@ -116,7 +116,7 @@ std::string validateProblem(const TimeOptimalProblem& p, const SolverOptions& o)
   if (o.max_iterations < 1) return "max_iterations must be positive";
   if (!(p.obstacle_clearance_m >= 0.0) || !std::isfinite(p.obstacle_clearance_m))
     return "obstacle_clearance_m must be finite and not negative";
-  if (const std::string e = validateObstacles(p.obstacles); !e.empty()) return e;
+  if (std::string e = validateObstacles(p.obstacles); !e.empty()) return e;
   return {};
 }
 
