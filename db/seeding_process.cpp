@@ -96,10 +96,11 @@ bool readRequest(std::FILE* in, Request* r) {
   r->track.obstacles.resize(static_cast<size_t>(m));
   for (core::Obstacle& o : r->track.obstacles) {
     if (!readLine(in, &line)) return false;
-    std::istringstream s(line);
+    std::istringstream fields(line);
     int shape = 0;
     double v[9];
-    if (!(s >> shape >> v[0] >> v[1] >> v[2] >> v[3] >> v[4] >> v[5] >> v[6] >> v[7] >> v[8]) || shape < 0 || shape > 2)
+    if (!(fields >> shape >> v[0] >> v[1] >> v[2] >> v[3] >> v[4] >> v[5] >> v[6] >> v[7] >> v[8]) || shape < 0 ||
+        shape > 2)
       return false;
     o.shape = static_cast<core::ObstacleShape>(shape);
     o.center = {static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])};
