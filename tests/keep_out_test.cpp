@@ -111,6 +111,11 @@ TEST(TimeOptimalObstacles, APillarOnTheLineIsFlownAroundAndCostsTime) {
   EXPECT_GT(around.total_time_s, free.total_time_s);
   const trajopt::SolutionReport r = trajopt::checkSolution(p, around);
   EXPECT_TRUE(r.passed) << r.summary();
+  // The checks that gate every stored primitive catch a flight through the pillar.
+  const trajopt::SolutionReport through = trajopt::checkSolution(p, free);
+  EXPECT_FALSE(through.passed);
+  EXPECT_NE(through.summary().find("keep-out region"), std::string::npos) << through.summary();
+  EXPECT_GT(through.max_keep_out_depth, 0.5);
 }
 
 TEST(TimeOptimalObstacles, ASlalomOfEveryShapeKeepsOutOfEach) {

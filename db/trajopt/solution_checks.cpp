@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "core/dynamics.hpp"
+#include "db/trajopt/keep_out.hpp"
 #include "db/trajopt/point_mass_bound.hpp"
 
 namespace mppi::trajopt {
@@ -90,6 +91,17 @@ SolutionReport checkSolution(const TimeOptimalProblem& problem, const TimeOptima
   if (!(r.max_waypoint_excess_m <= limits.limit_slack))
     r.failures.push_back(format("a waypoint missed by %.3g m beyond the tolerance (slack %.3g)", r.max_waypoint_excess_m,
                                 limits.limit_slack));
+
+  for (const core::Obstacle& o : problem.obstacles) {
+    const KeepOut k = keepOutOf(o, problem.obstacle_clearance_m);
+    for (size_t i = 1; i + 1 < s.states.size(); ++i) {
+      const double p[3] = {s.states[i].position.x, s.states[i].position.y, s.states[i].position.z};
+      r.max_keep_out_depth = std::max(r.max_keep_out_depth, 1.0 - keepOutValue(k, p));
+    }
+  }
+  if (!(r.max_keep_out_depth <= limits.limit_slack))
+    r.failures.push_back(format("a node %.3g deep inside an obstacle's keep-out region (slack %.3g)",
+                                r.max_keep_out_depth, limits.limit_slack));
 
   // The bound assumes a start at rest; it holds for any end velocity (free end: the weaker form).
   const Stated& x0 = problem.start;

@@ -1,7 +1,8 @@
 #pragma once
 // The checks every time-optimal solution passes before it is stored (issue 5): its inputs
 // re-simulated with the core RK4 reproduce its states, rotor thrusts and body rates stay within
-// limits, every waypoint is within tolerance, and the time is not below the point-mass bound.
+// limits, every waypoint is within tolerance, every node but the start and the end keeps out of
+// the obstacles, and the time is not below the point-mass bound.
 #include <string>
 #include <vector>
 
@@ -24,6 +25,7 @@ struct SolutionReport {
   double max_rotor_excess_n = 0.0;      ///< beyond [T_min, T_max]; 0 when within
   double max_rate_excess_rad_s = 0.0;   ///< beyond the body-rate limits at the nodes
   double max_waypoint_excess_m = 0.0;   ///< distance beyond the tolerance
+  double max_keep_out_depth = 0.0;      ///< 1 - g (keep_out.hpp) at the deepest node inside a region; 0 when none
   double lower_bound_s = 0.0;           ///< point-mass bound (0 when not applicable)
   bool bound_applies = false;           ///< the bound assumes a start at rest
   std::string summary() const;          ///< "passed" or the failures joined
