@@ -261,7 +261,8 @@ class ShootingNlp : public Ipopt::TNLP {
       if (wp_segment >= 0)
         for (int j = 0; j < 3; ++j)
           hess[(Model::kPosition + j) * kV + Model::kPosition + j] += 2.0 * lambda[waypointRow(wp_segment)];
-      if (k > 0 && !spec_.keep_outs.empty()) addKeepOutHessian(x + stateIndex(k) + Model::kPosition, lambda + keepOutRow(k, 0), hess);
+      if (k > 0 && !spec_.keep_outs.empty())
+        addKeepOutHessian(x + stateIndex(k) + Model::kPosition, lambda + keepOutRow(k, 0), hess);
       int base = k * (kZ * (kZ + 1) / 2 + kZ);
       for (int a = 0; a < kZ; ++a)
         for (int b = 0; b <= a; ++b) values[base++] = hess[a * kV + b];
