@@ -57,7 +57,7 @@ std::string seedProvenance(const trajopt::SolverOptions& solver, const std::stri
 
 /// Solves and stores every triplet of `track` into the database at `path`, one line of progress
 /// per triplet on `progress`, around the track's obstacles (trajopt's keep-out constraints,
-/// the controller's default clearance). A failed solve is reported, not thrown; the rest go on.
+/// `params.obstacle_clearance_m` from them). A failed solve is reported, not thrown; the rest go on.
 std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core::Track& track,
                                              const SeedParams& params, std::ostream& progress);
 
