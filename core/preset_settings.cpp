@@ -30,6 +30,14 @@ void applyMrsX500Defaults(MppiSettings* s) {
   // 1.5 m without them, 1.84x with the 3 m leash).
   s->reference_max_lead_m = 3.0f;
   s->input_init = InputInit::kRepeatLast;
+  // A 1.0 s horizon (10 steps of 0.1 s) and lambda 10 (2026-12-18 sweep, 10 runs per evaluation
+  // track on the realistic plant): primitive 10.44 -> 9.33 s a lap, linear 10.63 -> 9.72 s, and
+  // Table 5.8's d_ref at n_steps 80 0.70 m on average (1.00 m). Table 5.7's 1.5 s horizon makes
+  // the rollouts commit to manoeuvres 1.5 s ahead that the noisy 3 rad/s x500 never flies, and
+  // its lambda 1e-3 takes the single best noisy sample; N 8, 9, 11 and 15, and lambda 1e-3 to 100
+  // were slower (docs/realistic-plant.md).
+  s->horizon_steps = 10;
+  s->lambda = 10.0f;
 }
 
 bool applyPresetSettings(const std::string& preset, MppiSettings* settings) {

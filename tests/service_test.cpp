@@ -152,13 +152,14 @@ TEST_F(ControlServiceTest, PresetsComeWithTheirOwnSettingsAndSessionsOverrideThe
   ASSERT_TRUE(client::getCapabilities(*channel_, &caps).ok());
   ASSERT_EQ(caps.preset_settings().count("mrs-x500"), 1u);
   const v1::ControllerSettings& x500 = caps.preset_settings().at("mrs-x500");
-  EXPECT_EQ(x500.horizon_steps(), 15);
   EXPECT_NEAR(x500.step_s(), 0.1, 1e-6);
   EXPECT_NEAR(x500.control_period_s(), 0.01, 1e-6);
-  EXPECT_NEAR(x500.lambda(), 1e-3, 1e-9);
   EXPECT_NEAR(x500.waypoint_distance_weight(), 100.0, 1e-6);
   EXPECT_NEAR(x500.waypoint_radius_m(), 1.0, 1e-6);
-  // Beyond Table 5.7: the x500's own leash and nominal tail (docs/realistic-plant.md).
+  // Beyond Table 5.7: the x500's own horizon, lambda, leash and nominal tail
+  // (docs/realistic-plant.md).
+  EXPECT_EQ(x500.horizon_steps(), 10);
+  EXPECT_NEAR(x500.lambda(), 10.0, 1e-6);
   EXPECT_NEAR(x500.reference_max_lead_m(), 3.0, 1e-6);
   EXPECT_EQ(x500.input_init(), v1::INPUT_INIT_REPEAT_LAST);
   EXPECT_EQ(caps.preset_settings().at("thesis-sim").horizon_steps(), caps.default_settings().horizon_steps());

@@ -63,8 +63,11 @@ TEST(SettingsPresets, TheX500PresetStartsFromTable57) {
   MppiSettings x500;
   ASSERT_TRUE(applyPresetSettings("mrs-x500", &x500));
   const MppiSettings table57 = findNamedSettings("thesis-table57")->make();
-  EXPECT_EQ(x500.horizon_steps, table57.horizon_steps);
-  EXPECT_FLOAT_EQ(x500.lambda, table57.lambda);
+  EXPECT_FLOAT_EQ(x500.step_s, table57.step_s);
+  EXPECT_FLOAT_EQ(x500.costs.waypoint.distance_weight, table57.costs.waypoint.distance_weight);
+  // Beyond Table 5.7 (docs/realistic-plant.md): the x500's own horizon, lambda, leash and tail.
+  EXPECT_EQ(x500.horizon_steps, 10);
+  EXPECT_FLOAT_EQ(x500.lambda, 10.0f);
   EXPECT_FLOAT_EQ(x500.reference_max_lead_m, 3.0f);
   EXPECT_EQ(x500.input_init, InputInit::kRepeatLast);
 }
