@@ -31,19 +31,20 @@ void fillTrajectory(std::int64_t id, const std::string& model, float step, const
 constexpr int kMaxMissionWaypoints = 64;  ///< 62 triplets, about a minute of solving on one core
 constexpr size_t kMaxMissionName = 100;
 
-/// "mission-" and a hash of the model and the course, so that the same course asked again
-/// without a name is found stored.
-std::string missionName(const std::string& model, const core::Track& track) {
+/// "mission-" and a hash of the model and the course (its obstacles at the clearance the
+/// primitives keep from them), so that the same course asked again without a name is found stored.
+std::string missionName(const std::string& model, const core::Track& track, double obstacle_clearance_m) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "mission-%016llx",
                 static_cast<unsigned long long>(
                     db::courseHash(track.start, track.waypoints.data(), track.waypoints.size(),
-                                   model + db::obstacleKey(track.obstacles, db::SeedParams{}.obstacle_clearance_m))));
+                                   model + db::obstacleKey(track.obstacles, obstacle_clearance_m))));
   return buf;
 }
 
-/// The course of a PrepareMission request, or why it is refused ("").
-std::string parseMission(const v1::PrepareMissionRequest& req, core::Track* track) {
+/// The course of a PrepareMission request, or why it is refused (""). `params`: how it will be
+/// solved, which an unnamed mission's name includes.
+std::string parseMission(const v1::PrepareMissionRequest& req, const db::SeedParams& params, core::Track* track) {
   const double bound = RequestLimits{}.max_abs_position_m;
   if (!req.has_start_m()) return "start_m is required";
   if (!finiteWithin(req.start_m(), bound))
@@ -66,7 +67,7 @@ std::string parseMission(const v1::PrepareMissionRequest& req, core::Track* trac
   if (req.name().size() > kMaxMissionName) return "name: at most " + std::to_string(kMaxMissionName) + " characters";
   for (const char c : req.name())
     if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return "name: no control characters";
-  track->name = req.name().empty() ? missionName(req.model(), *track) : req.name();
+  track->name = req.name().empty() ? missionName(params.model, *track, params.obstacle_clearance_m) : req.name();
   return "";
 }
 
@@ -304,19 +305,19 @@ grpc::Status PrimitiveService::answerMission(const MissionResult& r, const std::
 grpc::ServerUnaryReactor* PrimitiveService::PrepareMission(grpc::CallbackServerContext* ctx,
                                                            const v1::PrepareMissionRequest* req,
                                                            v1::PrepareMissionResponse* resp) {
+  db::SeedParams params;
+  params.model = req->model();
+  // A triplet solves in about a second; a minute bounds a pathological one, so that one mission
+  // cannot hold the queue for hours (the default is the generator's 600 s per stage).
+  params.solver.max_cpu_seconds = 60.0;
   core::Track track;
-  if (const std::string error = parseMission(*req, &track); !error.empty())
+  if (const std::string error = parseMission(*req, params, &track); !error.empty())
     return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, error});
   if (!index_.snapshot()->hasModel(req->model()))
     return finish(ctx, {grpc::StatusCode::NOT_FOUND, "model: no drone model '" + req->model() + "' in the database"});
   if (!missions_)
     return finish(ctx,
                   {grpc::StatusCode::FAILED_PRECONDITION, "this server prepares no missions: " + no_missions_reason_});
-  db::SeedParams params;
-  params.model = req->model();
-  // A triplet solves in about a second; a minute bounds a pathological one, so that one mission
-  // cannot hold the queue for hours (the default is the generator's 600 s per stage).
-  params.solver.max_cpu_seconds = 60.0;
   const std::string name = track.name;
   const std::string peer = peerName(ctx);
   auto* reactor = ctx->DefaultReactor();
