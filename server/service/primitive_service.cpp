@@ -35,10 +35,10 @@ constexpr size_t kMaxMissionName = 100;
 /// primitives keep from them), so that the same course asked again without a name is found stored.
 std::string missionName(const std::string& model, const core::Track& track, double obstacle_clearance_m) {
   char buf[32];
-  std::snprintf(buf, sizeof buf, "mission-%016llx",
-                static_cast<unsigned long long>(
-                    db::courseHash(track.start, track.waypoints.data(), track.waypoints.size(),
-                                   model + db::obstacleKey(track.obstacles, obstacle_clearance_m))));
+  std::snprintf(
+      buf, sizeof buf, "mission-%016llx",
+      static_cast<unsigned long long>(db::courseHash(track.start, track.waypoints.data(), track.waypoints.size(),
+                                                     model + db::obstacleKey(track.obstacles, obstacle_clearance_m))));
   return buf;
 }
 
