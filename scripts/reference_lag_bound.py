@@ -13,8 +13,8 @@ integrates the most favourable case and prints the gap at that moment, per Table
   rotors' maximum just holds the weight), which is what a tracking flight has to do; still no
   motor lag or drag, so still optimistic.
 
-Only the first segment's horizontal component of the reference speed is used (gravity gives the
-vertical part for free when the segment descends).
+Only the first segment's horizontal component of the reference speed is used: leaving out the
+vertical part can only make the gap smaller, so the bound stays a bound.
 """
 import argparse
 import json
@@ -22,14 +22,15 @@ import math
 
 
 def lag_at_matched_speed(speed, horizontal_accel):
-    """Gap between a reference at `speed` from t = 0 and a drone from rest with a(t)."""
+    """Gap between a reference at `speed` from t = 0 and a drone from rest with a(t), when the
+    drone has reached `speed` (the gap grows until then)."""
     dt = 1e-5
     t = v = x = 0.0
     while v < speed:
         v += horizontal_accel(t) * dt
         x += v * dt
         t += dt
-    return speed * t - x, t
+    return speed * t - x
 
 
 def main():
@@ -73,8 +74,8 @@ def main():
     for n in args.n_steps:
         speed = mean_pair * args.control_hz / n
         horizontal = speed * horizontal_share
-        free_lag, _ = lag_at_matched_speed(horizontal, free)
-        held_lag, _ = lag_at_matched_speed(horizontal, held)
+        free_lag = lag_at_matched_speed(horizontal, free)
+        held_lag = lag_at_matched_speed(horizontal, held)
         print(f"| {n} | {speed:.2f} | {free_lag:.2f} | {held_lag:.2f} |")
 
 
