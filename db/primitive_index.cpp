@@ -92,6 +92,12 @@ std::shared_ptr<const PrimitiveIndex> PrimitiveIndex::load(SQLite::Database& db)
     p.time_step_s = static_cast<float>(rows.getColumn(2).getDouble());
     decodeSamples(rows.getColumn(3).getBlob(), rows.getColumn(3).getBytes(), rows.getColumn(4).getBlob(),
                   rows.getColumn(4).getBytes(), rows.getColumn(5).getBlob(), rows.getColumn(5).getBytes(), &p);
+    // A row written with SQL skipped the import's checks; a non-finite or absurd sample must
+    // never become a controller's reference (NaN costs end a session mid-flight). Like a torn
+    // row, it fails the load: the last good snapshot keeps serving and the error names the row.
+    const std::string implausible = implausibleSamples(p);
+    if (!implausible.empty())
+      throw std::runtime_error("primitive " + std::to_string(p.id) + " is not flyable: " + implausible);
     for (int w = 0; w < 3; ++w)
       p.waypoints[w] = {static_cast<float>(rows.getColumn(6 + 3 * w).getDouble()),
                         static_cast<float>(rows.getColumn(7 + 3 * w).getDouble()),
@@ -253,7 +259,9 @@ FileIdentity fileIdentityOf(const std::string& path) {
   return {true, static_cast<std::uint64_t>(st.st_ino), static_cast<std::uint64_t>(st.st_dev)};
 }
 
-LivePrimitiveIndex::LivePrimitiveIndex(const std::string& path, std::chrono::milliseconds poll) : path_(path) {
+LivePrimitiveIndex::LivePrimitiveIndex(const std::string& path, std::chrono::milliseconds poll,
+                                       std::function<void(const std::string&)> on_error)
+    : path_(path), on_error_(std::move(on_error)) {
   opened_ = fileIdentityOf(path_);
   db_ = std::make_unique<SQLite::Database>(openPrimitiveDatabase(path_, OpenMode::kReadOnly));
   refresh();
@@ -310,14 +318,18 @@ void LivePrimitiveIndex::refresh() {
 
 void LivePrimitiveIndex::pollLoop(std::chrono::milliseconds poll) {
   std::unique_lock<std::mutex> lock(stop_mutex_);
+  std::string reported;  // the error on_error_ last heard
   while (!stop_cv_.wait_for(lock, poll, [this] { return stopping_; })) {
     lock.unlock();
     try {
       refresh();
     } catch (const std::exception&) {
       // A writer holding the file past the busy timeout, a file gone or corrupt: the last
-      // snapshot keeps serving; lastError() says why (PrimitiveService reports it).
+      // snapshot keeps serving; lastError() says why (GetPrimitiveStats' index_error).
     }
+    const std::string now = lastError();
+    if (now != reported && on_error_) on_error_(now);
+    reported = now;
     lock.lock();
   }
 }

@@ -4,6 +4,7 @@
 // change, so a query never waits for SQLite or for a writer.
 #include <atomic>
 #include <condition_variable>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -98,7 +99,10 @@ FileIdentity fileIdentityOf(const std::string& path);
 /// cannot be read keeps the last good snapshot serving and reports the error (lastError()).
 class LivePrimitiveIndex {
  public:
-  LivePrimitiveIndex(const std::string& path, std::chrono::milliseconds poll = std::chrono::milliseconds(200));
+  /// `on_error` (optional) hears each new error of the background checks once, and "" when
+  /// the file loads well again: a server logs them, so a curator's bad edit is not silent.
+  explicit LivePrimitiveIndex(const std::string& path, std::chrono::milliseconds poll = std::chrono::milliseconds(200),
+                              std::function<void(const std::string&)> on_error = nullptr);
   ~LivePrimitiveIndex();
   LivePrimitiveIndex(const LivePrimitiveIndex&) = delete;
   LivePrimitiveIndex& operator=(const LivePrimitiveIndex&) = delete;
@@ -131,6 +135,7 @@ class LivePrimitiveIndex {
   std::atomic<std::uint64_t> errors_{0};
   mutable std::mutex error_mutex_;
   std::string last_error_;
+  std::function<void(const std::string&)> on_error_;
   std::mutex stop_mutex_;
   std::condition_variable stop_cv_;
   bool stopping_ = false;

@@ -17,13 +17,6 @@ static_assert(sizeof(core::State) == 13 * sizeof(float), "State must pack as 13 
 static_assert(sizeof(core::Control) == 4 * sizeof(float), "Control must pack as 4 floats");
 static_assert(sizeof(RotorThrusts) == 4 * sizeof(float), "rotor thrusts must pack as 4 floats");
 
-bool finiteState(const core::State& s) {
-  const float* f = reinterpret_cast<const float*>(&s);
-  for (int i = 0; i < 13; ++i)
-    if (!std::isfinite(f[i])) return false;
-  return true;
-}
-
 void validateRaw(const RawPrimitive& raw) {
   const Primitive& p = raw.primitive;
   if (p.states.size() < 2) throw std::invalid_argument("primitive needs at least two states");
@@ -33,8 +26,8 @@ void validateRaw(const RawPrimitive& raw) {
     throw std::invalid_argument("primitive: rotor_thrusts and states differ in length");
   if (!p.controls.empty() && p.controls.size() != p.states.size())
     throw std::invalid_argument("primitive: controls and states differ in length");
-  for (size_t i = 0; i < p.states.size(); ++i)
-    if (!finiteState(p.states[i])) throw std::invalid_argument("primitive: state " + std::to_string(i) + " is not finite");
+  const std::string implausible = implausibleSamples(p);
+  if (!implausible.empty()) throw std::invalid_argument("primitive: " + implausible);
   for (const auto& w : p.waypoints)
     if (!std::isfinite(w.x + w.y + w.z)) throw std::invalid_argument("primitive: waypoints must be finite");
 }
@@ -79,6 +72,34 @@ void decodeSamples(const void* states, int states_bytes, const void* rotors, int
   std::memcpy(out->states.data(), states, n * sizeof(core::State));
   std::memcpy(out->rotor_thrusts.data(), rotors, n * sizeof(RotorThrusts));
   std::memcpy(out->controls.data(), controls, n * sizeof(core::Control));
+}
+
+std::string implausibleSamples(const Primitive& p) {
+  constexpr float kMaxPositionM = 1e4f, kMaxSpeed = 100.0f, kMaxBodyRate = 100.0f, kQuatTolerance = 1e-2f;
+  for (size_t i = 0; i < p.states.size(); ++i) {
+    const core::State& s = p.states[i];
+    const float* f = reinterpret_cast<const float*>(&s);
+    const std::string at = "state " + std::to_string(i) + ": ";
+    for (int c = 0; c < 13; ++c)
+      if (!std::isfinite(f[c])) return at + "not finite";
+    const core::Vec3 x = s.position;
+    if (std::fabs(x.x) > kMaxPositionM || std::fabs(x.y) > kMaxPositionM || std::fabs(x.z) > kMaxPositionM)
+      return at + "position beyond +-1e4 m";
+    if (core::norm(s.velocity) > kMaxSpeed) return at + "speed above 100 m/s";
+    if (core::norm(s.body_rate) > kMaxBodyRate) return at + "body rate above 100 rad/s";
+    const core::Quat q = s.orientation;
+    if (std::fabs(std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z) - 1.0f) > kQuatTolerance)
+      return at + "orientation is not a unit quaternion";
+  }
+  for (size_t i = 0; i < p.controls.size(); ++i) {
+    const core::Control& u = p.controls[i];
+    if (!std::isfinite(u.thrust + u.body_rate.x + u.body_rate.y + u.body_rate.z))
+      return "control " + std::to_string(i) + ": not finite";
+  }
+  for (size_t i = 0; i < p.rotor_thrusts.size(); ++i)
+    for (float t : p.rotor_thrusts[i])
+      if (!std::isfinite(t)) return "rotor thrusts " + std::to_string(i) + ": not finite";
+  return "";
 }
 
 PrimitiveStore::PrimitiveStore(const std::string& path, OpenMode mode) : db_(openPrimitiveDatabase(path, mode)) {}

@@ -96,4 +96,10 @@ class PrimitiveStore {
 void decodeSamples(const void* states, int states_bytes, const void* rotors, int rotor_bytes, const void* controls,
                    int control_bytes, Primitive* out);
 
+/// What a controller may track: every sample finite, positions within +-1e4 m of the
+/// primitive's frame, speeds and body rates within 100 (m/s, rad/s; the bounds a session's
+/// states get), unit quaternions. Returns "" or the first violation ("state 3: ..."). The
+/// import path checks it, and so does the index for rows that a curator wrote with SQL.
+std::string implausibleSamples(const Primitive& p);
+
 }  // namespace mppi::db

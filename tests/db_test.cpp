@@ -1,10 +1,12 @@
 // The primitive database: schema, import/export, Alg. 4 bins, Alg. 5-6 queries, live refresh.
 #include <SQLiteCpp/Database.h>
+#include <SQLiteCpp/Statement.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -254,6 +256,60 @@ TEST_F(DbTest, CorruptForeignAndNewerFilesAreRefusedClearly) {
     EXPECT_NE(std::string(e.what()).find("newer"), std::string::npos) << e.what();
   }
   EXPECT_THROW(db::PrimitiveStore((dir_ / "missing.db").string(), db::OpenMode::kReadOnly), std::runtime_error);
+}
+
+TEST_F(DbTest, ARowWrittenWithSqlThatCannotBeFlownIsNeverServed) {
+  std::vector<std::int64_t> ids;
+  {
+    auto store = freshStore();
+    ids = store->importAll(synthetic(3, 12), 0.01f);
+  }
+  db::LivePrimitiveIndex live(path_, std::chrono::hours(1));  // refreshed by hand below
+  ASSERT_EQ(live.snapshot()->primitives("thesis-sim"), 3u);
+  const std::string row = std::to_string(ids[1]);
+  {
+    // A curator's tool rewrites the states blob with state 2's velocity x (float 7 of 13) a
+    // NaN: the blob's length and every CHECK still hold.
+    SQLite::Database db(path_, SQLite::OPEN_READWRITE);
+    SQLite::Statement read(db, "SELECT states FROM primitive WHERE id = " + row);
+    ASSERT_TRUE(read.executeStep());
+    std::vector<float> states(static_cast<size_t>(read.getColumn(0).getBytes()) / sizeof(float));
+    std::memcpy(states.data(), read.getColumn(0).getBlob(), states.size() * sizeof(float));
+    states[2 * 13 + 7] = NAN;
+    SQLite::Statement write(db, "UPDATE primitive SET states = ? WHERE id = " + row);
+    write.bind(1, states.data(), static_cast<int>(states.size() * sizeof(float)));
+    write.exec();
+  }
+  try {
+    live.refresh();
+    FAIL() << "a NaN sample was loaded";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("primitive " + row + " is not flyable: state 2: not finite"), std::string::npos) << what;
+  }
+  EXPECT_EQ(live.errors(), 1u);
+  EXPECT_NE(live.lastError().find("not flyable"), std::string::npos);
+  EXPECT_EQ(live.snapshot()->primitives("thesis-sim"), 3u);  // the last good snapshot keeps serving
+  {
+    SQLite::Database db(path_, SQLite::OPEN_READWRITE);
+    db.exec("PRAGMA foreign_keys = ON; DELETE FROM primitive WHERE id = " + row);  // the fix
+  }
+  live.refresh();
+  EXPECT_EQ(live.snapshot()->primitives("thesis-sim"), 2u);
+  EXPECT_EQ(live.lastError(), "");
+}
+
+TEST_F(DbTest, ImportRefusesSamplesNoDroneCanFly) {
+  auto store = freshStore();
+  auto raws = synthetic(1, 13);
+  raws[0].primitive.states[3].velocity.x = 500.0f;
+  try {
+    store->importAll(raws, 0.01f);
+    FAIL() << "imported a 500 m/s state";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("speed above 100 m/s"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(store->stats("thesis-sim").primitives, 0);
 }
 
 TEST_F(DbTest, LiveIndexKeepsAnsweringWhileAnotherProcessCurates) {

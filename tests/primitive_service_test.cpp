@@ -4,6 +4,7 @@
 #include <unistd.h>
 #include <functional>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -225,6 +226,40 @@ TEST_F(PrimitiveServiceTest, ARunningServerSeesACuratorsDeleteWithoutARestart) {
   for (int i = 0; i < 50 && service_->index().snapshot()->primitives("thesis-sim") == before; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   EXPECT_EQ(service_->index().snapshot()->primitives("thesis-sim"), before - 5);
+}
+
+// A row a curator's tool wrote that no drone can fly (a NaN state) is not loaded: Query keeps
+// the last good index, and GetPrimitiveStats says why until the row is fixed.
+TEST_F(PrimitiveServiceTest, AnUnflyableRowIsReportedInStatsAndNeverServed) {
+  const std::string row = std::to_string(ids_[2]);
+  {
+    SQLite::Database curator(path_, SQLite::OPEN_READWRITE);
+    SQLite::Statement read(curator, "SELECT states FROM primitive WHERE id = " + row);
+    ASSERT_TRUE(read.executeStep());
+    std::vector<float> states(static_cast<size_t>(read.getColumn(0).getBytes()) / sizeof(float));
+    std::memcpy(states.data(), read.getColumn(0).getBlob(), states.size() * sizeof(float));
+    states[0] = std::numeric_limits<float>::quiet_NaN();  // state 0's position x
+    SQLite::Statement write(curator, "UPDATE primitive SET states = ? WHERE id = " + row);
+    write.bind(1, states.data(), static_cast<int>(states.size() * sizeof(float)));
+    write.exec();
+  }
+  EXPECT_THROW(service_->index().refresh(), std::runtime_error);
+  EXPECT_EQ(service_->index().snapshot()->primitives("thesis-sim"), 30u);
+  grpc::ClientContext ctx;
+  v1::GetPrimitiveStatsResponse resp;
+  ASSERT_TRUE(stub_->GetPrimitiveStats(&ctx, v1::GetPrimitiveStatsRequest{}, &resp).ok());
+  EXPECT_NE(resp.index_error().find("primitive " + row + " is not flyable: state 0: not finite"), std::string::npos)
+      << resp.index_error();
+  {
+    SQLite::Database curator(path_, SQLite::OPEN_READWRITE);
+    curator.exec("PRAGMA foreign_keys = ON; DELETE FROM primitive WHERE id = " + row);
+  }
+  service_->index().refresh();
+  EXPECT_EQ(service_->index().snapshot()->primitives("thesis-sim"), 29u);
+  grpc::ClientContext again;
+  v1::GetPrimitiveStatsResponse fixed;
+  ASSERT_TRUE(stub_->GetPrimitiveStats(&again, v1::GetPrimitiveStatsRequest{}, &fixed).ok());
+  EXPECT_EQ(fixed.index_error(), "");
 }
 
 // Issue 12, finding 9: a file replaced by `mv` is picked up (another inode: reopened), and a

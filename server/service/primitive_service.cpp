@@ -90,7 +90,11 @@ v1::PrimitiveSource toProto(db::QuerySource s) {
 }  // namespace
 
 PrimitiveService::PrimitiveService(const std::string& path, ServiceMetrics* metrics)
-    : index_(path),
+    : index_(path, std::chrono::milliseconds(200),
+             [path](const std::string& error) {
+               logLine(error.empty() ? "primitive database " + path + " loads again"
+                                     : "primitive database " + path + ": " + error + "; serving the last good copy");
+             }),
       store_(std::make_unique<db::PrimitiveStore>(path, db::OpenMode::kReadOnly)),
       store_file_(db::fileIdentityOf(path)),
       metrics_(metrics) {}
@@ -256,6 +260,7 @@ grpc::ServerUnaryReactor* PrimitiveService::GetPrimitiveStats(grpc::CallbackServ
   });
   if (!read.ok()) return finish(ctx, read);
   resp->set_index_data_version(index_.snapshot()->dataVersion());
+  resp->set_index_error(index_.lastError());
   if (!found) return finish(ctx, {grpc::StatusCode::NOT_FOUND, "model '" + req->model() + "' not found"});
   return finish(ctx, grpc::Status::OK);
 }
