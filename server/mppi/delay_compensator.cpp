@@ -36,7 +36,7 @@ double DelayCompensator::expectedLatency() const {
 }
 
 core::State DelayCompensator::predict(const core::DroneModel& model, const core::State& measured, double stamp_s,
-                                      float max_step_s) const {
+                                      float max_step_s, float rate_response_s) const {
   const double latency = expectedLatency();
   if (latency <= 0.0 || sent_.empty()) return measured;
   core::State x = measured;
@@ -49,7 +49,11 @@ core::State DelayCompensator::predict(const core::DroneModel& model, const core:
   while (t < end - 1e-9) {
     const double change = flying + 1 < sent_.size() ? sent_[flying + 1].stamp_s + latency : end;
     const double until = std::min({end, change, t + static_cast<double>(max_step_s)});
-    if (until > t) x = core::step(model, x, sent_[flying].command, static_cast<float>(until - t));
+    if (until > t) {
+      const float h = static_cast<float>(until - t);
+      const core::FeasibleInput in = core::feasibleInput(model, x, sent_[flying].command, std::max(rate_response_s, h));
+      x = core::rk4Step<float>(model, x, in.thrust, in.torque, h);
+    }
     t = until;
     if (flying + 1 < sent_.size() && sent_[flying + 1].stamp_s + latency <= t + 1e-12) ++flying;
   }

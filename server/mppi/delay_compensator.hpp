@@ -28,8 +28,13 @@ class DelayCompensator {
   double expectedLatency() const;
   /// `measured` (stamped `stamp_s`) flown forward over expectedLatency(): the commands sent for
   /// earlier states take effect at their stamps plus the latency, in steps of at most `max_step_s`.
-  core::State predict(const core::DroneModel& model, const core::State& measured, double stamp_s,
-                      float max_step_s) const;
+  /// A body-rate command is reached as the rollouts assume (Eq. 2.14 over `rate_response_s`, the
+  /// prediction step; never faster than the step integrated): the prediction is the controller's
+  /// own model of its commands. Eq. 2.14 over each short step instead snaps the rates within
+  /// milliseconds, which no rate loop does; on the realistic x500 (rate t63 0.05 s) that made the
+  /// laps with prediction slower than without (docs/realistic-plant.md, "Delay compensation").
+  core::State predict(const core::DroneModel& model, const core::State& measured, double stamp_s, float max_step_s,
+                      float rate_response_s) const;
 
  private:
   struct Sent {

@@ -66,7 +66,7 @@ ControlStep WaypointController::update(const core::State& measured_now, double s
   if (command_latency_s) delay_.reportLatency(*command_latency_s);
   const bool predict = s.delay_compensation == core::DelayCompensation::kPredict;
   const core::State measured =
-      predict ? delay_.predict(optimizer_.model(), measured_now, stamp_s, s.control_period_s) : measured_now;
+      predict ? delay_.predict(optimizer_.model(), measured_now, stamp_s, s.control_period_s, s.step_s) : measured_now;
   progress_.update(measured.position);
   if (!reference_) {
     // Through the waypoints still to fly (all of them at the start; fewer after changeTask).
