@@ -6,7 +6,6 @@
 #include <unistd.h>
 
 #include <cmath>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -267,19 +266,7 @@ TEST_F(DbTest, ARowWrittenWithSqlThatCannotBeFlownIsNeverServed) {
   db::LivePrimitiveIndex live(path_, std::chrono::hours(1));  // refreshed by hand below
   ASSERT_EQ(live.snapshot()->primitives("thesis-sim"), 3u);
   const std::string row = std::to_string(ids[1]);
-  {
-    // A curator's tool rewrites the states blob with state 2's velocity x (float 7 of 13) a
-    // NaN: the blob's length and every CHECK still hold.
-    SQLite::Database db(path_, SQLite::OPEN_READWRITE);
-    SQLite::Statement read(db, "SELECT states FROM primitive WHERE id = " + row);
-    ASSERT_TRUE(read.executeStep());
-    std::vector<float> states(static_cast<size_t>(read.getColumn(0).getBytes()) / sizeof(float));
-    std::memcpy(states.data(), read.getColumn(0).getBlob(), states.size() * sizeof(float));
-    states[2 * 13 + 7] = NAN;
-    SQLite::Statement write(db, "UPDATE primitive SET states = ? WHERE id = " + row);
-    write.bind(1, states.data(), static_cast<int>(states.size() * sizeof(float)));
-    write.exec();
-  }
+  test::overwriteStoredStateFloat(path_, ids[1], 2 * 13 + 7, NAN);  // state 2's velocity x
   try {
     live.refresh();
     FAIL() << "a NaN sample was loaded";

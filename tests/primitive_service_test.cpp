@@ -4,7 +4,6 @@
 #include <unistd.h>
 #include <functional>
 
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -232,17 +231,7 @@ TEST_F(PrimitiveServiceTest, ARunningServerSeesACuratorsDeleteWithoutARestart) {
 // the last good index, and GetPrimitiveStats says why until the row is fixed.
 TEST_F(PrimitiveServiceTest, AnUnflyableRowIsReportedInStatsAndNeverServed) {
   const std::string row = std::to_string(ids_[2]);
-  {
-    SQLite::Database curator(path_, SQLite::OPEN_READWRITE);
-    SQLite::Statement read(curator, "SELECT states FROM primitive WHERE id = " + row);
-    ASSERT_TRUE(read.executeStep());
-    std::vector<float> states(static_cast<size_t>(read.getColumn(0).getBytes()) / sizeof(float));
-    std::memcpy(states.data(), read.getColumn(0).getBlob(), states.size() * sizeof(float));
-    states[0] = std::numeric_limits<float>::quiet_NaN();  // state 0's position x
-    SQLite::Statement write(curator, "UPDATE primitive SET states = ? WHERE id = " + row);
-    write.bind(1, states.data(), static_cast<int>(states.size() * sizeof(float)));
-    write.exec();
-  }
+  test::overwriteStoredStateFloat(path_, ids_[2], 0, std::numeric_limits<float>::quiet_NaN());  // state 0's x
   EXPECT_THROW(service_->index().refresh(), std::runtime_error);
   EXPECT_EQ(service_->index().snapshot()->primitives("thesis-sim"), 30u);
   grpc::ClientContext ctx;

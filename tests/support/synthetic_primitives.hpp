@@ -3,8 +3,13 @@
 // Catmull-Rom flight start -> w1 -> w2 -> w3 at a set speed, cut at w1 as in Alg. 3, with
 // attitude from the acceleration (thrust along a + g, yaw 0), rates from the attitude change and
 // inputs from the flat outputs. Kinematically consistent, not time-optimal.
+#include <SQLiteCpp/Database.h>
+#include <SQLiteCpp/Statement.h>
+
 #include <cmath>
+#include <cstring>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -98,6 +103,22 @@ inline std::vector<std::int64_t> writeSyntheticDatabase(const std::string& path,
   std::vector<db::RawPrimitive> raws;
   for (int i = 0; i < count; ++i) raws.push_back(syntheticPrimitive(randomTrack(rng), model, "thesis-sim"));
   return store.importAll(std::move(raws), 0.01f);
+}
+
+/// Overwrites float `index` of primitive `id`'s states blob (13 floats a state) with `value`, as
+/// a curator's tool might write it: the blob's length and the schema's CHECKs still hold.
+inline void overwriteStoredStateFloat(const std::string& path, std::int64_t id, size_t index, float value) {
+  SQLite::Database db(path, SQLite::OPEN_READWRITE);
+  SQLite::Statement read(db, "SELECT states FROM primitive WHERE id = ?");
+  read.bind(1, id);
+  if (!read.executeStep()) throw std::runtime_error("no primitive " + std::to_string(id));
+  std::vector<float> states(static_cast<size_t>(read.getColumn(0).getBytes()) / sizeof(float));
+  std::memcpy(states.data(), read.getColumn(0).getBlob(), states.size() * sizeof(float));
+  states.at(index) = value;
+  SQLite::Statement write(db, "UPDATE primitive SET states = ? WHERE id = ?");
+  write.bind(1, states.data(), static_cast<int>(states.size() * sizeof(float)));
+  write.bind(2, id);
+  write.exec();
 }
 
 }  // namespace mppi::test
