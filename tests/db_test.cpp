@@ -352,7 +352,7 @@ class MergeTest : public DbTest {
  protected:
   /// A database at `name` with `count` synthetic primitives; seeded ones carry seeds from `first_seed`.
   std::string shard(const std::string& name, int count, unsigned rng_seed, std::int64_t first_seed) {
-    const std::string path = (dir_ / name).string();
+    std::string path = (dir_ / name).string();
     db::PrimitiveStore store(path, db::OpenMode::kCreate);
     store.putModel(*core::findDronePreset("thesis-sim"), db::BinParams{});
     auto raws = synthetic(count, rng_seed);
