@@ -38,6 +38,17 @@ class PrimitiveServiceTest : public ::testing::Test {
     fs::remove(path_ + "-wal");
     fs::remove(path_ + "-shm");
   }
+  /// The server's gauge `name` as /metrics would show it.
+  double gauge(const std::string& name) {
+    for (const auto& family : metrics_.registry()->Collect())
+      if (family.name == name && !family.metric.empty()) return family.metric.front().gauge.value;
+    return -1.0;
+  }
+  /// Waits for the index's own poller (200 ms) to have reported, at most 60 s (a loaded machine).
+  bool waitForGauge(const std::string& name, double value) {
+    for (int i = 0; i < 3000 && gauge(name) != value; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    return gauge(name) == value;
+  }
   static void set(v1::Vector3* v, double x, double y, double z) {
     v->set_x(x);
     v->set_y(y);
@@ -232,8 +243,10 @@ TEST_F(PrimitiveServiceTest, ARunningServerSeesACuratorsDeleteWithoutARestart) {
 TEST_F(PrimitiveServiceTest, AnUnflyableRowIsReportedInStatsAndNeverServed) {
   const std::string row = std::to_string(ids_[2]);
   test::overwriteStoredStateFloat(path_, ids_[2], 0, std::numeric_limits<float>::quiet_NaN());  // state 0's x
+  EXPECT_EQ(gauge("mppi_primitive_index_stale"), 0.0);
   EXPECT_THROW(service_->index().refresh(), std::runtime_error);
   EXPECT_EQ(service_->index().snapshot()->primitives("thesis-sim"), 30u);
+  EXPECT_TRUE(waitForGauge("mppi_primitive_index_stale", 1.0));  // for the dashboards
   grpc::ClientContext ctx;
   v1::GetPrimitiveStatsResponse resp;
   ASSERT_TRUE(stub_->GetPrimitiveStats(&ctx, v1::GetPrimitiveStatsRequest{}, &resp).ok());
@@ -249,6 +262,7 @@ TEST_F(PrimitiveServiceTest, AnUnflyableRowIsReportedInStatsAndNeverServed) {
   v1::GetPrimitiveStatsResponse fixed;
   ASSERT_TRUE(stub_->GetPrimitiveStats(&again, v1::GetPrimitiveStatsRequest{}, &fixed).ok());
   EXPECT_EQ(fixed.index_error(), "");
+  EXPECT_TRUE(waitForGauge("mppi_primitive_index_stale", 0.0));
 }
 
 // Issue 12, finding 9: a file replaced by `mv` is picked up (another inode: reopened), and a

@@ -91,9 +91,10 @@ v1::PrimitiveSource toProto(db::QuerySource s) {
 
 PrimitiveService::PrimitiveService(const std::string& path, ServiceMetrics* metrics)
     : index_(path, std::chrono::milliseconds(200),
-             [path](const std::string& error) {
+             [path, metrics](const std::string& error) {
                logLine(error.empty() ? "primitive database " + path + " loads again"
                                      : "primitive database " + path + ": " + error + "; serving the last good copy");
+               if (metrics) metrics->setPrimitiveIndexStale(!error.empty());
              }),
       store_(std::make_unique<db::PrimitiveStore>(path, db::OpenMode::kReadOnly)),
       store_file_(db::fileIdentityOf(path)),

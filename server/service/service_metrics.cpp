@@ -52,6 +52,14 @@ ServiceMetrics::ServiceMetrics(const std::string& version)
                            .Help("Control sessions currently open")
                            .Register(*registry_)
                            .Add({})),
+      primitive_index_stale_(
+          prometheus::BuildGauge()
+              .Name("mppi_primitive_index_stale")
+              .Help("1 while the primitive database's last check failed to load (a torn or unflyable "
+                    "row, a file gone): queries answer from the last good copy, "
+                    "GetPrimitiveStats.index_error says why")
+              .Register(*registry_)
+              .Add({})),
       gpu_batch_duration_(prometheus::BuildHistogram()
                               .Name("mppi_gpu_batch_duration_seconds")
                               .Help("Device time of one batched GPU launch (all drones of the batch), by GPU")

@@ -52,6 +52,8 @@ class ServiceMetrics {
   void countRefusedConnection() { refused_connections_.Increment(); }
   void sessionStarted() { active_sessions_.Increment(); }
   void sessionEnded() { active_sessions_.Decrement(); }
+  /// Whether the primitive database's last check failed to load (queries use the last good copy).
+  void setPrimitiveIndexStale(bool stale) { primitive_index_stale_.Set(stale ? 1.0 : 0.0); }
 
  private:
   std::shared_ptr<prometheus::Registry> registry_;
@@ -63,6 +65,7 @@ class ServiceMetrics {
   prometheus::Counter& idle_closed_;
   prometheus::Counter& refused_connections_;
   prometheus::Gauge& active_sessions_;
+  prometheus::Gauge& primitive_index_stale_;
   prometheus::Family<prometheus::Histogram>& gpu_batch_duration_;
   prometheus::Family<prometheus::Histogram>& gpu_batch_size_;
   prometheus::Histogram& primitive_query_;
