@@ -117,10 +117,15 @@ MPPI_HD StateT<T> rk4Step(const DroneModel& m, const StateT<T>& x, const T& thru
   return rk4Combine(x, k1, k2, k3, k4, dt);
 }
 
-/// One control period: the command goes through the rotor limits, then the body moves.
-MPPI_HD State step(const DroneModel& m, const State& x, const Control& u, float dt) {
-  const FeasibleInput in = feasibleInput(m, x, u, dt);
+/// `dt` of motion under a command: through the rotor limits, with the torque Eq. 2.14 asks for to
+/// reach the commanded rates within `rate_response_s`, then RK4 over `dt` with it held.
+MPPI_HD State step(const DroneModel& m, const State& x, const Control& u, float dt, float rate_response_s) {
+  const FeasibleInput in = feasibleInput(m, x, u, rate_response_s);
   return rk4Step<float>(m, x, in.thrust, in.torque, dt);
 }
+
+/// One control period: the command goes through the rotor limits, then the body moves (the rates
+/// aimed at within the step itself, as the rollouts and the ideal plant take it).
+MPPI_HD State step(const DroneModel& m, const State& x, const Control& u, float dt) { return step(m, x, u, dt, dt); }
 
 }  // namespace mppi::core

@@ -87,8 +87,7 @@ std::string implausibleSamples(const Primitive& p) {
       return at + "position beyond +-1e4 m";
     if (core::norm(s.velocity) > kMaxSpeed) return at + "speed above 100 m/s";
     if (core::norm(s.body_rate) > kMaxBodyRate) return at + "body rate above 100 rad/s";
-    const core::Quat q = s.orientation;
-    if (std::fabs(std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z) - 1.0f) > kQuatTolerance)
+    if (std::fabs(std::sqrt(core::dot(s.orientation, s.orientation)) - 1.0f) > kQuatTolerance)
       return at + "orientation is not a unit quaternion";
   }
   for (size_t i = 0; i < p.controls.size(); ++i) {

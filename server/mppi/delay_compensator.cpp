@@ -51,8 +51,7 @@ core::State DelayCompensator::predict(const core::DroneModel& model, const core:
     const double until = std::min({end, change, t + static_cast<double>(max_step_s)});
     if (until > t) {
       const float h = static_cast<float>(until - t);
-      const core::FeasibleInput in = core::feasibleInput(model, x, sent_[flying].command, std::max(rate_response_s, h));
-      x = core::rk4Step<float>(model, x, in.thrust, in.torque, h);
+      x = core::step(model, x, sent_[flying].command, h, std::max(rate_response_s, h));
     }
     t = until;
     if (flying + 1 < sent_.size() && sent_[flying + 1].stamp_s + latency <= t + 1e-12) ++flying;
