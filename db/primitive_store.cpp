@@ -8,6 +8,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "core/state_bounds.hpp"
 #include "db/resampling.hpp"
 
 namespace mppi::db {
@@ -75,7 +76,12 @@ void decodeSamples(const void* states, int states_bytes, const void* rotors, int
 }
 
 std::string implausibleSamples(const Primitive& p) {
-  constexpr float kMaxPositionM = 1e4f, kMaxSpeed = 100.0f, kMaxBodyRate = 100.0f, kQuatTolerance = 1e-2f;
+  // The server's bounds on a client's state (core/state_bounds.hpp); the quaternion's tolerance is
+  // wider than a request's because a stored row went through the resampling's interpolation.
+  constexpr float kQuatTolerance = 1e-2f;
+  const auto kMaxPositionM = static_cast<float>(core::kMaxAbsPositionM);
+  const auto kMaxSpeed = static_cast<float>(core::kMaxSpeedMS);
+  const auto kMaxBodyRate = static_cast<float>(core::kMaxBodyRateRadS);
   for (size_t i = 0; i < p.states.size(); ++i) {
     const core::State& s = p.states[i];
     const float* f = reinterpret_cast<const float*>(&s);
@@ -84,9 +90,11 @@ std::string implausibleSamples(const Primitive& p) {
       if (!std::isfinite(f[c])) return at + "not finite";
     const core::Vec3 x = s.position;
     if (std::fabs(x.x) > kMaxPositionM || std::fabs(x.y) > kMaxPositionM || std::fabs(x.z) > kMaxPositionM)
-      return at + "position beyond +-1e4 m";
-    if (core::norm(s.velocity) > kMaxSpeed) return at + "speed above 100 m/s";
-    if (core::norm(s.body_rate) > kMaxBodyRate) return at + "body rate above 100 rad/s";
+      return at + "position beyond +-" + std::to_string(static_cast<int>(kMaxPositionM)) + " m";
+    if (core::norm(s.velocity) > kMaxSpeed)
+      return at + "speed above " + std::to_string(static_cast<int>(kMaxSpeed)) + " m/s";
+    if (core::norm(s.body_rate) > kMaxBodyRate)
+      return at + "body rate above " + std::to_string(static_cast<int>(kMaxBodyRate)) + " rad/s";
     if (std::fabs(std::sqrt(core::dot(s.orientation, s.orientation)) - 1.0f) > kQuatTolerance)
       return at + "orientation is not a unit quaternion";
   }

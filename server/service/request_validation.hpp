@@ -10,23 +10,22 @@
 
 #include "core/drone_model.hpp"
 #include "core/mppi_settings.hpp"
+#include "core/state_bounds.hpp"
 #include "mppi/v1/control.pb.h"
 #include "mppi/v1/primitives.pb.h"
 #include "server/mppi/waypoint_controller.hpp"
 
 namespace mppi::service {
 
-/// Bounds on what a client may send. Positions and distances stay within 10 km of the origin
-/// (a session flies a local frame); speeds and rates within what any multirotor reaches. Finite
-/// but huge values (a body rate of 1e8 rad/s, a position of 1e39 m) otherwise overflow float
-/// inside the rollouts and came back as NaN commands.
+/// Bounds on what a client may send; the state's are core/state_bounds.hpp's, which the primitive
+/// database checks its rows against too.
 struct RequestLimits {
   int max_waypoints = 10000;
   int max_obstacles = 1024;
   double quaternion_norm_tolerance = 1e-3;
-  double max_abs_position_m = 1e4;     ///< every coordinate of states, waypoints, obstacles
-  double max_speed_m_s = 100.0;        ///< |v|
-  double max_body_rate_rad_s = 100.0;  ///< |omega|
+  double max_abs_position_m = core::kMaxAbsPositionM;   ///< every coordinate of states, waypoints, obstacles
+  double max_speed_m_s = core::kMaxSpeedMS;             ///< |v|
+  double max_body_rate_rad_s = core::kMaxBodyRateRadS;  ///< |omega|
   double max_obstacle_radius_m = 1e3;
 };
 
