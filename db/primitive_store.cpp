@@ -367,8 +367,14 @@ std::vector<std::string> PrimitiveStore::check() {
     const std::string r = integrity.getColumn(0).getString();
     if (r != "ok") problems.push_back("integrity: " + r);
   }
-  SQLite::Statement fk(db_, "PRAGMA foreign_key_check");
-  while (fk.executeStep()) problems.push_back("foreign key: row " + fk.getColumn(1).getString() + " of " + fk.getColumn(0).getString());
+  // One line per table and missing parent (primitive_bin has no rowid to name each row by).
+  SQLite::Statement fk(db_, "SELECT \"table\", parent, count(*) FROM pragma_foreign_key_check GROUP BY 1, 2");
+  // A version 2 file (no delete triggers) gets them from a sqlite3 shell's DELETE; migrating drops them.
+  const bool before_triggers = db_.execAndGet("PRAGMA user_version").getInt() < 3;
+  while (fk.executeStep())
+    problems.push_back("foreign key: " + fk.getColumn(2).getString() + " rows of " + fk.getColumn(0).getString() +
+                       " refer to a " + fk.getColumn(1).getString() + " that does not exist" +
+                       (before_triggers ? " (`mppi-db init` migrates the file, which drops them)" : ""));
   SQLite::Statement counts(db_,
                            "SELECT p.id, p.state_count, (SELECT count(*) FROM primitive_bin b WHERE b.primitive_id = p.id) "
                            "FROM primitive p");

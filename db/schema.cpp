@@ -94,6 +94,29 @@ CREATE TABLE generation_log (
 ) STRICT;
 )sql";
 
+// Migration 3: curation with plain SQL needs no PRAGMA. The sqlite3 shell starts with foreign
+// keys off, so a curator's `DELETE FROM primitive ...` used to leave its bins behind (the cascade
+// never ran): SQL over primitive_bin then counted states of primitives that were gone, and
+// `mppi-db check` reported every one. Triggers fire whatever the pragma says; with foreign keys
+// on, the cascade has already done their work and they delete nothing. Rows orphaned before are
+// unreachable (no primitive or model refers to them) and are dropped once, here.
+const char* const kMigration3 = R"sql(
+DELETE FROM primitive WHERE model_id NOT IN (SELECT id FROM drone_model);
+DELETE FROM primitive_bin WHERE model_id NOT IN (SELECT id FROM drone_model)
+                             OR primitive_id NOT IN (SELECT id FROM primitive);
+DELETE FROM generation_log WHERE model_id NOT IN (SELECT id FROM drone_model);
+UPDATE generation_log SET primitive_id = NULL WHERE primitive_id NOT IN (SELECT id FROM primitive);
+CREATE TRIGGER primitive_deleted AFTER DELETE ON primitive BEGIN
+  DELETE FROM primitive_bin WHERE primitive_id = OLD.id;
+  UPDATE generation_log SET primitive_id = NULL WHERE primitive_id = OLD.id;
+END;
+CREATE TRIGGER drone_model_deleted AFTER DELETE ON drone_model BEGIN
+  DELETE FROM primitive WHERE model_id = OLD.id;
+  DELETE FROM primitive_bin WHERE model_id = OLD.id;
+  DELETE FROM generation_log WHERE model_id = OLD.id;
+END;
+)sql";
+
 }  // namespace
 
 void migrate(SQLite::Database& db) {
@@ -105,6 +128,7 @@ void migrate(SQLite::Database& db) {
   SQLite::Transaction tx(db);
   if (version < 1) db.exec(kMigration1);
   if (version < 2) db.exec(kMigration2);
+  if (version < 3) db.exec(kMigration3);
   db.exec("PRAGMA user_version = " + std::to_string(kSchemaVersion));
   db.exec("PRAGMA application_id = " + std::to_string(kApplicationId));
   tx.commit();
@@ -127,9 +151,11 @@ SQLite::Database openPrimitiveDatabase(const std::string& path, OpenMode mode) {
     if (mode != OpenMode::kReadOnly) {
       db.exec("PRAGMA journal_mode = WAL");
       migrate(db);
-    } else if (db.execAndGet("PRAGMA user_version").getInt() != kSchemaVersion) {
-      throw std::runtime_error(path + ": schema version " + std::to_string(db.execAndGet("PRAGMA user_version").getInt()) +
-                               " (expected " + std::to_string(kSchemaVersion) + "; open it read-write to migrate)");
+    } else if (const int v = db.execAndGet("PRAGMA user_version").getInt();
+               v < kOldestReadableSchemaVersion || v > kSchemaVersion) {
+      throw std::runtime_error(path + ": schema version " + std::to_string(v) + " (this build reads " +
+                               std::to_string(kOldestReadableSchemaVersion) + " to " + std::to_string(kSchemaVersion) +
+                               (v > kSchemaVersion ? ")" : "; open it read-write to migrate)"));
     }
     return db;
   } catch (const SQLite::Exception& e) {

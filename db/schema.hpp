@@ -8,7 +8,10 @@
 
 namespace mppi::db {
 
-constexpr int kSchemaVersion = 2;
+constexpr int kSchemaVersion = 3;
+/// A read-only connection also reads files this old: the migrations since add triggers for
+/// writers only (the shipped data/primitives.db is version 2 until something writes to it).
+constexpr int kOldestReadableSchemaVersion = 2;
 constexpr int kApplicationId = 0x4D505031;  // "MPP1"
 constexpr int kBusyTimeoutMs = 5000;
 

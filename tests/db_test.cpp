@@ -215,6 +215,47 @@ TEST_F(DbTest, DeletingAPrimitiveCascadesToItsBins) {
   EXPECT_EQ(db.execAndGet("SELECT count(*) FROM primitive_bin").getInt(), 0);
 }
 
+TEST_F(DbTest, DeletingWithForeignKeysOffAsTheSqliteShellDoesLeavesNoOrphans) {
+  std::vector<std::int64_t> ids;
+  { ids = freshStore()->importAll(synthetic(3, 7), 0.01f); }
+  SQLite::Database curator(path_, SQLite::OPEN_READWRITE);  // a plain connection: foreign keys off
+  ASSERT_EQ(curator.execAndGet("PRAGMA foreign_keys").getInt(), 0);
+  curator.exec(
+      "INSERT INTO generation_log (model_id, seed, status, primitive_id, flight_time_s, solve_time_s, "
+      "iterations) SELECT model_id, 1, 'stored', id, 1, 1, 1 FROM primitive WHERE id = " +
+      std::to_string(ids[1]));
+  curator.exec("DELETE FROM primitive WHERE id = " + std::to_string(ids[1]));
+  EXPECT_EQ(
+      curator.execAndGet("SELECT count(*) FROM primitive_bin WHERE primitive_id = " + std::to_string(ids[1])).getInt(),
+      0);
+  EXPECT_TRUE(curator.execAndGet("SELECT primitive_id FROM generation_log WHERE seed = 1").isNull());
+  EXPECT_GT(
+      curator.execAndGet("SELECT count(*) FROM primitive_bin WHERE primitive_id = " + std::to_string(ids[0])).getInt(),
+      0);
+  curator.exec("DELETE FROM drone_model WHERE name = 'thesis-sim'");
+  for (const char* table : {"primitive", "primitive_bin", "generation_log"})
+    EXPECT_EQ(curator.execAndGet(std::string("SELECT count(*) FROM ") + table).getInt(), 0) << table;
+}
+
+TEST_F(DbTest, AVersion2FileIsReadAsItIsAndMigratingItDropsItsOrphans) {
+  std::vector<std::int64_t> ids;
+  { ids = freshStore()->importAll(synthetic(2, 7), 0.01f); }
+  {  // what a version 2 file could hold: a primitive deleted by the sqlite3 shell, its bins left
+    SQLite::Database old(path_, SQLite::OPEN_READWRITE);
+    old.exec("DROP TRIGGER primitive_deleted; DROP TRIGGER drone_model_deleted; PRAGMA user_version = 2");
+    old.exec("DELETE FROM primitive WHERE id = " + std::to_string(ids[1]));
+  }
+  {
+    db::PrimitiveStore reader(path_, db::OpenMode::kReadOnly);  // read as it is, not migrated
+    EXPECT_EQ(reader.database().execAndGet("PRAGMA user_version").getInt(), 2);
+    EXPECT_FALSE(reader.check().empty());  // the orphaned bins
+  }
+  db::PrimitiveStore writer(path_, db::OpenMode::kReadWrite);
+  EXPECT_EQ(writer.database().execAndGet("PRAGMA user_version").getInt(), db::kSchemaVersion);
+  EXPECT_EQ(writer.check(), std::vector<std::string>{});
+  EXPECT_EQ(writer.stats("thesis-sim").primitives, 1);
+}
+
 TEST_F(DbTest, AFailedImportLeavesNothingBehind) {
   auto store = freshStore();
   auto raws = synthetic(3, 8);
