@@ -135,6 +135,7 @@ TEST_F(PrimitiveServiceTest, BadInputGetsInvalidArgumentOrNotFound) {
   EXPECT_EQ(query("thesis-sim", 1e300), grpc::StatusCode::INVALID_ARGUMENT);  // gave NaN states
   EXPECT_EQ(query("thesis-sim", 150.0), grpc::StatusCode::INVALID_ARGUMENT);  // a leg over 100 m
   EXPECT_EQ(query("no-such-drone", 4.0), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(query(std::string(9000, 'm'), 4.0), grpc::StatusCode::NOT_FOUND);  // was RESOURCE_EXHAUSTED
   EXPECT_EQ(query("thesis-sim", 4.0), grpc::StatusCode::OK);
   // Found by primitive_request_fuzz: a positive speed below float's range (1e-300) became 0 and
   // the fallback's sample count infinite (UB). Now refused, as is any below 0.5 m/s.
@@ -180,7 +181,7 @@ TEST_F(PrimitiveServiceTest, PrepareMissionNamesTheBadFieldAndSaysWhenTheServerS
     v1::PrepareMissionRequest req;
     req.set_model(model);
     req.set_name(name);
-    if (start) set(req.mutable_start_m(), 0, 0, 5);
+    if (start) set(req.mutable_start_m(), -4, 0, 5);
     for (int i = 0; i < waypoints; ++i) set(req.add_waypoints_m(), i == 1 ? x : 4.0 * i, i % 2 ? 3.0 : 0.0, 5.0);
     if (edit) edit(&req);
     grpc::ClientContext ctx;
@@ -203,6 +204,21 @@ TEST_F(PrimitiveServiceTest, PrepareMissionNamesTheBadFieldAndSaysWhenTheServerS
   EXPECT_EQ(prepare("thesis-sim", 4, 4.0, "two\nlines", true, &m), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(prepare("thesis-sim", 4, 4.0, std::string(101, 'n'), true, &m), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(prepare("no-such-drone", 4, 4.0, "", true, &m), grpc::StatusCode::NOT_FOUND);
+  // The fuzzer's findings: a 9000-character model name came back whole in the status (gRPC refused
+  // the oversized metadata with RESOURCE_EXHAUSTED); the message now quotes a shortened name.
+  EXPECT_EQ(prepare(std::string(9000, 'm'), 4, 4.0, "", true, &m), grpc::StatusCode::NOT_FOUND);
+  EXPECT_LT(m.size(), 200u) << m;
+  // A repeated waypoint has no flight to solve; one at the state bound would be solved and then
+  // refused while storing, so a mission keeps 100 m inside it.
+  EXPECT_EQ(prepare("thesis-sim", 4, 4.0, "", true, &m,
+                    [](v1::PrepareMissionRequest* r) { set(r->mutable_waypoints_m(1), 0.05, 0, 5); }),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(m.find("waypoints_m[1]: 0.05 m from the waypoint before"), std::string::npos) << m;
+  EXPECT_NE(m.find("at least 0.2 m apart"), std::string::npos) << m;
+  EXPECT_EQ(prepare("thesis-sim", 4, 4.0, "", true, &m,
+                    [](v1::PrepareMissionRequest* r) { set(r->mutable_start_m(), 9950, 0, 5); }),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(m.find("start_m must be finite with coordinates within +-9900 m"), std::string::npos) << m;
   // Obstacles are checked as a session's are.
   EXPECT_EQ(prepare("thesis-sim", 4, 4.0, "", true, &m,
                     [](v1::PrepareMissionRequest* r) {

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "db/track_seeding.hpp"
 #include "proto/wire/wire.hpp"
@@ -28,6 +29,14 @@ void fillTrajectory(std::int64_t id, const std::string& model, float step, const
   for (const auto& r : rotors) out->mutable_rotor_thrusts_n()->Add(r.begin(), r.end());
 }
 
+/// A mission's legs are at least this long: a repeated (or all but repeated) waypoint has no
+/// time-optimal flight to solve (the fuzzer's zero legs failed in the solver and the store with
+/// messages about bounds and CHECK constraints); 0.2 m is four of the seeding tolerance's 0.05 m.
+constexpr double kMinMissionLegM = 0.2;
+/// Its waypoints keep this far inside the state bound: the solved flight overshoots a waypoint
+/// (about a metre at 10 m/s) and every stored row must lie within +-kMaxAbsPositionM, so a course
+/// at the bound was accepted and then failed while storing.
+constexpr double kMissionBoundMarginM = 100.0;
 constexpr int kMaxMissionWaypoints = 64;  ///< 62 triplets, about a minute of solving on one core
 constexpr size_t kMaxMissionName = 100;
 
@@ -45,7 +54,7 @@ std::string missionName(const std::string& model, const core::Track& track, doub
 /// The course of a PrepareMission request, or why it is refused (""). `params`: how it will be
 /// solved, which an unnamed mission's name includes.
 std::string parseMission(const v1::PrepareMissionRequest& req, const db::SeedParams& params, core::Track* track) {
-  const double bound = RequestLimits{}.max_abs_position_m;
+  const double bound = RequestLimits{}.max_abs_position_m - kMissionBoundMarginM;
   if (!req.has_start_m()) return "start_m is required";
   if (!finiteWithin(req.start_m(), bound))
     return "start_m must be finite with coordinates within +-" + std::to_string(static_cast<int>(bound)) + " m";
@@ -59,8 +68,14 @@ std::string parseMission(const v1::PrepareMissionRequest& req, const db::SeedPar
              std::to_string(static_cast<int>(bound)) + " m";
     track->waypoints.push_back(wire::fromProto(req.waypoints_m(i)));
     const core::Vec3 before = i == 0 ? track->start : track->waypoints[i - 1];
-    if (core::norm(track->waypoints[i] - before) > kMaxLegM)
-      return "waypoints_m[" + std::to_string(i) + "]: consecutive waypoints at most 100 m apart";
+    const double leg = core::norm(track->waypoints[i] - before);
+    if (leg > kMaxLegM) return "waypoints_m[" + std::to_string(i) + "]: consecutive waypoints at most 100 m apart";
+    if (leg < kMinMissionLegM) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "]: %.3g m from %s; a mission's consecutive waypoints are at least %.1f m apart",
+                    leg, i == 0 ? "start_m" : "the waypoint before", kMinMissionLegM);
+      return "waypoints_m[" + std::to_string(i) + buf;
+    }
   }
   if (const grpc::Status st = parseMissionObstacles(req, RequestLimits{}, &track->obstacles); !st.ok())
     return st.error_message();
@@ -159,7 +174,8 @@ grpc::ServerUnaryReactor* PrimitiveService::QueryPrimitive(grpc::CallbackServerC
     return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "fallback_speed_m_s must be in [0.5, 50] (0: 4 m/s)"});
   const auto index = index_.snapshot();
   if (!index->hasModel(req->model()))
-    return finish(ctx, {grpc::StatusCode::NOT_FOUND, "model: no primitives for drone model '" + req->model() + "'"});
+    return finish(
+        ctx, {grpc::StatusCode::NOT_FOUND, "model: no primitives for drone model '" + logValue(req->model()) + "'"});
   const db::QueryResult r = index->query(req->model(), w1, w2, w3, static_cast<float>(speed));
   resp->set_source(toProto(r.source));
   resp->set_rotation_rad(r.rotation_rad);
@@ -262,7 +278,7 @@ grpc::ServerUnaryReactor* PrimitiveService::GetPrimitiveStats(grpc::CallbackServ
   if (!read.ok()) return finish(ctx, read);
   resp->set_index_data_version(index_.snapshot()->dataVersion());
   resp->set_index_error(index_.lastError());
-  if (!found) return finish(ctx, {grpc::StatusCode::NOT_FOUND, "model '" + req->model() + "' not found"});
+  if (!found) return finish(ctx, {grpc::StatusCode::NOT_FOUND, "model '" + logValue(req->model()) + "' not found"});
   return finish(ctx, grpc::Status::OK);
 }
 
@@ -320,7 +336,8 @@ grpc::ServerUnaryReactor* PrimitiveService::PrepareMission(grpc::CallbackServerC
   if (const std::string error = parseMission(*req, params, &track); !error.empty())
     return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, error});
   if (!index_.snapshot()->hasModel(req->model()))
-    return finish(ctx, {grpc::StatusCode::NOT_FOUND, "model: no drone model '" + req->model() + "' in the database"});
+    return finish(
+        ctx, {grpc::StatusCode::NOT_FOUND, "model: no drone model '" + logValue(req->model()) + "' in the database"});
   if (!missions_)
     return finish(ctx,
                   {grpc::StatusCode::FAILED_PRECONDITION, "this server prepares no missions: " + no_missions_reason_});
