@@ -1,5 +1,6 @@
 #include "core/mppi_settings.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -203,6 +204,11 @@ std::string validateSettings(const MppiSettings& settings) {
     return "settings.control_period_s must be at most horizon_steps * step_s (" +
            fmt(s.step_s * static_cast<float>(s.horizon_steps)) + " s)";
   return {};
+}
+
+double commandValidForS(const MppiSettings& s) {
+  const double step = s.step_s, horizon = step * s.horizon_steps;
+  return std::min(horizon, std::max(std::min(5, s.horizon_steps) * step, 2.0 * s.control_period_s));
 }
 
 std::string formatSetting(const MppiSettings& settings, const SettingSpec& spec) {

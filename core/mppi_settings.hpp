@@ -103,6 +103,11 @@ const SettingSpec& settingSpec(std::string_view name);
 
 /// Empty when valid, else a message naming the field (e.g. "settings.rollouts must be ...").
 std::string validateSettings(const MppiSettings& s);
+/// How long a command planned with `s` may be applied (Command.valid_for_s): five steps of the
+/// plan, or all of it when shorter, yet never less than two control periods. A bound shorter than
+/// the period (the fuzzer's period 0.3 s with 0.02 s steps gave 0.1 s) made a client fail safe
+/// between every two commands; two periods leave room for one late command.
+double commandValidForS(const MppiSettings& s);
 /// The value as the README shows it ("512", "diag(4, 3.5, 3.5, 1.5)").
 std::string formatSetting(const MppiSettings& s, const SettingSpec& spec);
 /// The markdown parameter table of the README.

@@ -31,6 +31,21 @@ TEST(MppiSettingsTable, InvalidValuesNameTheField) {
   EXPECT_NE(validateSettings(s).find("settings.control_period_s"), std::string::npos);
 }
 
+TEST(MppiSettingsTable, ACommandStaysValidForTwoControlPeriodsAndNoLongerThanThePlan) {
+  MppiSettings s;  // 20 steps of 0.05 s, 0.01 s period: five steps
+  s.step_s = 0.05f;
+  s.horizon_steps = 20;
+  s.control_period_s = 0.01f;
+  EXPECT_NEAR(commandValidForS(s), 0.25, 1e-6);
+  s.step_s = 0.02f;  // the fuzzer's case: five steps (0.1 s) are shorter than the period
+  s.control_period_s = 0.3f;
+  ASSERT_EQ(validateSettings(s), "");
+  EXPECT_NEAR(commandValidForS(s), 0.4, 1e-6);  // the whole plan, two periods would be 0.6 s
+  s.horizon_steps = 3;                          // a plan shorter than five steps
+  s.control_period_s = 0.01f;
+  EXPECT_NEAR(commandValidForS(s), 0.06, 1e-6);
+}
+
 TEST(MppiSettingsTable, EveryRowHasAUniqueNameAnAccessorAndADefaultInsideItsRange) {
   std::set<std::string> names;
   for (const SettingSpec& spec : settingSpecs()) {
