@@ -24,23 +24,45 @@ TEST(Admission, EachCapRefusesNamingItselfAndAReleaseFreesItsShare) {
   limits.max_total_work = 1500;
   Admission a(limits);
   std::uint64_t s1 = 0, s2 = 0, s3 = 0, s4 = 0;
-  grpc::Status st = a.admit("ipv4:10.0.0.1:4000", 2000, nullptr, &s1);
+  ASSERT_TRUE(a.open("ipv4:10.0.0.1:4000", nullptr, {}, &s1).ok());
+  grpc::Status st = a.admitWork(s1, 2000);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   EXPECT_NE(st.error_message().find("max_work_per_session"), std::string::npos);
-  EXPECT_EQ(s1, 0u);
-  ASSERT_TRUE(a.admit("ipv4:10.0.0.1:4000", 600, nullptr, &s1).ok());
-  ASSERT_TRUE(a.admit("ipv4:10.0.0.1:4001", 600, nullptr, &s2).ok());  // same host, other port
-  st = a.admit("ipv4:10.0.0.1:4002", 100, nullptr, &s3);
+  EXPECT_DOUBLE_EQ(a.totalWork(), 0);
+  ASSERT_TRUE(a.admitWork(s1, 600).ok());
+  ASSERT_TRUE(a.open("ipv4:10.0.0.1:4001", nullptr, {}, &s2).ok());  // same host, other port
+  ASSERT_TRUE(a.admitWork(s2, 600).ok());
+  // A stream counts from its opening, before any config: the per-peer cap refuses the third.
+  st = a.open("ipv4:10.0.0.1:4002", nullptr, {}, &s3);
   EXPECT_NE(st.error_message().find("max_sessions_per_peer"), std::string::npos) << st.error_message();
-  st = a.admit("ipv4:10.0.0.2:4000", 600, nullptr, &s3);
+  EXPECT_EQ(s3, 0u);
+  ASSERT_TRUE(a.open("ipv4:10.0.0.2:4000", nullptr, {}, &s3).ok());
+  st = a.admitWork(s3, 600);
   EXPECT_NE(st.error_message().find("max_total_work"), std::string::npos) << st.error_message();
-  ASSERT_TRUE(a.admit("ipv4:10.0.0.2:4000", 300, nullptr, &s3).ok());
-  st = a.admit("ipv4:10.0.0.3:4000", 1, nullptr, &s4);
+  ASSERT_TRUE(a.admitWork(s3, 300).ok());
+  st = a.open("ipv4:10.0.0.3:4000", nullptr, {}, &s4);
   EXPECT_NE(st.error_message().find("max_sessions:"), std::string::npos) << st.error_message();
   a.release(s1);
   EXPECT_EQ(a.sessions(), 2);
   EXPECT_DOUBLE_EQ(a.totalWork(), 900);
-  EXPECT_TRUE(a.admit("ipv4:10.0.0.1:4003", 600, nullptr, &s4).ok());
+  ASSERT_TRUE(a.open("ipv4:10.0.0.1:4003", nullptr, {}, &s4).ok());
+  EXPECT_TRUE(a.admitWork(s4, 600).ok());
+}
+
+TEST(Admission, AnIdleStreamIsClosedByItsOwnCallbackOnce) {
+  AdmissionLimits limits;
+  limits.idle_timeout_s = 5.0;
+  Admission a(limits);
+  int closes = 0;
+  std::uint64_t id = 0;
+  ASSERT_TRUE(a.open(
+                   "ipv4:10.0.0.1:4000", nullptr, [&] { return ++closes > 0; }, &id)
+                  .ok());
+  const auto now = Admission::Clock::now();
+  EXPECT_EQ(a.cancelIdle(now + std::chrono::seconds(1)), 0);
+  EXPECT_EQ(a.cancelIdle(now + std::chrono::seconds(10)), 1);
+  EXPECT_EQ(a.cancelIdle(now + std::chrono::seconds(20)), 0);  // once
+  EXPECT_EQ(closes, 1);
 }
 
 TEST(Admission, PeerHostDropsThePort) {
@@ -104,14 +126,51 @@ TEST_F(AdmissionServiceTest, ASilentSessionIsClosedAfterTheIdleTimeoutAndCounted
   ASSERT_TRUE(stream->Read(&r));
   ASSERT_TRUE(r.has_accepted());
   EXPECT_EQ(service_->admission().sessions(), 1);
-  // No state follows: the server cancels the stream (the read ends), whatever the machine's speed.
+  // No state follows: the server ends the stream (the read ends), whatever the machine's speed,
+  // with a status that says why (it was a bare CANCELLED, "Cancelled on the server side").
   EXPECT_FALSE(stream->Read(&r));
-  EXPECT_EQ(stream->Finish().error_code(), grpc::StatusCode::CANCELLED);
+  const grpc::Status st = stream->Finish();
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  EXPECT_NE(st.error_message().find("idle: no message for 0.2 s"), std::string::npos) << st.error_message();
   // The count and OnDone's release follow the cancellation the client already saw.
   for (int i = 0;
        i < 1000 && (service_->admission().sessions() != 0 || counter("mppi_sessions_closed_idle_total") < 1.0); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   EXPECT_EQ(counter("mppi_sessions_closed_idle_total"), 1.0);
+  EXPECT_EQ(service_->admission().sessions(), 0);
+}
+
+TEST_F(AdmissionServiceTest, AStreamThatNeverSendsAConfigCountsAndIsClosedWhenIdle) {
+  AdmissionLimits limits;
+  limits.idle_timeout_s = 0.2;
+  limits.max_sessions_per_peer = 1;
+  start(limits);
+  auto stub = v1::ControlService::NewStub(channel_);
+  grpc::ClientContext silent_ctx;
+  silent_ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));  // only a backstop
+  auto silent = stub->Control(&silent_ctx);
+  // The stream registers as it opens; wait for that (no message is needed for it).
+  for (int i = 0; i < 1000 && service_->admission().sessions() == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  {  // a second stream of the same host is over the per-peer cap at once
+    grpc::ClientContext ctx;
+    auto second = stub->Control(&ctx);
+    v1::ControlResponse r;
+    EXPECT_FALSE(second->Read(&r));
+    const grpc::Status st = second->Finish();
+    if (st.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) {
+      EXPECT_NE(st.error_message().find("max_sessions_per_peer"), std::string::npos) << st.error_message();
+    } else {  // the silent stream was closed for idling first (a very slow machine): then it had to be
+      EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << st.error_message();
+    }
+  }
+  v1::ControlResponse r;
+  EXPECT_FALSE(silent->Read(&r));
+  const grpc::Status st = silent->Finish();
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << st.error_message();
+  EXPECT_NE(st.error_message().find("idle: no message"), std::string::npos) << st.error_message();
+  for (int i = 0; i < 1000 && service_->admission().sessions() != 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   EXPECT_EQ(service_->admission().sessions(), 0);
 }
 

@@ -1,6 +1,7 @@
 #include "server/service/admission.hpp"
 
 #include <cstdio>
+#include <utility>
 
 namespace mppi::service {
 
@@ -24,14 +25,10 @@ std::string number(double v) {
 grpc::Status exhausted(const std::string& message) { return {grpc::StatusCode::RESOURCE_EXHAUSTED, message}; }
 }  // namespace
 
-grpc::Status Admission::admit(const std::string& peer, double work, grpc::CallbackServerContext* context,
-                              std::uint64_t* id) {
+grpc::Status Admission::open(const std::string& peer, grpc::CallbackServerContext* context, CloseIdle close_idle,
+                             std::uint64_t* id) {
   const std::string host = peerHost(peer);
   std::lock_guard<std::mutex> lock(mutex_);
-  if (limits_.max_work_per_session > 0.0 && work > limits_.max_work_per_session)
-    return exhausted("max_work_per_session: K * N * (1 + obstacles) = " + number(work) +
-                     " is over the server's limit of " + number(limits_.max_work_per_session) +
-                     " (lower rollouts, horizon_steps or obstacles)");
   if (limits_.max_sessions > 0 && static_cast<int>(sessions_.size()) >= limits_.max_sessions)
     return exhausted("max_sessions: the server runs its limit of " + std::to_string(limits_.max_sessions) +
                      " sessions");
@@ -40,13 +37,27 @@ grpc::Status Admission::admit(const std::string& peer, double work, grpc::Callba
       peer_count->second >= limits_.max_sessions_per_peer)
     return exhausted("max_sessions_per_peer: " + host + " already runs " + std::to_string(peer_count->second) +
                      " sessions");
-  if (limits_.max_total_work > 0.0 && total_work_ + work > limits_.max_total_work)
-    return exhausted("max_total_work: the admitted sessions use " + number(total_work_) + " of " +
-                     number(limits_.max_total_work) + "; this one needs " + number(work));
   *id = ++next_id_;
-  sessions_[*id] = {host, work, Clock::now(), context, false};
+  sessions_[*id] = {host, 0.0, Clock::now(), context, std::move(close_idle), false};
   ++per_peer_[host];
-  total_work_ += work;
+  return grpc::Status::OK;
+}
+
+grpc::Status Admission::admitWork(std::uint64_t id, double work) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = sessions_.find(id);
+  if (it == sessions_.end()) return {grpc::StatusCode::INTERNAL, "admission: the stream was not registered"};
+  if (limits_.max_work_per_session > 0.0 && work > limits_.max_work_per_session)
+    return exhausted("max_work_per_session: K * N * (1 + obstacles) = " + number(work) +
+                     " is over the server's limit of " + number(limits_.max_work_per_session) +
+                     " (lower rollouts, horizon_steps or obstacles)");
+  const double others = total_work_ - it->second.work;
+  if (limits_.max_total_work > 0.0 && others + work > limits_.max_total_work)
+    return exhausted("max_total_work: the admitted sessions use " + number(others) + " of " +
+                     number(limits_.max_total_work) + "; this one needs " + number(work));
+  total_work_ = others + work;
+  it->second.work = work;
+  it->second.last_activity = Clock::now();
   return grpc::Status::OK;
 }
 
@@ -73,8 +84,8 @@ int Admission::cancelIdle(Clock::time_point now) {
   std::lock_guard<std::mutex> lock(mutex_);
   for (auto& [id, e] : sessions_) {
     if (e.cancelled || now - e.last_activity <= timeout) continue;
-    // Under the mutex: release() (from OnDone, before the context is gone) waits for it.
-    e.context->TryCancel();
+    // Under the mutex: release() (from OnDone, before the stream is gone) waits for it.
+    if (!e.close_idle || !e.close_idle()) e.context->TryCancel();
     e.cancelled = true;
     ++cancelled;
   }

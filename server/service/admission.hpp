@@ -1,12 +1,14 @@
 #pragma once
 // Admission control and idle sessions (issue 12): the operator caps sessions, sessions per peer
 // and rollout work per session and in total; a session over a cap is refused with
-// RESOURCE_EXHAUSTED naming it. Every admitted session is registered with its last activity, so
-// one that sends no state for longer than the idle timeout is cancelled (and counted).
+// RESOURCE_EXHAUSTED naming it. Every stream is registered as it opens, before its config, with
+// its last activity, so that the caps count streams that never send a config and one that sends
+// nothing for longer than the idle timeout is closed (and counted) whether configured or not.
 #include <grpcpp/grpcpp.h>
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <string>
@@ -42,13 +44,22 @@ class Admission {
   Admission(const Admission&) = delete;
   Admission& operator=(const Admission&) = delete;
 
-  /// Registers a session, or returns a RESOURCE_EXHAUSTED status naming the limit (id untouched).
-  grpc::Status admit(const std::string& peer, double work, grpc::CallbackServerContext* context, std::uint64_t* id);
+  /// Called for an idle stream, under the admission's lock: true when it ended the stream with
+  /// its own status; false and the stream is cancelled instead (it was between a read and a write).
+  using CloseIdle = std::function<bool()>;
+  /// Registers a stream as it opens (work 0), or returns a RESOURCE_EXHAUSTED status naming the
+  /// session or per-peer cap (id untouched). A finding of the fuzzer: streams that never sent a
+  /// config were neither capped nor closed when idle, so a client could hold any number for good.
+  grpc::Status open(const std::string& peer, grpc::CallbackServerContext* context, CloseIdle close_idle,
+                    std::uint64_t* id);
+  /// The session's config: its work against the per-session and total caps (RESOURCE_EXHAUSTED
+  /// naming the cap, the stream's registration unchanged).
+  grpc::Status admitWork(std::uint64_t id, double work);
   /// The session sent something: its idle clock starts again.
   void touch(std::uint64_t id);
   /// Forgets a session (from its reactor's OnDone, before the context goes away).
   void release(std::uint64_t id);
-  /// Cancels every session idle for longer than the timeout; returns how many.
+  /// Closes every stream idle for longer than the timeout; returns how many.
   int cancelIdle(Clock::time_point now);
 
   const AdmissionLimits& limits() const { return limits_; }
@@ -61,6 +72,7 @@ class Admission {
     double work = 0.0;
     Clock::time_point last_activity;
     grpc::CallbackServerContext* context = nullptr;
+    CloseIdle close_idle;
     bool cancelled = false;
   };
   AdmissionLimits limits_;

@@ -1,5 +1,6 @@
 #include "server/service/control_session.hpp"
 
+#include <cstdio>
 #include <utility>
 
 #include "proto/wire/wire.hpp"
@@ -45,10 +46,39 @@ ReferenceChoice chooseReference(const core::MppiSettings& settings, const std::s
 
 ControlSession::ControlSession(ControlService& service, grpc::CallbackServerContext* context)
     : service_(service), context_(context), id_(service.nextSessionId()), peer_(service.peerName(context->peer())) {
+  const grpc::Status st = service_.admission().open(
+      peer_, context_, [this] { return closeIdle(); }, &admission_id_);
+  if (!st.ok()) {
+    reject(st);
+    return;
+  }
+  startRead();
+}
+
+void ControlSession::startRead() {
+  std::lock_guard<std::mutex> lock(finish_mutex_);
+  if (finished_) return;
+  reading_ = true;
   StartRead(&in_);
 }
 
+bool ControlSession::closeIdle() {
+  std::lock_guard<std::mutex> lock(finish_mutex_);
+  if (finished_ || !reading_) return false;
+  finished_ = true;
+  char timeout[32];
+  std::snprintf(timeout, sizeof timeout, "%g", service_.options().admission.idle_timeout_s);
+  Finish({grpc::StatusCode::DEADLINE_EXCEEDED, std::string("idle: no message for ") + timeout +
+                                                   " s (the server's --idle-timeout-s); the session is closed"});
+  return true;
+}
+
 void ControlSession::OnReadDone(bool ok) {
+  {
+    std::lock_guard<std::mutex> lock(finish_mutex_);
+    reading_ = false;
+    if (finished_) return;  // closed while idle: this read ends with ok = false, OnDone follows
+  }
   if (!ok) {  // the client closed its side: a normal end of session
     finish(grpc::Status::OK);
     return;
@@ -61,14 +91,15 @@ void ControlSession::OnReadDone(bool ok) {
   }
   switch (request_.request_case()) {
     case v1::ControlRequest::kConfig:
+      service_.admission().touch(admission_id_);
       handleConfig(request_.config());
       break;
     case v1::ControlRequest::kState:
-      if (admission_id_ != 0) service_.admission().touch(admission_id_);
+      service_.admission().touch(admission_id_);
       handleState(request_.state());
       break;
     case v1::ControlRequest::kUpdate:
-      if (admission_id_ != 0) service_.admission().touch(admission_id_);
+      service_.admission().touch(admission_id_);
       handleUpdate(request_.update());
       break;
     default:
@@ -95,7 +126,7 @@ void ControlSession::handleConfig(const v1::SessionConfig& config) {
   }
   const double work = sessionWork(parsed.settings.rollouts, parsed.settings.horizon_steps,
                                   static_cast<int>(parsed.task.obstacles.size()));
-  st = service_.admission().admit(peer_, work, context_, &admission_id_);
+  st = service_.admission().admitWork(admission_id_, work);
   if (!st.ok()) {
     reject(st);
     return;
@@ -241,8 +272,7 @@ void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64
   wire::toProto(step.reference_position, cmd->mutable_reference_position_m());
   cmd->set_throttle(core::thrustToThrottle(drone_, step.command.thrust));
   cmd->set_solve_duration_s(solve_s);
-  // The plan stays meaningful for a few steps; beyond that the client must fail safe.
-  cmd->set_valid_for_s(std::min(5, s.horizon_steps) * static_cast<double>(s.step_s));
+  cmd->set_valid_for_s(core::commandValidForS(s));
   cmd->set_next_waypoint(static_cast<std::uint32_t>(step.next_waypoint));
   cmd->set_waypoints_passed(static_cast<std::uint32_t>(step.waypoints_passed));
   cmd->set_min_cost(step.stats.weights.min_cost);
@@ -261,7 +291,7 @@ void ControlSession::OnWriteDone(bool ok) {
     service_.metrics().observeCommandWrite(secondsSince(write_started_));
     service_.metrics().observeControlLatency(secondsSince(state_received_));
   }
-  StartRead(&in_);
+  startRead();
 }
 
 void ControlSession::write() {
@@ -283,6 +313,7 @@ void ControlSession::reject(const grpc::Status& status) {
 }
 
 void ControlSession::finish(const grpc::Status& status) {
+  std::lock_guard<std::mutex> lock(finish_mutex_);
   if (finished_) return;
   finished_ = true;
   Finish(status);

@@ -4,6 +4,7 @@
 // then the next message is read. The stream's end (or an error status) ends the session.
 #include <chrono>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 
@@ -28,7 +29,11 @@ class ControlSession final : public grpc::ServerBidiReactor<grpc::ByteBuffer, gr
   void solve(core::State state, std::uint64_t sequence, std::int64_t stamp_ns, std::optional<double> latency_s);
   void reject(const grpc::Status& status);
   void finish(const grpc::Status& status);
-  void write();  ///< serializes response_ and starts its write
+  void write();      ///< serializes response_ and starts its write
+  void startRead();  ///< the next message, unless the session has finished
+  /// The idle timeout (Admission's thread): finishes the stream with a status that says so when it
+  /// waits for a message; false when a solve or write is in flight (the stream is cancelled then).
+  bool closeIdle();
 
   ControlService& service_;
   grpc::CallbackServerContext* context_;
@@ -49,6 +54,10 @@ class ControlSession final : public grpc::ServerBidiReactor<grpc::ByteBuffer, gr
   bool bulk_ = false;  ///< more work than AdmissionLimits::bulk_work: solves at background priority
   std::uint64_t commands_ = 0;
   std::uint64_t deadline_misses_ = 0;
+  /// Guards finished_ and reading_: the idle timeout may finish the stream from another thread,
+  /// but only while a read is outstanding (gRPC allows a Finish then, never during a write).
+  std::mutex finish_mutex_;
+  bool reading_ = false;
   bool finished_ = false;
 };
 
