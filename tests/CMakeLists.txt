@@ -29,6 +29,8 @@ target_compile_definitions(service_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOUR
 # Forks a helper process: a binary of its own, which has one thread when it does.
 mppi_test(seeding_process_tests seeding_process_test.cpp)
 target_link_libraries(seeding_process_tests PRIVATE mppi_generator)
+mppi_test(mission_queue_tests mission_queue_test.cpp)
+target_link_libraries(mission_queue_tests PRIVATE mppi::service)
 
 add_test(NAME mission_prepare
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mission_prepare.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-sim>

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <iterator>
 #include <stdexcept>
 
 #include "server/service/log.hpp"
@@ -35,16 +36,37 @@ MissionResult MissionQueue::stoppedResult() {
   return r;
 }
 
+MissionResult MissionQueue::cancelledResult() {
+  MissionResult r;
+  r.failure = MissionResult::Failure::kCancelled;
+  r.message = "the caller left before its turn";
+  return r;
+}
+
 bool MissionQueue::submit(core::Track track, db::SeedParams params, Done done, std::function<bool()> cancelled) {
+  std::deque<Mission> left;  // missions whose callers left, answered outside the lock
+  bool stopping = false, queued = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!stopping_) {
-      if (waiting_.size() >= max_waiting_) return false;
-      waiting_.push_back({std::move(track), std::move(params), std::move(done), std::move(cancelled)});
-      wake_.notify_one();
-      return true;
+    stopping = stopping_;
+    if (!stopping) {
+      // A full queue first drops the missions whose callers left: the fuzzer filled it with
+      // requests it then cancelled, and the queue refused everyone else until their turns came.
+      if (waiting_.size() >= max_waiting_) {
+        const auto gone = std::stable_partition(waiting_.begin(), waiting_.end(),
+                                                [](const Mission& m) { return !m.cancelled || !m.cancelled(); });
+        std::move(gone, waiting_.end(), std::back_inserter(left));
+        waiting_.erase(gone, waiting_.end());
+      }
+      queued = waiting_.size() < max_waiting_;
+      if (queued) {
+        waiting_.push_back({std::move(track), std::move(params), std::move(done), std::move(cancelled)});
+        wake_.notify_one();
+      }
     }
   }
+  for (Mission& m : left) answer(m, cancelledResult());
+  if (!stopping) return queued;
   done(stoppedResult());
   return true;
 }
@@ -62,9 +84,7 @@ void MissionQueue::serve() {
     const auto t0 = std::chrono::steady_clock::now();
     MissionResult r;
     if (m.cancelled && m.cancelled()) {
-      r.failure = MissionResult::Failure::kCancelled;
-      r.message = "the caller left before its turn";
-      answer(m, std::move(r));
+      answer(m, cancelledResult());
       continue;
     }
     try {

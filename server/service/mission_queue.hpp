@@ -45,7 +45,8 @@ class MissionQueue {
   /// still waiting, and each one submitted later, with kSolverGone. Any thread; idempotent.
   void stop();
 
-  /// Queues a mission; false (and `done` never called) when max_waiting are already waiting.
+  /// Queues a mission; false (and `done` never called) when max_waiting are already waiting
+  /// whose callers are still there (a full queue answers those that left kCancelled first).
   /// `cancelled` is asked when its turn comes: a caller that left is answered kCancelled
   /// instead of keeping the solver (one mission at a time) from the others.
   bool submit(core::Track track, db::SeedParams params, Done done, std::function<bool()> cancelled = {});
@@ -60,6 +61,7 @@ class MissionQueue {
   void serve();
   static void answer(Mission& m, MissionResult r);
   static MissionResult stoppedResult();
+  static MissionResult cancelledResult();
 
   db::SeedingProcess& solver_;
   db::LivePrimitiveIndex& index_;

@@ -1,0 +1,79 @@
+// service::MissionQueue: a full queue first drops the missions whose callers left (a fuzzer
+// finding: requests sent and then cancelled kept everyone else out until their turns came). Its
+// own test executable: the seeding helper is forked, which is only safe while the process has
+// one thread. No mission here is solved; the worker is held inside the first one's cancel check.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <filesystem>
+#include <future>
+#include <memory>
+
+#include "core/drone_model.hpp"
+#include "db/primitive_store.hpp"
+#include "db/seeding_process.hpp"
+#include "server/service/mission_queue.hpp"
+
+namespace mppi {
+namespace {
+
+namespace fs = std::filesystem;
+using Failure = service::MissionResult::Failure;
+
+TEST(MissionQueue, AFullQueueDropsTheMissionsWhoseCallersLeftBeforeRefusingANewOne) {
+  const std::string path = (fs::temp_directory_path() / ("mppi-queue-" + std::to_string(::getpid()) + ".db")).string();
+  fs::remove(path);
+  {
+    db::PrimitiveStore store(path, db::OpenMode::kCreate);
+    store.putModel(*core::findDronePreset("thesis-sim"), db::BinParams{});
+  }
+  db::SeedingProcess solver(path);  // forked before any thread starts
+  db::LivePrimitiveIndex index(path);
+  {
+    service::MissionQueue queue(solver, index, /*max_waiting=*/2);
+    core::Track track;
+    track.start = {0, 0, 5};
+    track.waypoints = {{4, 0, 5}, {7, 3, 5}, {5, 7, 6}};
+
+    // The first mission holds the worker in its cancel check until the test lets it go.
+    std::promise<void> worker_inside, release;
+    std::shared_future<void> released = release.get_future().share();
+    std::promise<Failure> first;
+    ASSERT_TRUE(queue.submit(
+        track, {}, [&](service::MissionResult r) { first.set_value(r.failure); },
+        [&] {
+          worker_inside.set_value();
+          released.wait();
+          return true;
+        }));
+    worker_inside.get_future().wait();
+
+    // Two wait, and their callers leave; the queue is full.
+    std::atomic<bool> left{false};
+    std::promise<Failure> a, b;
+    ASSERT_TRUE(queue.submit(
+        track, {}, [&](service::MissionResult r) { a.set_value(r.failure); }, [&] { return left.load(); }));
+    ASSERT_TRUE(queue.submit(
+        track, {}, [&](service::MissionResult r) { b.set_value(r.failure); }, [&] { return left.load(); }));
+    std::atomic<int> refused_calls{0};
+    EXPECT_FALSE(queue.submit(
+        track, {}, [&](service::MissionResult) { ++refused_calls; }, [] { return false; }))
+        << "two callers still wait: the queue is full";
+    left = true;
+    // Now the full queue answers the two that left and takes the new mission.
+    std::promise<Failure> c;
+    EXPECT_TRUE(queue.submit(
+        track, {}, [&](service::MissionResult r) { c.set_value(r.failure); }, [] { return true; }));
+    EXPECT_EQ(a.get_future().get(), Failure::kCancelled);
+    EXPECT_EQ(b.get_future().get(), Failure::kCancelled);
+    release.set_value();
+    EXPECT_EQ(first.get_future().get(), Failure::kCancelled);
+    EXPECT_EQ(c.get_future().get(), Failure::kCancelled);  // its caller left too, when its turn came
+    EXPECT_EQ(refused_calls.load(), 0) << "a refused mission is never answered";
+  }
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(path + suffix);
+}
+
+}  // namespace
+}  // namespace mppi
