@@ -1,6 +1,7 @@
 #include "core/drone_model.hpp"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 
 namespace mppi::core {
@@ -36,6 +37,27 @@ DroneParameters mrsX500Drone() {  // Table 5.6; throttle curve from the MRS simu
 }
 
 }  // namespace
+
+std::string droneDifference(const DroneParameters& a, const DroneParameters& b) {
+  const struct {
+    const char* field;
+    float a, b;
+  } fields[] = {{"mass_kg", a.mass_kg, b.mass_kg},
+                {"arm_length_m", a.arm_length_m, b.arm_length_m},
+                {"torque_constant_m", a.torque_constant_m, b.torque_constant_m},
+                {"inertia_kg_m2.x", a.inertia_kg_m2.x, b.inertia_kg_m2.x},
+                {"inertia_kg_m2.y", a.inertia_kg_m2.y, b.inertia_kg_m2.y},
+                {"inertia_kg_m2.z", a.inertia_kg_m2.z, b.inertia_kg_m2.z},
+                {"rotor_thrust_min_n", a.rotor_thrust_min_n, b.rotor_thrust_min_n},
+                {"rotor_thrust_max_n", a.rotor_thrust_max_n, b.rotor_thrust_max_n},
+                {"body_rate_xy_max_rad_s", a.body_rate_xy_max_rad_s, b.body_rate_xy_max_rad_s},
+                {"body_rate_z_max_rad_s", a.body_rate_z_max_rad_s, b.body_rate_z_max_rad_s},
+                {"gravity_m_s2", a.gravity_m_s2, b.gravity_m_s2}};
+  for (const auto& f : fields)
+    if (std::fabs(f.a - f.b) > 1e-3f * std::max(std::fabs(f.a), std::fabs(f.b)))
+      return std::string(f.field) + " " + std::to_string(f.a) + " against " + std::to_string(f.b);
+  return "";
+}
 
 std::string validateDroneParameters(const DroneParameters& p) {
   // Physical ranges, not just "finite and > 0": an inertia of 1e-30 is finite and positive and

@@ -53,6 +53,12 @@ struct DroneModel {
 /// names the offending field (used for INVALID_ARGUMENT at the service boundary).
 std::string validateDroneParameters(const DroneParameters& p);
 
+/// Where `a` is not the drone `b` ("mass_kg 3.000000 against 2.000000": the first parameter of
+/// its dynamics off by more than 0.1 %), or "" when it is. Neither the name nor the throttle map
+/// (which only converts the command for the client) is compared. Primitives are found by the
+/// model's name, so a model that borrows a preset's name must be that drone.
+std::string droneDifference(const DroneParameters& a, const DroneParameters& b);
+
 /// Builds the derived model (inverts the allocation matrix). Expects validated parameters.
 DroneModel makeDroneModel(const DroneParameters& p);
 

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/drone_model.hpp"
 #include "core/text_file.hpp"
 #include "sim_client/airframe.hpp"
 #include "sim_client/realistic_plant.hpp"
@@ -83,6 +84,23 @@ TEST(RealisticPlant, RateStepsMatchTheReferenceTable) {
     EXPECT_NEAR(r.overshoot, row.overshoot, 0.05);
     EXPECT_NEAR(r.settling, row.settling, 0.4 * row.settling);
   }
+}
+
+// The session model derived from a shipped airframe file against its preset: the thesis drone's
+// file is its preset; the x500's plant has the reference data's yaw coefficient, not Table 5.6's
+// (the model error the realistic plant flies with), so a model derived from it is another drone
+// and may not borrow the preset's name (and primitives) - nor may one with 1 % more mass.
+TEST(RealisticPlant, AModelDerivedFromAnAirframeFileIsItsPresetOnlyWhereTheirDynamicsAgree) {
+  auto derived = [](const std::string& name) {
+    return controllerModel(loadAirframe(std::string(MPPI_SOURCE_DIR) + "/data/airframes/" + name + ".json"));
+  };
+  const core::DroneParameters thesis = derived("thesis-sim");
+  EXPECT_EQ(core::droneDifference(thesis, *core::findDronePreset("thesis-sim")), "");
+  EXPECT_EQ(core::droneDifference(derived("mrs-x500"), *core::findDronePreset("mrs-x500")),
+            "torque_constant_m 0.031500 against 0.070000");
+  core::DroneParameters heavier = thesis;
+  heavier.mass_kg *= 1.01f;
+  EXPECT_EQ(core::droneDifference(heavier, *core::findDronePreset("thesis-sim")).rfind("mass_kg ", 0), 0u);
 }
 
 TEST(RealisticPlant, HoversAtTheStatedThrottle) {

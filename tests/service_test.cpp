@@ -298,6 +298,17 @@ TEST_F(ControlServiceTest, UnknownPresetBadModelAndUnknownBackendAreInvalid) {
   c = config();
   c.mutable_config()->set_backend("tpu");
   expectStatus(exchange({c}), grpc::StatusCode::INVALID_ARGUMENT, "config.backend");
+  // A model named like a preset would fly the preset's primitives: only with its parameters.
+  core::DroneParameters lookalike = *core::findDronePreset("thesis-sim");
+  c = config();
+  wire::toProto(lookalike, c.mutable_config()->mutable_model());
+  int commands = 0;
+  EXPECT_TRUE(exchange({c, state()}, &commands).ok());
+  EXPECT_EQ(commands, 1);
+  lookalike.mass_kg *= 1.5f;
+  wire::toProto(lookalike, c.mutable_config()->mutable_model());
+  expectStatus(exchange({c, state()}), grpc::StatusCode::INVALID_ARGUMENT,
+               "config.model.name: 'thesis-sim' is a preset's name");
 }
 
 TEST_F(ControlServiceTest, BadObstacleIsInvalid) {
