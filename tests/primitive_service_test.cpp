@@ -136,6 +136,7 @@ TEST_F(PrimitiveServiceTest, BadInputGetsInvalidArgumentOrNotFound) {
   EXPECT_EQ(query("thesis-sim", 150.0), grpc::StatusCode::INVALID_ARGUMENT);  // a leg over 100 m
   EXPECT_EQ(query("no-such-drone", 4.0), grpc::StatusCode::NOT_FOUND);
   EXPECT_EQ(query(std::string(9000, 'm'), 4.0), grpc::StatusCode::NOT_FOUND);  // was RESOURCE_EXHAUSTED
+  EXPECT_EQ(query("thesis-sim", 0.1), grpc::StatusCode::INVALID_ARGUMENT);     // w1 and w2 all but the same
   EXPECT_EQ(query("thesis-sim", 4.0), grpc::StatusCode::OK);
   // Found by primitive_request_fuzz: a positive speed below float's range (1e-300) became 0 and
   // the fallback's sample count infinite (UB). Now refused, as is any below 0.5 m/s.

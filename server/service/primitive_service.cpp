@@ -29,10 +29,11 @@ void fillTrajectory(std::int64_t id, const std::string& model, float step, const
   for (const auto& r : rotors) out->mutable_rotor_thrusts_n()->Add(r.begin(), r.end());
 }
 
-/// A mission's legs are at least this long: a repeated (or all but repeated) waypoint has no
-/// time-optimal flight to solve (the fuzzer's zero legs failed in the solver and the store with
-/// messages about bounds and CHECK constraints); 0.2 m is four of the seeding tolerance's 0.05 m.
-constexpr double kMinMissionLegM = 0.2;
+/// A triplet's or mission's legs are at least this long: a repeated (or all but repeated)
+/// waypoint has no time-optimal flight (the fuzzer's zero legs failed in the solver and the store
+/// with messages about bounds and CHECK constraints, and w1 = w2 = w3 was answered with a stored
+/// primitive flying off somewhere); 0.2 m is four of the seeding tolerance's 0.05 m.
+constexpr double kMinLegM = 0.2;
 /// Its waypoints keep this far inside the state bound: the solved flight overshoots a waypoint
 /// (about a metre at 10 m/s) and every stored row must lie within +-kMaxAbsPositionM, so a course
 /// at the bound was accepted and then failed while storing.
@@ -70,10 +71,10 @@ std::string parseMission(const v1::PrepareMissionRequest& req, const db::SeedPar
     const core::Vec3 before = i == 0 ? track->start : track->waypoints[i - 1];
     const double leg = core::norm(track->waypoints[i] - before);
     if (leg > kMaxLegM) return "waypoints_m[" + std::to_string(i) + "]: consecutive waypoints at most 100 m apart";
-    if (leg < kMinMissionLegM) {
+    if (leg < kMinLegM) {
       char buf[160];
       std::snprintf(buf, sizeof buf, "]: %.3g m from %s; a mission's consecutive waypoints are at least %.1f m apart",
-                    leg, i == 0 ? "start_m" : "the waypoint before", kMinMissionLegM);
+                    leg, i == 0 ? "start_m" : "the waypoint before", kMinLegM);
       return "waypoints_m[" + std::to_string(i) + buf;
     }
   }
@@ -167,6 +168,9 @@ grpc::ServerUnaryReactor* PrimitiveService::QueryPrimitive(grpc::CallbackServerC
   if (core::norm(w2 - w1) > kMaxLegM || core::norm(w3 - w2) > kMaxLegM)
     return finish(ctx,
                   {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m: consecutive waypoints at most 100 m apart"});
+  if (core::norm(w2 - w1) < kMinLegM || core::norm(w3 - w2) < kMinLegM)
+    return finish(ctx,
+                  {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m: consecutive waypoints at least 0.2 m apart"});
   const double speed = req->fallback_speed_m_s() == 0.0 ? 4.0 : req->fallback_speed_m_s();
   // At least 0.5 m/s: a 100 m leg is then at most 20000 samples. A positive double below float's
   // range (the fuzzer's 1e-300) became 0 and the sample count infinite (UBSan: inf to int).
