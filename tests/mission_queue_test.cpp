@@ -41,7 +41,7 @@ TEST(MissionQueue, AFullQueueDropsTheMissionsWhoseCallersLeftBeforeRefusingANewO
     std::shared_future<void> released = release.get_future().share();
     std::promise<Failure> first;
     ASSERT_TRUE(queue.submit(
-        track, {}, [&](service::MissionResult r) { first.set_value(r.failure); },
+        track, {}, [&](const service::MissionResult& r) { first.set_value(r.failure); },
         [&] {
           worker_inside.set_value();
           released.wait();
@@ -53,18 +53,18 @@ TEST(MissionQueue, AFullQueueDropsTheMissionsWhoseCallersLeftBeforeRefusingANewO
     std::atomic<bool> left{false};
     std::promise<Failure> a, b;
     ASSERT_TRUE(queue.submit(
-        track, {}, [&](service::MissionResult r) { a.set_value(r.failure); }, [&] { return left.load(); }));
+        track, {}, [&](const service::MissionResult& r) { a.set_value(r.failure); }, [&] { return left.load(); }));
     ASSERT_TRUE(queue.submit(
-        track, {}, [&](service::MissionResult r) { b.set_value(r.failure); }, [&] { return left.load(); }));
+        track, {}, [&](const service::MissionResult& r) { b.set_value(r.failure); }, [&] { return left.load(); }));
     std::atomic<int> refused_calls{0};
     EXPECT_FALSE(queue.submit(
-        track, {}, [&](service::MissionResult) { ++refused_calls; }, [] { return false; }))
+        track, {}, [&](const service::MissionResult&) { ++refused_calls; }, [] { return false; }))
         << "two callers still wait: the queue is full";
     left = true;
     // Now the full queue answers the two that left and takes the new mission.
     std::promise<Failure> c;
     EXPECT_TRUE(queue.submit(
-        track, {}, [&](service::MissionResult r) { c.set_value(r.failure); }, [] { return true; }));
+        track, {}, [&](const service::MissionResult& r) { c.set_value(r.failure); }, [] { return true; }));
     EXPECT_EQ(a.get_future().get(), Failure::kCancelled);
     EXPECT_EQ(b.get_future().get(), Failure::kCancelled);
     release.set_value();

@@ -44,12 +44,15 @@ MissionResult MissionQueue::cancelledResult() {
 }
 
 bool MissionQueue::submit(core::Track track, db::SeedParams params, Done done, std::function<bool()> cancelled) {
-  std::deque<Mission> left;  // missions whose callers left, answered outside the lock
-  bool stopping = false, queued = false;
+  std::deque<Mission> left;     // missions whose callers left, answered outside the lock
+  std::deque<Mission> stopped;  // this one, when the solver is gone
+  bool queued = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    stopping = stopping_;
-    if (!stopping) {
+    Mission mission{std::move(track), std::move(params), std::move(done), std::move(cancelled)};
+    if (stopping_) {
+      stopped.push_back(std::move(mission));
+    } else {
       // A full queue first drops the missions whose callers left: the fuzzer filled it with
       // requests it then cancelled, and the queue refused everyone else until their turns came.
       if (waiting_.size() >= max_waiting_) {
@@ -60,15 +63,14 @@ bool MissionQueue::submit(core::Track track, db::SeedParams params, Done done, s
       }
       queued = waiting_.size() < max_waiting_;
       if (queued) {
-        waiting_.push_back({std::move(track), std::move(params), std::move(done), std::move(cancelled)});
+        waiting_.push_back(std::move(mission));
         wake_.notify_one();
       }
     }
   }
   for (Mission& m : left) answer(m, cancelledResult());
-  if (!stopping) return queued;
-  done(stoppedResult());
-  return true;
+  for (Mission& m : stopped) answer(m, stoppedResult());
+  return queued || !stopped.empty();
 }
 
 void MissionQueue::serve() {
