@@ -110,6 +110,9 @@ TEST_F(AdmissionServiceTest, ASessionOverTheWorkCapIsResourceExhaustedAndCounted
   const grpc::Status st = stream->Finish();
   EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   EXPECT_NE(st.error_message().find("max_work_per_session"), std::string::npos) << st.error_message();
+  // The stream was registered as it opened; OnDone releases it, after the client saw the status.
+  for (int i = 0; i < 1000 && service_->admission().sessions() != 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   EXPECT_EQ(service_->admission().sessions(), 0);
 }
 
@@ -151,7 +154,7 @@ TEST_F(AdmissionServiceTest, AStreamThatNeverSendsAConfigCountsAndIsClosedWhenId
   auto silent = stub->Control(&silent_ctx);
   // The stream registers as it opens; wait for that (no message is needed for it).
   for (int i = 0; i < 1000 && service_->admission().sessions() == 0; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   {  // a second stream of the same host is over the per-peer cap at once
     grpc::ClientContext ctx;
     auto second = stub->Control(&ctx);
