@@ -93,6 +93,12 @@ class AdmissionServiceTest : public ::testing::Test {
     return req;
   }
   double counter(const std::string& name) const { return harness_->metricSum(name); }
+  /// Waits until the server holds `n` streams: registration (at open) and release (OnDone) run
+  /// on the server's threads after what the client sees. 10 s is only a backstop.
+  void waitForSessions(int n) const {
+    for (int i = 0; i < 1000 && service_->admission().sessions() != n; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
 
   std::unique_ptr<test::ControlServiceHarness> harness_;
   service::ControlService* service_ = nullptr;
@@ -110,9 +116,7 @@ TEST_F(AdmissionServiceTest, ASessionOverTheWorkCapIsResourceExhaustedAndCounted
   const grpc::Status st = stream->Finish();
   EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   EXPECT_NE(st.error_message().find("max_work_per_session"), std::string::npos) << st.error_message();
-  // The stream was registered as it opened; OnDone releases it, after the client saw the status.
-  for (int i = 0; i < 1000 && service_->admission().sessions() != 0; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  waitForSessions(0);  // registered as it opened; OnDone releases it after the client saw the status
   EXPECT_EQ(service_->admission().sessions(), 0);
 }
 
@@ -153,8 +157,7 @@ TEST_F(AdmissionServiceTest, AStreamThatNeverSendsAConfigCountsAndIsClosedWhenId
   silent_ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));  // only a backstop
   auto silent = stub->Control(&silent_ctx);
   // The stream registers as it opens; wait for that (no message is needed for it).
-  for (int i = 0; i < 1000 && service_->admission().sessions() == 0; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  waitForSessions(1);
   {  // a second stream of the same host is over the per-peer cap at once
     grpc::ClientContext ctx;
     auto second = stub->Control(&ctx);
@@ -172,8 +175,7 @@ TEST_F(AdmissionServiceTest, AStreamThatNeverSendsAConfigCountsAndIsClosedWhenId
   const grpc::Status st = silent->Finish();
   EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << st.error_message();
   EXPECT_NE(st.error_message().find("idle: no message"), std::string::npos) << st.error_message();
-  for (int i = 0; i < 1000 && service_->admission().sessions() != 0; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  waitForSessions(0);
   EXPECT_EQ(service_->admission().sessions(), 0);
 }
 
