@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Issue 13's experiments on the realistic plant, against a running mppi-server (--primitive-db):
 #   table58     thesis Table 5.8: the x500 (Table 5.7 settings, estimation noise 1x) on eval-1 with
-#               the linear reference at rising speed (the thesis's n_steps 200..50 as speeds)
+#               the linear reference at rising speed (the thesis's n_steps 200..50 as speeds),
+#               and n_steps 80's speed with an acceleration-limited reference (6, 8 m/s^2)
 #   latency     the x500 on the evaluation tracks with 0/10/20/50 ms command latency, delay
 #               compensation off and on
 #   robustness  the x500 against mass error, drag, wind with gusts, estimation noise
@@ -18,7 +19,7 @@ while (($#)); do
     --server) server=$2; shift 2 ;;
     --runs) runs=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
-    -h|--help) sed -n 2,11p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,12p "$0"; exit 0 ;;
     *) parts+=("$1"); shift ;;
   esac
 done
@@ -81,6 +82,13 @@ for part in "${parts[@]}"; do
         speed=$(python3 -c "print(round(4.23 / ($n * 0.01), 2))")
         fly "t58-n$n" $((runs * 2)) "${x500[@]}" --track "${eval_tracks[0]}" --variants linear --reference-speed-m-s "$speed"
         configs+=("t58-n$n=n_steps $n ($speed m/s)")
+      done
+      # The same top speed as n_steps 80 with a reference that accelerates and brakes within
+      # A m/s^2 (reference_max_accel_m_s2) instead of jumping to full speed from rest.
+      for accel in 6 8; do
+        fly "t58-n80-a$accel" $((runs * 2)) "${x500[@]}" --track "${eval_tracks[0]}" --variants linear \
+          --reference-speed-m-s 5.29 --reference-max-accel-m-s2 "$accel"
+        configs+=("t58-n80-a$accel=n_steps 80 (5.29 m/s), reference within $accel m/s^2")
       done
       summarise table58 "${configs[@]}" ;;
     latency)
