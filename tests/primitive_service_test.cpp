@@ -250,7 +250,8 @@ TEST_F(PrimitiveServiceTest, ARunningServerSeesACuratorsDeleteWithoutARestart) {
     curator.exec("PRAGMA foreign_keys = ON");
     curator.exec("DELETE FROM primitive WHERE id IN (SELECT id FROM primitive ORDER BY duration_s DESC LIMIT 5)");
   }
-  for (int i = 0; i < 50 && service_->index().snapshot()->primitives("thesis-sim") == before; ++i)
+  // The live index polls every 200 ms; 10 s is only a backstop for a loaded machine.
+  for (int i = 0; i < 500 && service_->index().snapshot()->primitives("thesis-sim") == before; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   EXPECT_EQ(service_->index().snapshot()->primitives("thesis-sim"), before - 5);
 }

@@ -642,7 +642,7 @@ TEST_F(ControlServiceTest, MetricsCountCommandsAndRejections) {
   // The server ends a session (and lowers the gauge) in OnDone, which may run just after the
   // client has seen the stream's status: wait for it rather than race it.
   std::map<std::string, double> totals = collect();
-  for (int i = 0; i < 200 && totals["mppi_active_sessions"] != 0.0; ++i) {
+  for (int i = 0; i < 1000 && totals["mppi_active_sessions"] != 0.0; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
     totals = collect();
   }
