@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <iterator>
+#include <optional>
 #include <stdexcept>
 
 #include "server/service/log.hpp"
@@ -45,13 +46,13 @@ MissionResult MissionQueue::cancelledResult() {
 
 bool MissionQueue::submit(core::Track track, db::SeedParams params, Done done, std::function<bool()> cancelled) {
   std::deque<Mission> left;     // missions whose callers left, answered outside the lock
-  std::deque<Mission> stopped;  // this one, when the solver is gone
+  std::optional<Mission> stopped;  // this one, when the solver is gone
   bool queued = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     Mission mission{std::move(track), std::move(params), std::move(done), std::move(cancelled)};
     if (stopping_) {
-      stopped.push_back(std::move(mission));
+      stopped.emplace(std::move(mission));
     } else {
       // A full queue first drops the missions whose callers left: the fuzzer filled it with
       // requests it then cancelled, and the queue refused everyone else until their turns came.
@@ -69,8 +70,8 @@ bool MissionQueue::submit(core::Track track, db::SeedParams params, Done done, s
     }
   }
   for (Mission& m : left) answer(m, cancelledResult());
-  for (Mission& m : stopped) answer(m, stoppedResult());
-  return queued || !stopped.empty();
+  if (stopped) answer(*stopped, stoppedResult());
+  return queued || stopped.has_value();
 }
 
 void MissionQueue::serve() {

@@ -165,10 +165,11 @@ grpc::ServerUnaryReactor* PrimitiveService::QueryPrimitive(grpc::CallbackServerC
                                                            std::to_string(static_cast<int>(bound)) + " m"});
   const core::Vec3 w1 = wire::fromProto(req->w1_m()), w2 = wire::fromProto(req->w2_m()),
                    w3 = wire::fromProto(req->w3_m());
-  if (core::norm(w2 - w1) > kMaxLegM || core::norm(w3 - w2) > kMaxLegM)
+  const double leg12 = core::norm(w2 - w1), leg23 = core::norm(w3 - w2);
+  if (leg12 > kMaxLegM || leg23 > kMaxLegM)
     return finish(ctx,
                   {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m: consecutive waypoints at most 100 m apart"});
-  if (core::norm(w2 - w1) < kMinLegM || core::norm(w3 - w2) < kMinLegM)
+  if (leg12 < kMinLegM || leg23 < kMinLegM)
     return finish(ctx,
                   {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m: consecutive waypoints at least 0.2 m apart"});
   const double speed = req->fallback_speed_m_s() == 0.0 ? 4.0 : req->fallback_speed_m_s();

@@ -32,9 +32,9 @@ grpc::Status parseDrone(const v1::SessionConfig& config, core::DroneParameters* 
       if (p.name.empty()) p.name = "custom";
       const std::string error = core::validateDroneParameters(p);
       if (!error.empty()) return invalid("config.model." + error);
-      // Primitives and per-airframe settings are found by the model's name: a model named like a
-      // preset with other parameters would fly the preset's primitives for another drone (a
-      // fuzzer finding). The preset's own parameters under its name are fine.
+      // Primitives are found by the model's name: a model named like a preset with other
+      // parameters would fly the preset's primitives for another drone (a fuzzer finding). The
+      // preset's own parameters under its name are fine.
       if (const auto preset = core::findDronePreset(p.name)) {
         if (const std::string diff = core::droneDifference(p, *preset); !diff.empty())
           return invalid("config.model.name: '" + p.name + "' is a preset's name, but its " + diff +
