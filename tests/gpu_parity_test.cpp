@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <random>
 #include <vector>
@@ -100,6 +101,13 @@ double normRelativeError(const std::vector<float>& a, const std::vector<float>& 
   return std::sqrt(diff / ref);
 }
 
+/// The seed of a test's random problems: MPPI_TEST_SEED when set (to repeat a failure), else a
+/// fresh one. Every test traces it, so a failure names the seed that repeats it.
+unsigned testSeed() {
+  if (const char* given = std::getenv("MPPI_TEST_SEED")) return static_cast<unsigned>(std::strtoul(given, nullptr, 10));
+  return std::random_device{}();
+}
+
 /// Every kernel configuration the server offers (--cuda-block-threads, --cuda-input).
 std::vector<std::pair<std::string, CudaTuning>> kernelConfigurations() {
   return {{"128 threads, inputs inline", {128, CudaInputPath::kAuto}},
@@ -112,8 +120,7 @@ std::vector<std::pair<std::string, CudaTuning>> kernelConfigurations() {
 
 TEST(GpuParity, RolloutCostsAndUpdatedNominalMatchTheCpuBackend) {
   SKIP_WITHOUT_GPU();
-  std::random_device seed_source;
-  const unsigned seed = seed_source();  // fresh inputs every run; printed for reproduction
+  const unsigned seed = testSeed();  // printed below for reproduction
   std::mt19937 rng(seed);
   const auto model = test::thesisModel();
   ThreadPool pool(4);
@@ -203,7 +210,9 @@ TEST(GpuParity, RolloutCostsAndUpdatedNominalMatchTheCpuBackend) {
 
 TEST(GpuParity, BatchedSessionsWithDifferentKAndNGetWhatTheyGetAlone) {
   SKIP_WITHOUT_GPU();
-  std::mt19937 rng(std::random_device{}());
+  const unsigned seed = testSeed();
+  SCOPED_TRACE(testing::Message() << "MPPI_TEST_SEED=" << seed);
+  std::mt19937 rng(seed);
   for (const auto& [label, tuning] : kernelConfigurations()) {
     SCOPED_TRACE(label);
     CudaBatchRunner gpu(tuning);
@@ -240,7 +249,9 @@ TEST(GpuParity, BatchedSessionsWithDifferentKAndNGetWhatTheyGetAlone) {
 
 TEST(GpuParity, StoredAndRegeneratedInputsGiveTheSameBits) {
   SKIP_WITHOUT_GPU();
-  std::mt19937 rng(std::random_device{}());
+  const unsigned seed = testSeed();
+  SCOPED_TRACE(testing::Message() << "MPPI_TEST_SEED=" << seed);
+  std::mt19937 rng(seed);
   const auto model = test::thesisModel();
   CudaBatchRunner stored({128, CudaInputPath::kAuto, true}), regenerated({128, CudaInputPath::kAuto, false});
   // N = 200 at 128 threads needs 410 KB of rows: more than a block has, so that shape
@@ -272,7 +283,9 @@ TEST(GpuParity, StoredAndRegeneratedInputsGiveTheSameBits) {
 // either, as it would on GPU 0 and GPU 1 of one machine (issue 15 runs this on several GPUs).
 TEST(GpuParity, SessionsOnEveryListedGpuGetTheSameBits) {
   SKIP_WITHOUT_GPU();
-  std::mt19937 rng(std::random_device{}());
+  const unsigned seed = testSeed();
+  SCOPED_TRACE(testing::Message() << "MPPI_TEST_SEED=" << seed);
+  std::mt19937 rng(seed);
   ThreadPool pool(2);
   std::vector<int> gpus;
   for (int i = 0; i < std::max(2, cudaDeviceCount()); ++i) gpus.push_back(i % cudaDeviceCount());
