@@ -59,6 +59,7 @@ int main(int argc, char** argv) {
   CudaTuning tuning;
   app.add_flag("!--regenerate-inputs", tuning.store_inputs,
                "the update regenerates the inputs from their noise instead of reading them back from shared memory");
+  app.add_flag("!--no-split", tuning.split_rollouts, "one rollout a thread always (no split rollouts)");
   app.add_option("--block-threads", tuning.block_threads, "CUDA threads per block")
       ->capture_default_str()
       ->check(CLI::IsMember({32, 64, 128}));
@@ -75,8 +76,9 @@ int main(int argc, char** argv) {
   }
   std::vector<BatchTiming> timings;  // since the last clear()
   GpuBatcher batcher(std::make_unique<CudaBatchRunner>(tuning), [&](const BatchTiming& t) { timings.push_back(t); });
-  std::printf("device: %s, %d threads a block, lambda %g, inputs %s\n\n", info.description.c_str(),
-              tuning.block_threads, lambda, tuning.store_inputs ? "stored" : "regenerated");
+  std::printf("device: %s, %d threads a block, lambda %g, inputs %s, rollouts %s\n\n", info.description.c_str(),
+              tuning.block_threads, lambda, tuning.store_inputs ? "stored" : "regenerated",
+              tuning.split_rollouts ? "split where they fit" : "one a thread");
   std::printf("| K \\ N |");
   for (int n : ns) std::printf(" N=%d median [us] | N=%d p99 [us] |", n, n);
   std::printf("\n| --- |");

@@ -70,8 +70,8 @@ namespace detail {
 /// (docs/gpu.md, "Stored inputs"), the branches splitting the loop body. Obstacles are one of
 /// them: without any, the loop holds no collision test at all. It is its own type so that a GPU
 /// kernel can sum the costs on one warp while another integrates, with the very same terms in the
-/// very same order as the one-thread rollout below (docs/gpu.md, "Split rollouts": built, not yet
-/// run on a GPU).
+/// very same order as the one-thread rollout below (docs/gpu.md, "Split rollouts": the kernel
+/// that runs small batches).
 template <bool kStartTarget, bool kApproach, bool kObstacles>
 struct RolloutCost {
   float cost = 0.0f;

@@ -94,7 +94,7 @@ struct StatesThenCosts {
   }
 };
 
-// Split rollouts (docs/gpu.md, "Split rollouts": a GPU kernel built on this seam) reorder the
+// Split rollouts (docs/gpu.md, "Split rollouts": the GPU kernel of small batches, on this seam) reorder the
 // work, not the arithmetic: states computed first and costed afterwards give core::rollout's cost
 // bit for bit, with every combination of the optional terms (start target, c_p^w, obstacles).
 TEST(RolloutCost, StatesFirstThenCostsIsTheOneThreadRolloutBitForBit) {

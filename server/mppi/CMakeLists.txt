@@ -18,7 +18,13 @@ target_link_libraries(mppi_optimizer PUBLIC mppi::core Threads::Threads PRIVATE 
 if(MPPI_HAVE_CUDA)
   add_library(mppi_cuda STATIC cuda_batch_runner.cu)
   set_target_properties(mppi_cuda PROPERTIES CUDA_ARCHITECTURES "${CMAKE_CUDA_ARCHITECTURES}")
-  target_compile_options(mppi_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -Xptxas=-warn-spills>)
+  # No contraction of multiplies and adds into FMAs: where nvcc contracts depends on the code
+  # around the physics, so two kernels (split or not, inputs stored or regenerated) rounded one
+  # rollout differently and a drone's bits changed with its batch (docs/gpu.md, 2026-12-21). Each
+  # multiply and add rounded as written gives the same bits in every kernel, and is what the
+  # CPU backend computes too (x86-64 has no FMA in the baseline gcc targets).
+  target_compile_options(mppi_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -Xptxas=-warn-spills
+                                           --fmad=false>)
   target_link_libraries(mppi_cuda PUBLIC CUDA::cudart_static)
   # Fast math (approximate division, sqrt, exp, log; flush to zero) makes the iteration clearly
   # faster (docs/gpu.md, "Fast math"); the CPU/GPU parity tests pass with it.

@@ -8,23 +8,27 @@
 //      inside the launch, else with asynchronous 16-byte copies from device memory (or mapped
 //      host memory), all in flight at once;
 //   2. runs one rollout per thread with core::rollout, the function the CPU backend runs, each
-//      keeping the inputs it applied in a shared-memory row when the batch's rows fit;
-//   3. reduces its own rollouts to a partial log-sum-exp: its minimum cost rho_b, eta_b =
-//      sum exp(-(S_k - rho_b) / lambda), the sum of squares and sum_k w_k u_kj for every step j
-//      over the rollouts whose weight is not zero, their inputs read back from the rows (or,
-//      where the rows do not fit, regenerated from their noise counters: cheap with the
-//      thesis's lambda, where almost every weight underflows to zero, but with lambda 10 almost
-//      none does, and regenerating 32 rollouts' noise per lane cost 10 us of a 37 us iteration
-//      on an H100: docs/gpu.md, "Stored inputs");
-//   4. the last block of a drone to finish (an atomic counter) combines the partials,
-//      rescaling each by exp(-(rho_b - rho) / lambda), and writes the new nominal and the
+//      keeping the inputs it applied in a shared-memory row when the batch's rows fit; or, in
+//      a small batch, splits 32 rollouts over its warps (splitRollouts: the same functions);
+//   3. reduces each group of 32 rollouts (one warp's) to a partial log-sum-exp: its minimum
+//      cost rho_g, eta_g = sum exp(-(S_k - rho_g) / lambda), the sum of squares and
+//      sum_k w_k u_kj for every step j over the rollouts whose weight is not zero, their inputs
+//      read back from the rows (or, where the rows do not fit, regenerated from their noise
+//      counters: cheap with the thesis's lambda, where almost every weight underflows to zero,
+//      but with lambda 10 almost none does, and regenerating 32 rollouts' noise per lane cost
+//      10 us of a 37 us iteration on an H100: docs/gpu.md, "Stored inputs");
+//   4. the last block of a drone to finish (an atomic counter) combines the group partials,
+//      rescaling each by exp(-(rho_g - rho) / lambda), and writes the new nominal and the
 //      statistics straight into mapped host memory;
 //   5. every block, also one a drone with a smaller K does not need, counts itself done; the
 //      last one writes the batch's device time and the sequence number the host waits for. So
 //      the host sees the number only once no block of the launch reads its inputs any more, and
 //      may overwrite them for the next batch.
-// Nothing depends on the order in which blocks run or on the other drones of the batch, so a
-// drone gets bit-identical results alone and in any batch.
+// Nothing depends on the order in which blocks run, on the other drones of the batch or on
+// whether its blocks were split (groups of 32 either way, combined alike at one block size), so a
+// drone gets bit-identical results alone and in any batch of its runner. That holds for the
+// arithmetic too: the input path is a flag, not a template parameter, and nothing is contracted
+// into FMAs (server/mppi/CMakeLists.txt), so every kernel rounds a rollout alike.
 #include <cuda_pipeline_primitives.h>
 
 #include <climits>
@@ -32,6 +36,7 @@
 
 #include "core/rollout.hpp"
 #include "core/weights.hpp"
+#include "server/mppi/cuda_split_rollouts.cuh"
 #include "server/mppi/problem_layout.hpp"
 
 namespace mppi::cuda {
@@ -41,20 +46,21 @@ namespace mppi::cuda {
 struct DroneTask {
   core::RolloutProblem problem;  ///< K and lambda included
   RegionLayout layout;
-  int blocks;            ///< ceil(K / block threads)
-  int first_block;       ///< this drone's first entry in the block partials
-  int partial_controls;  ///< offset of its first block's partial sums (blocks x horizon)
+  int blocks;            ///< ceil(K / rollouts a block)
+  int groups;            ///< ceil(K / 32): the partials to combine
+  int first_group;       ///< this drone's first entry in the group partials
+  int partial_controls;  ///< offset of its first group's partial sums (groups x horizon)
   int output_controls;   ///< offset of its new nominal in the output controls
   int stats_index;
   int cost_offset;  ///< into the optional cost copy
 };
 
-/// One block's share of the weighting, relative to its own minimum cost.
+/// One group's share of the weighting (32 rollouts), relative to its own minimum cost.
 struct BlockPartial {
-  float min_cost;    ///< rho_b; +inf when no rollout of the block has a finite cost
-  float eta;         ///< sum of exp(-(S_k - rho_b) / lambda)
+  float min_cost;    ///< rho_g; +inf when no rollout of the group has a finite cost
+  float eta;         ///< sum of exp(-(S_k - rho_g) / lambda)
   float eta_sq;      ///< sum of their squares
-  float first_cost;  ///< the cost of the block's first rollout (S_0 for block 0)
+  float first_cost;  ///< the cost of the group's first rollout (S_0 for group 0)
   int best_rollout;
   int pad[3];
 };
@@ -100,6 +106,15 @@ struct BatchArgs {
   /// accesses fall in distinct banks.
   int stored_inputs_at;
   int stored_row;
+  /// Split rollouts (kernels with kSplit): the states the integrating warp hands to the costing
+  /// warp (SplitStates) at this shared byte offset, then the 32 costs.
+  int split_states_at;
+  /// The regions come in the launch's `inline_regions` (a.regions unused). A flag, not a template
+  /// parameter: a drone alone travels inline and in a batch it may be copied, and two
+  /// instantiations of the rollout code may round differently (nvcc contracted the split
+  /// kernel's multiplies and adds into FMAs in other places in the two: docs/gpu.md,
+  /// 2026-12-21), so one rollout code per block shape keeps a drone's bits the same in any batch.
+  int inline_input;
 };
 
 __device__ __forceinline__ unsigned long long globalTimer() {
@@ -183,9 +198,9 @@ struct InlineRegions {
 };
 
 /// Phase 1 (stage): the drone's region into shared memory, every 16-byte copy in flight at once.
-template <int kThreads, bool kInline>
+template <int kThreads>
 __device__ void stageRegion(const BatchArgs& a, const InlineRegions& inline_regions, unsigned char* shared) {
-  if (kInline) {
+  if (a.inline_input) {
     const auto* region = reinterpret_cast<const uint4*>(inline_regions.bytes + blockIdx.y * a.region_stride);
     for (int i = threadIdx.x; i < a.region_stride / 16; i += kThreads) reinterpret_cast<uint4*>(shared)[i] = region[i];
   } else {
@@ -205,26 +220,33 @@ struct BlockScratch {
   int index[kThreads / 32];
 };
 
-/// Phase 3 (reduce): this block's partial log-sum-exp (rho_b, eta_b, sum w^2) and the
-/// weighted sum of its rollouts' inputs for every step, written to the block's partial slots.
-/// `stored`: the block's input rows (kStoredInputs), else the inputs are regenerated.
-template <int kThreads, bool kStoredInputs>
-__device__ void reduceBlock(const BatchArgs& a, const DroneTask& task, const core::RolloutProblem& p, int k,
-                            bool active, float cost, const core::Control* stored, core::Control* warp_controls,
-                            BlockScratch<kThreads>& scratch) {
-  constexpr int kWarps = kThreads / 32;
-  const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
+/// Phase 3 (reduce), by every warp that holds rollouts: its group of 32 rollouts' partial
+/// log-sum-exp (rho_g, eta_g, sum w^2) and the weighted sum of the group's inputs for every step,
+/// written to the group's partial slots. Groups of 32 whatever the block's shape, so that split
+/// and one-rollout-a-thread blocks of one block size combine the very same partials in the same
+/// order and give the same bits (the combine's order depends on the block size).
+/// `stored`: the warp's input rows (kStoredInputs), else the inputs are regenerated.
+template <bool kStoredInputs>
+__device__ void reduceGroup(const BatchArgs& a, const DroneTask& task, const core::RolloutProblem& p, int group, int k,
+                            bool active, float cost, const core::Control* stored) {
+  const int lane = threadIdx.x & 31;
   const int n = p.horizon_steps;
   const float lambda = p.lambda;
-  float block_min = active && isfinite(cost) ? cost : INFINITY;
-  int block_best = active ? k : INT_MAX;
-  blockArgMin<kThreads>(block_min, block_best, scratch.value, scratch.index);
-  const float w = active && isfinite(cost) ? core::unnormalizedWeight(cost, block_min, lambda) : 0.0f;
-  const float eta = blockSum<kThreads>(w, scratch.value);
-  const float eta_sq = blockSum<kThreads>(w * w, scratch.value);
+  float group_min = active && isfinite(cost) ? cost : INFINITY;
+  int group_best = active ? k : INT_MAX;
+  for (int o = 16; o > 0; o >>= 1)
+    keepSmaller(group_min, group_best, __shfl_xor_sync(0xffffffffu, group_min, o),
+                __shfl_xor_sync(0xffffffffu, group_best, o));
+  const float w = active && isfinite(cost) ? core::unnormalizedWeight(cost, group_min, lambda) : 0.0f;
+  float eta = w, eta_sq = w * w;
+  for (int o = 16; o > 0; o >>= 1) {  // a butterfly: every lane gets the same bits
+    eta += __shfl_xor_sync(0xffffffffu, eta, o);
+    eta_sq += __shfl_xor_sync(0xffffffffu, eta_sq, o);
+  }
   const unsigned nonzero = __ballot_sync(0xffffffffu, w > 0.0f);
-  const int warp_first = static_cast<int>(blockIdx.x) * kThreads + warp * 32;
+  const int group_first = group * 32;
   if (kStoredInputs) __syncwarp();  // a warp reads only its own lanes' rows
+  core::Control* group_controls = a.partial_controls + task.partial_controls + static_cast<size_t>(group) * n;
   for (int j0 = 0; j0 < n; j0 += 32) {
     const int j = j0 + lane;
     core::Control acc{0.0f, {}};
@@ -234,68 +256,86 @@ __device__ void reduceBlock(const BatchArgs& a, const DroneTask& task, const cor
       if (j < n) {
         // The same clamped inputs either way, so both paths give the same bits.
         const core::Control u = kStoredInputs
-                                    ? stored[(warp * 32 + src) * a.stored_row + j]
-                                    : core::perturbedControl(p, static_cast<std::uint32_t>(warp_first + src), j);
+                                    ? stored[src * a.stored_row + j]
+                                    : core::perturbedControl(p, static_cast<std::uint32_t>(group_first + src), j);
         acc = acc + wk * u;
       }
     }
-    if (j < n) warp_controls[warp * n + j] = acc;
+    if (j < n) group_controls[j] = acc;
   }
-  __syncthreads();
-  core::Control* block_controls = a.partial_controls + task.partial_controls + static_cast<size_t>(blockIdx.x) * n;
-  for (int j = threadIdx.x; j < n; j += kThreads) block_controls[j] = sumOverWarps<kWarps>(warp_controls, n, j);
-  if (threadIdx.x == 0) {
-    BlockPartial& out = a.partials[task.first_block + blockIdx.x];
-    out.min_cost = block_min;
+  if (lane == 0) {
+    BlockPartial& out = a.partials[task.first_group + group];
+    out.min_cost = group_min;
     out.eta = eta;
     out.eta_sq = eta_sq;
     out.first_cost = cost;
-    out.best_rollout = block_best;
+    out.best_rollout = group_best;
   }
 }
 
-/// Phase 4 (combine), by the drone's last block: every partial rescaled by
-/// exp(-(rho_b - rho) / lambda) (Eq. 2.7-2.9 over all K), the new nominal and the statistics
+/// Phase 4 (combine), by the drone's last block: every group's partial rescaled by
+/// exp(-(rho_g - rho) / lambda) (Eq. 2.7-2.9 over all K), the new nominal and the statistics
 /// written into mapped host memory.
 template <int kThreads>
 __device__ void combineDrone(const BatchArgs& a, const DroneTask& task, int n, float lambda,
                              core::Control* warp_controls, BlockScratch<kThreads>& scratch) {
   constexpr int kWarps = kThreads / 32;
   const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
-  // Every partial is read once, all loads independent (dependent L2 reads per block were slow,
-  // docs/gpu.md "combine"); the scales and best indices wait in shared memory.
-  const BlockPartial* parts = a.partials + task.first_block;
+  // Every partial is read once and every load is issued before any is used: the block's
+  // statistics into shared memory, and each thread's first partial sum into a register, so the
+  // combine waits for one round trip to L2 instead of one per stage (dependent L2 reads were
+  // slow, docs/gpu.md "combine").
+  const BlockPartial* parts = a.partials + task.first_group;
+  const core::Control* sums = a.partial_controls + task.partial_controls;
   float* block_scale = reinterpret_cast<float*>(warp_controls + kWarps * n);
-  int* block_best_rollout = reinterpret_cast<int*>(block_scale + task.blocks);
+  int* block_best_rollout = reinterpret_cast<int*>(block_scale + task.groups);
+  float* block_eta = reinterpret_cast<float*>(block_best_rollout + task.groups);
+  float* block_eta_sq = block_eta + task.groups;
+  const bool preloaded = warp < task.groups && lane < n;
+  const float4 first_sum = preloaded
+                               ? __ldcg(reinterpret_cast<const float4*>(sums + static_cast<size_t>(warp) * n + lane))
+                               : float4{0.0f, 0.0f, 0.0f, 0.0f};
   float min_cost = INFINITY;
   int best_block = INT_MAX;
-  for (int b = threadIdx.x; b < task.blocks; b += kThreads) {
+  for (int b = threadIdx.x; b < task.groups; b += kThreads) {
     const float m = __ldcg(&parts[b].min_cost);
-    block_scale[b] = m;
     block_best_rollout[b] = __ldcg(&parts[b].best_rollout);
+    block_eta[b] = __ldcg(&parts[b].eta);
+    block_eta_sq[b] = __ldcg(&parts[b].eta_sq);
+    block_scale[b] = m;
     keepSmaller(min_cost, best_block, m, b);
   }
   const float nominal_cost = __ldcg(&parts[0].first_cost);
   blockArgMin<kThreads>(min_cost, best_block, scratch.value, scratch.index);
   float total = 0.0f, total_sq = 0.0f;
-  for (int b = threadIdx.x; b < task.blocks; b += kThreads) {
+  for (int b = threadIdx.x; b < task.groups; b += kThreads) {
     const float scale = blockScale(block_scale[b], min_cost, lambda);  // block_scale held rho_b
     block_scale[b] = scale;
-    total += scale * __ldcg(&parts[b].eta);
-    total_sq += scale * scale * __ldcg(&parts[b].eta_sq);
+    total += scale * block_eta[b];
+    total_sq += scale * scale * block_eta_sq[b];
   }
   total = blockSum<kThreads>(total, scratch.value);  // its barrier publishes block_scale
   total_sq = blockSum<kThreads>(total_sq, scratch.value);
   if (kWarps == 1) __syncwarp();
-  const core::Control* sums = a.partial_controls + task.partial_controls;
   for (int j0 = 0; j0 < n; j0 += 32) {
     const int j = j0 + lane;
     core::Control acc{0.0f, {}};
-    for (int b = warp; b < task.blocks; b += kWarps) {
-      const float scale = block_scale[b];
-      if (scale > 0.0f && j < n) {
-        const float4 v = __ldcg(reinterpret_cast<const float4*>(sums + static_cast<size_t>(b) * n + j));
-        acc = acc + scale * core::Control{v.x, {v.y, v.z, v.w}};
+    // Four groups' loads in flight at a time, then added in order (the same bits as one by one).
+    constexpr int kInFlight = 4;
+    for (int b0 = warp; b0 < task.groups; b0 += kInFlight * kWarps) {
+      float4 v[kInFlight];
+#pragma unroll
+      for (int u = 0; u < kInFlight; ++u) {
+        const int b = b0 + u * kWarps;
+        v[u] = b >= task.groups || j >= n ? float4{0.0f, 0.0f, 0.0f, 0.0f}
+               : j0 == 0 && b == warp     ? first_sum
+                                      : __ldcg(reinterpret_cast<const float4*>(sums + static_cast<size_t>(b) * n + j));
+      }
+#pragma unroll
+      for (int u = 0; u < kInFlight; ++u) {
+        const int b = b0 + u * kWarps;
+        const float scale = b < task.groups ? block_scale[b] : 0.0f;
+        if (scale > 0.0f && j < n) acc = acc + scale * core::Control{v[u].x, {v[u].y, v[u].z, v[u].w}};
       }
     }
     if (j < n) warp_controls[warp * n + j] = acc;
@@ -310,7 +350,7 @@ __device__ void combineDrone(const BatchArgs& a, const DroneTask& task, int n, f
     s.normalizer = total;
     s.effective_samples = total * total / total_sq;
     s.nominal_cost = nominal_cost;
-    s.best_rollout = best_block < task.blocks ? block_best_rollout[best_block] : 0;
+    s.best_rollout = best_block < task.groups ? block_best_rollout[best_block] : 0;
     a.stats[task.stats_index] = s;
     atomicExch(&a.drone_counters[blockIdx.y], 0u);  // every block has counted: ready for the next launch
     atomicMax(&a.phase_end[kCombined], globalTimer());
@@ -318,17 +358,18 @@ __device__ void combineDrone(const BatchArgs& a, const DroneTask& task, int n, f
 }
 
 /// The batch kernel: stage, roll out, reduce, combine (the drone's last block), publish (the
-/// grid's last block). kInline: the regions come in `inline_regions` (a.regions unused).
-/// kStoredInputs: the rollouts keep their inputs in shared memory for the reduction.
-template <int kThreads, bool kInline, bool kStoredInputs>
+/// grid's last block). kStoredInputs: the rollouts keep their inputs in shared memory for the reduction. kSplit
+/// (with kStoredInputs): 32 rollouts a block, split over its warps (splitRollouts).
+template <int kThreads, bool kStoredInputs, bool kSplit = false>
 __global__ void __launch_bounds__(kThreads)
     mppiBatchKernel(BatchArgs a, const __grid_constant__ InlineRegions inline_regions) {
+  static_assert(!kSplit || (kStoredInputs && kThreads >= 64), "split blocks read stored inputs and need two warps");
   extern __shared__ __align__(16) unsigned char shared[];
   __shared__ BlockScratch<kThreads> scratch;
   __shared__ bool last_block;
   const unsigned long long started = globalTimer();
 
-  stageRegion<kThreads, kInline>(a, inline_regions, shared);
+  stageRegion<kThreads>(a, inline_regions, shared);
   const DroneTask& task = *reinterpret_cast<const DroneTask*>(shared);
   if (static_cast<int>(blockIdx.x) >= task.blocks) {  // this drone needs fewer blocks
     if (threadIdx.x == 0) publishWhenLast(a);
@@ -343,18 +384,34 @@ __global__ void __launch_bounds__(kThreads)
   // Per-warp sums over the horizon, after the region.
   auto* warp_controls = reinterpret_cast<core::Control*>(shared + a.region_stride);
 
-  // Phase 2 (roll out): one rollout per thread, core::rollout as on the CPU.
-  const int k = static_cast<int>(blockIdx.x) * kThreads + static_cast<int>(threadIdx.x);
-  const bool active = k < p.rollouts;
+  // Phase 2 (roll out): one rollout per thread, core::rollout as on the CPU, or split.
+  constexpr int kRolloutsPerBlock = kSplit ? kSplitRollouts : kThreads;
+  const int k = static_cast<int>(blockIdx.x) * kRolloutsPerBlock + static_cast<int>(threadIdx.x);
+  const bool active = static_cast<int>(threadIdx.x) < kRolloutsPerBlock && k < p.rollouts;
   auto* stored = kStoredInputs ? reinterpret_cast<core::Control*>(shared + a.stored_inputs_at) : nullptr;
-  core::Control* own_row = kStoredInputs ? stored + threadIdx.x * a.stored_row : nullptr;
-  const float cost = active ? core::rollout(p, static_cast<std::uint32_t>(k), own_row) : INFINITY;
+  float cost;
+  if constexpr (kSplit) {
+    cost = splitRollouts<kThreads>(p, stored, a.stored_row, shared + a.split_states_at);
+    if (!active) cost = INFINITY;
+  } else {
+    core::Control* own_row = kStoredInputs ? stored + threadIdx.x * a.stored_row : nullptr;
+    cost = active ? core::rollout(p, static_cast<std::uint32_t>(k), own_row) : INFINITY;
+  }
   if (a.costs != nullptr && active) a.costs[task.cost_offset + k] = cost;
 
-  reduceBlock<kThreads, kStoredInputs>(a, task, p, k, active, cost, stored, warp_controls, scratch);
+  {
+    const int warp = static_cast<int>(threadIdx.x) >> 5;
+    const int group = kSplit ? (warp == 0 ? static_cast<int>(blockIdx.x) : -1)
+                             : static_cast<int>(blockIdx.x) * (kThreads / 32) + warp;
+    if (group >= 0 && group < task.groups)
+      reduceGroup<kStoredInputs>(a, task, p, group, k, active, cost,
+                                 kStoredInputs ? stored + (kSplit ? 0 : warp * 32) * a.stored_row : nullptr);
+  }
 
   // The drone's last block combines the partials (threadFenceReduction pattern). Costs written
-  // to host memory must be visible before the sequence number, hence the system fence.
+  // to host memory must be visible before the sequence number, hence the system fence: with a
+  // device fence here and below (relying on the grid's last block's system fence to carry them),
+  // an H100 let the host read a stale cost or statistic now and then (docs/gpu.md, 2026-12-21).
   if (threadIdx.x == 0) atomicMax(&a.phase_end[kRolledOut], globalTimer());  // fenced below
   if (a.costs != nullptr)
     __threadfence_system();

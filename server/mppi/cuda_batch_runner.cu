@@ -11,6 +11,7 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "server/mppi/cuda_batch_kernel.cuh"
@@ -94,30 +95,38 @@ constexpr auto kBatchTimeout = std::chrono::seconds(10);
 /// same per-block limit as the dynamic part.
 constexpr size_t kStaticSharedSlack = 64;
 
-template <int kThreads, bool kInline, bool kStoredInputs>
+/// The dynamic shared memory each kernel may use on the runner's device, raised as launches need
+/// it: the limit is an attribute of the function on the current device, so it is tracked per
+/// runner (one device each), not per process.
+using SharedOptIns = std::unordered_map<const void*, size_t>;
+
+template <int kThreads, bool kStoredInputs, bool kSplit = false>
 void launch(const dim3& grid, size_t shared_bytes, cudaStream_t stream, const BatchArgs& args,
-            const cuda::InlineRegions& inline_regions) {
-  static size_t opted_in = 48 * 1024 - kStaticSharedSlack;  // under the default limit, static part included
-  const auto kernel = cuda::mppiBatchKernel<kThreads, kInline, kStoredInputs>;
-  if (shared_bytes > opted_in) {
+            const cuda::InlineRegions& inline_regions, SharedOptIns& opted_in) {
+  const auto kernel = cuda::mppiBatchKernel<kThreads, kStoredInputs, kSplit>;
+  // Under the default limit (48 KB, the static part included) no opt-in is needed.
+  auto [it, fresh] = opted_in.try_emplace(reinterpret_cast<const void*>(kernel), 48 * 1024 - kStaticSharedSlack);
+  if (shared_bytes > it->second) {
     check(cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, static_cast<int>(shared_bytes)),
           "shared memory opt-in");
-    opted_in = shared_bytes;
+    it->second = shared_bytes;
   }
   kernel<<<grid, kThreads, shared_bytes, stream>>>(args, inline_regions);
 }
 
 template <int kThreads>
-void launch(bool inline_input, bool stored_inputs, const dim3& grid, size_t shared_bytes, cudaStream_t stream,
-            const BatchArgs& args, const cuda::InlineRegions& inline_regions) {
-  if (inline_input && stored_inputs)
-    launch<kThreads, true, true>(grid, shared_bytes, stream, args, inline_regions);
-  else if (inline_input)
-    launch<kThreads, true, false>(grid, shared_bytes, stream, args, inline_regions);
-  else if (stored_inputs)
-    launch<kThreads, false, true>(grid, shared_bytes, stream, args, inline_regions);
+void launch(bool stored_inputs, bool split, const dim3& grid, size_t shared_bytes, cudaStream_t stream,
+            const BatchArgs& args, const cuda::InlineRegions& inline_regions, SharedOptIns& opted_in) {
+  if constexpr (kThreads >= 64) {  // split blocks need a warp for the dynamics and one for the costs
+    if (split) {                   // planBatch splits only where the inputs are stored
+      launch<kThreads, true, true>(grid, shared_bytes, stream, args, inline_regions, opted_in);
+      return;
+    }
+  }
+  if (stored_inputs)
+    launch<kThreads, true>(grid, shared_bytes, stream, args, inline_regions, opted_in);
   else
-    launch<kThreads, false, false>(grid, shared_bytes, stream, args, inline_regions);
+    launch<kThreads, false>(grid, shared_bytes, stream, args, inline_regions, opted_in);
 }
 
 }  // namespace
@@ -160,6 +169,7 @@ struct CudaBatchRunner::Impl {
   int block_threads = 128;
   CudaInputPath input_path = CudaInputPath::kAuto;
   bool store_inputs = true;
+  bool split_rollouts = true;
   size_t max_shared = 0;
   MappedBuffer input;       ///< the drones' regions, written by the host (write-combined)
   DeviceBuffer input_copy;  ///< the same, copied to the device for large grids
@@ -179,6 +189,7 @@ struct CudaBatchRunner::Impl {
   BatchTiming timing;
   std::vector<DroneTask> tasks;        ///< host copy: the input buffer is write-combined, never read back
   cuda::InlineRegions inline_regions;  ///< the launch's parameter copy of small batches
+  SharedOptIns opted_in;               ///< per kernel, on this runner's device
 };
 
 CudaBatchRunner::CudaBatchRunner(const CudaTuning& tuning) : impl_(std::make_unique<Impl>()) {
@@ -195,6 +206,7 @@ CudaBatchRunner::CudaBatchRunner(const CudaTuning& tuning) : impl_(std::make_uni
   impl_->block_threads = tuning.block_threads;
   impl_->input_path = tuning.input_path;
   impl_->store_inputs = tuning.store_inputs;
+  impl_->split_rollouts = tuning.split_rollouts;
   impl_->input.write_combined = true;
   reserve({1, 512, {40, core::kRewardedWaypoints, 16}});
 }
@@ -231,13 +243,16 @@ namespace {
 /// A batch once laid out: sizes of everything it touches, decided before anything is written.
 struct BatchPlan {
   long total_k = 0, total_blocks = 0;
-  int max_blocks = 0;
+  int max_blocks = 0, max_groups = 0;
   ProblemDims max_dims;
   size_t stride = 0;            ///< bytes per drone region
   size_t shared_bytes = 0;      ///< dynamic shared memory per block
   size_t stored_inputs_at = 0;  ///< shared byte offset of the stored-input rows
   int stored_row = 0;           ///< controls per row; 0: the rows do not fit, inputs are regenerated
   bool want_costs = false;
+  bool split = false;          ///< 32 rollouts a block, split over its warps
+  size_t split_states_at = 0;  ///< shared byte offset of the split blocks' states
+  int rollouts_per_block = 0;  ///< 32 when split, else the block's threads
   bool inline_input = false;  ///< the regions travel in the launch's parameters
   bool copy_input = false;    ///< the regions are copied to the device before the kernel
 };
@@ -247,14 +262,18 @@ struct BatchPlan {
 /// Phase "layout": every drone's region and block count; throws before anything is written
 /// when the batch cannot run.
 static BatchPlan planBatch(const BatchItem* items, int count, int threads, CudaInputPath input_path, bool store_inputs,
-                           size_t max_shared) {
+                           bool split_rollouts, int multiprocessors, size_t max_shared) {
   BatchPlan plan;
+  long total_groups = 0;  // of 32 rollouts: the partials, and the blocks when split
   for (int i = 0; i < count; ++i) {
     const core::RolloutProblem& p = *items[i].problem;
     if (p.rollouts < 1 || p.horizon_steps < 1)
       throw std::runtime_error("CUDA batch: a drone with no rollouts or steps");
     const ProblemDims d = problemDims(p);
     const int blocks = (p.rollouts + threads - 1) / threads;
+    const int groups = (p.rollouts + cuda::kSplitRollouts - 1) / cuda::kSplitRollouts;
+    total_groups += groups;
+    plan.max_groups = std::max(plan.max_groups, groups);
     plan.total_k += p.rollouts;
     plan.total_blocks += blocks;
     plan.max_blocks = std::max(plan.max_blocks, blocks);
@@ -265,19 +284,39 @@ static BatchPlan planBatch(const BatchItem* items, int count, int threads, CudaI
     plan.want_costs = plan.want_costs || items[i].costs != nullptr;
   }
   const int n = plan.max_dims.horizon_steps;
-  // The region, then per-warp sums over the horizon, then a scale and a best index per block,
-  // then (where they fit) one row of applied inputs per thread.
-  plan.shared_bytes =
-      plan.stride + sizeof(core::Control) * (threads / 32) * n + (sizeof(float) + sizeof(int)) * plan.max_blocks;
-  if (plan.total_k > INT_MAX || plan.total_blocks * n > INT_MAX)
+  // The region, then per-warp sums over the horizon, then a scale, a best index and the two
+  // eta sums per block, then (where they fit) one row of applied inputs per rollout; split
+  // blocks then the states handed from warp to warp and the 32 costs.
+  const size_t shared_before_rows =
+      plan.stride + sizeof(core::Control) * (threads / 32) * n + (3 * sizeof(float) + sizeof(int)) * plan.max_groups;
+  const int row = n | 1;  // odd: conflict-free 16-byte accesses across a warp
+  if (split_rollouts && store_inputs && threads >= 64 && total_groups <= multiprocessors) {
+    const size_t rows_at = (shared_before_rows + 15) / 16 * 16;
+    const size_t states_at = rows_at + sizeof(core::Control) * cuda::kSplitRollouts * row;
+    const size_t bytes = states_at + cuda::splitStateBytes(n) + sizeof(float) * cuda::kSplitRollouts;
+    if (bytes + kStaticSharedSlack <= max_shared) {
+      plan.split = true;
+      plan.rollouts_per_block = cuda::kSplitRollouts;
+      plan.total_blocks = total_groups;
+      plan.max_blocks = plan.max_groups;
+      plan.stored_inputs_at = rows_at;
+      plan.stored_row = row;
+      plan.split_states_at = states_at;
+      plan.shared_bytes = bytes;
+    }
+  }
+  if (!plan.split) {
+    plan.rollouts_per_block = threads;
+    plan.shared_bytes = shared_before_rows;
+  }
+  if (plan.total_k > INT_MAX || total_groups * n > INT_MAX)
     throw std::runtime_error("CUDA batch: more than 2^31 rollouts or partial sums in one batch");
   if (plan.shared_bytes + kStaticSharedSlack > max_shared)
     throw std::runtime_error("CUDA batch: a problem needs " + std::to_string(plan.shared_bytes) +
                              " bytes of shared memory, the device has " + std::to_string(max_shared));
   const size_t rows_at = (plan.shared_bytes + 15) / 16 * 16;
-  const int row = n | 1;  // odd: conflict-free 16-byte accesses across a warp
   const size_t with_rows = rows_at + sizeof(core::Control) * static_cast<size_t>(threads) * row;
-  if (store_inputs && with_rows + kStaticSharedSlack <= max_shared) {
+  if (!plan.split && store_inputs && with_rows + kStaticSharedSlack <= max_shared) {
     plan.stored_inputs_at = rows_at;
     plan.stored_row = row;
     plan.shared_bytes = with_rows;
@@ -293,7 +332,8 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   check(cudaSetDevice(m.ordinal), "cudaSetDevice");
   m.settle();
   const int threads = m.block_threads;
-  const BatchPlan plan = planBatch(items, count, threads, m.input_path, m.store_inputs, m.max_shared);
+  const BatchPlan plan = planBatch(items, count, threads, m.input_path, m.store_inputs, m.split_rollouts,
+                                   m.device.multiprocessors, m.max_shared);
   // Covers this batch: its stride and block count are within what reserve() sizes for.
   reserve({count, plan.total_k, plan.max_dims});
   if (plan.want_costs) m.cost_copy.ensure(sizeof(float) * plan.total_k);
@@ -310,7 +350,7 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   // out by problem_layout.hpp, written once into the launch parameters or the mapped input.
   auto* input = plan.inline_input ? m.inline_regions.bytes : static_cast<unsigned char*>(m.input.host);
   m.tasks.resize(count);
-  int first_block = 0, partial_controls = 0, output_controls = 0, cost_offset = 0;
+  int first_group = 0, partial_controls = 0, output_controls = 0, cost_offset = 0;
   for (int i = 0; i < count; ++i) {
     const core::RolloutProblem& src = *items[i].problem;
     DroneTask& t = m.tasks[i];
@@ -322,8 +362,9 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
     t.problem.obstacles = nullptr;
     t.problem.waypoint_count = travellingWaypoints(src.waypoint_count);
     t.layout = droneRegion(problemDims(src));
-    t.blocks = (src.rollouts + threads - 1) / threads;
-    t.first_block = first_block;
+    t.blocks = (src.rollouts + plan.rollouts_per_block - 1) / plan.rollouts_per_block;
+    t.groups = (src.rollouts + cuda::kSplitRollouts - 1) / cuda::kSplitRollouts;
+    t.first_group = first_group;
     t.partial_controls = partial_controls;
     t.output_controls = output_controls;
     t.stats_index = i;
@@ -331,8 +372,8 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
     unsigned char* region = input + plan.stride * i;
     std::memcpy(region, &t, sizeof t);
     packProblemArrays(src, t.layout.arrays, region + t.layout.arrays_at);
-    first_block += t.blocks;
-    partial_controls += t.blocks * src.horizon_steps;
+    first_group += t.groups;
+    partial_controls += t.groups * src.horizon_steps;
     output_controls += src.horizon_steps;
     cost_offset += src.rollouts;
   }
@@ -367,6 +408,8 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   args.sequence = ++m.sequence;
   args.stored_inputs_at = static_cast<int>(plan.stored_inputs_at);
   args.stored_row = plan.stored_row;
+  args.split_states_at = static_cast<int>(plan.split_states_at);
+  args.inline_input = plan.inline_input ? 1 : 0;
 
   try {
     if (plan.copy_input)
@@ -375,13 +418,13 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
     const bool stored = plan.stored_row > 0;
     switch (threads) {
       case 32:
-        launch<32>(plan.inline_input, stored, grid, plan.shared_bytes, m.stream, args, m.inline_regions);
+        launch<32>(stored, plan.split, grid, plan.shared_bytes, m.stream, args, m.inline_regions, m.opted_in);
         break;
       case 64:
-        launch<64>(plan.inline_input, stored, grid, plan.shared_bytes, m.stream, args, m.inline_regions);
+        launch<64>(stored, plan.split, grid, plan.shared_bytes, m.stream, args, m.inline_regions, m.opted_in);
         break;
       default:
-        launch<128>(plan.inline_input, stored, grid, plan.shared_bytes, m.stream, args, m.inline_regions);
+        launch<128>(stored, plan.split, grid, plan.shared_bytes, m.stream, args, m.inline_regions, m.opted_in);
         break;
     }
     check(cudaGetLastError(), "batch kernel launch");
@@ -407,6 +450,9 @@ void CudaBatchRunner::run(BatchItem* items, int count) {
   const auto* header = reinterpret_cast<const OutputHeader*>(output);
   m.timing.gpu_s = static_cast<double>(header->device_ns) * 1e-9;
   m.timing.drones = count;
+  m.timing.split = plan.split;
+  m.timing.inline_input = plan.inline_input;
+  m.timing.copy_input = plan.copy_input;
   m.timing.staged_s = static_cast<double>(header->phase_ns[cuda::kStaged]) * 1e-9;
   m.timing.rolled_out_s = static_cast<double>(header->phase_ns[cuda::kRolledOut]) * 1e-9;
   m.timing.combined_s = static_cast<double>(header->phase_ns[cuda::kCombined]) * 1e-9;

@@ -43,6 +43,11 @@ struct CudaTuning {
   /// bits either way, false only to measure the difference (docs/gpu.md, "Stored inputs").
   bool store_inputs = true;
   int device = 0;  ///< the CUDA ordinal this runner launches on (mppi-server --gpus)
+  /// Split each block's 32 rollouts over its warps (inputs by all, dynamics on one, costs on
+  /// another) where the batch's blocks then still fit one per multiprocessor and the states fit
+  /// in shared memory; 64 and 128 threads only (docs/gpu.md, "Split rollouts"). False: one
+  /// rollout per thread always, to measure the difference.
+  bool split_rollouts = true;
 };
 
 /// Empty when valid, else what is wrong.
@@ -63,6 +68,9 @@ struct BatchItem {
 struct BatchTiming {
   double gpu_s = 0.0;  ///< device time of the batch: first block start to last block end
   int drones = 0;
+  bool split = false;  ///< the batch's rollouts were split over each block's warps
+  /// The regions' path: in the launch's parameters, copied to the device, else mapped.
+  bool inline_input = false, copy_input = false;
   /// From the first block start until the last block had staged its inputs, finished its
   /// rollouts and partial sums, and combined its drone's update.
   double staged_s = 0.0, rolled_out_s = 0.0, combined_s = 0.0;
