@@ -49,6 +49,10 @@ int main(int argc, char** argv) {
   app.add_option("--iterations", iterations, "timed iterations per cell")->capture_default_str();
   app.add_option("--rollouts", ks, "K values");
   app.add_option("--horizons", ns, "N values");
+  int phases_k = 512;
+  app.add_option("--phases-rollouts", phases_k, "K of the N=20 cell whose phases inside the kernel are printed")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   bool primitive_terms = false;
   app.add_flag("--primitive-terms", primitive_terms, "the primitive reference's terms in the rollouts (c^pi, Eq. 4.9)");
   float lambda = core::MppiSettings{}.lambda;
@@ -101,7 +105,7 @@ int main(int argc, char** argv) {
   const int bytes = static_cast<int>(sizeof(core::RolloutProblem) + n * (sizeof(core::Control) + sizeof(core::State)));
   const bench::CudaFloor f = bench::measureCudaFloor(model, n, bytes);
   timings.clear();
-  const Timing t = timeIteration(batcher, 512, n, iterations, primitive_terms, lambda);
+  const Timing t = timeIteration(batcher, phases_k, n, iterations, primitive_terms, lambda);
   auto median_of = [&](double BatchTiming::*field) {
     std::vector<double> v;
     for (const auto& b : timings) v.push_back(b.*field * 1e6);
@@ -111,8 +115,8 @@ int main(int argc, char** argv) {
   // The floor: launching a kernel and seeing its flag on the host, plus one rollout's sequential
   // chain (small batches travel in the launch's parameters, so no input round trip is added).
   const double floor_us = f.launch_flag_us + f.chain_us;
-  std::printf("\nK=512 N=20: measured median %.1f us (p99 %.1f us); median device time of the batch %.1f us\n",
-              t.median_us, t.p99_us, median_of(&BatchTiming::gpu_s));
+  std::printf("\nK=%d N=20: measured median %.1f us (p99 %.1f us); median device time of the batch %.1f us\n",
+              phases_k, t.median_us, t.p99_us, median_of(&BatchTiming::gpu_s));
   std::printf("| inside the batch kernel (from the first block start, %%globaltimer) | median [us] |\n| --- | --- |\n");
   std::printf("| last block has its inputs in shared memory | %.1f |\n", median_of(&BatchTiming::staged_s));
   std::printf("| last block has its rollouts and partial sums | %.1f |\n", median_of(&BatchTiming::rolled_out_s));

@@ -273,6 +273,31 @@ __device__ void reduceGroup(const BatchArgs& a, const DroneTask& task, const cor
   }
 }
 
+/// Step j of the weighted sums of warp `warp`'s groups (b = warp, warp + kWarps, ...), added to
+/// `acc` in that order whatever kInFlight is (so the bits do not depend on it). kInFlight groups'
+/// loads are issued before any is used; groups past the end or without weight load nothing. Each
+/// round waits for one trip to L2, and with groups of 32 rollouts a large K has many: 4 loads in
+/// flight made the combine take 30 of a 64 us iteration at K = 16384 on an H100, 32 took it to
+/// 11 of 45 us (docs/gpu.md, "2026-12-21, third session").
+template <int kWarps, int kInFlight>
+__device__ void addWeightedSums(core::Control& acc, const core::Control* sums, const float* group_scale, int groups,
+                                int n, int j, int warp) {
+  for (int b0 = warp; b0 < groups; b0 += kInFlight * kWarps) {
+    float4 v[kInFlight];
+    float scale[kInFlight];
+#pragma unroll
+    for (int u = 0; u < kInFlight; ++u) {
+      const int b = b0 + u * kWarps;
+      scale[u] = b < groups ? group_scale[b] : 0.0f;
+      v[u] = scale[u] > 0.0f ? __ldcg(reinterpret_cast<const float4*>(sums + static_cast<size_t>(b) * n + j))
+                             : float4{0.0f, 0.0f, 0.0f, 0.0f};
+    }
+#pragma unroll
+    for (int u = 0; u < kInFlight; ++u)
+      if (scale[u] > 0.0f) acc = acc + scale[u] * core::Control{v[u].x, {v[u].y, v[u].z, v[u].w}};
+  }
+}
+
 /// Phase 4 (combine), by the drone's last block: every group's partial rescaled by
 /// exp(-(rho_g - rho) / lambda) (Eq. 2.7-2.9 over all K), the new nominal and the statistics
 /// written into mapped host memory.
@@ -281,20 +306,15 @@ __device__ void combineDrone(const BatchArgs& a, const DroneTask& task, int n, f
                              core::Control* warp_controls, BlockScratch<kThreads>& scratch) {
   constexpr int kWarps = kThreads / 32;
   const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
-  // Every partial is read once and every load is issued before any is used: the block's
-  // statistics into shared memory, and each thread's first partial sum into a register, so the
-  // combine waits for one round trip to L2 instead of one per stage (dependent L2 reads were
-  // slow, docs/gpu.md "combine").
+  // Every partial is read once and loads are issued before any is used (dependent L2 reads were
+  // slow, docs/gpu.md "combine"): first the groups' statistics into shared memory, then the
+  // weighted sums, many groups at a time.
   const BlockPartial* parts = a.partials + task.first_group;
   const core::Control* sums = a.partial_controls + task.partial_controls;
   float* block_scale = reinterpret_cast<float*>(warp_controls + kWarps * n);
   int* block_best_rollout = reinterpret_cast<int*>(block_scale + task.groups);
   float* block_eta = reinterpret_cast<float*>(block_best_rollout + task.groups);
   float* block_eta_sq = block_eta + task.groups;
-  const bool preloaded = warp < task.groups && lane < n;
-  const float4 first_sum = preloaded
-                               ? __ldcg(reinterpret_cast<const float4*>(sums + static_cast<size_t>(warp) * n + lane))
-                               : float4{0.0f, 0.0f, 0.0f, 0.0f};
   float min_cost = INFINITY;
   int best_block = INT_MAX;
   for (int b = threadIdx.x; b < task.groups; b += kThreads) {
@@ -317,26 +337,16 @@ __device__ void combineDrone(const BatchArgs& a, const DroneTask& task, int n, f
   total = blockSum<kThreads>(total, scratch.value);  // its barrier publishes block_scale
   total_sq = blockSum<kThreads>(total_sq, scratch.value);
   if (kWarps == 1) __syncwarp();
+  const int groups = task.groups;  // in a register: the task lives in shared memory
   for (int j0 = 0; j0 < n; j0 += 32) {
     const int j = j0 + lane;
     core::Control acc{0.0f, {}};
-    // Four groups' loads in flight at a time, then added in order (the same bits as one by one).
-    constexpr int kInFlight = 4;
-    for (int b0 = warp; b0 < task.groups; b0 += kInFlight * kWarps) {
-      float4 v[kInFlight];
-#pragma unroll
-      for (int u = 0; u < kInFlight; ++u) {
-        const int b = b0 + u * kWarps;
-        v[u] = b >= task.groups || j >= n ? float4{0.0f, 0.0f, 0.0f, 0.0f}
-               : j0 == 0 && b == warp     ? first_sum
-                                      : __ldcg(reinterpret_cast<const float4*>(sums + static_cast<size_t>(b) * n + j));
-      }
-#pragma unroll
-      for (int u = 0; u < kInFlight; ++u) {
-        const int b = b0 + u * kWarps;
-        const float scale = b < task.groups ? block_scale[b] : 0.0f;
-        if (scale > 0.0f && j < n) acc = acc + scale * core::Control{v[u].x, {v[u].y, v[u].z, v[u].w}};
-      }
+    if (j < n) {
+      // The same order either way: a drone's few groups take one round of 4, many take rounds of 32.
+      if (groups <= 4 * kWarps)
+        addWeightedSums<kWarps, 4>(acc, sums, block_scale, groups, n, j, warp);
+      else
+        addWeightedSums<kWarps, 32>(acc, sums, block_scale, groups, n, j, warp);
     }
     if (j < n) warp_controls[warp * n + j] = acc;
   }
