@@ -21,8 +21,9 @@ if(MPPI_HAVE_CUDA)
   # No contraction of multiplies and adds into FMAs: where nvcc contracts depends on the code
   # around the physics, so two kernels (split or not, inputs stored or regenerated) rounded one
   # rollout differently and a drone's bits changed with its batch (docs/gpu.md, 2026-12-21). Each
-  # multiply and add rounded as written gives the same bits in every kernel, and is what the
-  # CPU backend computes too (x86-64 has no FMA in the baseline gcc targets).
+  # multiply and add rounded as written gives the same bits in every kernel (0.5 us of the
+  # K = 512 iteration on an H100). The CPU backend is another compiler's contraction
+  # (-march=x86-64-v3 has FMA); the parity tests compare it within tolerances, not bits.
   target_compile_options(mppi_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -Xptxas=-warn-spills
                                            --fmad=false>)
   target_link_libraries(mppi_cuda PUBLIC CUDA::cudart_static)
