@@ -115,8 +115,8 @@ int main(int argc, char** argv) {
   // The floor: launching a kernel and seeing its flag on the host, plus one rollout's sequential
   // chain (small batches travel in the launch's parameters, so no input round trip is added).
   const double floor_us = f.launch_flag_us + f.chain_us;
-  std::printf("\nK=%d N=20: measured median %.1f us (p99 %.1f us); median device time of the batch %.1f us\n",
-              phases_k, t.median_us, t.p99_us, median_of(&BatchTiming::gpu_s));
+  std::printf("\nK=%d N=20: measured median %.1f us (p99 %.1f us); median device time of the batch %.1f us\n", phases_k,
+              t.median_us, t.p99_us, median_of(&BatchTiming::gpu_s));
   std::printf("| inside the batch kernel (from the first block start, %%globaltimer) | median [us] |\n| --- | --- |\n");
   std::printf("| last block has its inputs in shared memory | %.1f |\n", median_of(&BatchTiming::staged_s));
   std::printf("| last block has its rollouts and partial sums | %.1f |\n", median_of(&BatchTiming::rolled_out_s));
