@@ -4,7 +4,8 @@
 // costs (at K = 512 the kernel has one warp per scheduler, and a rollout's time is the length of
 // its own instruction stream): docs/gpu.md, "Split rollouts". The functions are core's - the
 // inputs core::perturbedControl, the states core::step, the costs core::detail::RolloutCost, the
-// terms of the one-thread rollout in the same order - so the results are the same bits.
+// terms of the one-thread rollout in the same order - so the results are the same bits, given
+// that nvcc contracts nothing into FMAs (server/mppi/CMakeLists.txt).
 
 #include <cmath>
 #include <cstddef>
@@ -45,9 +46,11 @@ struct SplitStates {
 
 /// One step's handover between the integrating warp and the costing warp: named barrier 1 over
 /// their 64 threads, once per step on each side. It replaced a progress flag (release by lane 0
-/// after __syncwarp, acquire by a spin loop), under which an H100 gave other bits now and then
-/// (docs/gpu.md, 2026-12-21); a barrier orders every lane's stores and racecheck can follow it.
-/// The integrating warp still runs one step ahead while the costing warp sums the step before.
+/// after __syncwarp, acquire by a spin loop), whose build gave other bits now and then on an
+/// H100; FMA contraction turned out to do that too, and the two causes were not separated
+/// (docs/gpu.md, 2026-12-21). A barrier is the simpler contract: it orders every lane's stores,
+/// and racecheck can follow it. The integrating warp still runs one step ahead while the costing
+/// warp sums the step before.
 MPPI_HD void handOverStep() {
 #ifdef __CUDA_ARCH__
   asm volatile("bar.sync 1, 64;" ::: "memory");
