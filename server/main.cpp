@@ -122,6 +122,9 @@ int main(int argc, char** argv) {
                                                                              {"copy", mppi::CudaInputPath::kCopy},
                                                                              {"mapped", mppi::CudaInputPath::kMapped}}))
       ->default_str("auto");
+  app.add_flag("!--cuda-no-split", cuda_tuning.split_rollouts,
+               "one rollout a CUDA thread even in small batches, which otherwise split each block's 32 rollouts "
+               "over its warps (the same bits either way; docs/gpu.md, split rollouts)");
   std::string gpu_list = "all";
   app.add_option("--gpus", gpu_list,
                  "CUDA devices to serve on: all, or ordinals like 0,1 (sessions go to the least loaded; "
