@@ -216,8 +216,7 @@ int main(int argc, char** argv) {
   std::unique_ptr<mppi::service::BackendRegistry> registry;
   try {
     registry = std::make_unique<mppi::service::BackendRegistry>(
-        rollout_pool, backend,
-        [&metrics](int gpu, const mppi::BatchTiming& t) { metrics.observeGpuBatch(gpu, t); },
+        rollout_pool, backend, [&metrics](int gpu, const mppi::BatchTiming& t) { metrics.observeGpuBatch(gpu, t); },
         cuda_tuning, gpus);
   } catch (const std::invalid_argument& e) {
     std::cerr << "mppi-server: " << e.what() << "\n";
@@ -340,7 +339,7 @@ int main(int argc, char** argv) {
     logLine(std::string("signal ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ": shutting down");
     if (plaintext) plaintext->stop();
     if (missions) missions->stop();  // a mission being solved is answered UNAVAILABLE; its solved primitives stay
-    backends.cancelSolves();  // a long CPU solve stops within a chunk instead of delaying the exit
+    backends.cancelSolves();         // a long CPU solve stops within a chunk instead of delaying the exit
     // The metrics server takes about 2 s to stop after a scrape (its workers wait out a
     // keep-alive read): stop it beside the sessions' grace period, not after it.
     std::thread metrics_stopper([&exposer] { exposer.reset(); });
