@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <limits>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -101,6 +102,27 @@ double normRelativeError(const std::vector<float>& a, const std::vector<float>& 
     ref += static_cast<double>(b[i]) * b[i];
   }
   return std::sqrt(diff / ref);
+}
+
+/// How two runs' costs differ bit for bit: how many, and the first (its index and both values,
+/// in hex too) for the failure message.
+struct CostMismatches {
+  int count = 0;
+  std::string first;
+};
+CostMismatches costMismatches(const std::vector<float>& got, const std::vector<float>& expected) {
+  CostMismatches m;
+  if (got.size() != expected.size())
+    return {1, "sizes differ: " + std::to_string(got.size()) + " against " + std::to_string(expected.size())};
+  for (size_t k = 0; k < got.size(); ++k) {
+    if (got[k] == expected[k]) continue;
+    if (m.count++ > 0) continue;
+    std::ostringstream first;
+    first << "first rollout " << k << ": " << got[k] << " against " << expected[k] << std::hexfloat << " ("
+          << got[k] << " against " << expected[k] << ")";
+    m.first = first.str();
+  }
+  return m;
 }
 
 /// The seed of a test's random problems: MPPI_TEST_SEED when set (to repeat a failure), else a
@@ -254,18 +276,9 @@ TEST(GpuParity, BatchedSessionsWithDifferentKAndNGetWhatTheyGetAlone) {
     gpu.run(batch.data(), static_cast<int>(batch.size()));
     const std::string together_path = pathOf(gpu.lastTiming());
     for (size_t i = 0; i < shapes.size(); ++i) {
-      int mismatches = 0, first = -1;
-      for (size_t k = 0; k < alone_costs[i].size(); ++k)
-        if (!(alone_costs[i][k] == together_costs[i][k])) {
-          ++mismatches;
-          if (first < 0) first = static_cast<int>(k);
-        }
-      EXPECT_EQ(mismatches, 0) << "session " << i << " first rollout " << first << ": alone "
-                               << (first >= 0 ? alone_costs[i][first] : 0.0f) << " together "
-                               << (first >= 0 ? together_costs[i][first] : 0.0f) << std::hexfloat << " ("
-                               << (first >= 0 ? alone_costs[i][first] : 0.0f) << " vs "
-                               << (first >= 0 ? together_costs[i][first] : 0.0f) << std::defaultfloat
-                               << ") alone split " << alone_paths[i] << " together " << together_path;
+      const CostMismatches m = costMismatches(together_costs[i], alone_costs[i]);
+      EXPECT_EQ(m.count, 0) << "session " << i << ", together against alone, " << m.first << "; alone "
+                            << alone_paths[i] << ", together " << together_path;
       for (int j = 0; j < shapes[i].second; ++j) {
         EXPECT_EQ(alone[i][j].thrust, together[i][j].thrust) << "session " << i << " j " << j;
         EXPECT_EQ(alone[i][j].body_rate.y, together[i][j].body_rate.y);
@@ -344,9 +357,8 @@ TEST(GpuParity, SplitAndOneRolloutAThreadGiveTheSameBits) {
     EXPECT_EQ(got.stats.weights.effective_samples, expected.stats.weights.effective_samples);
     EXPECT_EQ(got.stats.weights.best_rollout, expected.stats.weights.best_rollout);
     EXPECT_EQ(got.stats.nominal_cost, expected.stats.nominal_cost);
-    int cost_mismatches = 0;
-    for (size_t k = 0; k < got.costs.size(); ++k) cost_mismatches += !(got.costs[k] == expected.costs[k]);
-    EXPECT_EQ(cost_mismatches, 0);
+    const CostMismatches m = costMismatches(got.costs, expected.costs);
+    EXPECT_EQ(m.count, 0) << m.first;
     for (size_t j = 0; j < got.nominal.size(); ++j) {
       ASSERT_TRUE(std::isfinite(got.nominal[j].thrust)) << "j " << j;
       EXPECT_EQ(got.nominal[j].thrust, expected.nominal[j].thrust) << "j " << j;

@@ -419,9 +419,10 @@ __global__ void __launch_bounds__(kThreads)
   }
 
   // The drone's last block combines the partials (threadFenceReduction pattern). Costs written
-  // to host memory must be visible before the sequence number, hence the system fence: with a
-  // device fence here and below (relying on the grid's last block's system fence to carry them),
-  // an H100 let the host read a stale cost or statistic now and then (docs/gpu.md, 2026-12-21).
+  // to host memory must be visible before the sequence number, hence the system fence. (A device
+  // fence here and below, relying on the grid's last block's system fence, was tried with the
+  // split kernel and suspected of the bit-for-bit failures of 2026-12-21; the failures were FMA
+  // contraction instead, and the system fences stayed: docs/gpu.md.)
   if (threadIdx.x == 0) atomicMax(&a.phase_end[kRolledOut], globalTimer());  // fenced below
   if (a.costs != nullptr)
     __threadfence_system();

@@ -105,7 +105,7 @@ void launch(const dim3& grid, size_t shared_bytes, cudaStream_t stream, const Ba
             const cuda::InlineRegions& inline_regions, SharedOptIns& opted_in) {
   const auto kernel = cuda::mppiBatchKernel<kThreads, kStoredInputs, kSplit>;
   // Under the default limit (48 KB, the static part included) no opt-in is needed.
-  auto [it, fresh] = opted_in.try_emplace(reinterpret_cast<const void*>(kernel), 48 * 1024 - kStaticSharedSlack);
+  const auto it = opted_in.try_emplace(reinterpret_cast<const void*>(kernel), 48 * 1024 - kStaticSharedSlack).first;
   if (shared_bytes > it->second) {
     check(cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, static_cast<int>(shared_bytes)),
           "shared memory opt-in");
@@ -285,7 +285,7 @@ static BatchPlan planBatch(const BatchItem* items, int count, int threads, CudaI
   }
   const int n = plan.max_dims.horizon_steps;
   // The region, then per-warp sums over the horizon, then a scale, a best index and the two
-  // eta sums per block, then (where they fit) one row of applied inputs per rollout; split
+  // eta sums per group of 32 rollouts, then (where they fit) one row of applied inputs per rollout; split
   // blocks then the states handed from warp to warp and the 32 costs.
   const size_t shared_before_rows =
       plan.stride + sizeof(core::Control) * (threads / 32) * n + (3 * sizeof(float) + sizeof(int)) * plan.max_groups;
