@@ -118,8 +118,8 @@ CostMismatches costMismatches(const std::vector<float>& got, const std::vector<f
     if (got[k] == expected[k]) continue;
     if (m.count++ > 0) continue;
     std::ostringstream first;
-    first << "first rollout " << k << ": " << got[k] << " against " << expected[k] << std::hexfloat << " ("
-          << got[k] << " against " << expected[k] << ")";
+    first << "first rollout " << k << ": " << got[k] << " against " << expected[k] << std::hexfloat << " (" << got[k]
+          << " against " << expected[k] << ")";
     m.first = first.str();
   }
   return m;
