@@ -86,7 +86,8 @@ std::unique_ptr<ControlStream> ControlStream::open(const std::shared_ptr<grpc::C
                                                    const v1::SessionConfig& config, v1::SessionAccepted* accepted,
                                                    grpc::Status* status, std::chrono::milliseconds timeout) {
   if (!channel->WaitForConnected(std::chrono::system_clock::now() + timeout)) {
-    *status = {grpc::StatusCode::UNAVAILABLE, "server not reachable"};
+    *status = {grpc::StatusCode::UNAVAILABLE,
+               "server not reachable (no connection within " + std::to_string(timeout.count()) + " ms)"};
     return nullptr;
   }
   std::unique_ptr<ControlStream> s(new ControlStream());

@@ -50,10 +50,20 @@ std::vector<std::pair<const SettingSpec*, CLI::Option*>> addSettingFlags(CLI::Ap
       case SettingKind::kDiagonal: {
         Control* diagonal = spec.diagonal(target);
         help << ", four values: thrust, body rate x, y, z";
+        // Every value given reaches the check (a policy of taking the last values let CLI11 pass one
+        // through as if it were four); a flag given twice still takes its last four.
         option = app.add_option_function<std::vector<float>>(
-                        name, [diagonal](const std::vector<float>& v) { *diagonal = {v[0], {v[1], v[2], v[3]}}; },
+                        name,
+                        [diagonal, name](const std::vector<float>& v) {
+                          if (v.empty() || v.size() % 4 != 0)
+                            throw CLI::ValidationError(name, "takes four values (thrust, body rate x, y, z), got " +
+                                                                 std::to_string(v.size()));
+                          const float* last = v.data() + v.size() - 4;
+                          *diagonal = {last[0], {last[1], last[2], last[3]}};
+                        },
                         help.str())
-                     ->expected(4);
+                     ->expected(4)
+                     ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
         break;
       }
     }

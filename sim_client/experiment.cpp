@@ -143,6 +143,8 @@ std::string experimentMarkdown(const ExperimentPlan& plan, const std::vector<Run
       const auto& opt = optimal[static_cast<size_t>(t)];
       if (opt.time_s && !runs.empty())
         std::snprintf(buf, sizeof buf, " %.3f | %.2f |\n", *opt.time_s, meanLapTime(runs) / *opt.time_s);
+      else if (opt.time_s)  // no run flew: the time stands, the ratio has nothing to compare
+        std::snprintf(buf, sizeof buf, " %.3f | - |\n", *opt.time_s);
       else
         std::snprintf(buf, sizeof buf, " %s | - |\n", opt.note.c_str());
       md += row + buf;

@@ -213,6 +213,12 @@ int main(int argc, char** argv) {
   // d_w, the flights' "passed": the session's own (a flag), else the preset's as the server resolves it
   // (the x500's Table 5.7 has 1 m), else the default.
   auto channel = client::connect(server);
+  // Fail before the time-optimal solves and the sessions, each of which would wait in turn.
+  if (!channel->WaitForConnected(std::chrono::system_clock::now() + std::chrono::seconds(5))) {
+    std::cerr << "mppi-experiment: no server reachable at " << server
+              << " within 5 s (start one: mppi-server --primitive-db data/primitives.db)\n";
+    return 1;
+  }
   double tolerance = plan.base.settings.costs.waypoint.radius_m;
   const bool radius_given = std::find(plan.base.overrides.begin(), plan.base.overrides.end(), "waypoint_radius_m") !=
                             plan.base.overrides.end();

@@ -68,7 +68,9 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
   failover.resume_within = options.resume_within;
   auto stream = client::FailoverSession::open(channel, config, &accepted, &status, failover);
   if (!stream) {
-    *error = "session rejected: " + status.error_message() + " (code " + std::to_string(status.error_code()) + ")";
+    // UNAVAILABLE: no server answered at all, which is not the server rejecting the session.
+    *error = std::string(status.error_code() == grpc::StatusCode::UNAVAILABLE ? "no session: " : "session rejected: ") +
+             status.error_message() + " (code " + std::to_string(status.error_code()) + ")";
     return false;
   }
   const core::DroneParameters params = wire::fromProto(accepted.model());

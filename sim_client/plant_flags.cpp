@@ -36,9 +36,15 @@ void addPlantFlags(CLI::App& app, PlantFlags& f) {
       ->check(CLI::Range(0.0f, 1000.0f))
       ->capture_default_str()
       ->group(group);
-  app.add_option("--wind", f.wind, "constant wind x y z [m/s] (realistic plant)")->expected(3)->group(group);
+  // Every value given is kept and counted in plantOptions(): taking the last values, the
+  // executables' policy for flags given twice, let a single value through as if it were three.
+  app.add_option("--wind", f.wind, "constant wind x y z [m/s] (realistic plant)")
+      ->expected(3)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+      ->group(group);
   app.add_option("--gusts", f.gusts, "gusts: std per axis [m/s] and correlation time [s] (realistic plant)")
       ->expected(2)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
       ->group(group);
 }
 
@@ -48,9 +54,16 @@ PlantOptions plantOptions(const PlantFlags& f, const std::string& preset, std::o
   o.estimation_noise = f.estimation_noise;
   o.latency_s = f.latency_ms * 1e-3f;
   o.latency_jitter_s = f.latency_jitter_ms * 1e-3f;
-  o.wind_m_s = {f.wind[0], f.wind[1], f.wind[2]};
-  o.gust_std_m_s = f.gusts[0];
-  o.gust_time_s = f.gusts[1];
+  // Both flags collect every value given (see plantFlags); a flag given twice takes its last set.
+  if (f.wind.empty() || f.wind.size() % 3 != 0)
+    throw std::runtime_error("--wind takes three values: x y z [m/s]; got " + std::to_string(f.wind.size()));
+  if (f.gusts.empty() || f.gusts.size() % 2 != 0)
+    throw std::runtime_error("--gusts takes two values: std per axis [m/s], correlation time [s]; got " +
+                             std::to_string(f.gusts.size()));
+  const float* wind = f.wind.data() + f.wind.size() - 3;
+  o.wind_m_s = {wind[0], wind[1], wind[2]};
+  o.gust_std_m_s = f.gusts[f.gusts.size() - 2];
+  o.gust_time_s = f.gusts.back();
   if (o.gust_std_m_s < 0.0f || !(o.gust_time_s > 0.0f))
     throw std::runtime_error("--gusts: the std must be >= 0 and the correlation time > 0");
   if (o.kind == PlantKind::kIdeal && (o.windy() || !f.airframe.empty() || !f.plant_airframe.empty()))

@@ -140,7 +140,8 @@ set_tests_properties(k8s_manifests PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77)
 
 mppi_test(sim_tests flight_crash_test.cpp)
 target_link_libraries(sim_tests PRIVATE mppi::sim)
-target_sources(sim_tests PRIVATE realistic_plant_test.cpp)
+target_sources(sim_tests PRIVATE realistic_plant_test.cpp plant_flags_test.cpp)
+target_link_libraries(sim_tests PRIVATE mppi_plant_flags)
 target_compile_definitions(sim_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # mppi-plot on a flight and an experiment flown here (Debian's matplotlib; skips without it).

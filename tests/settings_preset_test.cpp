@@ -15,8 +15,10 @@ struct Parsed {
   std::vector<std::string> overrides;
 };
 
-Parsed parse(std::vector<std::string> args) {
+/// `take_last`: as mppi-sim and mppi-experiment parse (a flag given twice takes its last value).
+Parsed parse(std::vector<std::string> args, bool take_last = false) {
   CLI::App app;
+  if (take_last) app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   Parsed out;
   std::string preset;
   addSettingsPresetFlag(app, preset);
@@ -45,6 +47,20 @@ TEST(SettingsPresets, WithoutAPresetOnlyTheGivenFlagsAreSent) {
   const Parsed p = parse({"--lambda", "5"});
   EXPECT_FLOAT_EQ(p.settings.lambda, 5.0f);
   EXPECT_EQ(p.overrides, std::vector<std::string>{"lambda"});
+}
+
+TEST(SettingFlags, AFourValueFlagTakesExactlyFourValuesAndTheLastFourWhenGivenTwice) {
+  for (const bool take_last : {false, true}) {
+    SCOPED_TRACE(take_last ? "take last" : "default policy");
+    // Taking the last values once let one value through as if it were four (read past its end).
+    EXPECT_THROW(parse({"--noise-variance", "4"}, take_last), CLI::ParseError);
+    EXPECT_THROW(parse({"--noise-variance", "4", "3.5"}, take_last), CLI::ParseError);
+    EXPECT_THROW(parse({"--noise-variance", "1", "2", "3", "4", "5"}, take_last), CLI::ParseError);
+    const Parsed p = parse({"--noise-variance", "1", "2", "3", "4", "--noise-variance", "5", "6", "7", "8"}, take_last);
+    EXPECT_FLOAT_EQ(p.settings.noise_variance.thrust, 5.0f);
+    EXPECT_FLOAT_EQ(p.settings.noise_variance.body_rate.x, 6.0f);
+    EXPECT_FLOAT_EQ(p.settings.noise_variance.body_rate.z, 8.0f);
+  }
 }
 
 TEST(SettingsPresets, Table52IsTheThesisSimulation) {

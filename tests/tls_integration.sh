@@ -47,7 +47,7 @@ fly --tls-ca ca.pem --tls-cert client.pem --tls-key client.key --token-file toke
 refused() {  # what, expected gRPC code, flags...
   local what=$1 code=$2; shift 2
   if fly "$@" --require-success > refused.log 2>&1; then echo "flew $what"; exit 1; fi
-  grep -q "session rejected.*(code $code)" refused.log || { echo "$what: not refused with code $code"; cat refused.log; exit 1; }
+  grep -qE "(session rejected|no session): .*\(code $code\)" refused.log || { echo "$what: not refused with code $code"; cat refused.log; exit 1; }
   echo "refused: $what (code $code)"
 }
 # No handshake without a client certificate of the CA: the transport fails (UNAVAILABLE, 14).

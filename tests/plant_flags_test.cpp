@@ -1,0 +1,45 @@
+// The plant flags of mppi-sim and mppi-experiment: a flag that takes several values refuses
+// fewer or more, also under the executables' "a flag given twice takes its last value" policy.
+#include <gtest/gtest.h>
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "sim_client/plant_flags.hpp"
+
+namespace mppi::sim {
+namespace {
+
+PlantOptions parsePlant(std::vector<std::string> args) {
+  CLI::App app;
+  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);  // as the executables
+  PlantFlags flags;
+  addPlantFlags(app, flags);
+  args.insert(args.begin(), "test");  // argv[0]
+  std::vector<const char*> argv;
+  for (const auto& a : args) argv.push_back(a.c_str());
+  app.parse(static_cast<int>(argv.size()), argv.data());
+  std::optional<core::DroneParameters> model;
+  return plantOptions(flags, "thesis-sim", &model);
+}
+
+TEST(PlantFlags, WindAndGustsTakeTheirValuesWholeAndTheLastSetWhenGivenTwice) {
+  // One value was read as wind (1, ?, ?) from past the end of the list.
+  EXPECT_THROW(parsePlant({"--plant", "realistic", "--wind", "1"}), std::runtime_error);
+  EXPECT_THROW(parsePlant({"--plant", "realistic", "--wind", "1", "2", "3", "4"}), std::runtime_error);
+  EXPECT_THROW(parsePlant({"--plant", "realistic", "--gusts", "1"}), std::runtime_error);
+  const PlantOptions o = parsePlant(
+      {"--plant", "realistic", "--wind", "1", "2", "3", "--wind", "4", "5", "6", "--gusts", "0.5", "3"});
+  EXPECT_FLOAT_EQ(o.wind_m_s.x, 4.0f);
+  EXPECT_FLOAT_EQ(o.wind_m_s.z, 6.0f);
+  EXPECT_FLOAT_EQ(o.gust_std_m_s, 0.5f);
+  EXPECT_FLOAT_EQ(o.gust_time_s, 3.0f);
+  const PlantOptions calm = parsePlant({});
+  EXPECT_FLOAT_EQ(calm.wind_m_s.x, 0.0f);
+  EXPECT_FLOAT_EQ(calm.gust_time_s, 2.0f);
+}
+
+}  // namespace
+}  // namespace mppi::sim
