@@ -1,6 +1,7 @@
 #include "core/track.hpp"
 
 #include <cmath>
+#include <initializer_list>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -25,6 +26,19 @@ core::Vec3 vec3From(const nlohmann::json& j, const std::string& what) {
   return v;
 }
 
+/// A misspelt key ("obstacle" for "obstacles") would otherwise be ignored without a word, and the
+/// flight would miss what the user meant to fly (a pillar flown straight through).
+void rejectUnknownKeys(const nlohmann::json& j, std::initializer_list<const char*> known, const std::string& what) {
+  for (const auto& item : j.items()) {
+    bool found = false;
+    for (const char* k : known) found = found || item.key() == k;
+    if (found) continue;
+    std::string list;
+    for (const char* k : known) list += std::string(list.empty() ? "" : ", ") + "\"" + k + "\"";
+    throw std::runtime_error(what + ": unknown key \"" + item.key() + "\" (known: " + list + ")");
+  }
+}
+
 float positiveNumber(const nlohmann::json& j, const char* key, const std::string& what) {
   if (!j.contains(key) || !j[key].is_number() || !(j[key].get<float>() > 0.0f) || !std::isfinite(j[key].get<float>()))
     throw std::runtime_error(what + "." + key + " must be a positive number");
@@ -36,6 +50,7 @@ Obstacle obstacleFrom(const nlohmann::json& j, const std::string& what) {
     throw std::runtime_error(what + " must be an object with \"shape\": \"cylinder\", \"sphere\" or \"box\"");
   const std::string shape = j["shape"].get<std::string>();
   if (shape == "cylinder") {
+    rejectUnknownKeys(j, {"shape", "center", "radius", "z_range"}, what);
     if (!j.contains("center") || !j["center"].is_array() || j["center"].size() != 2 || !j["center"][0].is_number() ||
         !j["center"][1].is_number())
       throw std::runtime_error(what + ".center must be [x, y] (a vertical axis)");
@@ -51,10 +66,12 @@ Obstacle obstacleFrom(const nlohmann::json& j, const std::string& what) {
     return o;
   }
   if (shape == "sphere") {
+    rejectUnknownKeys(j, {"shape", "center", "radius"}, what);
     if (!j.contains("center")) throw std::runtime_error(what + ".center is missing");
     return Obstacle::sphere(vec3From(j["center"], what + ".center"), positiveNumber(j, "radius", what));
   }
   if (shape == "box") {
+    rejectUnknownKeys(j, {"shape", "min", "max"}, what);
     if (!j.contains("min") || !j.contains("max")) throw std::runtime_error(what + " needs \"min\" and \"max\" corners");
     const Vec3 lo = vec3From(j["min"], what + ".min"), hi = vec3From(j["max"], what + ".max");
     if (!(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z))
@@ -141,7 +158,10 @@ Track loadTrack(const std::string& path) {
     throw std::runtime_error("track file " + path + ": not valid JSON (" + e.what() + ")");
   }
   try {
+    if (!j.is_object()) throw std::runtime_error("must be a JSON object {\"start\": ..., \"waypoints\": ...}");
+    rejectUnknownKeys(j, {"name", "start", "waypoints", "ground_z", "box", "obstacles"}, "the track");
     Track t;
+    if (j.contains("name") && !j["name"].is_string()) throw std::runtime_error("\"name\" must be a string");
     t.name = j.value("name", path);
     if (!j.contains("start")) throw std::runtime_error("missing \"start\"");
     t.start = vec3From(j["start"], "\"start\"");

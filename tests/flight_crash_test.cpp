@@ -113,6 +113,21 @@ TEST(TrackFile, ObstaclesOfEveryShapeRoundTripAndBadOnesAreNamed) {
   EXPECT_NE(refused(R"({"shape": "sphere", "center": [0, 0, 1], "radius": -1})").find("radius"), std::string::npos);
   EXPECT_NE(refused(R"({"shape": "box", "min": [1, 0, 0], "max": [0, 1, 1]})").find("below max"), std::string::npos);
   EXPECT_NE(refused(R"({"shape": "cylinder", "center": [0, 0, 1], "radius": 1})").find("[x, y]"), std::string::npos);
+  // A misspelt key is named, never ignored (a box given "Max" would otherwise be refused for a
+  // missing corner at best, a cylinder's "zrange" ignored at worst).
+  EXPECT_NE(refused(R"({"shape": "cylinder", "center": [0, 0], "radius": 1, "zrange": [0, 2]})").find("\"zrange\""),
+            std::string::npos);
+
+  // The same at the top level: "obstacle" for "obstacles" flew straight through the pillar.
+  std::ofstream(path) << R"({"start": [0, 0, 3], "waypoints": [[4, 0, 3]], "obstacle": []})";
+  try {
+    core::loadTrack(path);
+    ADD_FAILURE() << "a track with an unknown key was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown key \"obstacle\""), std::string::npos) << e.what();
+  }
+  std::ofstream(path) << R"([[0, 0, 3]])";
+  EXPECT_THROW(core::loadTrack(path), std::runtime_error);
 }
 
 TEST(Collision, TheSimulatorTestsTheExactShapes) {
