@@ -34,12 +34,16 @@ bool prepareMissions(grpc::Channel& channel, const std::vector<core::Track>& tra
                      std::ostream& log) {
   for (const core::Track& track : tracks) {
     log << "preparing " << track.name << " for " << model << " (" << track.waypoints.size() - 2
-        << " triplets solved on the server) ..." << std::endl;
+        << " triplets, solved on the server unless stored already) ..." << std::endl;
     MissionSummary s;
     const grpc::Status status = prepareMission(channel, track, model, &s);
     if (!status.ok()) {
-      log << "prepare " << track.name << ": " << status.error_message() << " (code " << status.error_code() << ")"
-          << std::endl;
+      // A server without --primitive-db does not register PrimitiveService, and gRPC answers
+      // UNIMPLEMENTED with no message of its own.
+      const std::string why = status.error_code() == grpc::StatusCode::UNIMPLEMENTED && status.error_message().empty()
+                                  ? "the server serves no primitive database (start it with --primitive-db FILE)"
+                                  : status.error_message();
+      log << "prepare " << track.name << ": " << why << " (code " << status.error_code() << ")" << std::endl;
       return false;
     }
     char line[200];

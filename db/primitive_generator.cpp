@@ -48,10 +48,18 @@ std::string duration(double s) {
 
 ModelRecord requireModel(PrimitiveStore& store, const std::string& model) {
   const std::optional<ModelRecord> found = store.model(model);
-  if (!found)
-    throw std::invalid_argument("unknown drone model '" + model + "' (add it first: mppi-db init --model " + model +
-                                ")");
-  return *found;
+  if (found) return *found;
+  // Name what the file holds, and how to add a model: init adds presets only.
+  std::string in_file, presets;
+  for (const ModelRecord& r : store.models()) in_file += (in_file.empty() ? "" : ", ") + r.drone.name;
+  for (const core::DroneParameters& p : core::dronePresets()) presets += (presets.empty() ? "" : ", ") + p.name;
+  std::string message = "unknown drone model '" + model + "'; this file holds " +
+                        (in_file.empty() ? std::string("no model") : in_file) + ". ";
+  if (core::findDronePreset(model))
+    message += "Add it first: mppi-db init --model " + model;
+  else
+    message += "mppi-db init adds the presets (" + presets + ")";
+  throw std::invalid_argument(message);
 }
 
 std::string solverName(const trajopt::SolverOptions& options) {

@@ -136,7 +136,12 @@ size_t PrimitiveIndex::primitives(const std::string& model) const {
 QueryResult PrimitiveIndex::query(const std::string& model, core::Vec3 w1, core::Vec3 w2, core::Vec3 w3,
                                   float fallback_speed_m_s) const {
   const auto it = models_.find(model);
-  if (it == models_.end()) throw std::out_of_range("unknown drone model '" + model + "'");
+  if (it == models_.end()) {
+    std::string known;
+    for (const auto& [name, index] : models_) known += (known.empty() ? "" : ", ") + name;
+    throw std::out_of_range("unknown drone model '" + model + "' (the index holds " +
+                            (known.empty() ? std::string("none") : known) + ")");
+  }
   const ModelIndex& m = it->second;
   const core::Vec3 w2t = w2 - w1;  // Alg. 6 line 1
   const BinKey center = binOf(m.bins, w2t);

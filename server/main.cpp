@@ -206,7 +206,8 @@ int main(int argc, char** argv) {
     std::stringstream in(gpu_list);
     std::string item;
     while (std::getline(in, item, ',')) {
-      if (item.empty() || item.find_first_not_of("0123456789") != std::string::npos) {
+      // At most four digits: a longer ordinal names no device and would overflow std::stoi.
+      if (item.empty() || item.size() > 4 || item.find_first_not_of("0123456789") != std::string::npos) {
         std::cerr << "mppi-server: --gpus: '" << gpu_list << "' is not all or a list of ordinals like 0,1\n";
         return 2;
       }

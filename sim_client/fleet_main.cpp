@@ -157,7 +157,7 @@ int main(int argc, char** argv) {
   std::vector<int> fleets{64};
   int connections = 64, processes = 4;
   sim::FleetDroneOptions base;
-  double late_s = 0.010;
+  double late_ms = 10.0;
   app.add_option("--server", server, "mppi-server address (a name resolving to several balances over them)")
       ->capture_default_str();
   app.add_option("--drones", fleets, "fleet sizes, flown one after the other")
@@ -178,10 +178,11 @@ int main(int argc, char** argv) {
   app.add_option("--horizon", base.horizon, "N per drone")->capture_default_str()->check(CLI::Range(1, 200));
   app.add_option("--backend", backend, "session backend (empty: the server's default)");
   app.add_option("--metrics", metrics_url, "the server's /metrics URL (empty: do not read it)")->capture_default_str();
-  app.add_option("--late-ms", late_s, "a step slower than this is late [ms]")
+  app.add_option("--late-ms", late_ms, "a step slower than this is late [ms]")
       ->capture_default_str()
-      ->transform([](const std::string& v) { return std::to_string(std::stod(v) / 1e3); });
+      ->check(CLI::Range(0.001, 1e6));
   CLI11_PARSE(app, argc, argv);
+  const double late_s = late_ms * 1e-3;
 
   std::vector<int> cpus;
   try {
