@@ -197,9 +197,11 @@ int main(int argc, char** argv) {
       db::PrimitiveStore store(path, db::OpenMode::kReadWrite);
       Progress progress("import");
       const auto t0 = std::chrono::steady_clock::now();
-      const auto ids = store.importAll(std::move(raws), step, std::ref(progress));
+      size_t already_there = 0;
+      const auto ids = store.importAll(std::move(raws), step, std::ref(progress), &already_there);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      std::printf("imported %zu primitives in %.2f s (%.0f/s)\n", ids.size(), s, static_cast<double>(ids.size()) / s);
+      std::printf("imported %zu primitives, %zu already there (not stored again), in %.2f s (%.0f/s)\n",
+                  ids.size() - already_there, already_there, s, static_cast<double>(ids.size()) / s);
     } else if (exporter->parsed()) {
       db::PrimitiveStore store(path, db::OpenMode::kReadOnly);
       std::vector<db::Primitive> all;

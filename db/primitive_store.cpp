@@ -222,8 +222,32 @@ std::int64_t PrimitiveStore::importPrimitive(RawPrimitive raw, float time_step_s
   return importAll(std::move(one), time_step_s).front();
 }
 
+std::int64_t PrimitiveStore::existingCopy(const ModelRecord& m, const Primitive& p) {
+  // The criterion of primitive_merge.cpp's existingCopy, so that import and merge agree.
+  if (p.provenance.seed != 0) {
+    SQLite::Statement q(db_,
+                        "SELECT id FROM primitive WHERE model_id = ? AND seed = ? AND solver = ? AND tolerance_m = ? "
+                        "ORDER BY id LIMIT 1");
+    q.bind(1, m.id);
+    q.bind(2, static_cast<int64_t>(p.provenance.seed));
+    q.bind(3, p.provenance.solver);
+    q.bind(4, p.provenance.tolerance_m);
+    return q.executeStep() ? q.getColumn(0).getInt64() : 0;
+  }
+  // duration_s first: the (model_id, duration_s) index narrows the rows whose states are compared.
+  SQLite::Statement q(db_,
+                      "SELECT id FROM primitive WHERE model_id = ? AND duration_s = ? AND seed = 0 AND states = ? "
+                      "ORDER BY id LIMIT 1");
+  q.bind(1, m.id);
+  q.bind(2, static_cast<double>(p.duration()));
+  q.bindNoCopy(3, p.states.data(), static_cast<int>(p.states.size() * sizeof(core::State)));
+  return q.executeStep() ? q.getColumn(0).getInt64() : 0;
+}
+
 std::vector<std::int64_t> PrimitiveStore::importAll(std::vector<RawPrimitive> raws, float time_step_s,
-                                                    const std::function<void(size_t, size_t)>& progress) {
+                                                    const std::function<void(size_t, size_t)>& progress,
+                                                    size_t* already_there) {
+  if (already_there) *already_there = 0;
   if (!(time_step_s > 0.0f)) throw std::invalid_argument("time step must be > 0");
   std::vector<std::int64_t> ids;
   // IMMEDIATE: take the write lock up front, so that concurrent writers (generate's workers)
@@ -252,7 +276,12 @@ std::vector<std::int64_t> PrimitiveStore::importAll(std::vector<RawPrimitive> ra
       resample(times, &p, time_step_s);
       moveToOrigin(&p);
       completeInputs(derived, &p);
-      ids.push_back(insertProcessed(m, p));
+      if (const std::int64_t copy = existingCopy(m, p); copy != 0) {
+        ids.push_back(copy);
+        if (already_there) ++*already_there;
+      } else {
+        ids.push_back(insertProcessed(m, p));
+      }
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument("primitive " + std::to_string(i) + ": " + e.what());
     } catch (const std::runtime_error& e) {

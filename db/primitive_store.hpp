@@ -68,9 +68,13 @@ class PrimitiveStore {
   /// Resamples to `time_step_s`, moves to the origin, completes inputs, stores, bins. Throws
   /// std::invalid_argument (bad data) or std::runtime_error (unknown model, SQLite).
   std::int64_t importPrimitive(RawPrimitive raw, float time_step_s);
-  /// Many at once in one transaction; `progress` is called after each.
+  /// Many at once in one transaction; `progress` is called after each. A primitive the file
+  /// already holds (as `mppi-db merge` tells: a generated one by model, seed, solver and
+  /// tolerance, one without a seed by its states) is not stored again: its id stands in the
+  /// result, and `already_there` (when given) counts them.
   std::vector<std::int64_t> importAll(std::vector<RawPrimitive> raws, float time_step_s,
-                                      const std::function<void(size_t done, size_t total)>& progress = {});
+                                      const std::function<void(size_t done, size_t total)>& progress = {},
+                                      size_t* already_there = nullptr);
 
   std::optional<Primitive> get(std::int64_t id);
   std::vector<PrimitiveSummary> list(const ListFilter& filter);
@@ -86,6 +90,8 @@ class PrimitiveStore {
 
  private:
   std::int64_t insertProcessed(const ModelRecord& m, const Primitive& p);
+  /// The id of a stored copy of `p` (processed as insertProcessed stores it), or 0.
+  std::int64_t existingCopy(const ModelRecord& m, const Primitive& p);
   void binPrimitive(const ModelRecord& m, std::int64_t id, const Primitive& p);
   void growRange(const ModelRecord& m, const Primitive& p);
 

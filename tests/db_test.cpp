@@ -85,6 +85,24 @@ TEST_F(DbTest, ImportExportRoundTripKeepsEverySample) {
   }
 }
 
+TEST_F(DbTest, ImportingTheSameFileTwiceStoresNothingTheSecondTime) {
+  auto store = freshStore();
+  std::vector<db::RawPrimitive> raws = synthetic(4, 21);
+  raws[1].primitive.provenance.seed = 17;  // a generated one: known by its seed, solver and tolerance
+  size_t there = 99;
+  const auto ids = store->importAll(raws, 0.01f, {}, &there);
+  EXPECT_EQ(there, 0u);
+  const auto again = store->importAll(raws, 0.01f, {}, &there);
+  EXPECT_EQ(there, 4u);
+  EXPECT_EQ(again, ids);  // the stored copies' ids
+  EXPECT_EQ(store->database().execAndGet("SELECT count(*) FROM primitive").getInt(), 4);
+  // A primitive with other states is new, even for the same waypoints.
+  raws[0].primitive.states.back().position.x += 0.5f;
+  store->importAll({raws[0]}, 0.01f, {}, &there);
+  EXPECT_EQ(there, 0u);
+  EXPECT_EQ(store->database().execAndGet("SELECT count(*) FROM primitive").getInt(), 5);
+}
+
 TEST_F(DbTest, ImportResamplesMovesToOriginAndCompletesInputs) {
   auto store = freshStore();
   auto raws = synthetic(1, 2);  // sampled every 20 ms
