@@ -122,6 +122,7 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
   }
 
   *result = FlightResult{};
+  result->server_note = accepted.note();
   result->track = track.name;
   result->seed = seed;
   result->waypoints_total = static_cast<int>(track.waypoints.size());

@@ -38,6 +38,7 @@ struct FlightResult {
   double longest_resume_s = 0.0;       ///< the longest of those resumes, broken stream to accepted
   int primitive_steps = 0;             ///< commands whose plan tracked a motion primitive
   int fallback_steps = 0;              ///< commands on the primitive reference's linear fallback
+  std::string server_note;             ///< SessionAccepted.note: why the session flies as it does
   std::vector<double> round_trip_s;    ///< send -> command received, per step
   std::vector<double> beyond_solve_s;  ///< round trip minus the server's solve time
   std::vector<double> solve_s;

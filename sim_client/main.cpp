@@ -110,6 +110,7 @@ int main(int argc, char** argv) {
   if (prepare_missions && !client::prepareMissions(*channel, all, options.preset, std::cerr)) return 1;
   std::string table = sim::summaryHeader();
   std::vector<sim::FlightResult> everything;
+  std::string last_note;  // the server's note (e.g. no primitives: the linear fallback), said once
   bool all_ok = true;
   for (const auto& track : all) {
     std::vector<sim::FlightResult> results;
@@ -122,6 +123,9 @@ int main(int argc, char** argv) {
         std::cerr << "mppi-sim: " << track.name << " run " << seed << ": " << error << "\n";
         return 1;
       }
+      if (!res.server_note.empty() && res.server_note != last_note)
+        std::fprintf(stderr, "mppi-sim: server: %s\n", res.server_note.c_str());
+      last_note = res.server_note;
       char resumed[96] = "";
       if (res.failovers > 0)
         std::snprintf(resumed, sizeof resumed, ", resumed on another server %d time(s) (longest %.0f ms)", res.failovers,
