@@ -56,8 +56,8 @@ std::vector<std::pair<const SettingSpec*, CLI::Option*>> addSettingFlags(CLI::Ap
                         name,
                         [diagonal, name](const std::vector<float>& v) {
                           if (v.empty() || v.size() % 4 != 0)
-                            throw CLI::ValidationError(name, "takes four values (thrust, body rate x, y, z), got " +
-                                                                 std::to_string(v.size()));
+                            throw CLI::ValidationError(
+                                name, "takes four values (thrust, body rate x, y, z), got " + std::to_string(v.size()));
                           const float* last = v.data() + v.size() - 4;
                           *diagonal = {last[0], {last[1], last[2], last[3]}};
                         },

@@ -1,8 +1,8 @@
 #include "core/track.hpp"
 
 #include <cmath>
-#include <initializer_list>
 #include <fstream>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <stdexcept>

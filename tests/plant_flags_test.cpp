@@ -30,8 +30,8 @@ TEST(PlantFlags, WindAndGustsTakeTheirValuesWholeAndTheLastSetWhenGivenTwice) {
   EXPECT_THROW(parsePlant({"--plant", "realistic", "--wind", "1"}), std::runtime_error);
   EXPECT_THROW(parsePlant({"--plant", "realistic", "--wind", "1", "2", "3", "4"}), std::runtime_error);
   EXPECT_THROW(parsePlant({"--plant", "realistic", "--gusts", "1"}), std::runtime_error);
-  const PlantOptions o = parsePlant(
-      {"--plant", "realistic", "--wind", "1", "2", "3", "--wind", "4", "5", "6", "--gusts", "0.5", "3"});
+  const PlantOptions o =
+      parsePlant({"--plant", "realistic", "--wind", "1", "2", "3", "--wind", "4", "5", "6", "--gusts", "0.5", "3"});
   EXPECT_FLOAT_EQ(o.wind_m_s.x, 4.0f);
   EXPECT_FLOAT_EQ(o.wind_m_s.z, 6.0f);
   EXPECT_FLOAT_EQ(o.gust_std_m_s, 0.5f);
