@@ -1,6 +1,7 @@
 // mppi-db: create, fill, inspect and check the primitive database.
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
@@ -39,7 +40,10 @@ class Progress {
   std::chrono::steady_clock::time_point start_, last_;
 };
 
-core::Vec3 parseVec(const std::vector<double>& v) {
+/// A waypoint of a flag; refuses what the server's QueryPrimitive refuses (non-finite values).
+core::Vec3 parseVec(const std::vector<double>& v, const char* flag) {
+  if (v.size() != 3 || !std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]))
+    throw std::invalid_argument(std::string(flag) + " takes three finite coordinates x y z");
   return {static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])};
 }
 
@@ -221,7 +225,7 @@ int main(int argc, char** argv) {
     } else if (query->parsed()) {
       SQLite::Database database = db::openPrimitiveDatabase(path, db::OpenMode::kReadOnly);
       const auto index = db::PrimitiveIndex::load(database);
-      const auto r = index->query(query_model, parseVec(w1), parseVec(w2), parseVec(w3));
+      const auto r = index->query(query_model, parseVec(w1, "--w1"), parseVec(w2, "--w2"), parseVec(w3, "--w3"));
       std::printf(
           "source %s, primitive %lld, yaw %.3f rad, %zu states at %.3f s, passes w2 at state %d, w3 within %.3f m at "
           "state %d\n",

@@ -1,6 +1,7 @@
 #include "server/service/request_validation.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 #include "core/preset_settings.hpp"
 #include "proto/wire/wire.hpp"
@@ -13,8 +14,9 @@ grpc::Status invalid(const std::string& message) { return {grpc::StatusCode::INV
 bool finite(const v1::Vector3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
 double norm(const v1::Vector3& v) { return std::sqrt(v.x() * v.x() + v.y() * v.y() + v.z() * v.z()); }
 std::string number(double v) {
-  std::string s = std::to_string(v);
-  return s.size() > 24 ? s.substr(0, 24) + "..." : s;
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);  // "10000", "0.5": not std::to_string's "10000.000000"
+  return buf;
 }
 
 grpc::Status parseDrone(const v1::SessionConfig& config, core::DroneParameters* out) {
