@@ -124,6 +124,12 @@ std::optional<DroneParameters> findDronePreset(const std::string& name) {
   return std::nullopt;
 }
 
+std::string dronePresetNames() {
+  std::string names;
+  for (const DroneParameters& p : dronePresets()) names += (names.empty() ? "" : ", ") + p.name;
+  return names;
+}
+
 float thrustToThrottle(const DroneParameters& p, float collective_thrust_n) {
   const float t = std::fmax(collective_thrust_n, 0.0f);
   const float throttle = p.throttle.sqrt_gain > 0.0f

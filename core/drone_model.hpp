@@ -65,6 +65,8 @@ DroneModel makeDroneModel(const DroneParameters& p);
 /// The shipped presets: "thesis-sim" (thesis Table 5.1) and "mrs-x500" (Table 5.6).
 const std::vector<DroneParameters>& dronePresets();
 std::optional<DroneParameters> findDronePreset(const std::string& name);
+/// "thesis-sim, mrs-x500": the presets' names, for help texts and errors.
+std::string dronePresetNames();
 
 float thrustToThrottle(const DroneParameters& p, float collective_thrust_n);
 

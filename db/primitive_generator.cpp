@@ -13,6 +13,8 @@
 #include <thread>
 #include <vector>
 
+#include "core/drone_model.hpp"
+
 namespace mppi::db {
 namespace {
 
@@ -50,15 +52,14 @@ ModelRecord requireModel(PrimitiveStore& store, const std::string& model) {
   const std::optional<ModelRecord> found = store.model(model);
   if (found) return *found;
   // Name what the file holds, and how to add a model: init adds presets only.
-  std::string in_file, presets;
+  std::string in_file;
   for (const ModelRecord& r : store.models()) in_file += (in_file.empty() ? "" : ", ") + r.drone.name;
-  for (const core::DroneParameters& p : core::dronePresets()) presets += (presets.empty() ? "" : ", ") + p.name;
   std::string message = "unknown drone model '" + model + "'; this file holds " +
                         (in_file.empty() ? std::string("no model") : in_file) + ". ";
   if (core::findDronePreset(model))
     message += "Add it first: mppi-db init --model " + model;
   else
-    message += "mppi-db init adds the presets (" + presets + ")";
+    message += "mppi-db init adds the presets (" + core::dronePresetNames() + ")";
   throw std::invalid_argument(message);
 }
 

@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "client/mission_client.hpp"
+#include "core/drone_model.hpp"
 #include "core/settings_flags.hpp"
 #include "sim_client/flight_runner.hpp"
 #include "sim_client/plant_flags.hpp"
@@ -44,7 +45,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
   app.add_option("--noise-seed", first_noise_seed, "noise seed of the first run")->capture_default_str();
-  app.add_option("--preset", options.preset, "drone preset")->capture_default_str();
+  app.add_option("--preset", options.preset, "drone preset (" + core::dronePresetNames() + ")")->capture_default_str();
   app.add_option("--backend", options.backend, "server backend for these sessions (empty: server default)");
   app.add_option("--max-time", options.max_time_s, "flight time limit [s] (0: from the path length)");
   app.add_option("--command-timeout-ms", command_timeout_ms,

@@ -12,6 +12,20 @@
 namespace mppi::sim {
 namespace {
 
+/// The realistic plant reads its airframe file: by an absolute path, as ctest runs elsewhere.
+const std::string kAirframe = std::string(MPPI_SOURCE_DIR) + "/data/airframes/thesis-sim.json";
+
+/// The message parsePlant throws with, or "accepted".
+template <class F>
+std::string refusal(F&& f) {
+  try {
+    f();
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
 PlantOptions parsePlant(std::vector<std::string> args) {
   CLI::App app;
   app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);  // as the executables
@@ -27,11 +41,15 @@ PlantOptions parsePlant(std::vector<std::string> args) {
 
 TEST(PlantFlags, WindAndGustsTakeTheirValuesWholeAndTheLastSetWhenGivenTwice) {
   // One value was read as wind (1, ?, ?) from past the end of the list.
-  EXPECT_THROW(parsePlant({"--plant", "realistic", "--wind", "1"}), std::runtime_error);
-  EXPECT_THROW(parsePlant({"--plant", "realistic", "--wind", "1", "2", "3", "4"}), std::runtime_error);
-  EXPECT_THROW(parsePlant({"--plant", "realistic", "--gusts", "1"}), std::runtime_error);
-  const PlantOptions o =
-      parsePlant({"--plant", "realistic", "--wind", "1", "2", "3", "--wind", "4", "5", "6", "--gusts", "0.5", "3"});
+  const std::vector<std::string> realistic = {"--plant", "realistic", "--airframe", kAirframe};
+  auto with = [&](std::vector<std::string> more) {
+    more.insert(more.begin(), realistic.begin(), realistic.end());
+    return more;
+  };
+  EXPECT_NE(refusal([&] { parsePlant(with({"--wind", "1"})); }).find("--wind takes three values"), std::string::npos);
+  EXPECT_NE(refusal([&] { parsePlant(with({"--wind", "1", "2", "3", "4"})); }).find("got 4"), std::string::npos);
+  EXPECT_NE(refusal([&] { parsePlant(with({"--gusts", "1"})); }).find("--gusts takes two values"), std::string::npos);
+  const PlantOptions o = parsePlant(with({"--wind", "1", "2", "3", "--wind", "4", "5", "6", "--gusts", "0.5", "3"}));
   EXPECT_FLOAT_EQ(o.wind_m_s.x, 4.0f);
   EXPECT_FLOAT_EQ(o.wind_m_s.z, 6.0f);
   EXPECT_FLOAT_EQ(o.gust_std_m_s, 0.5f);
