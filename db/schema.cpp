@@ -151,6 +151,9 @@ SQLite::Database openPrimitiveDatabase(const std::string& path, OpenMode mode) {
     if (mode != OpenMode::kReadOnly) {
       db.exec("PRAGMA journal_mode = WAL");
       migrate(db);
+    } else if (tables == 0) {  // an empty or new file: no version to migrate from
+      throw std::runtime_error(path + ": empty, not a primitive database yet (create one: mppi-db --db " + path +
+                               " init)");
     } else if (const int v = db.execAndGet("PRAGMA user_version").getInt();
                v < kOldestReadableSchemaVersion || v > kSchemaVersion) {
       throw std::runtime_error(path + ": schema version " + std::to_string(v) + " (this build reads " +

@@ -314,6 +314,15 @@ TEST_F(DbTest, CorruptForeignAndNewerFilesAreRefusedClearly) {
     EXPECT_NE(std::string(e.what()).find("newer"), std::string::npos) << e.what();
   }
   EXPECT_THROW(db::PrimitiveStore((dir_ / "missing.db").string(), db::OpenMode::kReadOnly), std::runtime_error);
+  // An empty file read (a server's --primitive-db) is not "schema version 0": it says how to make one.
+  const std::string empty = (dir_ / "empty.db").string();
+  std::ofstream{empty};
+  try {
+    db::PrimitiveStore s(empty, db::OpenMode::kReadOnly);
+    FAIL() << "served an empty file";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("init"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(DbTest, ARowWrittenWithSqlThatCannotBeFlownIsNeverServed) {
