@@ -11,11 +11,11 @@
 #include <thread>
 
 #include "client/control_client.hpp"
+#include "client/latency_stats.hpp"
 #include "core/drone_model.hpp"
 #include "core/settings_flags.hpp"
 #include "core/track.hpp"
 #include "proto/wire/wire.hpp"
-#include "client/latency_stats.hpp"
 
 namespace {
 
@@ -81,7 +81,8 @@ int main(int argc, char** argv) {
   app.add_option("--server", server, "mppi-server address")->capture_default_str();
   app.add_option("--log", log_path, "mppi-sim CSV log of the flight")->required()->check(CLI::ExistingFile);
   app.add_option("--track", track_path, "the flight's track JSON (mppi-sim --save-track)")->required()->check(CLI::ExistingFile);
-  app.add_option("--preset", preset, "drone preset of the recording (" + core::dronePresetNames() + ")")->capture_default_str();
+  app.add_option("--preset", preset, "drone preset of the recording (" + core::dronePresetNames() + ")")
+      ->capture_default_str();
   app.add_option("--seed", seed, "noise seed of the recording (its run number)")->capture_default_str();
   app.add_flag("--realtime", realtime, "send at the recorded rate instead of as fast as answered");
   // The recording's settings, as mppi-sim was given them (--seed is the run number above).

@@ -169,7 +169,8 @@ int main(int argc, char** argv) {
   app.add_option("--parallel", plan.parallel, "sessions in flight at once (default: this machine's threads)")
       ->capture_default_str()
       ->check(CLI::Range(1, 4096));
-  app.add_option("--preset", plan.base.preset, "drone preset (" + core::dronePresetNames() + ")")->capture_default_str();
+  app.add_option("--preset", plan.base.preset, "drone preset (" + core::dronePresetNames() + ")")
+      ->capture_default_str();
   app.add_option("--backend", plan.base.backend, "server backend for these sessions (empty: server default)");
   app.add_option("--out", out_dir, "folder for experiment.md, runs.csv, paths.csv, references.csv")
       ->capture_default_str();
