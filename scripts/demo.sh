@@ -29,7 +29,13 @@ mkdir -p "$out"
 # is. MPPI_DEMO_PREPARE=0 flies the shipped primitives alone.
 prepare=()
 if [[ ${MPPI_DEMO_PREPARE:-1} != 0 ]]; then
-  cp -u "$db" "$out/primitives.db"  # kept while newer than the shipped file: prepared missions stay
+  # Kept while newer than the shipped file, so prepared missions stay. A replaced copy loses its
+  # write-ahead log too: the old copy's log applied to the new file reads as a malformed database
+  # (seen after a checkout touched data/primitives.db).
+  if [[ ! -f $out/primitives.db || $db -nt $out/primitives.db ]]; then
+    rm -f "$out/primitives.db" "$out/primitives.db-wal" "$out/primitives.db-shm"
+    cp "$db" "$out/primitives.db"
+  fi
   db=$out/primitives.db
   prepare=(--prepare-mission)
 fi
