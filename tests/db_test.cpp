@@ -316,7 +316,7 @@ TEST_F(DbTest, CorruptForeignAndNewerFilesAreRefusedClearly) {
   EXPECT_THROW(db::PrimitiveStore((dir_ / "missing.db").string(), db::OpenMode::kReadOnly), std::runtime_error);
   // An empty file read (a server's --primitive-db) is not "schema version 0": it says how to make one.
   const std::string empty = (dir_ / "empty.db").string();
-  std::ofstream{empty};
+  { std::ofstream create(empty); }  // zero bytes
   try {
     db::PrimitiveStore s(empty, db::OpenMode::kReadOnly);
     FAIL() << "served an empty file";
