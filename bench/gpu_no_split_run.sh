@@ -12,20 +12,12 @@ source "$(dirname "$0")/gpu_stages.sh"
 gpu_call_setup "$out"
 gpu_tests_stage "$out"
 echo "== K=512 N=20 primitive terms, split vs --no-split, interleaved (median us)"
-for round in 1 2 3; do
-  for variant in split no-split; do
-    flag=""; [[ $variant == no-split ]] && flag="--no-split"
-    timeout 60 "$bin/cuda_iteration_bench" --iterations 3000 --rollouts 512 --horizons 20 --primitive-terms $flag \
-      > "$out/iteration-$variant-$round.txt" 2>&1
-    grep -E "^\| 512" "$out/iteration-$variant-$round.txt" | sed "s/^/$variant $round /"
-  done
-done
+iteration_ab_stage "$out" 3 split "--primitive-terms" no-split "--primitive-terms --no-split"
 tracks=(--track data/tracks/eval-1.json data/tracks/eval-2.json data/tracks/eval-3.json data/tracks/eval-4.json)
 for variant in split no-split; do
   echo "== flights, server $variant, $runs runs per track and variant"
-  flag=""; [[ $variant == no-split ]] && flag="--cuda-no-split"
-  server_start "$out/server-$variant.log" "$bin/mppi-server" --backend cuda --primitive-db data/primitives.db \
-    --listen 127.0.0.1:50061 --metrics "" --executor-threads 64 $flag
+  flags=(); [[ $variant == no-split ]] && flags=(--cuda-no-split)
+  experiment_server_start "$out" "server-$variant" "${flags[@]}"
   experiment_stage "$out" "$variant" 200 "$runs" --variants linear,primitive "${tracks[@]}" --no-plots --no-time-optimal
   server_stop
   grep -m3 -iE "split|backend" "$out/server-$variant.log"

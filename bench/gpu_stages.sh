@@ -18,18 +18,28 @@ gpu_tests_stage() {
   grep -E "^\[  (PASSED|FAILED)|FAILED|Failure|tolerance|max " "$1/gpu_tests.txt" | head -30
 }
 
+# The K=512 N=20 iteration of each labelled flag set in turn, ROUNDS times (interleaved), into
+# OUT/iteration-LABEL-ROUND.txt, a "LABEL ROUND | 512 | median | p99 |" line each.
+# usage: iteration_ab_stage OUT ROUNDS LABEL "FLAGS" [LABEL "FLAGS" ...]
+iteration_ab_stage() {
+  local out=$1 rounds=$2 round i label
+  shift 2
+  local -a pairs=("$@")
+  for round in $(seq "$rounds"); do
+    for ((i = 0; i < ${#pairs[@]}; i += 2)); do
+      label=${pairs[i]}
+      # shellcheck disable=SC2086 # the flags are words
+      timeout 60 "$bin/cuda_iteration_bench" --iterations 3000 --rollouts 512 --horizons 20 ${pairs[i + 1]} \
+        > "$out/iteration-$label-$round.txt" 2>&1
+      grep -E "^\| 512" "$out/iteration-$label-$round.txt" | sed "s/^/$label $round /"
+    done
+  done
+}
+
 # usage: iteration_pair_stage OUT
 iteration_pair_stage() {
   echo "== K=512 N=20, linear vs primitive terms, interleaved (median us)"
-  local round variant flag
-  for round in 1 2; do
-    for variant in linear primitive; do
-      flag=""; [[ $variant == primitive ]] && flag="--primitive-terms"
-      timeout 60 "$bin/cuda_iteration_bench" --iterations 3000 --rollouts 512 --horizons 20 $flag \
-        > "$1/iteration-$variant-$round.txt" 2>&1
-      grep -E "^\| 512" "$1/iteration-$variant-$round.txt" | sed "s/^/$variant $round /"
-    done
-  done
+  iteration_ab_stage "$1" 2 linear "" primitive "--primitive-terms"
 }
 
 # One healthy drone (and 64) beside four abusive sessions at the default work cap.
@@ -41,11 +51,14 @@ abusive_stage() {
   grep -E "^\||beside" "$1/abusive.txt"
 }
 
-# The server the experiment stages fly against (cuda backend, the shipped primitives, port 50061).
-# usage: experiment_server_start OUT ... server_stop
+# The server the experiment stages fly against (cuda backend, the shipped primitives, port 50061),
+# its log OUT/NAME.log (NAME: server), with more mppi-server flags after the name.
+# usage: experiment_server_start OUT [NAME [FLAGS ...]] ... server_stop
 experiment_server_start() {
-  server_start "$1/server.log" "$bin/mppi-server" --backend cuda --primitive-db data/primitives.db \
-    --listen 127.0.0.1:50061 --metrics "" --executor-threads 64
+  local out=$1 name=${2:-server}
+  shift $(($# < 2 ? $# : 2))
+  server_start "$out/$name.log" "$bin/mppi-server" --backend cuda --primitive-db data/primitives.db \
+    --listen 127.0.0.1:50061 --metrics "" --executor-threads 64 "$@"
 }
 
 # mppi-experiment on the cuda backend, 32 sessions at once, into OUT/NAME/ (and OUT/NAME.txt).
