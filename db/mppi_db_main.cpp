@@ -40,9 +40,10 @@ class Progress {
   std::chrono::steady_clock::time_point start_, last_;
 };
 
-/// A waypoint of a flag; refuses what the server's QueryPrimitive refuses (non-finite values).
+/// A waypoint of a flag (CLI11's expected(3) counts the values); refuses what the server's
+/// QueryPrimitive refuses (non-finite values).
 core::Vec3 parseVec(const std::vector<double>& v, const char* flag) {
-  if (v.size() != 3 || !std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]))
+  if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]))
     throw std::invalid_argument(std::string(flag) + " takes three finite coordinates x y z");
   return {static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])};
 }
