@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "client/mission_client.hpp"
+#include "core/data_files.hpp"
 #include "core/drone_model.hpp"
 #include "core/settings_flags.hpp"
 #include "db/trajopt/time_optimal_solver.hpp"
@@ -146,9 +147,10 @@ int main(int argc, char** argv) {
   app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   std::string server = "127.0.0.1:50051", variants = "linear,primitive,primitive-position,primitive-repeat-last";
   std::string out_dir = "experiment-out";
-  std::vector<std::string> track_files = {"data/tracks/eval-1.json",           "data/tracks/eval-2.json",
-                                          "data/tracks/eval-3.json",           "data/tracks/eval-4.json",
-                                          "data/tracks/obstacles-slalom.json", "data/tracks/obstacles-pillar.json"};
+  // Without --track: the shipped evaluation tracks and obstacle scenarios, found from any folder.
+  const std::vector<std::string> default_tracks = {"eval-1.json", "eval-2.json",           "eval-3.json",
+                                                   "eval-4.json", "obstacles-slalom.json", "obstacles-pillar.json"};
+  std::vector<std::string> track_files;
   sim::ExperimentPlan plan;
   plan.parallel = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   bool skip_time_optimal = false;
@@ -156,8 +158,9 @@ int main(int argc, char** argv) {
   int path_stride = 2;
   bool no_plots = false;
   app.add_option("--server", server, "mppi-server address")->capture_default_str();
-  app.add_option("--track", track_files, "track JSON files (obstacles in a file are flown and counted)")
-      ->capture_default_str()
+  app.add_option("--track", track_files,
+                 "track JSON files (obstacles in a file are flown and counted); default: data/tracks/eval-1..4.json, "
+                 "obstacles-slalom.json, obstacles-pillar.json")
       ->check(CLI::ExistingFile);
   app.add_option("--variants", variants,
                  "comma-separated: linear, primitive, primitive-position, primitive-repeat-last")
@@ -196,6 +199,8 @@ int main(int argc, char** argv) {
   try {
     plan.variants = sim::selectVariants(variants);
     plan.base.plant = sim::plantOptions(plant_flags, plan.base.preset, &plan.base.model);
+    if (track_files.empty())
+      for (const auto& name : default_tracks) track_files.push_back(core::shippedDataFile("tracks/" + name));
     for (const auto& f : track_files) plan.tracks.push_back(core::loadTrack(f));
     fs::create_directories(out_dir);
   } catch (const std::exception& e) {

@@ -2,6 +2,9 @@
 
 #include <stdexcept>
 
+#include "core/data_files.hpp"
+#include "core/drone_model.hpp"
+
 #include "sim_client/disturbances.hpp"
 #include "sim_client/ideal_simulator.hpp"
 #include "sim_client/realistic_plant.hpp"
@@ -16,7 +19,11 @@ PlantKind plantKindFromName(const std::string& name) {
 
 const char* plantKindName(PlantKind kind) { return kind == PlantKind::kIdeal ? "ideal" : "realistic"; }
 
-std::string defaultAirframePath(const std::string& preset) { return "data/airframes/" + preset + ".json"; }
+std::string defaultAirframePath(const std::string& preset) {
+  if (!core::findDronePreset(preset))
+    throw std::runtime_error("unknown drone preset '" + preset + "' (presets: " + core::dronePresetNames() + ")");
+  return core::shippedDataFile("airframes/" + preset + ".json");
+}
 
 std::unique_ptr<Plant> makePlant(const PlantOptions& options, const core::DroneModel& model, const core::State& initial,
                                  std::uint64_t seed) {

@@ -34,7 +34,8 @@ struct PlantOptions {
 PlantKind plantKindFromName(const std::string& name);
 const char* plantKindName(PlantKind kind);
 
-/// The airframe a realistic flight of `preset` flies when none is given.
+/// The airframe a realistic flight of `preset` flies when none is given (data/airframes/PRESET.json,
+/// found as core::shippedDataFile says); throws when the preset has none.
 std::string defaultAirframePath(const std::string& preset);
 
 /// The plant for one run: the ideal simulator of `model`, or the realistic plant of the airframe

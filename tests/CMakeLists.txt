@@ -6,7 +6,7 @@ function(mppi_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-mppi_test(core_tests dynamics_test.cpp text_file_test.cpp)
+mppi_test(core_tests dynamics_test.cpp text_file_test.cpp data_files_test.cpp)
 target_link_libraries(core_tests PRIVATE mppi::core)
 target_sources(core_tests PRIVATE weights_test.cpp cost_terms_test.cpp noise_test.cpp settings_test.cpp
                                   settings_preset_test.cpp)

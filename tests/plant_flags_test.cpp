@@ -26,7 +26,7 @@ std::string refusal(F&& f) {
   return "accepted";
 }
 
-PlantOptions parsePlant(std::vector<std::string> args) {
+PlantOptions parsePlant(std::vector<std::string> args, const std::string& preset = "thesis-sim") {
   CLI::App app;
   app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);  // as the executables
   PlantFlags flags;
@@ -36,7 +36,7 @@ PlantOptions parsePlant(std::vector<std::string> args) {
   for (const auto& a : args) argv.push_back(a.c_str());
   app.parse(static_cast<int>(argv.size()), argv.data());
   std::optional<core::DroneParameters> model;
-  return plantOptions(flags, "thesis-sim", &model);
+  return plantOptions(flags, preset, &model);
 }
 
 TEST(PlantFlags, WindAndGustsTakeTheirValuesWholeAndTheLastSetWhenGivenTwice) {
@@ -57,6 +57,23 @@ TEST(PlantFlags, WindAndGustsTakeTheirValuesWholeAndTheLastSetWhenGivenTwice) {
   const PlantOptions calm = parsePlant({});
   EXPECT_FLOAT_EQ(calm.wind_m_s.x, 0.0f);
   EXPECT_FLOAT_EQ(calm.gust_time_s, 2.0f);
+}
+
+}  // namespace
+}  // namespace mppi::sim
+
+namespace mppi::sim {
+namespace {
+
+TEST(PlantFlags, APresetsOwnAirframeIsFoundFromAnyFolderAndAnUnknownPresetIsNamed) {
+  // ctest runs in the build tree, not the checkout's root, where data/airframes/ is relative to.
+  const PlantOptions o = parsePlant({"--plant", "realistic"}, "mrs-x500");
+  ASSERT_TRUE(o.airframe.has_value());
+  EXPECT_GT(o.airframe->mass_kg, 1.0f);  // the x500 (2 kg), not the thesis drone (0.85 kg)
+  EXPECT_NE(refusal([] {
+              parsePlant({"--plant", "realistic"}, "no-such-drone");
+            }).find("unknown drone preset 'no-such-drone' (presets: thesis-sim, mrs-x500)"),
+            std::string::npos);
 }
 
 }  // namespace
