@@ -1,5 +1,6 @@
 #include "core/settings_flags.hpp"
 
+#include "core/drone_model.hpp"
 #include "core/preset_settings.hpp"
 
 #include <algorithm>
@@ -20,6 +21,13 @@ std::vector<std::pair<const SettingSpec*, CLI::Option*>> addSettingFlags(CLI::Ap
                                                                          const std::string& group,
                                                                          const std::vector<std::string>& skip) {
   std::vector<std::pair<const SettingSpec*, CLI::Option*>> flags;
+  // A preset that brings its own settings flies with them where a session leaves them unset, so
+  // the help shows them beside the defaults ("20 (mrs-x500: 10)"): the defaults alone misled.
+  std::vector<std::pair<std::string, MppiSettings>> preset_settings;
+  for (const DroneParameters& preset : dronePresets()) {
+    MppiSettings own = target;
+    if (applyPresetSettings(preset.name, &own)) preset_settings.emplace_back(preset.name, own);
+  }
   for (const SettingSpec& spec : settingSpecs()) {
     if (std::find(skip.begin(), skip.end(), spec.name) != skip.end()) continue;
     std::ostringstream help;
@@ -67,7 +75,12 @@ std::vector<std::pair<const SettingSpec*, CLI::Option*>> addSettingFlags(CLI::Ap
         break;
       }
     }
-    option->default_str(formatSetting(target, spec))->group(group);
+    const std::string default_value = formatSetting(target, spec);
+    std::string shown = default_value;
+    for (const auto& [preset, own] : preset_settings)
+      if (const std::string theirs = formatSetting(own, spec); theirs != default_value)
+        shown += " (" + preset + ": " + theirs + ")";
+    option->default_str(shown)->group(group);
     flags.emplace_back(&spec, option);
   }
   return flags;

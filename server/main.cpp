@@ -130,7 +130,9 @@ int main(int argc, char** argv) {
                  "CUDA devices to serve on: all, or ordinals like 0,1 (sessions go to the least loaded; "
                  "CUDA_VISIBLE_DEVICES applies first)")
       ->capture_default_str();
-  mppi::core::addSettingFlags(app, defaults, "Session defaults (for every setting a session leaves unset)");
+  mppi::core::addSettingFlags(
+      app, defaults,
+      "Session defaults (for every setting a session leaves unset; a drone preset's own, where shown, win over them)");
   app.set_version_flag("--version", std::string("mppi-server ") + mppi::kVersion);
   CLI11_PARSE(app, argc, argv);
 

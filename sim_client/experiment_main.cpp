@@ -188,8 +188,11 @@ int main(int argc, char** argv) {
   app.add_flag("--no-plots", no_plots, "do not draw the figures (mppi-plot, beside this executable or on PATH)");
   sim::PlantFlags plant_flags;
   sim::addPlantFlags(app, plant_flags);
-  const auto setting_flags = core::addSettingFlags(
-      app, plan.base.settings, "Controller settings for every variant (a variant's own changes win)", {"seed"});
+  const auto setting_flags =
+      core::addSettingFlags(app, plan.base.settings,
+                            "Controller settings for every variant (unset: the server's defaults, or a drone preset's "
+                            "own where shown; a variant's own changes win)",
+                            {"seed"});
   std::string settings_preset;
   core::addSettingsPresetFlag(app, settings_preset);
   CLI11_PARSE(app, argc, argv);

@@ -78,7 +78,9 @@ int main(int argc, char** argv) {
   sim::addPlantFlags(app, plant_flags);
   // The seed is per run (--noise-seed); every other setting can be sent to the server.
   const auto setting_flags = core::addSettingFlags(
-      app, options.settings, "Controller settings for the sessions (unset: the server's defaults)", {"seed"});
+      app, options.settings,
+      "Controller settings for the sessions (unset: the server's defaults, or a drone preset's own where shown)",
+      {"seed"});
   std::string settings_preset;
   core::addSettingsPresetFlag(app, settings_preset);
   CLI11_PARSE(app, argc, argv);

@@ -90,3 +90,22 @@ TEST(SettingsPresets, TheX500PresetStartsFromTable57) {
 
 }  // namespace
 }  // namespace mppi::core
+
+namespace mppi::core {
+namespace {
+
+TEST(SettingFlags, TheHelpShowsADronePresetsOwnValueBesideTheDefault) {
+  // A session of the x500 flies N 10, not the 20 the help showed alone.
+  CLI::App app;
+  MppiSettings settings;
+  addSettingFlags(app, settings, "settings", {"seed"});
+  const std::string help = app.help();
+  EXPECT_NE(help.find("--horizon-steps INT=20 (mrs-x500: 10)"), std::string::npos) << help;
+  EXPECT_NE(help.find("--reference TEXT:{linear,primitive}=primitive (mrs-x500: linear)"), std::string::npos);
+  // Where the preset keeps the default, nothing is added.
+  EXPECT_NE(help.find("--rollouts INT=512 "), std::string::npos);
+  EXPECT_EQ(help.find("--rollouts INT=512 (mrs-x500"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace mppi::core
