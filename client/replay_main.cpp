@@ -3,14 +3,17 @@
 // With the same server, settings and seed the commands come back identical: the controller is
 // deterministic for a seed, so a replay checks a deployment against a recorded reference.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
-#include <algorithm>
+#include <optional>
 #include <sstream>
 #include <thread>
 
 #include "client/control_client.hpp"
+#include "client/flight_meta.hpp"
 #include "client/latency_stats.hpp"
 #include "core/drone_model.hpp"
 #include "core/settings_flags.hpp"
@@ -75,15 +78,21 @@ std::vector<Row> readLog(const std::string& path) {
 
 int main(int argc, char** argv) {
   CLI::App app{"mppi-replay: replay a recorded flight's states through mppi-server, report latency and command drift"};
-  std::string server = "127.0.0.1:50051", log_path, track_path, preset = "thesis-sim";
+  std::string server = "127.0.0.1:50051", log_path, track_path, preset = "thesis-sim";  // preset: without a meta file
   std::uint64_t seed = 1;
   bool realtime = false;
   app.add_option("--server", server, "mppi-server address")->capture_default_str();
   app.add_option("--log", log_path, "mppi-sim CSV log of the flight")->required()->check(CLI::ExistingFile);
-  app.add_option("--track", track_path, "the flight's track JSON (mppi-sim --save-track)")->required()->check(CLI::ExistingFile);
-  app.add_option("--preset", preset, "drone preset of the recording (" + core::dronePresetNames() + ")")
-      ->capture_default_str();
-  app.add_option("--seed", seed, "noise seed of the recording (its run number)")->capture_default_str();
+  // Track, preset and seed default to the recording's own, from the <log>.meta.json mppi-sim
+  // wrote beside it; given flags win (a log recorded elsewhere needs them).
+  CLI::Option* track_flag =
+      app.add_option("--track", track_path, "the flight's track JSON (default: the recording's, from <log>.meta.json)")
+          ->check(CLI::ExistingFile);
+  CLI::Option* preset_flag = app.add_option(
+      "--preset", preset,
+      "drone preset of the recording (" + core::dronePresetNames() + "; default: the recording's, else thesis-sim)");
+  CLI::Option* seed_flag =
+      app.add_option("--seed", seed, "noise seed of the recording (its run number; default: the recording's, else 1)");
   app.add_flag("--realtime", realtime, "send at the recorded rate instead of as fast as answered");
   // The recording's settings, as mppi-sim was given them (--seed is the run number above).
   core::MppiSettings settings;
@@ -95,15 +104,41 @@ int main(int argc, char** argv) {
   v1::SessionConfig config;
   try {
     rows = readLog(log_path);
-    for (const auto& w : core::loadTrack(track_path).waypoints) wire::toProto(w, config.add_waypoints_m());
+    const std::string meta_path = client::metaPathFor(log_path);
+    std::optional<client::RecordedFlight> recorded;
+    if (std::filesystem::exists(meta_path)) recorded = client::readRecordedFlight(meta_path);
+    std::optional<core::Track> track;
+    if (track_flag->count() > 0) {
+      track = core::loadTrack(track_path);
+    } else if (recorded) {
+      track = recorded->track;
+      track_path = meta_path;
+    } else {
+      throw std::runtime_error("--track is needed: " + meta_path + " (written by mppi-sim --csv-dir) is not there");
+    }
+    if (recorded && preset_flag->count() == 0) {
+      if (recorded->preset.empty())
+        throw std::runtime_error(log_path +
+                                 " was flown with a model sent whole (--airframe), not a preset: give --preset");
+      preset = recorded->preset;
+    }
+    if (recorded && seed_flag->count() == 0) seed = recorded->seed;
+    std::fprintf(stderr, "mppi-replay: %s on track %s (%s), preset %s, seed %llu\n", log_path.c_str(),
+                 track->name.c_str(), track_path.c_str(), preset.c_str(), static_cast<unsigned long long>(seed));
+    client::SessionRequest request;  // as mppi-sim asked for the recorded session
+    request.preset = preset;
+    request.client_name = "mppi-replay";
+    request.settings = settings;
+    request.settings.seed = seed;
+    request.overrides = overrides;
+    request.overrides.push_back("seed");
+    request.waypoints = track->waypoints;
+    request.obstacles = track->obstacles;  // they shape the commands (Eq. 5.1)
+    config = client::sessionConfig(request);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "mppi-replay: %s\n", e.what());
     return 2;
   }
-  config.set_preset(preset);
-  config.set_client_name("mppi-replay");
-  wire::toProto(settings, overrides, config.mutable_settings());
-  config.mutable_settings()->set_seed(seed);
   grpc::Status status;
   auto stream = client::ControlStream::open(client::connect(server), config, nullptr, &status);
   if (!stream) {

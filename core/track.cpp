@@ -5,6 +5,7 @@
 #include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 
 namespace mppi::core {
@@ -151,18 +152,24 @@ TrackBounds boundsAround(const Track& track, float margin_m, float ground_z) {
 Track loadTrack(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("track file " + path + ": cannot open");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parseTrack(text.str(), "track file " + path, path);
+}
+
+Track parseTrack(const std::string& json_text, const std::string& where, const std::string& default_name) {
   nlohmann::json j;
   try {
-    in >> j;
+    j = nlohmann::json::parse(json_text);
   } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error("track file " + path + ": not valid JSON (" + e.what() + ")");
+    throw std::runtime_error(where + ": not valid JSON (" + e.what() + ")");
   }
   try {
     if (!j.is_object()) throw std::runtime_error("must be a JSON object {\"start\": ..., \"waypoints\": ...}");
     rejectUnknownKeys(j, {"name", "start", "waypoints", "ground_z", "box", "obstacles"}, "the track");
     Track t;
     if (j.contains("name") && !j["name"].is_string()) throw std::runtime_error("\"name\" must be a string");
-    t.name = j.value("name", path);
+    t.name = j.value("name", default_name);
     if (!j.contains("start")) throw std::runtime_error("missing \"start\"");
     t.start = vec3From(j["start"], "\"start\"");
     if (!j.contains("waypoints") || !j["waypoints"].is_array() || j["waypoints"].empty())
@@ -190,7 +197,7 @@ Track loadTrack(const std::string& path) {
       if (w.z <= t.bounds.ground_z) throw std::runtime_error("a waypoint lies at or below the ground (ground_z)");
     return t;
   } catch (const std::runtime_error& e) {
-    throw std::runtime_error("track file " + path + ": " + e.what());
+    throw std::runtime_error(where + ": " + e.what());
   }
 }
 

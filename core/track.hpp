@@ -55,6 +55,9 @@ Track generateTrack(const TrackGeneratorParams& params, std::uint64_t seed);
 /// (a cylinder without z_range is unbounded in z).
 /// Throws std::runtime_error naming the file and the problem.
 Track loadTrack(const std::string& path);
+/// The same from JSON text (a track inside another file); errors start with `where`, and a track
+/// without "name" is called `default_name`.
+Track parseTrack(const std::string& json_text, const std::string& where, const std::string& default_name);
 void saveTrack(const Track& track, const std::string& path);
 std::string trackToJson(const Track& track);
 

@@ -8,10 +8,10 @@
 
 #include "client/failover_session.hpp"
 #include "client/failsafe.hpp"
+#include "client/flight_meta.hpp"
 #include "core/waypoint_progress.hpp"
 #include "proto/wire/wire.hpp"
 #include "sim_client/disturbances.hpp"
-#include "sim_client/flight_meta.hpp"
 
 namespace mppi::sim {
 namespace {
@@ -102,15 +102,17 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
       return false;
     }
     csv.precision(9);  // floats round-trip exactly, so mppi-replay can reproduce the commands
-    FlightMeta meta;
+    client::FlightMeta meta;
     meta.track = track;
     meta.drone = params;
+    meta.preset = options.model ? "" : options.preset;  // a model sent whole is no preset
+    meta.seed = seed;
     meta.waypoint_radius_m = radius;
     meta.control_period_s = dt;
     meta.reference_speed_m_s = speed;
     meta.reference = accepted.settings().reference() == v1::REFERENCE_KIND_PRIMITIVE ? "primitive" : "linear";
     try {
-      writeFlightMeta(meta, metaPathFor(options.csv_path));
+      client::writeFlightMeta(meta, client::metaPathFor(options.csv_path));
     } catch (const std::exception& e) {
       *error = e.what();
       stream->close();

@@ -14,11 +14,24 @@ start_server "$work/server.log"
   --save-track "$work/track.json"
 test -s "$work/csv/generated-3-run1.csv"
 # replaying the recorded states gives back the recorded commands (deterministic for a seed)
-replay=$("$(dirname "$sim_exe")/../client/mppi-replay" --server 127.0.0.1:$port --log "$work/csv/generated-3-run1.csv" --track "$work/track.json")
+# (track, preset and seed come from the generated-3-run1.meta.json that --csv-dir wrote beside it)
+replay=$("$(dirname "$sim_exe")/../client/mppi-replay" --server 127.0.0.1:$port --log "$work/csv/generated-3-run1.csv")
 echo "$replay"
 # (identical floats; the log's 9 printed digits leave < 1e-6 N of decimal rounding)
 drift=$(sed -E 's/.*thrust max ([^ ]+) N.*/\1/' <<<"$replay")
 awk -v d="$drift" 'BEGIN { exit !(d < 1e-5) }' || { echo "replay drifted from the recording: $drift N"; exit 1; }
+# obstacles are replayed too (they shape the commands): identical again
+"$sim_exe" --server 127.0.0.1:$port --track "$(dirname "$0")/../data/tracks/obstacles-pillar.json" --noise-seed 2 \
+  --csv-dir "$work/csv" >/dev/null
+replay=$("$(dirname "$sim_exe")/../client/mppi-replay" --server 127.0.0.1:$port --log "$work/csv/obstacles-pillar-run2.csv")
+drift=$(sed -E 's/.*thrust max ([^ ]+) N.*/\1/' <<<"$replay")
+awk -v d="$drift" 'BEGIN { exit !(d < 1e-5) }' || { echo "obstacle replay drifted from the recording: $drift N"; exit 1; }
+# a log without its meta file needs --track, and says so
+cp "$work/csv/generated-3-run1.csv" "$work/flight.csv"
+if "$(dirname "$sim_exe")/../client/mppi-replay" --server 127.0.0.1:$port --log "$work/flight.csv" 2>"$work/replay.err"; then
+  echo "replay without a track succeeded"; exit 1
+fi
+grep -q -- "--track is needed" "$work/replay.err"
 # the saved track flies again from its file
 "$sim_exe" --server 127.0.0.1:$port --track "$work/track.json" --require-success >/dev/null
 metrics=$(curl -sf http://127.0.0.1:$mport/metrics)

@@ -1,10 +1,10 @@
-#include "sim_client/flight_meta.hpp"
+#include "client/flight_meta.hpp"
 
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-namespace mppi::sim {
+namespace mppi::client {
 
 std::string metaPathFor(const std::string& csv_path) {
   const std::string suffix = ".csv";
@@ -17,6 +17,8 @@ void writeFlightMeta(const FlightMeta& meta, const std::string& path) {
   const core::DroneModel m = core::makeDroneModel(meta.drone);
   nlohmann::json j;
   j["track"] = nlohmann::json::parse(core::trackToJson(meta.track));
+  j["preset"] = meta.preset;
+  j["seed"] = meta.seed;
   j["drone"] = {{"name", meta.drone.name},
                 {"thrust_min_n", m.thrust_min},
                 {"thrust_max_n", m.thrust_max},
@@ -33,4 +35,24 @@ void writeFlightMeta(const FlightMeta& meta, const std::string& path) {
   if (!out) throw std::runtime_error("cannot write " + path);
 }
 
-}  // namespace mppi::sim
+RecordedFlight readRecordedFlight(const std::string& meta_path) {
+  std::ifstream in(meta_path);
+  if (!in) throw std::runtime_error(meta_path + ": cannot open");
+  nlohmann::json j;
+  try {
+    in >> j;
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(meta_path + ": not valid JSON (" + e.what() + ")");
+  }
+  if (!j.is_object() || !j.contains("track") || !j.contains("seed") || !j["seed"].is_number_unsigned() ||
+      !j.contains("preset") || !j["preset"].is_string())
+    throw std::runtime_error(
+        meta_path + ": no track, preset and seed in it (an older mppi-sim's?): give --track, --preset and --seed");
+  RecordedFlight r;
+  r.track = core::parseTrack(j["track"].dump(), meta_path + ", its track", meta_path);
+  r.preset = j["preset"].get<std::string>();
+  r.seed = j["seed"].get<std::uint64_t>();
+  return r;
+}
+
+}  // namespace mppi::client

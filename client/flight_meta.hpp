@@ -1,0 +1,40 @@
+#pragma once
+// What a flight's CSV log does not say and its readers need: the track flown, the drone's input
+// limits as the server resolved them, the session's settings that shape the flight (mppi-plot),
+// and the preset and noise seed it flew with (mppi-replay, which replays a log from them alone).
+// mppi-sim writes it beside the CSV as <log>.meta.json.
+#include <cstdint>
+#include <string>
+
+#include "core/drone_model.hpp"
+#include "core/track.hpp"
+
+namespace mppi::client {
+
+struct FlightMeta {
+  core::Track track;
+  core::DroneParameters drone;
+  std::string preset;      ///< the session's drone preset ("" for a model sent whole)
+  std::uint64_t seed = 0;  ///< the session's noise seed (mppi-sim's run number)
+  double waypoint_radius_m = 0.0;
+  double control_period_s = 0.0;
+  double reference_speed_m_s = 0.0;
+  std::string reference;  ///< "linear" or "primitive", as asked for
+};
+
+/// "flight.csv" -> "flight.meta.json" (a path without .csv gets .meta.json appended).
+std::string metaPathFor(const std::string& csv_path);
+/// Throws std::runtime_error when the file cannot be written.
+void writeFlightMeta(const FlightMeta& meta, const std::string& path);
+
+/// What a replay needs of a meta file: the track, the preset and the seed.
+struct RecordedFlight {
+  core::Track track;
+  std::string preset;
+  std::uint64_t seed = 0;
+};
+/// Throws std::runtime_error naming the file when it cannot be read or lacks one of them (a meta
+/// file of an older mppi-sim has no preset or seed).
+RecordedFlight readRecordedFlight(const std::string& meta_path);
+
+}  // namespace mppi::client
