@@ -2,6 +2,9 @@
 
 #include <SQLiteCpp/Transaction.h>
 
+#include <unistd.h>
+
+#include <cstdio>
 #include <filesystem>
 #include <stdexcept>
 
@@ -134,14 +137,46 @@ void migrate(SQLite::Database& db) {
   tx.commit();
 }
 
+namespace {
+
+/// "file:PATH?immutable=1" with the characters a URI path may not hold escaped.
+std::string immutableUri(const std::string& path) {
+  std::string uri = "file:";
+  for (const char c : path) {
+    if (c == '%' || c == '?' || c == '#') {
+      char escaped[4];
+      std::snprintf(escaped, sizeof escaped, "%%%02X", static_cast<unsigned char>(c));
+      uri += escaped;
+    } else {
+      uri += c;
+    }
+  }
+  return uri + "?immutable=1";
+}
+
+}  // namespace
+
+// A WAL database is read through its -shm file, which SQLite makes beside the database on the
+// first read. In a folder this process may not write (a read-only volume, a root-owned folder
+// under systemd's ProtectSystem) it cannot, and every read-only open failed ("attempt to write a
+// readonly database"). Nothing can change such a file while no -shm exists either (a writer would
+// have made one), so it is then opened immutable: read as it is, without locks or side files. A
+// -shm that exists means a writer may be at work: then the usual open.
+bool opensImmutable(const std::string& path) {
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  const std::string dir = folder.empty() ? std::string(".") : folder.string();
+  return ::access(dir.c_str(), W_OK) != 0 && !std::filesystem::exists(path + "-shm");
+}
+
 SQLite::Database openPrimitiveDatabase(const std::string& path, OpenMode mode) {
   const bool exists = std::filesystem::exists(path);
   if (!exists && mode != OpenMode::kCreate) throw std::runtime_error(path + ": no such primitive database (create it with `mppi-db init`)");
-  const int flags = mode == OpenMode::kReadOnly ? SQLite::OPEN_READONLY
+  const bool immutable = mode == OpenMode::kReadOnly && opensImmutable(path);
+  const int flags = mode == OpenMode::kReadOnly ? SQLite::OPEN_READONLY | (immutable ? SQLite::OPEN_URI : 0)
                     : mode == OpenMode::kCreate ? SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE
                                                 : SQLite::OPEN_READWRITE;
   try {
-    SQLite::Database db(path, flags, kBusyTimeoutMs);
+    SQLite::Database db(immutable ? immutableUri(path) : path, flags, kBusyTimeoutMs);
     db.exec("PRAGMA foreign_keys = ON");
     // Reading the header is where a corrupt or non-SQLite file fails.
     const int app = db.execAndGet("PRAGMA application_id").getInt();

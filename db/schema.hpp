@@ -18,8 +18,13 @@ constexpr int kBusyTimeoutMs = 5000;
 enum class OpenMode { kReadOnly, kReadWrite, kCreate };
 
 /// Opens (and for kCreate/kReadWrite migrates) a primitive database. Throws std::runtime_error
-/// with a clear message for a missing, corrupt, foreign or too new file.
+/// with a clear message for a missing, corrupt, foreign or too new file. kReadOnly of a file in a
+/// folder this process cannot write opens it immutable (see opensImmutable).
 SQLite::Database openPrimitiveDatabase(const std::string& path, OpenMode mode);
+
+/// Whether a kReadOnly open of `path` reads it immutable: its folder cannot be written and no
+/// -shm exists, so no writer can be at work and SQLite could not make the -shm a read needs.
+bool opensImmutable(const std::string& path);
 
 /// Applies every migration from the file's version up to kSchemaVersion in one transaction.
 void migrate(SQLite::Database& db);

@@ -17,6 +17,7 @@
 #include "core/settings_flags.hpp"
 #include "core/text_file.hpp"
 #include "core/version.hpp"
+#include "db/schema.hpp"
 #include "db/seeding_process.hpp"
 #include "server/service/backend_registry.hpp"
 #include "server/service/control_service.hpp"
@@ -273,6 +274,9 @@ int main(int argc, char** argv) {
     try {
       primitives = std::make_unique<mppi::service::PrimitiveService>(primitive_db, &metrics);
       primitives->setPeerName(options.peer_name);
+      if (mppi::db::opensImmutable(primitive_db))
+        logLine("primitive database " + primitive_db +
+                " is read as it is (its folder cannot be written): curation is not followed until a restart");
     } catch (const std::exception& e) {
       std::cerr << "mppi-server: --primitive-db: " << e.what() << "\n";
       return 1;

@@ -40,7 +40,8 @@ echo "built in $(( $(date +%s) - start )) s: $(pod image inspect "$image" --form
 
 port=$((20000 + RANDOM % 20000)) mport=$((port + 1))
 # The image's entrypoint with its listen addresses moved to free ports (host networking).
-pod run -d --name "$name" --network host "${limits[@]}" --entrypoint /usr/local/bin/mppi-server "$image" \
+# arguments replace the image's default flags (CMD), as a Kubernetes container's `args` do
+pod run -d --name "$name" --network host "${limits[@]}" "$image" \
   --listen 127.0.0.1:$port --metrics 127.0.0.1:$mport --threads 1 \
   --primitive-db /var/lib/mppi/primitives.db > /dev/null
 for _ in $(seq 150); do

@@ -2,6 +2,7 @@
 #include <SQLiteCpp/Database.h>
 #include <SQLiteCpp/Statement.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -15,6 +16,7 @@
 #include "db/primitive_json.hpp"
 #include "db/primitive_merge.hpp"
 #include "db/primitive_store.hpp"
+#include "db/schema.hpp"
 #include "tests/support/synthetic_primitives.hpp"
 #include "tests/support/test_factories.hpp"
 
@@ -365,6 +367,47 @@ TEST_F(DbTest, ImportRefusesSamplesNoDroneCanFly) {
     EXPECT_NE(std::string(e.what()).find("speed above 100 m/s"), std::string::npos) << e.what();
   }
   EXPECT_EQ(store->stats("thesis-sim").primitives, 0);
+}
+
+TEST_F(DbTest, AFileInAFolderNoOneMayWriteIsReadAsItIs) {
+  // A WAL file is read through a -shm beside it; in a read-only folder (a k8s read-only volume)
+  // SQLite cannot make one, and the server refused to start ("attempt to write a readonly
+  // database").
+  {
+    auto store = freshStore();
+    store->importAll(synthetic(20, 12), 0.01f);
+  }  // the last connection closed: no -wal or -shm left
+  ASSERT_FALSE(fs::exists(path_ + "-shm"));
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    int rc = 3;
+    // As root (CI) the folder's mode would not stop us: become nobody, for whom it is read-only.
+    if (::geteuid() == 0 ? ::setgid(65534) == 0 && ::setuid(65534) == 0 : ::chmod(dir_.c_str(), 0555) == 0) {
+      try {
+        rc = db::opensImmutable(path_) ? 2 : 1;
+        if (rc == 2) {
+          db::LivePrimitiveIndex live(path_, std::chrono::milliseconds(20));
+          std::mt19937 rng(13);
+          const auto pts = test::randomTrack(rng);
+          rc = live.snapshot()->primitives("thesis-sim") == 20 &&
+                       !live.snapshot()->query("thesis-sim", pts[1], pts[2], pts[3]).states.empty()
+                   ? 0
+                   : 4;
+        }
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "%s\n", e.what());
+        rc = 5;
+      }
+    }
+    ::_exit(rc);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ::chmod(dir_.c_str(), 0755);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "1: not detected, 3: could not drop the right to write, 4: wrong answers, "
+                                       "5: refused";
 }
 
 TEST_F(DbTest, LiveIndexKeepsAnsweringWhileAnotherProcessCurates) {

@@ -1,10 +1,14 @@
-# mppi-server on Kubernetes: one GPU per pod, behind a headless Service so that clients balance
+# mppi-server on Kubernetes, behind a headless Service so that clients balance
 # on their own (gRPC round_robin over the Service's A records: dns:///mppi-server.<ns>.svc:50051)
 # and a session stays on the pod that accepted its stream. Readiness is gRPC's health service
 # (grpc.health.v1, which mppi-server serves), so a pod gets drones only once it answers.
-# The image is the project's CUDA image (docs/operations.md); the primitive database comes from
-# the generation job's volume (generate-job.yaml), read-only: several pods share it, so none
-# prepares missions (PrepareMission answers FAILED_PRECONDITION saying the file cannot be written).
+# The image is the project's CPU image (deploy/container/Containerfile, target cpu; `args` replace
+# its default flags). There is no CUDA image yet (docs/operations.md, "Containers"): one built on
+# NVIDIA's runtime images would run here unchanged with `limits: {nvidia.com/gpu: 1}` added, the
+# server's --backend=auto then taking the GPU. The primitive database comes from the generation
+# job's volume (generate-job.yaml), read-only: several pods share it, so none prepares missions
+# (PrepareMission answers FAILED_PRECONDITION saying the file cannot be written) and each reads
+# the file as it is (no -shm can be made in a read-only folder; docs/operations.md).
 apiVersion: apps/v1
 kind: Deployment
 metadata:
@@ -21,7 +25,7 @@ spec:
       terminationGracePeriodSeconds: 10
       containers:
         - name: mppi-server
-          image: mppi-server:cuda
+          image: mppi-server:cpu
           args:
             - --listen=0.0.0.0:50051
             - --backend=auto
@@ -39,7 +43,6 @@ spec:
             periodSeconds: 10
             failureThreshold: 3
           resources:
-            limits: {nvidia.com/gpu: 1}
             requests: {cpu: "4", memory: 2Gi}
           volumeMounts:
             - {name: primitives, mountPath: /data, readOnly: true}
