@@ -1,6 +1,10 @@
 #include "db/primitive_json.hpp"
 
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -140,14 +144,27 @@ json primitiveJson(const Primitive& p, const std::vector<double>& times) {
 }
 
 void writeJson(const json& j, const std::string& path) {
+  // A folder given as the file made a .tmp beside it that rename could not move, and the export
+  // still said it was written.
+  if (std::filesystem::is_directory(path))
+    throw std::runtime_error(path + ": is a folder; name the JSON file to write");
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp);
-    if (!out) throw std::runtime_error(path + ": cannot write");
+    if (!out) throw std::runtime_error(path + ": cannot write " + tmp);
     out << j.dump() << "\n";
-    if (!out) throw std::runtime_error(path + ": write failed");
+    out.close();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error(path + ": write failed (disk full?)");
+    }
   }
-  std::rename(tmp.c_str(), path.c_str());  // nothing half-written is left under the real name
+  // Nothing half-written is left under the real name.
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": cannot replace it with the written " + tmp + " (" + why + ")");
+  }
 }
 
 json document() {

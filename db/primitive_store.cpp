@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <set>
 #include <stdexcept>
 
@@ -411,7 +412,64 @@ std::vector<std::string> PrimitiveStore::check() {
     if (counts.getColumn(1).getInt() != counts.getColumn(2).getInt())
       problems.push_back("primitive " + counts.getColumn(0).getString() + ": " + counts.getColumn(2).getString() + " bin rows for " +
                          counts.getColumn(1).getString() + " states (run mppi-db reindex)");
+  checkSamplesAndBins(problems);
   return problems;
+}
+
+void PrimitiveStore::checkSamplesAndBins(std::vector<std::string>& problems) {
+  // What the server refuses a file for (a sample no drone can fly: the live index will not load
+  // it) and what Alg. 6 would answer wrongly from (a state in another bin than Alg. 4 puts it,
+  // after SQL edited either): the counts above do not see them.
+  std::map<std::int64_t, BinParams> bins;
+  SQLite::Statement models(db_, "SELECT id, alpha_xy_m, alpha_z_m, bin_z_min_m FROM drone_model");
+  while (models.executeStep())
+    bins[models.getColumn(0).getInt64()] = {static_cast<float>(models.getColumn(1).getDouble()),
+                                            static_cast<float>(models.getColumn(2).getDouble()),
+                                            static_cast<float>(models.getColumn(3).getDouble())};
+  SQLite::Statement rows(db_, "SELECT id, model_id, states, rotor_thrusts, controls FROM primitive ORDER BY id");
+  SQLite::Statement binned(db_,
+                           "SELECT state_index, bin_xy, bin_z, model_id FROM primitive_bin WHERE primitive_id = ? "
+                           "ORDER BY state_index");
+  while (rows.executeStep()) {
+    const std::string id = rows.getColumn(0).getString();
+    Primitive p;
+    try {
+      decodeSamples(rows.getColumn(2).getBlob(), rows.getColumn(2).getBytes(), rows.getColumn(3).getBlob(),
+                    rows.getColumn(3).getBytes(), rows.getColumn(4).getBlob(), rows.getColumn(4).getBytes(), &p);
+    } catch (const std::exception& e) {
+      problems.push_back("primitive " + id + ": " + e.what());
+      continue;
+    }
+    if (const std::string bad = implausibleSamples(p); !bad.empty()) {
+      problems.push_back("primitive " + id + " is not flyable: " + bad +
+                         " (a server refuses the file while it holds it)");
+      continue;
+    }
+    const auto model = bins.find(rows.getColumn(1).getInt64());
+    if (model == bins.end()) continue;  // named by the foreign key check
+    binned.bind(1, rows.getColumn(0).getInt64());
+    int misplaced = 0, first = -1, expected_index = 0;
+    bool indices_ok = true;
+    while (binned.executeStep()) {
+      const int j = binned.getColumn(0).getInt();
+      indices_ok = indices_ok && j == expected_index++;
+      const BinKey want =
+          j >= 0 && j < static_cast<int>(p.states.size()) ? binOf(model->second, p.states[j].position) : BinKey{-1, -1};
+      if (want.xy < 0 || binned.getColumn(1).getInt() != want.xy || binned.getColumn(2).getInt() != want.z ||
+          binned.getColumn(3).getInt64() != model->first) {
+        if (first < 0) first = j;
+        ++misplaced;
+      }
+    }
+    binned.reset();
+    if (!indices_ok || misplaced > 0)
+      problems.push_back("primitive " + id + ": " +
+                         (indices_ok ? std::to_string(misplaced) +
+                                           " bin rows not where Alg. 4 puts their state (first: state " +
+                                           std::to_string(first) + ")"
+                                     : std::string("its bin rows do not number its states 0, 1, 2, ...")) +
+                         " (run mppi-db reindex)");
+  }
 }
 
 }  // namespace mppi::db

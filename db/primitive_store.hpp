@@ -90,6 +90,8 @@ class PrimitiveStore {
 
  private:
   std::int64_t insertProcessed(const ModelRecord& m, const Primitive& p);
+  /// check()'s part that decodes every primitive: flyable samples, each state in its Alg. 4 bin.
+  void checkSamplesAndBins(std::vector<std::string>& problems);
   /// The id of a stored copy of `p` (processed as insertProcessed stores it), or 0.
   std::int64_t existingCopy(const ModelRecord& m, const Primitive& p);
   void binPrimitive(const ModelRecord& m, std::int64_t id, const Primitive& p);

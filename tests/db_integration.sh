@@ -17,6 +17,11 @@ grep -q "import \[" "$work/progress.txt"                   # a progress bar was 
 "$mppi_db" --db "$db" query --w1 0 0 5 --w2 4 0 5 --w3 4 3 6 | grep -q "^source "
 "$mppi_db" --db "$db" check | grep -q ": ok"
 "$mppi_db" --db "$db" export "$work/out.json"
+# a folder given as the file is refused, and nothing is left beside it (it said "exported")
+mkdir "$work/folder"
+if "$mppi_db" --db "$db" export "$work/folder" 2>"$work/export.err"; then echo "export into a folder succeeded"; exit 1; fi
+grep -q "is a folder" "$work/export.err"
+test ! -e "$work/folder.tmp"
 "$mppi_db" --db "$db" reindex --model thesis-sim | grep -q "reindexed 200 primitives"
 # the time-optimal flight through a user's own track (no database needed), and its CSV
 echo '{"start": [0, 0, 5], "waypoints": [[3, 0, 5], [3, 3, 6], [0, 3, 5]]}' >"$work/track.json"

@@ -348,6 +348,22 @@ TEST_F(DbTest, ARowWrittenWithSqlThatCannotBeFlownIsNeverServed) {
   EXPECT_NE(live.lastError().find("not flyable"), std::string::npos);
   EXPECT_EQ(live.snapshot()->primitives("thesis-sim"), 3u);  // the last good snapshot keeps serving
   {
+    // `mppi-db check` names what the server refuses (it said "ok" to this file), and a state
+    // moved to another bin by SQL, which the counts of bin rows did not see.
+    SQLite::Database db(path_, SQLite::OPEN_READWRITE);
+    db.exec("UPDATE primitive_bin SET bin_xy = bin_xy + 7 WHERE primitive_id = " + std::to_string(ids[2]) +
+            " AND state_index = 4");
+    const auto problems = db::PrimitiveStore(path_, db::OpenMode::kReadOnly).check();
+    ASSERT_EQ(problems.size(), 2u);
+    EXPECT_NE(problems[0].find("primitive " + row + " is not flyable: state 2: not finite"), std::string::npos);
+    EXPECT_NE(problems[1].find("primitive " + std::to_string(ids[2]) +
+                               ": 1 bin rows not where Alg. 4 puts their state (first: state 4)"),
+              std::string::npos)
+        << problems[1];
+    db.exec("UPDATE primitive_bin SET bin_xy = bin_xy - 7 WHERE primitive_id = " + std::to_string(ids[2]) +
+            " AND state_index = 4");
+  }
+  {
     SQLite::Database db(path_, SQLite::OPEN_READWRITE);
     db.exec("PRAGMA foreign_keys = ON; DELETE FROM primitive WHERE id = " + row);  // the fix
   }
