@@ -28,6 +28,22 @@
 #include "server/service/primitive_service.hpp"
 #include "server/service/token_auth.hpp"
 
+namespace {
+
+/// --listen: HOST:PORT with a port of 0-65535 (0: any free one), or unix:PATH. gRPC took 99999 as
+/// 99999 - 65536 and listened there.
+std::string checkListenAddress(const std::string& address) {
+  if (address.rfind("unix:", 0) == 0) return address.size() > 5 ? "" : "unix: needs a socket path";
+  const auto colon = address.rfind(':');
+  const std::string port = colon == std::string::npos ? "" : address.substr(colon + 1);
+  if (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos ||
+      std::stoi(port) > 65535)
+    return "a listen address is HOST:PORT with a port of 0 to 65535 (0: any free port), or unix:PATH";
+  return "";
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using mppi::service::logLine;
   CLI::App app{"mppi-server: MPPI control of quadrotors through 3D waypoints over gRPC"};
@@ -41,7 +57,9 @@ int main(int argc, char** argv) {
   bool print_settings = false;
   bool print_metrics = false;
   std::string primitive_db;
-  app.add_option("--listen", listen, "gRPC listen address (host:port)")->capture_default_str();
+  app.add_option("--listen", listen, "gRPC listen address (HOST:PORT, or unix:PATH)")
+      ->capture_default_str()
+      ->check(CLI::Validator(checkListenAddress, "ADDRESS", "listen address"));
   app.add_option("--backend", backend, "rollout backend: auto (cuda when a usable GPU is present, else cpu), cpu, cuda")
       ->capture_default_str()
       ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
@@ -354,12 +372,13 @@ int main(int argc, char** argv) {
     metrics_stopper.join();
   });
 
+  const bool unix_socket = listen.rfind("unix:", 0) == 0;  // local: its file's permissions guard it
   const std::string host = listen.substr(0, listen.rfind(':'));
-  if (tls_cert.empty() && host != "127.0.0.1" && host != "localhost" && host != "[::1]")
+  if (tls_cert.empty() && !unix_socket && host != "127.0.0.1" && host != "localhost" && host != "[::1]")
     logLine("WARNING: listening on " + listen +
             " beyond loopback without TLS: anyone on the network can fly these "
             "drones; give --tls-cert/--tls-key (and --tls-client-ca or --token-file)");
-  logLine("mppi-server listening on " + listen + " (port " + std::to_string(bound_port) + ")" +
+  logLine("mppi-server listening on " + listen + (unix_socket ? "" : " (port " + std::to_string(bound_port) + ")") +
           (tls_cert.empty()        ? " plaintext"
            : tls_client_ca.empty() ? " TLS"
                                    : " mTLS") +

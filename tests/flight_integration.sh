@@ -47,4 +47,7 @@ kill -0 $pid
 kill -TERM $pid
 wait $pid
 grep -q "shutting down" "$work/server.log"
+# a listen port beyond 65535 is refused (gRPC took 99999 as 34463 and listened there)
+if "$server_exe" --listen 127.0.0.1:99999 --metrics "" 2>"$work/listen.err"; then echo "port 99999 accepted"; exit 1; fi
+grep -q "port of 0 to 65535" "$work/listen.err"
 echo "flight integration: ok"
