@@ -1,5 +1,7 @@
 #include "client/flight_meta.hpp"
 
+#include <google/protobuf/util/json_util.h>
+
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -30,6 +32,13 @@ void writeFlightMeta(const FlightMeta& meta, const std::string& path) {
                    {"control_period_s", meta.control_period_s},
                    {"reference_speed_m_s", meta.reference_speed_m_s},
                    {"reference", meta.reference}};
+  std::string settings_json;
+  google::protobuf::util::JsonPrintOptions print;
+  print.always_print_primitive_fields = true;
+  print.preserve_proto_field_names = true;
+  if (!google::protobuf::util::MessageToJsonString(meta.session_settings, &settings_json, print).ok())
+    throw std::runtime_error("cannot write the session's settings to " + path);
+  j["session_settings"] = nlohmann::json::parse(settings_json);
   std::ofstream out(path);
   out << j.dump(2) << "\n";
   if (!out) throw std::runtime_error("cannot write " + path);
@@ -52,6 +61,12 @@ RecordedFlight readRecordedFlight(const std::string& meta_path) {
   r.track = core::parseTrack(j["track"].dump(), meta_path + ", its track", meta_path);
   r.preset = j["preset"].get<std::string>();
   r.seed = j["seed"].get<std::uint64_t>();
+  if (j.contains("session_settings")) {
+    v1::ControllerSettings settings;
+    if (!google::protobuf::util::JsonStringToMessage(j["session_settings"].dump(), &settings).ok())
+      throw std::runtime_error(meta_path + ": its session_settings are not the server's settings");
+    r.session_settings = settings;
+  }
   return r;
 }
 

@@ -4,10 +4,12 @@
 // and the preset and noise seed it flew with (mppi-replay, which replays a log from them alone).
 // mppi-sim writes it beside the CSV as <log>.meta.json.
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "core/drone_model.hpp"
 #include "core/track.hpp"
+#include "mppi/v1/control.pb.h"
 
 namespace mppi::client {
 
@@ -20,6 +22,8 @@ struct FlightMeta {
   double control_period_s = 0.0;
   double reference_speed_m_s = 0.0;
   std::string reference;  ///< "linear" or "primitive", as asked for
+  /// Every setting as the server resolved it for the session (SessionAccepted.settings).
+  v1::ControllerSettings session_settings;
 };
 
 /// "flight.csv" -> "flight.meta.json" (a path without .csv gets .meta.json appended).
@@ -27,11 +31,12 @@ std::string metaPathFor(const std::string& csv_path);
 /// Throws std::runtime_error when the file cannot be written.
 void writeFlightMeta(const FlightMeta& meta, const std::string& path);
 
-/// What a replay needs of a meta file: the track, the preset and the seed.
+/// What a replay needs of a meta file: the track, the preset, the seed and the settings.
 struct RecordedFlight {
   core::Track track;
   std::string preset;
   std::uint64_t seed = 0;
+  std::optional<v1::ControllerSettings> session_settings;  ///< absent in an older mppi-sim's file
 };
 /// Throws std::runtime_error naming the file when it cannot be read or lacks one of them (a meta
 /// file of an older mppi-sim has no preset or seed).

@@ -123,6 +123,23 @@ int main(int argc, char** argv) {
       preset = recorded->preset;
     }
     if (recorded && seed_flag->count() == 0) seed = recorded->seed;
+    // A flag that contradicts the recording is used (a what-if replay), but said: the drift it
+    // then reports is the flag's, not the deployment's.
+    if (recorded && preset_flag->count() > 0 && !recorded->preset.empty() && preset != recorded->preset)
+      std::fprintf(stderr, "mppi-replay: note: --preset %s, the recording flew %s\n", preset.c_str(),
+                   recorded->preset.c_str());
+    if (recorded && seed_flag->count() > 0 && seed != recorded->seed)
+      std::fprintf(stderr, "mppi-replay: note: --seed %llu, the recording flew seed %llu\n",
+                   static_cast<unsigned long long>(seed), static_cast<unsigned long long>(recorded->seed));
+    const auto same_point = [](const core::Vec3& a, const core::Vec3& b) { return core::squaredNorm(a - b) == 0.0f; };
+    if (recorded && track_flag->count() > 0 &&
+        !std::equal(track->waypoints.begin(), track->waypoints.end(), recorded->track.waypoints.begin(),
+                    recorded->track.waypoints.end(), same_point))
+      std::fprintf(stderr, "mppi-replay: note: --track %s has other waypoints than the recording's\n",
+                   track_path.c_str());
+    if (recorded && !overrides.empty())
+      std::fprintf(stderr, "mppi-replay: note: %zu setting flag(s) given over the recording's settings\n",
+                   overrides.size());
     std::fprintf(stderr, "mppi-replay: %s on track %s (%s), preset %s, seed %llu\n", log_path.c_str(),
                  track->name.c_str(), track_path.c_str(), preset.c_str(), static_cast<unsigned long long>(seed));
     client::SessionRequest request;  // as mppi-sim asked for the recorded session
@@ -135,6 +152,13 @@ int main(int argc, char** argv) {
     request.waypoints = track->waypoints;
     request.obstacles = track->obstacles;  // they shape the commands (Eq. 5.1)
     config = client::sessionConfig(request);
+    if (recorded && recorded->session_settings) {
+      // Every setting as the server resolved it for the recording, so the replay does not depend
+      // on this server's defaults or on the flags mppi-sim was given; flags given here win.
+      v1::ControllerSettings settings_sent = *recorded->session_settings;
+      settings_sent.MergeFrom(config.settings());
+      *config.mutable_settings() = settings_sent;
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "mppi-replay: %s\n", e.what());
     return 2;

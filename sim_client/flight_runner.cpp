@@ -111,6 +111,7 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
     meta.control_period_s = dt;
     meta.reference_speed_m_s = speed;
     meta.reference = accepted.settings().reference() == v1::REFERENCE_KIND_PRIMITIVE ? "primitive" : "linear";
+    meta.session_settings = accepted.settings();
     try {
       client::writeFlightMeta(meta, client::metaPathFor(options.csv_path));
     } catch (const std::exception& e) {

@@ -10,11 +10,12 @@ trap 'kill $pid 2>/dev/null || true; rm -rf "$work"' EXIT
 source "$(dirname "$0")/support/start_server.sh"
 launch() { exec "$server_exe" --listen 127.0.0.1:$port --metrics 127.0.0.1:$mport --threads 2; }
 start_server "$work/server.log"
+# (settings other than the server's defaults: the replay below must take them from the recording)
 "$sim_exe" --server 127.0.0.1:$port --waypoints 5 --track-seed 3 --require-success --csv-dir "$work/csv" \
-  --save-track "$work/track.json"
+  --save-track "$work/track.json" --rollouts 256 --horizon-steps 15
 test -s "$work/csv/generated-3-run1.csv"
 # replaying the recorded states gives back the recorded commands (deterministic for a seed)
-# (track, preset and seed come from the generated-3-run1.meta.json that --csv-dir wrote beside it)
+# (track, preset, seed and settings come from the generated-3-run1.meta.json that --csv-dir wrote)
 replay=$("$(dirname "$sim_exe")/../client/mppi-replay" --server 127.0.0.1:$port --log "$work/csv/generated-3-run1.csv")
 echo "$replay"
 # (identical floats; the log's 9 printed digits leave < 1e-6 N of decimal rounding)
