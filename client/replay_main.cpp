@@ -57,8 +57,12 @@ std::vector<Row> readLog(const std::string& path) {
   while (std::getline(in, line)) {
     ++number;
     const std::vector<std::string> cells = splitCells(line);
-    if (cells.size() < static_cast<size_t>(kColumnCount))
-      throw std::runtime_error(path + ":" + std::to_string(number) + ": too few columns");
+    // Every row as long as the header: a row of a killed recording is torn (it was replayed).
+    if (cells.size() < header.size())
+      throw std::runtime_error(path + ":" + std::to_string(number) + ": " + std::to_string(cells.size()) + " of " +
+                               std::to_string(header.size()) +
+                               " columns (a torn last row of a killed recording? "
+                               "delete it)");
     Row r{};
     for (int c = 0; c < kColumnCount; ++c) {
       try {

@@ -1,5 +1,5 @@
 add_library(mppi_sim STATIC flight_stats.cpp flight_runner.cpp airframe.cpp realistic_plant.cpp disturbances.cpp
-                     plant_options.cpp fleet_drone.cpp fleet_reactors.cpp)
+                     plant_options.cpp fleet_drone.cpp fleet_reactors.cpp interrupt.cpp)
 add_library(mppi::sim ALIAS mppi_sim)
 add_library(mppi_plant_flags STATIC plant_flags.cpp)
 target_link_libraries(mppi_plant_flags PUBLIC mppi::sim CLI11::CLI11 PRIVATE mppi_warnings)

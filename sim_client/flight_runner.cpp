@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <iomanip>
 #include <thread>
@@ -12,6 +13,7 @@
 #include "core/waypoint_progress.hpp"
 #include "proto/wire/wire.hpp"
 #include "sim_client/disturbances.hpp"
+#include "sim_client/interrupt.hpp"
 
 namespace mppi::sim {
 namespace {
@@ -135,7 +137,7 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
   bool finished = false;
   bool was_inside = false;
   std::int64_t last_primitive = 0;
-  for (long step = 0; step < max_steps && !finished; ++step) {
+  for (long step = 0; step < max_steps && !finished && !stopRequested(); ++step) {
     v1::DroneState msg = wire::stateMessage(estimate.apply(sim.state()), static_cast<std::uint64_t>(step),
                                             static_cast<std::int64_t>(std::llround(t * 1e9)));
     if (link.lastLinkLatency() >= 0.0) msg.set_command_latency_s(link.lastLinkLatency());
@@ -220,6 +222,13 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
   result->longest_resume_s = stream->longestResumeS();
   recorder.finish(result);
   const grpc::Status end = stream->close();
+  if (stopRequested() && !finished) {
+    char at[32];
+    std::snprintf(at, sizeof at, "%.2f", t);
+    *error = std::string("interrupted at ") + at + " s" +
+             (options.csv_path.empty() ? "" : " (" + options.csv_path + " ends on the last whole step)");
+    return false;
+  }
   if (!end.ok() && end.error_code() != grpc::StatusCode::CANCELLED) {
     *error = "session ended with " + end.error_message();
     return false;

@@ -9,6 +9,7 @@
 #include "core/drone_model.hpp"
 #include "core/settings_flags.hpp"
 #include "sim_client/flight_runner.hpp"
+#include "sim_client/interrupt.hpp"
 #include "sim_client/plant_flags.hpp"
 
 int main(int argc, char** argv) {
@@ -110,6 +111,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   auto channel = client::connect(server, false, security);
+  sim::stopOnSignals();  // Ctrl-C ends the flight at a whole step (its CSV row complete)
   if (prepare_missions && !client::prepareMissions(*channel, all, options.preset, std::cerr)) return 1;
   std::string table = sim::summaryHeader();
   std::vector<sim::FlightResult> everything;
@@ -124,7 +126,7 @@ int main(int argc, char** argv) {
       std::string error;
       if (!sim::flyTrack(channel, track, options, seed, &res, &error)) {
         std::cerr << "mppi-sim: " << track.name << " run " << seed << ": " << error << "\n";
-        return 1;
+        return sim::stopRequested() ? 130 : 1;  // 128 + SIGINT, as a shell reports Ctrl-C
       }
       if (!res.server_note.empty() && res.server_note != last_note)
         std::fprintf(stderr, "mppi-sim: server: %s\n", res.server_note.c_str());

@@ -35,6 +35,17 @@ fi
 grep -q -- "--track is needed" "$work/replay.err"
 # the saved track flies again from its file
 "$sim_exe" --server 127.0.0.1:$port --track "$work/track.json" --require-success >/dev/null
+# Ctrl-C ends a flight at a whole step: exit 130 and a log whose last row is complete (it was torn)
+"$sim_exe" --server 127.0.0.1:$port --track "$(dirname "$0")/../data/tracks/eval-1.json" --realtime \
+  --csv-dir "$work/interrupted" 2>"$work/interrupted.err" &
+sim=$!
+for _ in $(seq 100); do [ -s "$work/interrupted/eval-1-run1.csv" ] && break; sleep 0.1; done
+sleep 0.5  # a realtime lap of eval-1 takes about 7 s
+kill -INT $sim || { echo "mppi-sim ended before its interrupt:"; cat "$work/interrupted.err"; exit 1; }
+rc=0; wait $sim || rc=$?
+[ "$rc" = 130 ] || { echo "interrupted mppi-sim exited $rc"; cat "$work/interrupted.err"; exit 1; }
+grep -q "interrupted at" "$work/interrupted.err"
+[ "$(tail -1 "$work/interrupted/eval-1-run1.csv" | awk -F, '{print NF}')" = "$(head -1 "$work/interrupted/eval-1-run1.csv" | awk -F, '{print NF}')" ]
 metrics=$(curl -sf http://127.0.0.1:$mport/metrics)
 for name in mppi_solve_duration_seconds_bucket mppi_commands_total mppi_active_sessions mppi_build_info \
             mppi_control_latency_seconds_count mppi_deadline_misses_total; do
