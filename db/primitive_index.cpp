@@ -135,6 +135,16 @@ size_t PrimitiveIndex::primitives(const std::string& model) const {
 
 QueryResult PrimitiveIndex::query(const std::string& model, core::Vec3 w1, core::Vec3 w2, core::Vec3 w3,
                                   float fallback_speed_m_s) const {
+  return search(model, w1, w2, w3, fallback_speed_m_s);
+}
+
+QueryResult PrimitiveIndex::queryPrimitiveOnly(const std::string& model, core::Vec3 w1, core::Vec3 w2,
+                                               core::Vec3 w3) const {
+  return search(model, w1, w2, w3, std::nullopt);
+}
+
+QueryResult PrimitiveIndex::search(const std::string& model, core::Vec3 w1, core::Vec3 w2, core::Vec3 w3,
+                                   std::optional<float> fallback_speed_m_s) const {
   const auto it = models_.find(model);
   if (it == models_.end()) {
     std::string known;
@@ -231,7 +241,12 @@ QueryResult PrimitiveIndex::query(const std::string& model, core::Vec3 w1, core:
     tryNeighbours(xy_lo, xy_hi, z_lo, z_hi, kExactW2M * kExactW2M, kExactW3M * kExactW3M);
     if (best_p != centre_best) source = QuerySource::kNeighbourBin;
   }
-  if (best_p < 0) return linearInterpolation(w1, w2, w3, fallback_speed_m_s, m.time_step_s);
+  if (best_p < 0) {
+    if (fallback_speed_m_s) return linearInterpolation(w1, w2, w3, *fallback_speed_m_s, m.time_step_s);
+    QueryResult none;
+    none.source = QuerySource::kLinearInterpolation;
+    return none;
+  }
 
   // Line 22: rotate by -delta about z and move to w1.
   const Primitive& p = m.primitives[best_p];

@@ -7,6 +7,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <unordered_map>
@@ -52,9 +53,16 @@ class PrimitiveIndex {
   /// std::out_of_range for an unknown model.
   QueryResult query(const std::string& model, core::Vec3 w1, core::Vec3 w2, core::Vec3 w3,
                     float fallback_speed_m_s = 4.0f) const;
+  /// The same without building the linear interpolation when no primitive is found (its result
+  /// then has source kLinearInterpolation and no states): for a controller, whose reference falls
+  /// back by itself. The interpolation of a session's 20 km legs took 50 MB and 0.4 s a query.
+  QueryResult queryPrimitiveOnly(const std::string& model, core::Vec3 w1, core::Vec3 w2, core::Vec3 w3) const;
   std::int64_t dataVersion() const { return data_version_; }
 
  private:
+  /// Alg. 6; without a fallback speed no linear interpolation is built.
+  QueryResult search(const std::string& model, core::Vec3 w1, core::Vec3 w2, core::Vec3 w3,
+                     std::optional<float> fallback_speed_m_s) const;
   /// A run of consecutive states of one primitive inside one cell (a primitive that crosses a
   /// cell twice has two runs).
   struct Run {

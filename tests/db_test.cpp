@@ -220,6 +220,15 @@ TEST_F(DbTest, EmptyBinFallsBackToNeighboursThenToLinearInterpolation) {
   EXPECT_EQ(far.primitive_id, 0);
   EXPECT_NEAR(far.states.back().position.y, 3.0f, 1e-5f);
   EXPECT_THROW(index->query("no-such-model", w1, w1, w1), std::out_of_range);
+  // A controller's query builds no interpolation (its reference falls back by itself): legs of
+  // 20 km took 50 MB and 0.4 s a query that way.
+  const auto none = index->queryPrimitiveOnly("thesis-sim", w1, {0.0f, 0.0f, 9.0f}, {0.0f, 3.0f, 9.0f});
+  EXPECT_EQ(none.source, db::QuerySource::kLinearInterpolation);
+  EXPECT_TRUE(none.states.empty());
+  const auto huge = index->queryPrimitiveOnly("thesis-sim", w1, {1e4f, 1e4f, 1e4f}, {-1e4f, 1e4f, -1e4f});
+  EXPECT_TRUE(huge.states.empty());
+  EXPECT_EQ(index->queryPrimitiveOnly("thesis-sim", w1, {4.0f, 0.0f, 0.6f}, {4.0f, 3.0f, 0.6f}).primitive_id,
+            up.primitive_id);
 }
 
 TEST_F(DbTest, DeletingAPrimitiveCascadesToItsBins) {

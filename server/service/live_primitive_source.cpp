@@ -10,7 +10,7 @@ std::optional<PrimitiveMatch> LivePrimitiveSource::find(const std::string& model
   const auto snapshot = index_.snapshot();
   std::optional<PrimitiveMatch> match;
   if (snapshot->hasModel(model)) {
-    db::QueryResult r = snapshot->query(model, w1, w2, w3);
+    db::QueryResult r = snapshot->queryPrimitiveOnly(model, w1, w2, w3);
     if (r.source != db::QuerySource::kLinearInterpolation) {
       match.emplace();
       match->primitive_id = r.primitive_id;
