@@ -65,6 +65,21 @@ TEST(WireSettings, UnsetFieldsKeepTheDefaultsAndOnlyNamedSettingsAreWritten) {
   EXPECT_NE(core::validateSettings(resolved).find("settings.reference"), std::string::npos);
 }
 
+TEST(WireSettings, ADiagonalWithSomeEntriesKeepsTheOthers) {
+  // Unset entries were read as 0: only the thrust given turned the body-rate noise off.
+  v1::ControllerSettings message;
+  message.mutable_noise_variance()->set_thrust(5.0);
+  message.mutable_input_weight()->set_body_rate_z(0.0);  // an entry set to 0 on purpose is 0
+  core::MppiSettings resolved;
+  const core::MppiSettings defaults;
+  applyProto(message, &resolved);
+  EXPECT_FLOAT_EQ(resolved.noise_variance.thrust, 5.0f);
+  EXPECT_FLOAT_EQ(resolved.noise_variance.body_rate.x, defaults.noise_variance.body_rate.x);
+  EXPECT_FLOAT_EQ(resolved.noise_variance.body_rate.z, defaults.noise_variance.body_rate.z);
+  EXPECT_FLOAT_EQ(resolved.costs.input.r.body_rate.z, 0.0f);
+  EXPECT_FLOAT_EQ(resolved.costs.input.r.thrust, defaults.costs.input.r.thrust);
+}
+
 TEST(WireTypes, StateDroneModelObstacleAndCommandRoundTrip) {
   core::State x = test::stateAt({1.5f, -2.0f, 3.25f});
   x.orientation = core::normalized(core::Quat{0.9f, 0.1f, -0.2f, 0.3f});

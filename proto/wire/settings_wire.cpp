@@ -90,10 +90,13 @@ void applyProto(const v1::ControllerSettings& in, core::MppiSettings* s) {
         break;
       }
       case core::SettingKind::kDiagonal: {
+        // Entries left unset keep the value the settings already hold (see ControlDiagonal).
         const auto& d = static_cast<const v1::ControlDiagonal&>(r->GetMessage(in, &f));
-        *spec.diagonal(*s) = {static_cast<float>(d.thrust()),
-                              {static_cast<float>(d.body_rate_x()), static_cast<float>(d.body_rate_y()),
-                               static_cast<float>(d.body_rate_z())}};
+        core::Control& c = *spec.diagonal(*s);
+        if (d.has_thrust()) c.thrust = static_cast<float>(d.thrust());
+        if (d.has_body_rate_x()) c.body_rate.x = static_cast<float>(d.body_rate_x());
+        if (d.has_body_rate_y()) c.body_rate.y = static_cast<float>(d.body_rate_y());
+        if (d.has_body_rate_z()) c.body_rate.z = static_cast<float>(d.body_rate_z());
         break;
       }
     }
