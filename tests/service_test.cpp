@@ -774,6 +774,25 @@ TEST_F(ControlServiceTest, BadUpdatesAreInvalidNamingTheField) {
                grpc::StatusCode::INVALID_ARGUMENT, "update.obstacles[0].radius_m");
   expectStatus(exchange({config(), update([](v1::SessionUpdate* u) { u->set_reference_speed_m_s(-4.0); })}),
                grpc::StatusCode::INVALID_ARGUMENT, "reference_speed");
+  // New obstacles are admitted as a config's would be: at K 4096, N 20, 60 of them (work 5 M) got
+  // around the 4.2 M cap; at K 64, 1024 (1.3 M) would cross into the bulk class of the config.
+  auto obstacles = [](int n) {
+    return [n](v1::SessionUpdate* u) {
+      u->set_replace_obstacles(true);
+      for (int i = 0; i < n; ++i) {
+        auto* o = u->add_obstacles();
+        o->set_center_x_m(50.0);
+        o->set_center_y_m(50.0);
+        o->set_radius_m(1.0);
+      }
+    };
+  };
+  v1::ControlRequest wide = config();
+  wide.mutable_config()->mutable_settings()->set_rollouts(4096);
+  expectStatus(exchange({wide, update(obstacles(60))}), grpc::StatusCode::RESOURCE_EXHAUSTED,
+               "update.obstacles: max_work_per_session");
+  expectStatus(exchange({config(), update(obstacles(1024))}), grpc::StatusCode::RESOURCE_EXHAUSTED,
+               "background priority");
 }
 
 }  // namespace

@@ -176,6 +176,27 @@ void ControlSession::handleUpdate(const v1::SessionUpdate& update) {
     reject(st);
     return;
   }
+  if (parsed.obstacles) {
+    // New obstacles change the session's work (K N (1 + obstacles)): admitted again, as at the
+    // config, or an update got around the quotas (1024 obstacles: 10.5 M of work against a
+    // 4.2 M cap). The priority class is the config's, so an update may not cross into bulk.
+    const core::MppiSettings& settings = controller_->optimizer().settings();
+    const double work =
+        sessionWork(settings.rollouts, settings.horizon_steps, static_cast<int>(parsed.obstacles->size()));
+    if (const grpc::Status admitted = service_.admission().admitWork(admission_id_, work); !admitted.ok()) {
+      reject({admitted.error_code(), "update.obstacles: " + admitted.error_message()});
+      return;
+    }
+    if (!bulk_ && work > service_.options().admission.bulk_work) {
+      char message[256];
+      std::snprintf(message, sizeof message,
+                    "update.obstacles: the session's work would be %g, over %g, where sessions solve at background "
+                    "priority; the class is set at the config (open a session with these obstacles)",
+                    work, service_.options().admission.bulk_work);
+      reject({grpc::StatusCode::RESOURCE_EXHAUSTED, message});
+      return;
+    }
+  }
   controller_->changeTask(std::move(parsed.remaining_waypoints), std::move(parsed.obstacles),
                           parsed.reference_speed_m_s);
   const ControlTask& task = controller_->task();
