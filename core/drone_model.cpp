@@ -77,6 +77,11 @@ std::string validateDroneParameters(const DroneParameters& p) {
   if (!in(p.gravity_m_s2, 0.1f, 100.0f)) return "gravity_m_s2 must be in [0.1, 100]";
   if (4.0f * p.rotor_thrust_max_n <= p.mass_kg * p.gravity_m_s2)
     return "rotor_thrust_max_n too small: 4 rotors cannot lift mass_kg";
+  // A rigid body's principal moments obey the triangle inequality; without it the gyroscopic
+  // terms of Eq. 2.10 ((J_y - J_z) / J_x w_y w_z) can grow past any rate and the rollouts blow up.
+  const Vec3& j = p.inertia_kg_m2;
+  if (j.x > 1.0001f * (j.y + j.z) || j.y > 1.0001f * (j.x + j.z) || j.z > 1.0001f * (j.x + j.y))
+    return "inertia_kg_m2: no entry may exceed the sum of the other two (a rigid body's principal moments)";
   return {};
 }
 

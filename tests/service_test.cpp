@@ -311,6 +311,37 @@ TEST_F(ControlServiceTest, UnknownPresetBadModelAndUnknownBackendAreInvalid) {
                "config.model.name: 'thesis-sim' is a preset's name");
 }
 
+// Valid-looking input the rollouts cannot integrate is refused by name, never INTERNAL
+// ("controller failure: MPPI produced a non-finite plan") mid-flight.
+TEST_F(ControlServiceTest, AModelOrAStateTheRolloutsCannotIntegrateIsInvalid) {
+  // Every parameter in range, yet not finite at its own limits: a 10 m arm, 1e5 N rotors and an
+  // axis of 1e-6 kg m^2.
+  core::DroneParameters odd = *core::findDronePreset("thesis-sim");
+  odd.name = "odd";
+  odd.arm_length_m = 10.0f;
+  odd.rotor_thrust_max_n = 1e5f;
+  odd.inertia_kg_m2 = {1e-6f, 1e4f, 1e4f};
+  auto c = config();
+  wire::toProto(odd, c.mutable_config()->mutable_model());
+  expectStatus(exchange({c, state()}), grpc::StatusCode::INVALID_ARGUMENT, "config.model: its dynamics");
+  // Principal moments that break the triangle inequality are no rigid body.
+  odd = *core::findDronePreset("thesis-sim");
+  odd.name = "odd";
+  odd.inertia_kg_m2 = {1e-6f, 1e-6f, 1e-2f};
+  wire::toProto(odd, c.mutable_config()->mutable_model());
+  expectStatus(exchange({c, state()}), grpc::StatusCode::INVALID_ARGUMENT, "config.model.inertia_kg_m2: no entry");
+  // An x500 (steps of 0.1 s) measured spinning at 75 rad/s about z.
+  c = config();
+  c.mutable_config()->set_preset("mrs-x500");
+  c.mutable_config()->mutable_settings()->clear_rollouts();
+  auto spinning = state();
+  spinning.mutable_state()->mutable_body_rate_rad_s()->set_z(75.0);
+  int commands = 0;
+  expectStatus(exchange({c, state(), spinning}, &commands), grpc::StatusCode::INVALID_ARGUMENT,
+               "state.body_rate_rad_s: 75 rad/s turns the body 7.5 rad");
+  EXPECT_EQ(commands, 1);
+}
+
 TEST_F(ControlServiceTest, BadObstacleIsInvalid) {
   auto c = config();
   c.mutable_config()->add_obstacles()->set_radius_m(-1.0);

@@ -218,7 +218,8 @@ void ControlSession::handleState(const v1::DroneState& state) {
     return;
   }
   core::State x;
-  const grpc::Status st = parseDroneState(state, service_.options().limits, &x);
+  grpc::Status st = parseDroneState(state, service_.options().limits, &x);
+  if (st.ok()) st = checkStateIntegrable(x, controller_->optimizer().settings().step_s);
   if (!st.ok()) {
     reject(st);
     return;

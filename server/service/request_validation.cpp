@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/dynamics.hpp"
 #include "core/preset_settings.hpp"
 #include "proto/wire/wire.hpp"
 
@@ -13,6 +14,11 @@ grpc::Status invalid(const std::string& message) { return {grpc::StatusCode::INV
 
 bool finite(const v1::Vector3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
 double norm(const v1::Vector3& v) { return std::sqrt(v.x() * v.x() + v.y() * v.y() + v.z() * v.z()); }
+bool finiteState(const core::State& x) {
+  const auto ok = [](const core::Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); };
+  return ok(x.position) && ok(x.velocity) && ok(x.body_rate) && std::isfinite(x.orientation.w) &&
+         std::isfinite(x.orientation.x) && std::isfinite(x.orientation.y) && std::isfinite(x.orientation.z);
+}
 std::string number(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%g", v);  // "10000", "0.5": not std::to_string's "10000.000000"
@@ -120,6 +126,25 @@ bool finiteWithin(const v1::Vector3& v, double bound) {
   return finite(v) && std::abs(v.x()) <= bound && std::abs(v.y()) <= bound && std::abs(v.z()) <= bound;
 }
 
+bool dynamicsStayFinite(const core::DroneModel& m, float step_s) {
+  // Every extreme command the rollouts can clamp to, held for a horizon from hover: parameters
+  // each in range can still make the rollouts non-finite (an arm of 10 m with 1e5 N rotors on a
+  // 1e-6 kg m^2 axis), which ended the session INTERNAL at its first state.
+  const float rates[2] = {-1.0f, 1.0f};
+  for (const float thrust : {m.thrust_min, m.thrust_max})
+    for (const float rx : rates)
+      for (const float ry : rates)
+        for (const float rz : rates) {
+          core::State x;  // at rest, level
+          const core::Control u{thrust, {rx * m.rate_xy_max, ry * m.rate_xy_max, rz * m.rate_z_max}};
+          for (int j = 0; j < 50; ++j) {
+            x = core::step(m, x, u, step_s);
+            if (!finiteState(x)) return false;
+          }
+        }
+  return true;
+}
+
 grpc::Status parseSessionConfig(const v1::SessionConfig& config, const core::MppiSettings& defaults,
                                 const RequestLimits& limits, ParsedSession* out) {
   grpc::Status st = parseDrone(config, &out->drone);
@@ -128,6 +153,10 @@ grpc::Status parseSessionConfig(const v1::SessionConfig& config, const core::Mpp
   if (config.drone_case() == v1::SessionConfig::kPreset) core::applyPresetSettings(config.preset(), &out->settings);
   wire::applyProto(config.settings(), &out->settings);
   if (const std::string error = core::validateSettings(out->settings); !error.empty()) return invalid(error);
+  if (!dynamicsStayFinite(core::makeDroneModel(out->drone), out->settings.step_s))
+    return invalid("config.model: its dynamics (Eq. 2.10-2.19) are not finite at its own limits over steps of " +
+                   number(out->settings.step_s) +
+                   " s: check inertia_kg_m2, arm_length_m and the rotor thrusts, or lower settings.step_s");
   if (config.waypoints_m_size() == 0) return invalid("config.waypoints_m must not be empty");
   out->task = {};
   st = parseWaypoints(config, "config", limits, &out->task.waypoints);
@@ -161,6 +190,18 @@ grpc::Status parseDroneState(const v1::DroneState& s, const RequestLimits& limit
   *out = wire::fromProto(s);
   out->orientation = core::normalized(out->orientation);
   return grpc::Status::OK;
+}
+
+grpc::Status checkStateIntegrable(const core::State& x, float step_s) {
+  // RK4 over a prediction step turns the body through |w| step_s; past about 2.8 rad its error
+  // grows each step instead of shrinking, and the rollouts from such a state are not finite (an
+  // x500 measured spinning at 75 rad/s about z with steps of 0.1 s ended INTERNAL).
+  const float turn = core::norm(x.body_rate) * step_s;
+  if (turn <= kMaxTurnPerStepRad) return grpc::Status::OK;
+  return invalid(
+      "state.body_rate_rad_s: " + number(core::norm(x.body_rate)) + " rad/s turns the body " + number(turn) +
+      " rad in a prediction step of " + number(step_s) + " s, past the " + number(kMaxTurnPerStepRad) +
+      " rad the rollouts integrate; a state estimate this far off ends the session (lower step_s to fly it)");
 }
 
 grpc::Status parseSessionUpdate(const v1::SessionUpdate& update, const ControlTask& current, int passed,

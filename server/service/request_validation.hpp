@@ -58,6 +58,16 @@ struct ParsedUpdate {
 grpc::Status parseSessionUpdate(const v1::SessionUpdate& update, const ControlTask& current, int passed,
                                 const core::MppiSettings& settings, const RequestLimits& limits, ParsedUpdate* out);
 
+/// Whether `m`'s dynamics stay finite, from hover, under each extreme command its limits allow,
+/// over 50 steps of `step_s` (parseSessionConfig refuses a model whose do not).
+bool dynamicsStayFinite(const core::DroneModel& m, float step_s);
+
+/// How far the body may turn in one prediction step for the rollouts' RK4 to stay finite [rad].
+constexpr float kMaxTurnPerStepRad = 2.5f;
+/// INVALID_ARGUMENT for a measured state whose body rate turns the body more than
+/// kMaxTurnPerStepRad in one prediction step of `step_s`.
+grpc::Status checkStateIntegrable(const core::State& x, float step_s);
+
 /// Validates a DroneState (required fields, finite and bounded numbers, unit quaternion) and
 /// converts it.
 grpc::Status parseDroneState(const v1::DroneState& state, const RequestLimits& limits, core::State* out);
