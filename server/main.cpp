@@ -257,7 +257,11 @@ int main(int argc, char** argv) {
   std::unique_ptr<prometheus::Exposer> exposer;
   if (!metrics_address.empty()) {
     try {
-      exposer = std::make_unique<prometheus::Exposer>(metrics_address);
+      // civetweb's workers each wait for a request on one connection; with its defaults (2
+      // workers, 30 s) two idle TCP connections kept every scrape out for 30 s. More workers, and
+      // a connection that sends no request within 2 s is dropped.
+      exposer = std::make_unique<prometheus::Exposer>(std::vector<std::string>{
+          "listening_ports", metrics_address, "num_threads", "8", "request_timeout_ms", "2000"});
       exposer->RegisterCollectable(metrics.registry());
     } catch (const std::exception& e) {
       std::cerr << "mppi-server: cannot serve metrics on " << metrics_address << ": " << e.what() << "\n";
