@@ -168,6 +168,20 @@ bool opensImmutable(const std::string& path) {
   return ::access(dir.c_str(), W_OK) != 0 && !std::filesystem::exists(path + "-shm");
 }
 
+int migrateIfOlder(const std::string& path) {
+  int version = 0;
+  {
+    SQLite::Database db = openPrimitiveDatabase(path, OpenMode::kReadOnly);
+    version = db.execAndGet("PRAGMA user_version").getInt();
+  }
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  if (version >= kSchemaVersion || ::access(path.c_str(), W_OK) != 0 ||
+      ::access(folder.empty() ? "." : folder.c_str(), W_OK) != 0)
+    return 0;
+  openPrimitiveDatabase(path, OpenMode::kReadWrite);  // migrates
+  return version;
+}
+
 SQLite::Database openPrimitiveDatabase(const std::string& path, OpenMode mode) {
   const bool exists = std::filesystem::exists(path);
   if (!exists && mode != OpenMode::kCreate) throw std::runtime_error(path + ": no such primitive database (create it with `mppi-db init`)");

@@ -22,6 +22,12 @@ enum class OpenMode { kReadOnly, kReadWrite, kCreate };
 /// folder this process cannot write opens it immutable (see opensImmutable).
 SQLite::Database openPrimitiveDatabase(const std::string& path, OpenMode mode);
 
+/// Migrates a file of an older schema version in place when this process can write it, and
+/// returns the version it had (0 when it was current or could not be written; nothing changes
+/// then). The server calls it at start-up: a file served as it was (version 2, no delete
+/// triggers) left orphan bins behind every DELETE a curator made with the sqlite3 shell.
+int migrateIfOlder(const std::string& path);
+
 /// Whether a kReadOnly open of `path` reads it immutable: its folder cannot be written and no
 /// -shm exists, so no writer can be at work and SQLite could not make the -shm a read needs.
 bool opensImmutable(const std::string& path);

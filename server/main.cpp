@@ -294,6 +294,10 @@ int main(int argc, char** argv) {
   std::unique_ptr<mppi::service::MissionQueue> missions;
   if (!primitive_db.empty()) {
     try {
+      if (const int from = mppi::db::migrateIfOlder(primitive_db); from > 0)
+        logLine("primitive database " + primitive_db + " migrated from schema version " + std::to_string(from) +
+                " to " + std::to_string(mppi::db::kSchemaVersion) +
+                " (deletes with the sqlite3 shell take their bins)");
       primitives = std::make_unique<mppi::service::PrimitiveService>(primitive_db, &metrics);
       primitives->setPeerName(options.peer_name);
       if (mppi::db::opensImmutable(primitive_db))

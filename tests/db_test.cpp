@@ -279,6 +279,9 @@ TEST_F(DbTest, AVersion2FileIsReadAsItIsAndMigratingItDropsItsOrphans) {
     EXPECT_EQ(reader.database().execAndGet("PRAGMA user_version").getInt(), 2);
     EXPECT_FALSE(reader.check().empty());  // the orphaned bins
   }
+  // What the server does at start-up with a file it can write (said in its log).
+  EXPECT_EQ(db::migrateIfOlder(path_), 2);
+  EXPECT_EQ(db::migrateIfOlder(path_), 0);  // current now: nothing to do
   db::PrimitiveStore writer(path_, db::OpenMode::kReadWrite);
   EXPECT_EQ(writer.database().execAndGet("PRAGMA user_version").getInt(), db::kSchemaVersion);
   EXPECT_EQ(writer.check(), std::vector<std::string>{});
