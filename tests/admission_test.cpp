@@ -56,12 +56,42 @@ TEST(Admission, AnIdleStreamIsClosedByItsOwnCallbackOnce) {
   int closes = 0;
   std::uint64_t id = 0;
   ASSERT_TRUE(a.open(
-                   "ipv4:10.0.0.1:4000", nullptr, [&] { return ++closes > 0; }, &id)
+                   "ipv4:10.0.0.1:4000", nullptr,
+                   [&] {
+                     ++closes;
+                     return Admission::IdleReply::kClosed;
+                   },
+                   &id)
                   .ok());
   const auto now = Admission::Clock::now();
   EXPECT_EQ(a.cancelIdle(now + std::chrono::seconds(1)), 0);
   EXPECT_EQ(a.cancelIdle(now + std::chrono::seconds(10)), 1);
   EXPECT_EQ(a.cancelIdle(now + std::chrono::seconds(20)), 0);  // once
+  EXPECT_EQ(closes, 1);
+}
+
+TEST(Admission, AStreamWhoseStepIsBeingSolvedIsNotIdle) {
+  // A solve longer than the idle timeout (K 4096, N 200: 4-5 s) cancelled the session it served.
+  AdmissionLimits limits;
+  limits.idle_timeout_s = 2.0;
+  Admission a(limits);
+  bool solving = true;
+  int closes = 0;
+  std::uint64_t id = 0;
+  ASSERT_TRUE(a.open(
+                   "ipv4:10.0.0.1:4000", nullptr,
+                   [&] {
+                     if (solving) return Admission::IdleReply::kBusy;
+                     ++closes;
+                     return Admission::IdleReply::kClosed;
+                   },
+                   &id)
+                  .ok());
+  const auto now = Admission::Clock::now();
+  EXPECT_EQ(a.cancelIdle(now + std::chrono::seconds(3)), 0);  // busy: its clock starts again
+  solving = false;
+  EXPECT_EQ(a.cancelIdle(now + std::chrono::seconds(4)), 0);  // 1 s since the busy check
+  EXPECT_EQ(a.cancelIdle(now + std::chrono::seconds(6)), 1);
   EXPECT_EQ(closes, 1);
 }
 

@@ -85,7 +85,12 @@ int Admission::cancelIdle(Clock::time_point now) {
   for (auto& [id, e] : sessions_) {
     if (e.cancelled || now - e.last_activity <= timeout) continue;
     // Under the mutex: release() (from OnDone, before the stream is gone) waits for it.
-    if (!e.close_idle || !e.close_idle()) e.context->TryCancel();
+    const IdleReply reply = e.close_idle ? e.close_idle() : IdleReply::kCannot;
+    if (reply == IdleReply::kBusy) {  // a solve longer than the timeout cancelled a busy session
+      e.last_activity = now;
+      continue;
+    }
+    if (reply == IdleReply::kCannot) e.context->TryCancel();
     e.cancelled = true;
     ++cancelled;
   }

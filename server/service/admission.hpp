@@ -44,9 +44,13 @@ class Admission {
   Admission(const Admission&) = delete;
   Admission& operator=(const Admission&) = delete;
 
-  /// Called for an idle stream, under the admission's lock: true when it ended the stream with
-  /// its own status; false and the stream is cancelled instead (it was between a read and a write).
-  using CloseIdle = std::function<bool()>;
+  /// What a stream says when its idle time is up (CloseIdle, called under the admission's lock).
+  enum class IdleReply {
+    kClosed,  ///< it ended the stream with its own status
+    kBusy,    ///< the server is solving its step: the client waits on us, it is not idle
+    kCannot,  ///< neither (e.g. a write the client does not read): the stream is cancelled
+  };
+  using CloseIdle = std::function<IdleReply()>;
   /// Registers a stream as it opens (work 0), or returns a RESOURCE_EXHAUSTED status naming the
   /// session or per-peer cap (id untouched). A finding of the fuzzer: streams that never sent a
   /// config were neither capped nor closed when idle, so a client could hold any number for good.

@@ -62,15 +62,16 @@ void ControlSession::startRead() {
   StartRead(&in_);
 }
 
-bool ControlSession::closeIdle() {
+Admission::IdleReply ControlSession::closeIdle() {
   std::lock_guard<std::mutex> lock(finish_mutex_);
-  if (finished_ || !reading_) return false;
+  if (solving_) return Admission::IdleReply::kBusy;
+  if (finished_ || !reading_) return Admission::IdleReply::kCannot;
   finished_ = true;
   char timeout[32];
   std::snprintf(timeout, sizeof timeout, "%g", service_.options().admission.idle_timeout_s);
   Finish({grpc::StatusCode::DEADLINE_EXCEEDED, std::string("idle: no message for ") + timeout +
                                                    " s (the server's --idle-timeout-s); the session is closed"});
-  return true;
+  return Admission::IdleReply::kClosed;
 }
 
 void ControlSession::OnReadDone(bool ok) {
@@ -236,6 +237,7 @@ void ControlSession::handleState(const v1::DroneState& state) {
   // Solve off gRPC's threads; the reactor stays alive because no Finish() happens meanwhile.
   const std::optional<double> latency_s =
       state.has_command_latency_s() ? std::optional<double>(state.command_latency_s()) : std::nullopt;
+  solving_ = true;  // until the command is written: not idle, however long the solve takes
   (bulk_ ? service_.bulkExecutor() : service_.executor()).post([this, x, sequence, stamp_ns, latency_s] {
     solve(x, sequence, stamp_ns, latency_s);
   });
@@ -305,6 +307,10 @@ void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64
 }
 
 void ControlSession::OnWriteDone(bool ok) {
+  if (solving_) {
+    solving_ = false;
+    service_.admission().touch(admission_id_);  // the idle clock runs from the command's delivery
+  }
   if (!ok) {  // the client went away mid-session
     finish({grpc::StatusCode::CANCELLED, "write failed: client gone"});
     return;

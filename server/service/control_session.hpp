@@ -2,6 +2,7 @@
 // One control session as a bidirectional-stream reactor. Lockstep: one read or one write is in
 // flight at a time; a state is solved on the service's executor, then its command is written,
 // then the next message is read. The stream's end (or an error status) ends the session.
+#include <atomic>
 #include <chrono>
 #include <memory>
 #include <mutex>
@@ -33,7 +34,7 @@ class ControlSession final : public grpc::ServerBidiReactor<grpc::ByteBuffer, gr
   void startRead();  ///< the next message, unless the session has finished
   /// The idle timeout (Admission's thread): finishes the stream with a status that says so when it
   /// waits for a message; false when a solve or write is in flight (the stream is cancelled then).
-  bool closeIdle();
+  Admission::IdleReply closeIdle();
 
   ControlService& service_;
   grpc::CallbackServerContext* context_;
@@ -58,6 +59,9 @@ class ControlSession final : public grpc::ServerBidiReactor<grpc::ByteBuffer, gr
   /// but only while a read is outstanding (gRPC allows a Finish then, never during a write).
   std::mutex finish_mutex_;
   bool reading_ = false;
+  /// From a state's read until its command is written (the solve and its queue): the idle
+  /// timeout leaves the session alone then (the client waits on the server).
+  std::atomic<bool> solving_{false};
   bool finished_ = false;
 };
 
