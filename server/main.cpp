@@ -360,6 +360,12 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (plaintext) plaintext->start(server.get(), [&metrics] { metrics.countRefusedConnection(); });
+  // grpc.health.v1 answers "" (the whole server) by default; the services by their names too, as
+  // health checkers that ask per service expect (they got NOT_FOUND).
+  if (auto* health = server->GetHealthCheckService()) {
+    health->SetServingStatus(mppi::v1::ControlService::service_full_name(), true);
+    if (primitives) health->SetServingStatus(mppi::v1::PrimitiveService::service_full_name(), true);
+  }
 
   std::thread stopper([&] {
     int sig = 0;

@@ -58,6 +58,19 @@ class PythonClientTest(unittest.TestCase):
         cls.server.wait(timeout=30)
         shutil.rmtree(cls.workdir, ignore_errors=True)
 
+    def test_health_answers_for_the_server_and_each_service(self):
+        # grpc.health.v1 by hand (its Python package is not a dependency): HealthCheckRequest is
+        # field 1, the service name; the response's field 1 is 1 for SERVING.
+        with grpc.insecure_channel(self.address) as channel:
+            check = channel.unary_unary("/grpc.health.v1.Health/Check",
+                                        request_serializer=lambda name: b"\n" + bytes([len(name)]) + name.encode()
+                                        if name else b"", response_deserializer=lambda raw: raw)
+            for service in ["", "mppi.v1.ControlService", "mppi.v1.PrimitiveService"]:
+                self.assertEqual(check(service, timeout=10), b"\x08\x01", service)
+            with self.assertRaises(grpc.RpcError) as unknown:
+                check("mppi.v1.NoSuchService", timeout=10)
+            self.assertEqual(unknown.exception.code(), grpc.StatusCode.NOT_FOUND)
+
     def test_a_mission_is_prepared_once(self):
         course = [(4, 0, 5), (7, 3, 5), (5, 7, 6), (1, 7, 6)]
         with mppi_client.Client(self.address) as client:
