@@ -191,8 +191,11 @@ int main(int argc, char** argv) {
     const auto t0 = std::chrono::steady_clock::now();
     if (!stream->send(s)) break;
     const auto cmd = stream->receive(std::chrono::seconds(2));
-    if (!cmd) {
-      std::fprintf(stderr, "mppi-replay: no command for sample %zu\n", i);
+    if (!cmd) {  // the server's reason, when it ended the session (it was not said)
+      const grpc::Status end = stream->close();
+      std::fprintf(stderr, "mppi-replay: no command for sample %zu: %s\n", i,
+                   end.ok() ? "none within 2 s"
+                            : (end.error_message() + " (code " + std::to_string(end.error_code()) + ")").c_str());
       return 1;
     }
     rtt.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
