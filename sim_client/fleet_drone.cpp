@@ -44,6 +44,7 @@ FleetDroneResult flyFleetDrone(const std::shared_ptr<grpc::Channel>& channel, co
   auto stream = client::ControlStream::open(channel, config, &accepted, &status, std::chrono::milliseconds(30000));
   if (!stream) {
     result.failed = true;
+    result.error = status.error_message();
     return result;
   }
   const auto model = core::makeDroneModel(*core::findDronePreset("thesis-sim"));
@@ -69,12 +70,15 @@ FleetDroneResult flyFleetDrone(const std::shared_ptr<grpc::Channel>& channel, co
     const auto t0 = Clock::now();
     if (!stream->send(s)) {  // the stream broke
       result.failed = true;
+      result.error = stream->close().error_message();
       break;
     }
     const auto cmd = stream->receive(std::chrono::seconds(o.paced ? 2 : 120));
     const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
     if (!cmd) {
       result.failed = true;
+      const grpc::Status closed = stream->close();
+      result.error = closed.ok() ? "no command within the wait" : closed.error_message();
       break;
     }
     drone.step(wire::commandControl(*cmd), 0.01f);

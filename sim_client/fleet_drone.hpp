@@ -5,6 +5,7 @@
 // round trip (state sent -> command received) after a warm-up.
 #include <chrono>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <grpcpp/grpcpp.h>
@@ -26,6 +27,7 @@ struct FleetDroneOptions {
 struct FleetDroneResult {
   std::vector<double> latency_s;  ///< per recorded step
   bool failed = false;            ///< the session did not open, or a command never came
+  std::string error;              ///< why, as the server said it ("" when it did not)
 };
 
 /// The drone's session: thesis-sim, K and N of the options, one waypoint 5 m up its grid point.

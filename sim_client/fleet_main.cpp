@@ -7,11 +7,13 @@
 //        mppi-fleet --server 127.0.0.1:50051 --drones 256 1024 --processes 8 --client-cpus 8-15
 #include <curl/curl.h>
 #include <sched.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -106,11 +108,17 @@ std::string stageRow(int drones, const std::string& before, const std::string& a
 struct ChildResult {
   std::vector<double> latency_s;
   int failed = 0;
+  std::map<std::string, int> errors;  ///< the servers' reasons, and how many drones got each
 };
 
 /// One load process: its drones as threads over its connections; results into `path`.
 [[noreturn]] void runChild(const std::string& server, const std::vector<int>& drones, int connections,
-                           const sim::FleetDroneOptions& base, const std::vector<int>& cpus, const std::string& path) {
+                           const sim::FleetDroneOptions& base, const std::vector<int>& cpus, const std::string& path,
+                           pid_t parent) {
+  // Ends with its parent: a parent killed mid-fleet left its load processes flying until
+  // --seconds ran out (a day of load with --seconds 86400).
+  prctl(PR_SET_PDEATHSIG, SIGTERM);
+  if (getppid() != parent) std::_Exit(1);  // the parent died before the line above
   if (!cpus.empty()) {
     cpu_set_t set;
     CPU_ZERO(&set);
@@ -127,6 +135,9 @@ struct ChildResult {
     out.write(reinterpret_cast<const char*>(&failed), sizeof failed);
     out.write(reinterpret_cast<const char*>(&n), sizeof n);
     out.write(reinterpret_cast<const char*>(r.latency_s.data()), static_cast<std::streamsize>(sizeof(double) * n));
+    const long chars = static_cast<long>(r.error.size());
+    out.write(reinterpret_cast<const char*>(&chars), sizeof chars);
+    out.write(r.error.data(), static_cast<std::streamsize>(chars));
   }
   out.close();  // _Exit runs no destructors: flush the file here
   std::_Exit(out ? 0 : 1);
@@ -142,6 +153,11 @@ ChildResult readChild(const std::string& path) {
     const size_t at = r.latency_s.size();
     r.latency_s.resize(at + static_cast<size_t>(n));
     in.read(reinterpret_cast<char*>(r.latency_s.data() + at), static_cast<std::streamsize>(sizeof(double) * n));
+    long chars = 0;
+    if (!in.read(reinterpret_cast<char*>(&chars), sizeof chars) || chars < 0 || chars > 65536) break;
+    std::string error(static_cast<size_t>(chars), '\0');
+    in.read(error.data(), chars);
+    if (!error.empty()) ++r.errors[error];
   }
   return r;
 }
@@ -236,6 +252,7 @@ int main(int argc, char** argv) {
     std::fflush(nullptr);
     std::vector<pid_t> children;
     std::vector<std::string> files;
+    const pid_t parent = getpid();
     for (int p = 0; p < procs; ++p) {
       std::vector<int> mine;
       for (int i = p; i < d; i += procs) mine.push_back(i);
@@ -246,7 +263,7 @@ int main(int argc, char** argv) {
         std::perror("mppi-fleet: fork");
         return 1;
       }
-      if (pid == 0) runChild(server, mine, my_conns, base, cpus, files.back());
+      if (pid == 0) runChild(server, mine, my_conns, base, cpus, files.back(), parent);
       children.push_back(pid);
     }
     int crashed = 0;
@@ -259,12 +276,17 @@ int main(int argc, char** argv) {
     const std::string after = metrics_url.empty() ? "" : scrape(metrics_url);
     std::vector<double> all;
     int failed = crashed;
+    std::map<std::string, int> errors;
     for (const auto& f : files) {
       ChildResult r = readChild(f);
       failed += r.failed;
+      for (const auto& [error, count] : r.errors) errors[error] += count;
       all.insert(all.end(), r.latency_s.begin(), r.latency_s.end());
       std::filesystem::remove(f);
     }
+    // The servers' reasons (RESOURCE_EXHAUSTED, an unknown backend): the table alone said "failed".
+    for (const auto& [error, count] : errors)
+      std::fprintf(stderr, "mppi-fleet: %d of %d drones failed: %s\n", count, d, error.c_str());
     char batch[64] = "-", rate[64] = "-";
     if (!before.empty() && !after.empty()) {
       const double count =

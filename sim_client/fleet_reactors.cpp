@@ -118,6 +118,7 @@ class DroneReactor final : public grpc::ClientBidiReactor<v1::ControlRequest, v1
   void OnDone(const grpc::Status& status) override {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!status.ok() || step_ < steps_) result_.failed = true;
+    if (!status.ok()) result_.error = status.error_message();
     done_ = true;
     finished_.notify_all();
   }
