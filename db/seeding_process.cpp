@@ -81,7 +81,7 @@ bool readRequest(std::FILE* in, Request* r) {
   double step = 0;
   if (!(s >> r->params.tolerance_m >> step >> r->params.solver.nodes_per_segment >> r->params.solver.max_iterations >>
         r->params.solver.max_cpu_seconds >> r->params.solver.tolerance >> r->params.solver.print_level >>
-        r->params.obstacle_clearance_m))
+        r->params.obstacle_clearance_m >> r->params.max_wall_s >> r->params.deadline_unix_s))
     return false;
   r->params.time_step_s = static_cast<float>(step);
   if (!readVec(in, &r->track.start) || !readLine(in, &line)) return false;
@@ -229,7 +229,8 @@ std::vector<SeedOutcome> SeedingProcess::seed(const core::Track& track, const Se
                         number(params.time_step_s) + " " + std::to_string(params.solver.nodes_per_segment) + " " +
                         std::to_string(params.solver.max_iterations) + " " + number(params.solver.max_cpu_seconds) +
                         " " + number(params.solver.tolerance) + " " + std::to_string(params.solver.print_level) + " " +
-                        number(params.obstacle_clearance_m) + "\n" + vec(track.start) + "\n" +
+                        number(params.obstacle_clearance_m) + " " + number(params.max_wall_s) + " " +
+                        number(params.deadline_unix_s) + "\n" + vec(track.start) + "\n" +
                         std::to_string(track.waypoints.size()) + "\n";
   for (const core::Vec3& w : track.waypoints) request += vec(w) + "\n";
   request += std::to_string(track.obstacles.size()) + "\n";

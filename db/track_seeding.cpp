@@ -2,7 +2,10 @@
 
 #include <SQLiteCpp/Statement.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
+#include <limits>
 #include <ostream>
 #include <stdexcept>
 
@@ -57,6 +60,17 @@ std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core
   const ModelRecord model = requireModel(store, params.model);
   const int triplets = static_cast<int>(track.waypoints.size()) - 2;
   std::vector<SeedOutcome> outcomes;
+  const auto started = std::chrono::steady_clock::now();
+  // Seconds left of the budget (SeedParams), or infinity without one.
+  const auto left = [&] {
+    double s = std::numeric_limits<double>::infinity();
+    if (params.max_wall_s > 0.0)
+      s = params.max_wall_s - std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    if (params.deadline_unix_s > 0.0)
+      s = std::min(s, params.deadline_unix_s -
+                          std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count());
+    return s;
+  };
   for (int k = 0; k < triplets; ++k) {
     SeedOutcome o;
     o.triplet = k;
@@ -76,11 +90,22 @@ std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core
       outcomes.push_back(o);
       continue;
     }
+    const double budget_s = left();
+    if (budget_s <= 0.0) {
+      o.reason = "not solved: the mission's time budget was spent";
+      progress << "seed " << track.name << " triplet " << k + 1 << "/" << triplets << ": " << o.reason << "\n"
+               << std::flush;
+      outcomes.push_back(o);
+      continue;
+    }
     const std::vector<core::Vec3> triplet(track.waypoints.begin() + k, track.waypoints.begin() + k + 3);
     trajopt::TimeOptimalProblem problem = problemThrough(model.drone, start, triplet, params.tolerance_m);
     problem.obstacles = track.obstacles;
     problem.obstacle_clearance_m = params.obstacle_clearance_m;
-    Attempt a = solvePrimitive(params.model, problem, params.solver, {provenance, params.tolerance_m, 0, 0.0});
+    trajopt::SolverOptions solver = params.solver;
+    solver.max_cpu_seconds = std::min(solver.max_cpu_seconds, std::max(1.0, budget_s));
+    // The provenance names params.solver's options, so that a rerun finds the stored primitive.
+    Attempt a = solvePrimitive(params.model, problem, solver, {provenance, params.tolerance_m, 0, 0.0});
     o.flight_time_s = a.flight_time_s;
     o.reason = a.reason;
     if (a.stored) {

@@ -25,6 +25,13 @@ struct SeedParams {
   /// 20 runs: slalom 4.10 / 3.70 / 3.85 s at 0.2 / 0.5 / 0.8 m, docs/primitive-reference.md).
   double obstacle_clearance_m = 0.5;
   trajopt::SolverOptions solver;
+  /// The whole track's budget (0: none): wall seconds from the start, and an absolute deadline
+  /// (seconds since the Unix epoch; a caller's). No triplet starts past either; the ones left are
+  /// "not solved", and a stage's CPU limit shrinks to what is left. Around obstacles a triplet
+  /// runs up to four stages of solver.max_cpu_seconds each, so without this one mission of bad
+  /// triplets held the server's solver for 316 s after its caller had given up at 5 s.
+  double max_wall_s = 0.0;
+  double deadline_unix_s = 0.0;
 };
 
 /// One triplet's outcome.

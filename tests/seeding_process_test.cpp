@@ -66,6 +66,26 @@ TEST_F(SeedingProcessTest, SolvesEachTripletOnceAndStoresItForTheCaller) {
   EXPECT_EQ(primitiveRows(), 2);
 }
 
+TEST_F(SeedingProcessTest, NoTripletStartsPastTheMissionsDeadline) {
+  // A caller's deadline crosses the pipe to the helper: past it, the triplets are not solved
+  // (one mission of bad triplets held the solver 316 s after its caller had left at 5 s).
+  db::SeedingProcess helper(path_);
+  db::SeedParams late = params_;
+  late.deadline_unix_s =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count() - 1.0;
+  const auto outcomes = helper.seed(track_, late);
+  ASSERT_EQ(outcomes.size(), 2u);
+  for (const auto& o : outcomes) {
+    EXPECT_FALSE(o.stored);
+    EXPECT_EQ(o.reason, "not solved: the mission's time budget was spent");
+  }
+  EXPECT_EQ(primitiveRows(), 0);
+  db::SeedParams spent = params_;
+  spent.max_wall_s = 1e-9;  // spent before the first triplet
+  EXPECT_FALSE(helper.seed(track_, spent)[0].stored);
+  EXPECT_TRUE(helper.seed(track_, params_)[0].stored);  // without a budget: solved
+}
+
 TEST_F(SeedingProcessTest, ObstaclesReachTheSolverAndMarkTheCourse) {
   // Triplet 0 solved without obstacles first; then a pillar stands on that flight, a quarter
   // of the way along, and the course is seeded again around it.

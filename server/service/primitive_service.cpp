@@ -337,6 +337,11 @@ grpc::ServerUnaryReactor* PrimitiveService::PrepareMission(grpc::CallbackServerC
   // A triplet solves in about a second; a minute bounds a pathological one, so that one mission
   // cannot hold the queue for hours (the default is the generator's 600 s per stage).
   params.solver.max_cpu_seconds = 60.0;
+  // And the whole mission: 300 s, never past the caller's deadline (after it nobody reads the
+  // answer, and the next mission waits).
+  params.max_wall_s = kMissionBudgetS;
+  if (ctx->deadline() != std::chrono::system_clock::time_point::max())
+    params.deadline_unix_s = std::chrono::duration<double>(ctx->deadline().time_since_epoch()).count();
   core::Track track;
   if (const std::string error = parseMission(*req, params, &track); !error.empty())
     return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, error});

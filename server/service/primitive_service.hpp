@@ -21,6 +21,8 @@ namespace mppi::service {
 
 class PrimitiveService final : public v1::PrimitiveService::CallbackService {
  public:
+  /// The most wall time one PrepareMission's solving may take (and never past its deadline).
+  static constexpr double kMissionBudgetS = 300.0;
   /// Opens `path` read-only; throws std::runtime_error when it is not a primitive database.
   PrimitiveService(const std::string& path, ServiceMetrics* metrics);
   /// Names the peers in rejection logs as ServiceOptions::peer_name does for sessions.
