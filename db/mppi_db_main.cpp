@@ -226,7 +226,10 @@ int main(int argc, char** argv) {
     } else if (query->parsed()) {
       SQLite::Database database = db::openPrimitiveDatabase(path, db::OpenMode::kReadOnly);
       const auto index = db::PrimitiveIndex::load(database);
-      const auto r = index->query(query_model, parseVec(w1, "--w1"), parseVec(w2, "--w2"), parseVec(w3, "--w3"));
+      const core::Vec3 a = parseVec(w1, "--w1"), b = parseVec(w2, "--w2"), c = parseVec(w3, "--w3");
+      if (const std::string problem = db::tripletProblem(a, b, c); !problem.empty())
+        throw std::invalid_argument("--w1, --w2, --w3: " + problem + " (as the server's QueryPrimitive asks)");
+      const auto r = index->query(query_model, a, b, c);
       std::printf(
           "source %s, primitive %lld, yaw %.3f rad, %zu states at %.3f s, passes w2 at state %d, w3 within %.3f m at "
           "state %d\n",

@@ -1,5 +1,7 @@
 #include "db/primitive_index.hpp"
 
+#include "core/state_bounds.hpp"
+
 #include <SQLiteCpp/Database.h>
 #include <SQLiteCpp/Statement.h>
 #include <SQLiteCpp/Transaction.h>
@@ -131,6 +133,18 @@ std::shared_ptr<const PrimitiveIndex> PrimitiveIndex::load(SQLite::Database& db)
 size_t PrimitiveIndex::primitives(const std::string& model) const {
   const auto it = models_.find(model);
   return it == models_.end() ? 0 : it->second.primitives.size();
+}
+
+std::string tripletProblem(core::Vec3 w1, core::Vec3 w2, core::Vec3 w3) {
+  for (const core::Vec3& w : {w1, w2, w3})
+    for (const float c : {w.x, w.y, w.z})
+      if (!std::isfinite(c) || std::abs(c) > core::kMaxAbsPositionM)
+        return "w1, w2, w3 must be finite with coordinates within +-" +
+               std::to_string(static_cast<int>(core::kMaxAbsPositionM)) + " m";
+  const double leg12 = core::norm(w2 - w1), leg23 = core::norm(w3 - w2);
+  if (leg12 > kMaxTripletLegM || leg23 > kMaxTripletLegM) return "consecutive waypoints at most 100 m apart";
+  if (leg12 < kMinTripletLegM || leg23 < kMinTripletLegM) return "consecutive waypoints at least 0.2 m apart";
+  return "";
 }
 
 QueryResult PrimitiveIndex::query(const std::string& model, core::Vec3 w1, core::Vec3 w2, core::Vec3 w3,

@@ -15,6 +15,9 @@ db="$work/p.db"
 grep -q "import \[" "$work/progress.txt"                   # a progress bar was drawn
 "$mppi_db" --db "$db" stats | grep -q "| thesis-sim | 200 |"
 "$mppi_db" --db "$db" query --w1 0 0 5 --w2 4 0 5 --w3 4 3 6 | grep -q "^source "
+# a triplet the server's QueryPrimitive refuses is refused here too (w1 = w2 was answered)
+if "$mppi_db" --db "$db" query --w1 0 0 5 --w2 0 0 5 --w3 4 3 6 2>"$work/query.err"; then echo "w1 = w2 answered"; exit 1; fi
+grep -q "at least 0.2 m apart" "$work/query.err"
 "$mppi_db" --db "$db" check | grep -q ": ok"
 "$mppi_db" --db "$db" export "$work/out.json"
 # a folder given as the file is refused, and nothing is left beside it (it said "exported")

@@ -165,7 +165,9 @@ TEST_F(PrimitiveServiceTest, BadInputGetsInvalidArgumentOrNotFound) {
     v1::GetPrimitiveResponse resp;
     EXPECT_EQ(stub_->GetPrimitive(&ctx, req, &resp).error_code(), grpc::StatusCode::NOT_FOUND);
   }
-  for (const auto& [size, token] : {std::pair{5000, std::string{}}, std::pair{10, std::string{"abc"}}}) {
+  for (const auto& [size, token] :
+       {std::pair{5000, std::string{}}, std::pair{10, std::string{"abc"}}, std::pair{10, std::string{"-5"}},
+        std::pair{10, std::string{" 5"}}, std::pair{10, std::string{"+5"}}}) {
     grpc::ClientContext ctx;
     v1::ListPrimitivesRequest req;
     req.set_page_size(size);
@@ -281,6 +283,22 @@ TEST_F(PrimitiveServiceTest, AnUnflyableRowIsReportedInStatsAndNeverServed) {
   ASSERT_TRUE(stub_->GetPrimitiveStats(&again, v1::GetPrimitiveStatsRequest{}, &fixed).ok());
   EXPECT_EQ(fixed.index_error(), "");
   EXPECT_TRUE(waitForGauge("mppi_primitive_index_stale", 0.0));
+}
+
+// A file moved away while served: every call keeps answering from what was loaded (Stats said
+// DATA_LOSS), and index_error says the file is gone.
+TEST_F(PrimitiveServiceTest, AFileMovedAwayKeepsAnsweringWithTheIndexErrorSaid) {
+  const std::string moved = path_ + ".moved";
+  fs::rename(path_, moved);
+  EXPECT_THROW(service_->index().refresh(), std::exception);  // what the poller does
+  grpc::ClientContext ctx;
+  v1::GetPrimitiveStatsResponse resp;
+  const grpc::Status st = stub_->GetPrimitiveStats(&ctx, v1::GetPrimitiveStatsRequest{}, &resp);
+  fs::rename(moved, path_);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(resp.models_size(), 1);
+  EXPECT_EQ(resp.models(0).primitives(), 30u);
+  EXPECT_NE(resp.index_error().find("the file is gone"), std::string::npos) << resp.index_error();
 }
 
 // Issue 12, finding 9: a file replaced by `mv` is picked up (another inode: reopened), and a

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <utility>
 
 #include "core/preset_settings.hpp"
@@ -26,8 +27,9 @@ ControlService::ControlService(ServiceOptions options, BackendRegistry& backends
       const int closed = admission_.cancelIdle(Admission::Clock::now());
       if (closed > 0) {
         metrics_.countIdleClosed(closed);
-        logLine("closed " + std::to_string(closed) + " idle session(s): no state for " +
-                std::to_string(options_.admission.idle_timeout_s) + " s");
+        char timeout[32];
+        std::snprintf(timeout, sizeof timeout, "%g", options_.admission.idle_timeout_s);  // "2", not "2.000000"
+        logLine("closed " + std::to_string(closed) + " idle session(s): no state for " + timeout + " s");
       }
     }
   });

@@ -12,7 +12,7 @@
 namespace mppi::service {
 namespace {
 
-constexpr float kMaxLegM = 100.0f;         ///< primitives span 3-6 m; the fallback samples every leg
+constexpr double kMaxLegM = db::kMaxTripletLegM;  ///< primitives span 3-6 m; the fallback samples every leg
 constexpr double kMinFallbackSpeed = 0.5;  ///< m/s
 
 void fillTrajectory(std::int64_t id, const std::string& model, float step, const std::vector<core::State>& states,
@@ -29,11 +29,12 @@ void fillTrajectory(std::int64_t id, const std::string& model, float step, const
   for (const auto& r : rotors) out->mutable_rotor_thrusts_n()->Add(r.begin(), r.end());
 }
 
-/// A triplet's or mission's legs are at least this long: a repeated (or all but repeated)
-/// waypoint has no time-optimal flight (the fuzzer's zero legs failed in the solver and the store
-/// with messages about bounds and CHECK constraints, and w1 = w2 = w3 was answered with a stored
-/// primitive flying off somewhere); 0.2 m is four of the seeding tolerance's 0.05 m.
-constexpr double kMinLegM = 0.2;
+/// A mission's legs are at least this long, as a triplet's (db::tripletProblem): a repeated (or
+/// all but repeated) waypoint has no time-optimal flight (the fuzzer's zero legs failed in the
+/// solver and the store with messages about bounds and CHECK constraints, and w1 = w2 = w3 was
+/// answered with a stored primitive flying off somewhere); 0.2 m is four of the seeding
+/// tolerance's 0.05 m.
+constexpr double kMinLegM = db::kMinTripletLegM;
 /// Its waypoints keep this far inside the state bound: the solved flight overshoots a waypoint
 /// (about a metre at 10 m/s) and every stored row must lie within +-kMaxAbsPositionM, so a course
 /// at the bound was accepted and then failed while storing.
@@ -109,7 +110,10 @@ PrimitiveService::PrimitiveService(const std::string& path, ServiceMetrics* metr
     : index_(path, std::chrono::milliseconds(200),
              [path, metrics](const std::string& error) {
                logLine(error.empty() ? "primitive database " + path + " loads again"
-                                     : "primitive database " + path + ": " + error + "; serving the last good copy");
+                                     : (error.rfind("primitive database ", 0) == 0
+                                            ? error
+                                            : "primitive database " + path + ": " + error) +
+                                           "; serving the last good copy");
                if (metrics) metrics->setPrimitiveIndexStale(!error.empty());
              }),
       store_(std::make_unique<db::PrimitiveStore>(path, db::OpenMode::kReadOnly)),
@@ -120,8 +124,9 @@ grpc::Status PrimitiveService::readStore(const std::function<grpc::Status(db::Pr
   std::lock_guard<std::mutex> lock(store_mutex_);
   try {
     const db::FileIdentity now = db::fileIdentityOf(index_.path());
-    if (!now.exists) throw std::runtime_error("the file is gone");
-    if (now != store_file_) {  // replaced (mv): open the new file; a bad one fails every call until fixed
+    // A file gone (moved away, deleted) is still open here: its last content answers, as the
+    // live index keeps serving its last snapshot (index_error says so). It answered DATA_LOSS.
+    if (now.exists && now != store_file_) {  // replaced (mv): open the new file; a bad one fails every call until fixed
       store_ = std::make_unique<db::PrimitiveStore>(index_.path(), db::OpenMode::kReadOnly);
       store_file_ = now;
       logLine("primitive database " + index_.path() + " was replaced; reopened");
@@ -165,13 +170,8 @@ grpc::ServerUnaryReactor* PrimitiveService::QueryPrimitive(grpc::CallbackServerC
                                                            std::to_string(static_cast<int>(bound)) + " m"});
   const core::Vec3 w1 = wire::fromProto(req->w1_m()), w2 = wire::fromProto(req->w2_m()),
                    w3 = wire::fromProto(req->w3_m());
-  const double leg12 = core::norm(w2 - w1), leg23 = core::norm(w3 - w2);
-  if (leg12 > kMaxLegM || leg23 > kMaxLegM)
-    return finish(ctx,
-                  {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m: consecutive waypoints at most 100 m apart"});
-  if (leg12 < kMinLegM || leg23 < kMinLegM)
-    return finish(ctx,
-                  {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m: consecutive waypoints at least 0.2 m apart"});
+  if (const std::string problem = db::tripletProblem(w1, w2, w3); !problem.empty())
+    return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, "w1_m, w2_m, w3_m: " + problem});
   const double speed = req->fallback_speed_m_s() == 0.0 ? 4.0 : req->fallback_speed_m_s();
   // At least 0.5 m/s: a 100 m leg is then at most 20000 samples. A positive double below float's
   // range (the fuzzer's 1e-300) became 0 and the sample count infinite (UBSan: inf to int).
@@ -233,6 +233,9 @@ grpc::ServerUnaryReactor* PrimitiveService::ListPrimitives(grpc::CallbackServerC
   if (!req->page_token().empty()) {
     try {
       size_t used = 0;
+      // Only what next_page_token holds: an id's digits (stoll also took "-5", " 5" and "+5").
+      if (req->page_token().find_first_not_of("0123456789") != std::string::npos)
+        throw std::invalid_argument("not digits");
       f.after_id = std::stoll(req->page_token(), &used);
       if (used != req->page_token().size()) throw std::invalid_argument("trailing characters");
     } catch (const std::exception&) {
@@ -307,7 +310,10 @@ grpc::Status PrimitiveService::answerMission(const MissionResult& r, const std::
       break;
   }
   int stored = 0, there = 0, failed = 0;
+  std::string first_failure;  // for the log: the operator saw "failed=2" and no reason
   for (const db::SeedOutcome& o : r.outcomes) {
+    if (!o.stored && !o.already_there && first_failure.empty())
+      first_failure = "triplet " + std::to_string(o.triplet) + ": " + o.reason;
     v1::MissionTriplet* t = resp->add_triplets();
     t->set_first_waypoint(static_cast<std::uint32_t>(o.triplet));
     t->set_status(toProto(o));
@@ -324,7 +330,8 @@ grpc::Status PrimitiveService::answerMission(const MissionResult& r, const std::
     char buf[160];
     std::snprintf(buf, sizeof buf, " stored=%d already_there=%d failed=%d wall_s=%.1f", stored, there, failed,
                   r.wall_s);
-    logLine("mission prepared peer=" + logValue(peer) + " name=" + logValue(name) + buf);
+    logLine("mission prepared peer=" + logValue(peer) + " name=" + logValue(name) + buf +
+            (first_failure.empty() ? "" : " first failure: " + logValue(first_failure, 200)));
   }
   return status;
 }

@@ -246,7 +246,12 @@ grpc::Status parseSessionUpdate(const v1::SessionUpdate& update, const ControlTa
     core::MppiSettings s = settings;
     s.reference_speed_m_s = static_cast<float>(update.reference_speed_m_s());
     if (!std::isfinite(update.reference_speed_m_s())) return invalid("update.reference_speed_m_s must be finite");
-    if (const std::string error = core::validateSettings(s); !error.empty()) return invalid("update." + error);
+    // The field is the update's own, not a setting of it ("update.settings.reference_speed_m_s").
+    if (std::string error = core::validateSettings(s); !error.empty()) {
+      const std::string setting = "settings.reference_speed_m_s";
+      if (error.rfind(setting, 0) == 0) error = "reference_speed_m_s" + error.substr(setting.size());
+      return invalid("update." + error);
+    }
     out->reference_speed_m_s = s.reference_speed_m_s;
   }
   return grpc::Status::OK;
