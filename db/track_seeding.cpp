@@ -110,14 +110,22 @@ std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core
     o.reason = a.reason;
     if (a.stored) {
       try {
-        o.primitive_id = store.importPrimitive(std::move(*a.primitive), params.time_step_s);
-        o.stored = true;
+        // The same flight stored before under another mission name is that row (the import's
+        // criterion): already there, not stored anew (it was reported STORED with the old id).
+        std::vector<RawPrimitive> one;
+        one.push_back(std::move(*a.primitive));
+        size_t existing = 0;
+        o.primitive_id = store.importAll(std::move(one), params.time_step_s, {}, &existing).front();
+        o.stored = existing == 0;
+        o.already_there = existing > 0;
       } catch (const std::exception& e) {
         o.reason = e.what();
       }
     }
     progress << "seed " << track.name << " triplet " << k + 1 << "/" << triplets << ": ";
-    if (o.stored)
+    if (o.already_there)
+      progress << "solved again, already there (primitive " << o.primitive_id << ")\n";
+    else if (o.stored)
       progress << "primitive " << o.primitive_id << " (" << o.flight_time_s << " s flight)\n";
     else
       progress << "failed: " << o.reason << "\n";

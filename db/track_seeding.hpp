@@ -38,7 +38,9 @@ struct SeedParams {
 struct SeedOutcome {
   int triplet = 0;  ///< waypoints triplet .. triplet + 2 of the track
   bool stored = false;
-  bool already_there = false;  ///< seeded before (same model, track name, triplet and --nodes)
+  /// Seeded before (same model, track name, triplet and --nodes), or solved into a flight the
+  /// file already holds (the same course under another name).
+  bool already_there = false;
   std::int64_t primitive_id = 0;
   double flight_time_s = 0.0;
   std::string reason;  ///< why it was not stored

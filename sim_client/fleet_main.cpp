@@ -50,6 +50,14 @@ std::vector<int> parseCpuList(const std::string& text) {
     for (int c = a; c <= b; ++c) cpus.push_back(c);
   }
   if (cpus.empty()) throw std::invalid_argument("--client-cpus: empty list");
+  // A CPU this process may not run on failed only in the children, each saying "cannot pin" and
+  // flying unpinned: refused here, before any load.
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  if (sched_getaffinity(0, sizeof allowed, &allowed) == 0)
+    for (const int c : cpus)
+      if (c < 0 || c >= CPU_SETSIZE || !CPU_ISSET(c, &allowed))
+        throw std::invalid_argument("--client-cpus: CPU " + std::to_string(c) + " is not one this process may run on");
   return cpus;
 }
 
@@ -179,7 +187,8 @@ int main(int argc, char** argv) {
   app.add_option("--drones", fleets, "fleet sizes, flown one after the other")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
-  app.add_option("--connections", connections, "client TCP connections in all, spread over the processes")
+  app.add_option("--connections", connections,
+                 "client TCP connections in all, spread over the processes (at least one each: raised to --processes)")
       ->capture_default_str()
       ->check(CLI::Range(1, 65536));
   app.add_option("--processes", processes, "load processes, the drones spread over them")
@@ -187,7 +196,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1024));
   app.add_option("--client-cpus", cpu_text,
                  "pin the load processes to these CPUs (e.g. 8-15), apart from the server's");
-  app.add_option("--seconds", base.seconds, "flight time per fleet [s]")
+  app.add_option("--seconds", base.seconds, "flight time per fleet [s]; its first 0.5 s warm up and are not measured")
       ->capture_default_str()
       ->check(CLI::Range(0.6, 86400.0));
   app.add_option("--rollouts", base.rollouts, "K per drone")->capture_default_str()->check(CLI::Range(1, 65536));

@@ -64,6 +64,17 @@ TEST_F(SeedingProcessTest, SolvesEachTripletOnceAndStoresItForTheCaller) {
     EXPECT_EQ(again[k].primitive_id, first[k].primitive_id);
   }
   EXPECT_EQ(primitiveRows(), 2);
+  // The same course under another name is solved again into the flights the file holds: already
+  // there (it said "stored", with the old ids).
+  core::Track renamed = track_;
+  renamed.name = "course-again";
+  const auto other = helper.seed(renamed, params_);
+  ASSERT_EQ(other.size(), 2u);
+  for (size_t k = 0; k < other.size(); ++k) {
+    EXPECT_TRUE(other[k].already_there) << other[k].reason;
+    EXPECT_FALSE(other[k].stored);
+    EXPECT_EQ(other[k].primitive_id, first[k].primitive_id);
+  }
 }
 
 TEST_F(SeedingProcessTest, NoTripletStartsPastTheMissionsDeadline) {
