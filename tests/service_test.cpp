@@ -346,6 +346,25 @@ TEST_F(ControlServiceTest, BadObstacleIsInvalid) {
   auto c = config();
   c.mutable_config()->add_obstacles()->set_radius_m(-1.0);
   expectStatus(exchange({c}), grpc::StatusCode::INVALID_ARGUMENT, "config.obstacles[0].radius_m");
+  // Shapes of no size: a cylinder of no height, a box whose bounds differ only beyond float.
+  c = config();
+  auto* flat = c.mutable_config()->add_obstacles();
+  flat->set_radius_m(1.0);
+  flat->set_z_min_m(3.0);
+  flat->set_z_max_m(3.0);
+  expectStatus(exchange({c}), grpc::StatusCode::INVALID_ARGUMENT, "config.obstacles[0].z_max_m must be above z_min_m");
+  c = config();
+  auto* thin = c.mutable_config()->add_box_obstacles();
+  thin->mutable_min_m()->set_x(1.0);
+  thin->mutable_max_m()->set_x(1.0 + 1e-12);
+  thin->mutable_max_m()->set_y(1.0);
+  thin->mutable_max_m()->set_z(1.0);
+  expectStatus(exchange({c}), grpc::StatusCode::INVALID_ARGUMENT, "min_m must be below max_m on every axis");
+  c = config();
+  c.mutable_config()->add_obstacles()->set_radius_m(1.0);  // z 0 and 0: unbounded, fine
+  int commands = 0;
+  EXPECT_TRUE(exchange({c, state()}, &commands).ok());
+  EXPECT_EQ(commands, 1);
 }
 
 TEST_F(ControlServiceTest, NonUnitQuaternionIsInvalid) {

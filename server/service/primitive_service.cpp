@@ -81,7 +81,7 @@ std::string parseMission(const v1::PrepareMissionRequest& req, const db::SeedPar
   }
   if (const grpc::Status st = parseMissionObstacles(req, RequestLimits{}, &track->obstacles); !st.ok())
     return st.error_message();
-  if (req.name().size() > kMaxMissionName) return "name: at most " + std::to_string(kMaxMissionName) + " characters";
+  if (req.name().size() > kMaxMissionName) return "name: at most " + std::to_string(kMaxMissionName) + " bytes (UTF-8)";
   for (const char c : req.name())
     if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return "name: no control characters";
   track->name = req.name().empty() ? missionName(params.model, *track, params.obstacle_clearance_m) : req.name();

@@ -92,7 +92,10 @@ grpc::Status parseObstacles(const Message& config, const std::string& prefix, co
         !coordinateOk(o.z_max_m()))
       return invalid(field + " must be finite with coordinates within +-" + bound + " m");
     if (!radiusOk(o.radius_m())) return invalid(field + ".radius_m must be in " + radius_range);
-    if (o.z_max_m() < o.z_min_m()) return invalid(field + ".z_max_m must be >= z_min_m");
+    // Both 0: unbounded in z. Otherwise a height: equal bounds made a cylinder of no height.
+    const bool unbounded = o.z_min_m() == 0.0 && o.z_max_m() == 0.0;
+    if (!unbounded && !(static_cast<float>(o.z_max_m()) > static_cast<float>(o.z_min_m())))
+      return invalid(field + ".z_max_m must be above z_min_m (both 0: unbounded in z)");
     out->push_back(wire::fromProto(o));
   }
   for (int i = 0; i < config.sphere_obstacles_size(); ++i) {
@@ -108,7 +111,10 @@ grpc::Status parseObstacles(const Message& config, const std::string& prefix, co
     const std::string field = prefix + ".box_obstacles[" + std::to_string(i) + "]";
     if (!o.has_min_m() || !o.has_max_m() || !finiteWithin(o.min_m(), b) || !finiteWithin(o.max_m(), b))
       return invalid(field + ".min_m and max_m are required, finite with coordinates within +-" + bound + " m");
-    if (!(o.min_m().x() < o.max_m().x() && o.min_m().y() < o.max_m().y() && o.min_m().z() < o.max_m().z()))
+    // Compared as the float the costs use: 1 and 1 + 1e-12 were a box of no width.
+    const auto below = [](double lo, double hi) { return static_cast<float>(lo) < static_cast<float>(hi); };
+    if (!(below(o.min_m().x(), o.max_m().x()) && below(o.min_m().y(), o.max_m().y()) &&
+          below(o.min_m().z(), o.max_m().z())))
       return invalid(field + ": min_m must be below max_m on every axis");
     out->push_back(wire::fromProto(o));
   }
