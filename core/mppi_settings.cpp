@@ -67,6 +67,9 @@ SettingSpec diagonal(const char* n, const char* sym, const char* doc, double lo,
 std::vector<SettingSpec> makeSpecs() {
   constexpr double kW = 1e7;  // largest cost weight
   constexpr bool kOpen = true, kClosed = false;
+  // Radii, paces and leads above 0 but as small as 1e-40 were accepted: a reference that never
+  // moves, a neighbourhood no state enters. A centimetre (per second) is the least that flies.
+  constexpr double kMinLengthM = 0.01;
   using M = MppiSettings;
   SettingSpec seed{"seed", "", "", "noise seed", SettingKind::kSeed, 0, 0, false};
   seed.seed = [](M& m) { return &m.seed; };
@@ -96,7 +99,7 @@ std::vector<SettingSpec> makeSpecs() {
            [](M& m) { return &m.costs.tracking.body_rate; }),
       real("waypoint_reward", "c_w", "", "reward for entering a waypoint neighbourhood (Eq. 4.8)", 0, kW, kClosed,
            [](M& m) { return &m.costs.waypoint.reward; }),
-      real("waypoint_radius_m", "d_w", "m", "waypoint neighbourhood radius", 0, 100, kOpen,
+      real("waypoint_radius_m", "d_w", "m", "waypoint neighbourhood radius", kMinLengthM, 100, kClosed,
            [](M& m) { return &m.costs.waypoint.radius_m; }),
       real("waypoint_distance_weight", "c_p^w", "1/m",
            "cost per metre of a rollout's closest approach to the next waypoint (thesis 5.3, Table 5.7)", 0, kW,
@@ -106,9 +109,9 @@ std::vector<SettingSpec> makeSpecs() {
       real("obstacle_clearance_m", "", "m",
            "added to every obstacle radius and half size (the drone's size and a margin)", 0, 100, kClosed,
            [](M& m) { return &m.costs.obstacle.clearance_m; }),
-      real("reference_speed_m_s", "", "m/s", "speed of the linear waypoint reference", 0, 50, kOpen,
+      real("reference_speed_m_s", "", "m/s", "speed of the linear waypoint reference", kMinLengthM, 50, kClosed,
            [](M& m) { return &m.reference_speed_m_s; }),
-      real("reference_max_lead_m", "", "m", "how far the reference may lead the drone", 0, 100, kOpen,
+      real("reference_max_lead_m", "", "m", "how far the reference may lead the drone", kMinLengthM, 100, kClosed,
            [](M& m) { return &m.reference_max_lead_m; }),
       real("reference_max_accel_m_s2", "", "m/s^2",
            "the linear reference's acceleration limit at the start, corners and end (0: one speed throughout)", 0, 100,
