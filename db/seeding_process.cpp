@@ -156,6 +156,7 @@ std::string oneLine(std::string text) {
       sendAll(fd, "error cannot start a solver process: " + std::string(std::strerror(errno)) + "\n");
       continue;
     }
+    sendAll(fd, "child " + std::to_string(child) + "\n");  // so that the server can cancel it
     int status = 0;
     while (waitpid(child, &status, 0) < 0 && errno == EINTR) {
     }
@@ -212,6 +213,14 @@ SeedingProcess::~SeedingProcess() {
   }
 }
 
+bool SeedingProcess::cancelSolve() {
+  // The child is the helper's, of this program's user: a kill ends its solve, the helper answers
+  // "the solver process died" and serves the next request. Between the child's exit and seed()
+  // forgetting its pid only a reply in flight lies, so the pid cannot have been reused.
+  const pid_t child = solving_child_.load();
+  return child > 0 && ::kill(child, SIGKILL) == 0;
+}
+
 void SeedingProcess::stop() {
   if (helper_ > 0) ::kill(helper_, SIGKILL);  // its solver child follows (PR_SET_PDEATHSIG)
   // Wakes a seed() blocked on the replies whoever still holds the other end; the descriptor
@@ -245,9 +254,15 @@ std::vector<SeedOutcome> SeedingProcess::seed(const core::Track& track, const Se
   std::string line, garbled;
   while (readLine(replies_, &line)) {
     if (line == "done") {
+      solving_child_ = 0;
       if (!garbled.empty()) throw std::runtime_error("the seeding helper sent '" + garbled + "'");
       return outcomes;
     }
+    if (line.rfind("child ", 0) == 0) {
+      solving_child_ = static_cast<pid_t>(std::strtol(line.c_str() + 6, nullptr, 10));
+      continue;
+    }
+    if (line.rfind("invalid ", 0) == 0 || line.rfind("error ", 0) == 0) solving_child_ = 0;
     if (line.rfind("invalid ", 0) == 0) throw std::invalid_argument(line.substr(8));
     if (line.rfind("error ", 0) == 0) throw std::runtime_error(line.substr(6));
     SeedOutcome o;
@@ -264,6 +279,7 @@ std::vector<SeedOutcome> SeedingProcess::seed(const core::Track& track, const Se
     o.reason = line.substr(static_cast<size_t>(used));
     outcomes.push_back(o);
   }
+  solving_child_ = 0;
   gone_ = true;  // the helper is gone (stop(), a kill): no further request can be served
   throw SeedingHelperGone("the seeding helper is gone; the primitives solved before are stored");
 }

@@ -7,6 +7,7 @@
 // single-threaded process - the helper stays one, the server never forks again.
 #include <sys/types.h>
 
+#include <atomic>
 #include <cstdio>
 #include <mutex>
 #include <stdexcept>
@@ -40,6 +41,11 @@ class SeedingProcess {
   /// process died, the file could not be opened); the primitives solved before stay stored.
   std::vector<SeedOutcome> seed(const core::Track& track, const SeedParams& params);
 
+  /// Ends the solve under way, if any (its child killed; what it stored stays): the seed() that
+  /// waits on it throws std::runtime_error, and the helper serves the next request. For a caller
+  /// that left mid-solve; any thread. False when no solve was under way (or not yet started:
+  /// ask again).
+  bool cancelSolve();
   /// Ends the helper and the solve it is on (what was solved is stored: each primitive is
   /// committed as it comes); a seed() waiting on it returns with std::runtime_error. Any thread.
   void stop();
@@ -52,6 +58,7 @@ class SeedingProcess {
   int socket_ = -1;               ///< requests out; outcome lines back, then "done", "invalid ..." or "error ..."
   std::FILE* replies_ = nullptr;  ///< socket_ read line by line
   bool gone_ = false;             ///< the replies ended: the helper is dead
+  std::atomic<pid_t> solving_child_{0};  ///< the solve under way (the helper's "child" reply)
   std::mutex call_mutex_;
 };
 

@@ -75,5 +75,36 @@ TEST(MissionQueue, AFullQueueDropsTheMissionsWhoseCallersLeftBeforeRefusingANewO
   for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(path + suffix);
 }
 
+TEST(MissionQueue, ACallerWhoLeavesDuringTheSolveStopsIt) {
+  // An explicit cancel has no deadline to budget by: the solve went on for minutes.
+  const std::string path =
+      (fs::temp_directory_path() / ("mppi-queue-cancel-" + std::to_string(::getpid()) + ".db")).string();
+  fs::remove(path);
+  {
+    db::PrimitiveStore store(path, db::OpenMode::kCreate);
+    store.putModel(*core::findDronePreset("thesis-sim"), db::BinParams{});
+  }
+  db::SeedingProcess solver(path);  // forked before any thread starts
+  db::LivePrimitiveIndex index(path);
+  {
+    service::MissionQueue queue(solver, index);
+    core::Track track;
+    track.name = "long";
+    track.start = {0, 0, 5};
+    for (int i = 0; i < 30; ++i)
+      track.waypoints.push_back({4.0f * static_cast<float>(i + 1), i % 2 ? 3.0f : 0.0f, 5.0f});
+    std::atomic<int> asked{0};
+    std::promise<service::MissionResult> done;
+    ASSERT_TRUE(queue.submit(
+        track, {}, [&](const service::MissionResult& r) { done.set_value(r); },
+        [&] { return ++asked > 1; }));  // there at its turn, gone right after
+    const service::MissionResult r = done.get_future().get();
+    EXPECT_EQ(r.failure, Failure::kCancelled) << r.message;
+    EXPECT_NE(r.message.find("during the solve"), std::string::npos) << r.message;
+    EXPECT_TRUE(r.outcomes.empty());  // not solved to its end: no outcome came back
+  }
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(path + suffix);
+}
+
 }  // namespace
 }  // namespace mppi

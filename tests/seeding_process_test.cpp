@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -95,6 +96,30 @@ TEST_F(SeedingProcessTest, NoTripletStartsPastTheMissionsDeadline) {
   spent.max_wall_s = 1e-9;  // spent before the first triplet
   EXPECT_FALSE(helper.seed(track_, spent)[0].stored);
   EXPECT_TRUE(helper.seed(track_, params_)[0].stored);  // without a budget: solved
+}
+
+TEST_F(SeedingProcessTest, ASolveUnderWayCanBeCancelledAndTheHelperServesOn) {
+  // A long course (18 triplets); cancelled once its solve has started.
+  core::Track zigzag = track_;
+  zigzag.name = "zigzag";
+  zigzag.waypoints.clear();
+  for (int i = 0; i < 20; ++i)
+    zigzag.waypoints.push_back({4.0f * static_cast<float>(i + 1), i % 2 ? 3.0f : 0.0f, 5.0f});
+  db::SeedingProcess helper(path_);
+  std::atomic<bool> cancelled{false};
+  std::thread canceller([&] {
+    for (int i = 0; i < 3000 && !cancelled; ++i) {  // until the solve has started (at most 30 s)
+      cancelled = helper.cancelSolve();
+      if (!cancelled) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  });
+  EXPECT_THROW(helper.seed(zigzag, params_), std::runtime_error);
+  canceller.join();
+  EXPECT_TRUE(cancelled);
+  EXPECT_FALSE(helper.cancelSolve());  // nothing under way any more
+  const auto after = helper.seed(track_, params_);
+  ASSERT_EQ(after.size(), 2u);
+  EXPECT_TRUE(after[0].stored) << after[0].reason;
 }
 
 TEST_F(SeedingProcessTest, ObstaclesReachTheSolverAndMarkTheCourse) {

@@ -90,6 +90,18 @@ void MissionQueue::serve() {
       answer(m, cancelledResult());
       continue;
     }
+    // A caller that leaves mid-solve: its solve is stopped (asked every 100 ms, since the solve
+    // may not have started when it left). It held the solver for minutes after its caller left.
+    bool solved = false, stopped_for_caller = false;
+    std::mutex watch_mutex;
+    std::condition_variable watch_wake;
+    std::thread watcher;
+    if (m.cancelled)
+      watcher = std::thread([&] {
+        std::unique_lock<std::mutex> lock(watch_mutex);
+        while (!watch_wake.wait_for(lock, std::chrono::milliseconds(100), [&] { return solved; }))
+          if (m.cancelled() && solver_.cancelSolve()) stopped_for_caller = true;
+      });
     try {
       r.outcomes = solver_.seed(m.track, m.params);
     } catch (const std::invalid_argument& e) {
@@ -101,6 +113,18 @@ void MissionQueue::serve() {
     } catch (const std::exception& e) {
       r.failure = MissionResult::Failure::kFailed;
       r.message = e.what();
+    }
+    if (watcher.joinable()) {
+      {
+        std::lock_guard<std::mutex> lock(watch_mutex);
+        solved = true;
+      }
+      watch_wake.notify_all();
+      watcher.join();
+    }
+    if (stopped_for_caller && r.failure == MissionResult::Failure::kFailed) {
+      r.failure = MissionResult::Failure::kCancelled;
+      r.message = "the caller left during the solve: stopped (the primitives stored before stay)";
     }
     // The answer promises that queries see the new primitives. A refused request stored none,
     // nor did a course whose triplets were all there; a helper that failed or went away may
