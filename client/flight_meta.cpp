@@ -28,10 +28,11 @@ void writeFlightMeta(const FlightMeta& meta, const std::string& path) {
                 {"rotor_thrust_max_n", m.rotor_max},
                 {"body_rate_xy_max_rad_s", m.rate_xy_max},
                 {"body_rate_z_max_rad_s", m.rate_z_max}};
-  j["settings"] = {{"waypoint_radius_m", meta.waypoint_radius_m},
-                   {"control_period_s", meta.control_period_s},
-                   {"reference_speed_m_s", meta.reference_speed_m_s},
-                   {"reference", meta.reference}};
+  const v1::ControllerSettings& session = meta.session_settings;
+  j["settings"] = {{"waypoint_radius_m", session.waypoint_radius_m()},
+                   {"control_period_s", session.control_period_s()},
+                   {"reference_speed_m_s", session.reference_speed_m_s()},
+                   {"reference", session.reference() == v1::REFERENCE_KIND_PRIMITIVE ? "primitive" : "linear"}};
   std::string settings_json;
   google::protobuf::util::JsonPrintOptions print;
   print.always_print_primitive_fields = true;

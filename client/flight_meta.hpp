@@ -18,11 +18,8 @@ struct FlightMeta {
   core::DroneParameters drone;
   std::string preset;      ///< the session's drone preset ("" for a model sent whole)
   std::uint64_t seed = 0;  ///< the session's noise seed (mppi-sim's run number)
-  double waypoint_radius_m = 0.0;
-  double control_period_s = 0.0;
-  double reference_speed_m_s = 0.0;
-  std::string reference;  ///< "linear" or "primitive", as asked for
-  /// Every setting as the server resolved it for the session (SessionAccepted.settings).
+  /// Every setting as the server resolved it for the session (SessionAccepted.settings); the
+  /// file's "settings" (radius, period, pace, reference) for mppi-plot are taken from it.
   v1::ControllerSettings session_settings;
 };
 

@@ -1,6 +1,8 @@
 #pragma once
 // The drone state x = (p, q, v, omega) and the MPPI command u = (F_t, omega_d) (Eq. 2.13).
 // SI units, world frame ENU (z up), body frame FLU.
+#include <cmath>
+
 #include "core/vec_math.hpp"
 
 namespace mppi::core {
@@ -34,6 +36,16 @@ MPPI_HD void stateToArray(const StateT<T>& s, T* v) {
                                s.orientation.y, s.orientation.z, s.velocity.x,    s.velocity.y,    s.velocity.z,
                                s.body_rate.x,   s.body_rate.y,   s.body_rate.z};
   for (int i = 0; i < kStateDim; ++i) v[i] = values[i];
+}
+
+/// Every one of the state's kStateDim values finite (a state from outside the rollouts: a stored
+/// row, a model's trial step).
+inline bool allFinite(const State& s) {
+  float v[kStateDim];
+  stateToArray(s, v);
+  for (const float x : v)
+    if (!std::isfinite(x)) return false;
+  return true;
 }
 
 /// Eq. 2.13: collective thrust [N] and desired body rates [rad/s].

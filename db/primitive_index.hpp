@@ -92,7 +92,6 @@ class PrimitiveIndex {
   std::int64_t data_version_ = 0;
 };
 
-/// Which file a path names now (inode and device; exists = false when it names none).
 /// Why Alg. 6 may not be asked about a triplet, or "" when it may: coordinates finite and within
 /// +-core::kMaxAbsPositionM, consecutive waypoints 0.2-100 m apart (a repeated waypoint has no
 /// time-optimal flight; a 1e5 m leg made the linear fallback 170 MB). The server's QueryPrimitive
@@ -101,6 +100,7 @@ std::string tripletProblem(core::Vec3 w1, core::Vec3 w2, core::Vec3 w3);
 constexpr double kMinTripletLegM = 0.2;
 constexpr double kMaxTripletLegM = 100.0;
 
+/// Which file a path names now (inode and device; exists = false when it names none).
 struct FileIdentity {
   bool exists = false;
   std::uint64_t inode = 0, device = 0;

@@ -85,10 +85,8 @@ std::string implausibleSamples(const Primitive& p) {
   const auto kMaxBodyRate = static_cast<float>(core::kMaxBodyRateRadS);
   for (size_t i = 0; i < p.states.size(); ++i) {
     const core::State& s = p.states[i];
-    const float* f = reinterpret_cast<const float*>(&s);
     const std::string at = "state " + std::to_string(i) + ": ";
-    for (int c = 0; c < 13; ++c)
-      if (!std::isfinite(f[c])) return at + "not finite";
+    if (!core::allFinite(s)) return at + "not finite";
     const core::Vec3 x = s.position;
     if (std::fabs(x.x) > kMaxPositionM || std::fabs(x.y) > kMaxPositionM || std::fabs(x.z) > kMaxPositionM)
       return at + "position beyond +-" + std::to_string(static_cast<int>(kMaxPositionM)) + " m";

@@ -154,6 +154,12 @@ std::string immutableUri(const std::string& path) {
   return uri + "?immutable=1";
 }
 
+/// Whether this process may create files beside `path` (SQLite's -wal and -shm).
+bool folderWritable(const std::string& path) {
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  return ::access(folder.empty() ? "." : folder.c_str(), W_OK) == 0;
+}
+
 }  // namespace
 
 // A WAL database is read through its -shm file, which SQLite makes beside the database on the
@@ -163,9 +169,7 @@ std::string immutableUri(const std::string& path) {
 // have made one), so it is then opened immutable: read as it is, without locks or side files. A
 // -shm that exists means a writer may be at work: then the usual open.
 bool opensImmutable(const std::string& path) {
-  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
-  const std::string dir = folder.empty() ? std::string(".") : folder.string();
-  return ::access(dir.c_str(), W_OK) != 0 && !std::filesystem::exists(path + "-shm");
+  return !folderWritable(path) && !std::filesystem::exists(path + "-shm");
 }
 
 int migrateIfOlder(const std::string& path) {
@@ -174,10 +178,7 @@ int migrateIfOlder(const std::string& path) {
     SQLite::Database db = openPrimitiveDatabase(path, OpenMode::kReadOnly);
     version = db.execAndGet("PRAGMA user_version").getInt();
   }
-  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
-  if (version >= kSchemaVersion || ::access(path.c_str(), W_OK) != 0 ||
-      ::access(folder.empty() ? "." : folder.c_str(), W_OK) != 0)
-    return 0;
+  if (version >= kSchemaVersion || ::access(path.c_str(), W_OK) != 0 || !folderWritable(path)) return 0;
   openPrimitiveDatabase(path, OpenMode::kReadWrite);  // migrates
   return version;
 }

@@ -109,10 +109,6 @@ bool flyTrack(const std::shared_ptr<grpc::Channel>& channel, const core::Track& 
     meta.drone = params;
     meta.preset = options.model ? "" : options.preset;  // a model sent whole is no preset
     meta.seed = seed;
-    meta.waypoint_radius_m = radius;
-    meta.control_period_s = dt;
-    meta.reference_speed_m_s = speed;
-    meta.reference = accepted.settings().reference() == v1::REFERENCE_KIND_PRIMITIVE ? "primitive" : "linear";
     meta.session_settings = accepted.settings();
     try {
       client::writeFlightMeta(meta, client::metaPathFor(options.csv_path));

@@ -33,7 +33,8 @@ class ControlSession final : public grpc::ServerBidiReactor<grpc::ByteBuffer, gr
   void write();      ///< serializes response_ and starts its write
   void startRead();  ///< the next message, unless the session has finished
   /// The idle timeout (Admission's thread): finishes the stream with a status that says so when it
-  /// waits for a message; false when a solve or write is in flight (the stream is cancelled then).
+  /// waits for a message (kClosed); kBusy while its step is being solved (not idle); kCannot
+  /// otherwise, a write in flight (the stream is cancelled then).
   Admission::IdleReply closeIdle();
 
   ControlService& service_;

@@ -14,11 +14,6 @@ grpc::Status invalid(const std::string& message) { return {grpc::StatusCode::INV
 
 bool finite(const v1::Vector3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
 double norm(const v1::Vector3& v) { return std::sqrt(v.x() * v.x() + v.y() * v.y() + v.z() * v.z()); }
-bool finiteState(const core::State& x) {
-  const auto ok = [](const core::Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); };
-  return ok(x.position) && ok(x.velocity) && ok(x.body_rate) && std::isfinite(x.orientation.w) &&
-         std::isfinite(x.orientation.x) && std::isfinite(x.orientation.y) && std::isfinite(x.orientation.z);
-}
 std::string number(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%g", v);  // "10000", "0.5": not std::to_string's "10000.000000"
@@ -145,7 +140,7 @@ bool dynamicsStayFinite(const core::DroneModel& m, float step_s) {
           const core::Control u{thrust, {rx * m.rate_xy_max, ry * m.rate_xy_max, rz * m.rate_z_max}};
           for (int j = 0; j < 50; ++j) {
             x = core::step(m, x, u, step_s);
-            if (!finiteState(x)) return false;
+            if (!core::allFinite(x)) return false;
           }
         }
   return true;
