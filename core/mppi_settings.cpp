@@ -138,6 +138,12 @@ std::vector<SettingSpec> makeSpecs() {
            [](M& m) { return &m.costs.primitive.velocity; }),
       real("primitive_body_rate_weight", "c_ω^π", "", "primitive body-rate weight (Eq. 4.4, 4.9)", 0, kW, kClosed,
            [](M& m) { return &m.costs.primitive.body_rate; }),
+      real("primitive_lag_share_ahead", "", "",
+           "share of c_p^π that a position error along the primitive, ahead of its sample, pays (1: Eq. 4.4)", 0, 1,
+           kClosed, [](M& m) { return &m.costs.primitive.lag_share_ahead; }),
+      real("primitive_lag_share_behind", "", "",
+           "share of c_p^π that a position error along the primitive, behind its sample, pays (1: Eq. 4.4)", 0, 1,
+           kClosed, [](M& m) { return &m.costs.primitive.lag_share_behind; }),
   };
 }
 

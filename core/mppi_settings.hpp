@@ -55,8 +55,9 @@ struct MppiSettings {
   CostWeights costs;                   ///< Eq. 4.2-4.8, 5.1
   float reference_speed_m_s = 6.0f;    ///< speed of the linear waypoint reference (thesis 5.3)
   /// How far the reference may run ahead of the drone's projection on the path; the thesis's
-  /// reference is purely time-indexed and leaves a drone that fell behind for good.
-  float reference_max_lead_m = 2.0f;
+  /// reference is purely time-indexed and leaves a drone that fell behind for good. 2.25 m since
+  /// the primitive lag share (docs/primitive-reference.md, "Contouring"); linear flies the same.
+  float reference_max_lead_m = 2.25f;
   /// The linear reference's acceleration limit at the start, the corners and the end; 0: the
   /// thesis's one speed throughout, which no drone can follow at a corner.
   float reference_max_accel_m_s2 = 0.0f;

@@ -22,8 +22,10 @@ struct CostWeights {
   /// c^pi: tracking a motion primitive and its start state (Eq. 4.9). Not Table 5.2's (800, 5, 5,
   /// 5): with them our flights were slower (1.49x the time-optimal lap on the evaluation tracks,
   /// 12 runs) than with c^ref's values here (1.40x), the velocity term holding the drone to each
-  /// primitive's own speed profile (docs/primitive-reference.md, tuning sweep).
-  TrackingWeights primitive{100.0f, 0.01f, 2.0f, 0.01f};
+  /// primitive's own speed profile (docs/primitive-reference.md, tuning sweep). The lag shares
+  /// let the rollouts keep to a primitive's path ahead of or behind its clock
+  /// (core/tracking_cost.hpp).
+  TrackingWeights primitive{100.0f, 0.01f, 2.0f, 0.01f, 0.35f, 0.1f};
   WaypointReward waypoint;
   ObstacleCostParams obstacle;
 };

@@ -21,7 +21,11 @@ struct NearestStartState {
 
   MPPI_HD void visit(const TrackingWeights& w, const State& x, const State& target) {
     const float d2 = squaredNorm(x.position - target.position);
-    const float c = trackingCost(w, x, target);
+    // A place, not a time-indexed sample: the nearest state's offset counts in every direction.
+    TrackingWeights at_place = w;
+    at_place.lag_share_ahead = 1.0f;
+    at_place.lag_share_behind = 1.0f;
+    const float c = trackingCost(at_place, x, target);
     const bool nearer = d2 < best_d2;  // ties keep the earlier state, as argmin does
     best_d2 = nearer ? d2 : best_d2;
     term = nearer ? c : term;

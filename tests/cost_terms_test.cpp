@@ -164,6 +164,42 @@ TEST(TrackingCost, ZeroOnTheReferenceAndWeightedOffIt) {
   EXPECT_NEAR(core::trackingCost(w, x, ref), w.position * 0.25f + w.velocity * 4.0f, 1e-4f);
 }
 
+// The lag shares weigh only the part of the position error along the reference's velocity,
+// one ahead of the sample and one behind it.
+TEST(TrackingCost, LagSharesWeighTheAlongTrackErrorOnly) {
+  core::TrackingWeights w{100.0f, 0.0f, 0.0f, 0.0f, 0.25f, 0.5f};
+  core::State ref = test::stateAt({0.0f, 0.0f, 1.0f});
+  ref.velocity = {0.0f, 4.0f, 0.0f};
+  core::State x = ref;
+  x.position = {0.0f, 2.0f, 1.0f};  // 2 m ahead along the path
+  EXPECT_NEAR(core::trackingCost(w, x, ref), 100.0f * 0.25f * 4.0f, 1e-3f);
+  x.position = {0.0f, -2.0f, 1.0f};  // 2 m behind
+  EXPECT_NEAR(core::trackingCost(w, x, ref), 100.0f * 0.5f * 4.0f, 1e-3f);
+  x.position = {2.0f, 0.0f, 1.0f};  // 2 m beside the path: in full
+  EXPECT_NEAR(core::trackingCost(w, x, ref), 100.0f * 4.0f, 1e-3f);
+  x.position = {1.0f, 1.0f, 1.0f};  // 1 m beside and 1 m ahead
+  EXPECT_NEAR(core::trackingCost(w, x, ref), 100.0f * (1.0f + 0.25f), 1e-3f);
+  ref.velocity = {};  // a reference at rest has no direction: in full
+  x.position = {0.0f, 2.0f, 1.0f};
+  EXPECT_NEAR(core::trackingCost(w, x, ref), 100.0f * 4.0f, 1e-3f);
+  w.lag_share_ahead = w.lag_share_behind = 1.0f;  // Eq. 4.4 as the thesis has it
+  ref.velocity = {0.0f, 4.0f, 0.0f};
+  x.velocity = ref.velocity;
+  EXPECT_NEAR(core::trackingCost(w, x, ref), 100.0f * 4.0f, 1e-3f);
+}
+
+// Eq. 4.9's target is a place: its nearest state's offset counts in full whatever the lag shares.
+TEST(StartStateTerm, IgnoresTheLagShares) {
+  core::TrackingWeights w{100.0f, 0.0f, 0.0f, 0.0f, 0.1f, 0.1f};
+  core::State target = test::stateAt({0.0f, 0.0f, 1.0f});
+  target.velocity = {5.0f, 0.0f, 0.0f};
+  core::State x = test::stateAt({0.5f, 0.0f, 1.0f});
+  x.velocity = target.velocity;
+  core::NearestStartState nearest;
+  nearest.visit(w, x, target);
+  EXPECT_NEAR(nearest.term, 100.0f * 0.25f, 1e-3f);
+}
+
 TEST(WaypointReward, NeighbourhoodIsABallOfRadiusDw) {
   const core::WaypointReward w;  // d_w = 0.5
   EXPECT_TRUE(core::inWaypointNeighbourhood(w, {0.0f, 0.0f, 0.49f}, {}));
