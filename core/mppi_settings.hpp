@@ -63,7 +63,8 @@ struct MppiSettings {
   float reference_max_accel_m_s2 = 0.0f;
   std::uint64_t seed = 1;              ///< noise seed: same seed, same flight
   /// Motion primitives (thesis 4.2-4.3), the linear reference where the database has none: they
-  /// fly the evaluation tracks in 1.24x the time-optimal lap against linear's 1.44x.
+  /// fly the evaluation tracks in 1.22x the time-optimal lap against linear's 1.44x (run 5,
+  /// docs/experiments.md).
   ReferenceKind reference = ReferenceKind::kPrimitive;
   InputInit input_init = InputInit::kPrimitive;
   DelayCompensation delay_compensation = DelayCompensation::kOff;
