@@ -41,8 +41,7 @@ MPPI_HD float positionError2(const TrackingWeights& w, const Vec3& e, const Vec3
 MPPI_HD float trackingCost(const TrackingWeights& w, const State& x, const State& ref) {
   const float dq = quaternionDistance(x.orientation, ref.orientation);
   return w.position * positionError2(w, x.position - ref.position, ref.velocity) + w.orientation * dq * dq +
-         w.velocity * squaredNorm(x.velocity - ref.velocity) +
-         w.body_rate * squaredNorm(x.body_rate - ref.body_rate);
+         w.velocity * squaredNorm(x.velocity - ref.velocity) + w.body_rate * squaredNorm(x.body_rate - ref.body_rate);
 }
 
 }  // namespace mppi::core
