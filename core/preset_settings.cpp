@@ -39,8 +39,8 @@ void applyMrsX500Defaults(MppiSettings* s) {
   s->horizon_steps = 10;
   s->lambda = 10.0f;
   // Eq. 4.4 as the thesis has it along the x500's primitives: the lag/contour split that makes the
-  // agile drone's laps 1.7 % faster makes the x500's 1-3 % slower (0.35 / 0.1: 38.08 s over the
-  // four evaluation tracks against 37.04 s, 3 runs each, realistic plant; docs/realistic-plant.md).
+  // agile drone's laps 2.1 % faster makes the x500's slower (0.35 / 0.1: 38.08 s over the four
+  // evaluation tracks against 37.04 s, 3 runs each, realistic plant; docs/realistic-plant.md).
   s->costs.primitive.lag_share_ahead = 1.0f;
   s->costs.primitive.lag_share_behind = 1.0f;
 }

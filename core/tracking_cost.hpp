@@ -18,7 +18,8 @@ struct TrackingWeights {
   /// c_p. 1 and 1 are Eq. 4.4 as the thesis has it. Below 1 a rollout may run ahead of or behind
   /// the time-indexed sample at a small price while it keeps to its path - the lag/contour split
   /// of model predictive contouring control (Romero et al., 2022). Along a time-optimal primitive
-  /// (0.35 ahead, 0.1 behind) the laps are 1.7 % faster; ahead pays more because a drone ahead of
+  /// (0.35 ahead, 0.1 behind, with a 2.25 m leash) the laps are 2.1 % faster over 100 runs per
+  /// evaluation track (docs/experiments.md, run 4 -> run 5); ahead pays more because a drone ahead of
   /// a time-optimal clock reaches the next corner faster than the primitive brakes for it. The
   /// linear reference flies 2.5 % slower with the split (docs/primitive-reference.md, "Contouring").
   float lag_share_ahead = 1.0f;
