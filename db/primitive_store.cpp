@@ -419,11 +419,7 @@ void PrimitiveStore::checkSamplesAndBins(std::vector<std::string>& problems) {
   // it) and what Alg. 6 would answer wrongly from (a state in another bin than Alg. 4 puts it,
   // after SQL edited either): the counts above do not see them.
   std::map<std::int64_t, BinParams> bins;
-  SQLite::Statement models(db_, "SELECT id, alpha_xy_m, alpha_z_m, bin_z_min_m FROM drone_model");
-  while (models.executeStep())
-    bins[models.getColumn(0).getInt64()] = {static_cast<float>(models.getColumn(1).getDouble()),
-                                            static_cast<float>(models.getColumn(2).getDouble()),
-                                            static_cast<float>(models.getColumn(3).getDouble())};
+  for (const ModelRecord& m : models()) bins[m.id] = m.bins;
   SQLite::Statement rows(db_, "SELECT id, model_id, states, rotor_thrusts, controls FROM primitive ORDER BY id");
   SQLite::Statement binned(db_,
                            "SELECT state_index, bin_xy, bin_z, model_id FROM primitive_bin WHERE primitive_id = ? "
