@@ -116,6 +116,10 @@ std::vector<SettingSpec> makeSpecs() {
       real("reference_max_accel_m_s2", "", "m/s^2",
            "the linear reference's acceleration limit at the start, corners and end (0: one speed throughout)", 0, 100,
            kClosed, [](M& m) { return &m.reference_max_accel_m_s2; }),
+      real("reference_pair_time_s", "", "s",
+           "time the linear reference takes for each leg, thesis 5.3's n_steps x 0.01 s (0: reference_speed_m_s "
+           "throughout)",
+           0, 100, kClosed, [](M& m) { return &m.reference_pair_time_s; }),
       seed,
       choice(
           "reference", "what the rollouts track: linear waypoint reference or motion primitives",

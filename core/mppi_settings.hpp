@@ -61,6 +61,10 @@ struct MppiSettings {
   /// The linear reference's acceleration limit at the start, the corners and the end; 0: the
   /// thesis's one speed throughout, which no drone can follow at a corner.
   float reference_max_accel_m_s2 = 0.0f;
+  /// The thesis's own timing of its linear reference (5.3, Table 5.8: n_steps steps per waypoint
+  /// pair at 100 Hz): > 0, every leg takes this long, so a short leg is flown slower than a long
+  /// one; 0: every leg at reference_speed_m_s.
+  float reference_pair_time_s = 0.0f;
   std::uint64_t seed = 1;              ///< noise seed: same seed, same flight
   /// Motion primitives (thesis 4.2-4.3), the linear reference where the database has none: they
   /// fly the evaluation tracks in 1.22x the time-optimal lap against linear's 1.44x (run 5,

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Issue 13's experiments on the realistic plant, against a running mppi-server (--primitive-db):
-#   table58     thesis Table 5.8: the x500 (Table 5.7 settings, estimation noise 1x) on eval-1 with
-#               the linear reference at rising speed (the thesis's n_steps 200..50 as speeds),
-#               and n_steps 80's speed with an acceleration-limited reference (6, 8 m/s^2)
+#   table58     thesis Table 5.8: the x500 (its preset, estimation noise 1x) on eval-1 with the
+#               linear reference at rising speed (the thesis's n_steps 200..50 steps per leg at
+#               100 Hz), and n_steps 80 with an acceleration-limited reference (6, 8 m/s^2)
 #   latency     the x500 on the evaluation tracks with 0/10/20/50 ms command latency, delay
 #               compensation off and on
 #   robustness  the x500 against mass error, drag, wind with gusts, estimation noise
@@ -76,19 +76,20 @@ PY
 for part in "${parts[@]}"; do
   case $part in
     table58)
-      # n_steps per waypoint pair at 100 Hz over eval-1's mean pair distance (4.23 m) as speeds.
+      # The thesis's timing (reference_pair_time_s): every leg between waypoints takes n_steps
+      # steps at 100 Hz, so short legs are slow and long ones fast (at n_steps 80 on eval-1: 3.8 to
+      # 7.0 m/s, mean 5.3 m/s). Then n_steps 80 with the reference accelerating and braking within
+      # A m/s^2 (reference_max_accel_m_s2) instead of jumping to full speed from rest.
       configs=()
       for n in 200 170 140 110 80 50; do
-        speed=$(python3 -c "print(round(4.23 / ($n * 0.01), 2))")
-        fly "t58-n$n" $((runs * 2)) "${x500[@]}" --track "${eval_tracks[0]}" --variants linear --reference-speed-m-s "$speed"
-        configs+=("t58-n$n=n_steps $n ($speed m/s)")
+        pair=$(python3 -c "print(round($n * 0.01, 2))")
+        fly "t58-n$n" $((runs * 2)) "${x500[@]}" --track "${eval_tracks[0]}" --variants linear --reference-pair-time-s "$pair"
+        configs+=("t58-n$n=n_steps $n (every leg $pair s)")
       done
-      # The same top speed as n_steps 80 with a reference that accelerates and brakes within
-      # A m/s^2 (reference_max_accel_m_s2) instead of jumping to full speed from rest.
       for accel in 6 8; do
         fly "t58-n80-a$accel" $((runs * 2)) "${x500[@]}" --track "${eval_tracks[0]}" --variants linear \
-          --reference-speed-m-s 5.29 --reference-max-accel-m-s2 "$accel"
-        configs+=("t58-n80-a$accel=n_steps 80 (5.29 m/s), reference within $accel m/s^2")
+          --reference-pair-time-s 0.8 --reference-max-accel-m-s2 "$accel"
+        configs+=("t58-n80-a$accel=n_steps 80, reference within $accel m/s^2")
       done
       summarise table58 "${configs[@]}" ;;
     latency)

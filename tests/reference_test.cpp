@@ -67,6 +67,31 @@ TEST(PathSpeedProfile, StartsFromTheDronesSpeedSlowsForACornerAndStopsAtTheEnd) 
   EXPECT_TRUE(std::isinf(PathSpeedProfile::cornerSpeed(1.0f, cut, a)));  // straight on: no limit
 }
 
+TEST(PathSpeedProfile, WithALegTimeEachLegIsFlownInThatTime) {
+  SpeedLimits legs;
+  legs.leg_time_s = 0.5f;
+  const PathSpeedProfile p({{0, 0, 0}, {2, 0, 0}, {2, 6, 0}}, 3.0f, legs);
+  EXPECT_FLOAT_EQ(p.speedAt(1.0f), 4.0f);                                   // 2 m in 0.5 s
+  EXPECT_FLOAT_EQ(p.speedAt(5.0f), 12.0f);                                  // 6 m in 0.5 s
+  EXPECT_NEAR(p.advance(1.0f, 0.5f, 100.0f), 2.0f + 12.0f * 0.25f, 1e-5f);  // across the waypoint
+  EXPECT_FLOAT_EQ(p.advance(7.0f, 1.0f, 8.0f), 8.0f);                       // never past the limit
+}
+
+TEST(LinearWaypointReference, WithALegTimeItReachesEachWaypointAfterThatTime) {
+  SpeedLimits legs;
+  legs.leg_time_s = 0.8f;
+  LinearWaypointReference ref({0, 0, 0}, {{3, 0, 0}, {3, 5, 0}, {3, 5, 1}}, 6.0f, 100.0f, legs);
+  for (int i = 0; i < 80; ++i) ref.advance(test::stateAt(ref.pointAt(ref.progress())), 0.01f);
+  EXPECT_NEAR(ref.progress(), 3.0f, 1e-4f);
+  for (int i = 0; i < 40; ++i) ref.advance(test::stateAt(ref.pointAt(ref.progress())), 0.01f);
+  EXPECT_NEAR(ref.progress(), 5.5f, 1e-4f);  // half way along the 5 m leg
+  std::vector<core::State> out(1);
+  ref.sample(0.01f, 1, out.data());
+  EXPECT_NEAR(out[0].velocity.y, 5.0f / 0.8f, 1e-4f);
+  for (int i = 0; i < 80; ++i) ref.advance(test::stateAt(ref.pointAt(ref.progress())), 0.01f);
+  EXPECT_NEAR(ref.progress(), 8.5f, 1e-4f);  // the 1 m leg at 1.25 m/s, half done
+}
+
 TEST(LinearWaypointReference, WithAnAccelerationLimitItStartsFromRestAndComesToRestAtTheEnd) {
   LinearWaypointReference ref({0, 0, 0}, {{5, 0, 0}}, 4.0f, 100.0f, {2.0f, 0.25f, 0.0f});
   std::vector<core::State> out(10);
