@@ -13,6 +13,9 @@ integrates the most favourable case and prints the gap at that moment, per Table
   rotors' maximum just holds the weight), which is what a tracking flight has to do; still no
   motor lag or drag, so still optimistic.
 
+With the thesis's timing (--timing leg, the default) the reference's speed at the start is the
+first leg's length over n_steps steps; with --timing mean it is the mean leg's.
+
 Only the first segment's horizontal component of the reference speed is used: leaving out the
 vertical part can only make the gap smaller, so the bound stays a bound.
 """
@@ -41,6 +44,9 @@ def main():
     parser.add_argument("--rate-overshoot", type=float, default=0.085,
                         help="the rate loop's overshoot over the commanded limit (reference data: 7.7-8.5 %% at 250 Hz)")
     parser.add_argument("--n-steps", type=int, nargs="+", default=[200, 170, 140, 110, 80, 50])
+    parser.add_argument("--timing", choices=["leg", "mean"], default="leg",
+                        help="leg: every leg takes n_steps steps (the thesis's timing, reference_pair_time_s), so "
+                             "the first leg's own length sets the start; mean: one speed, the mean leg over n_steps")
     args = parser.parse_args()
 
     with open(args.airframe) as f:
@@ -72,7 +78,7 @@ def main():
     print("| n_steps | reference speed [m/s] | d_ref max >= (altitude free) [m] | (altitude held) [m] |")
     print("| --- | --- | --- | --- |")
     for n in args.n_steps:
-        speed = mean_pair * args.control_hz / n
+        speed = (pairs[0] if args.timing == "leg" else mean_pair) * args.control_hz / n
         horizontal = speed * horizontal_share
         free_lag = lag_at_matched_speed(horizontal, free)
         held_lag = lag_at_matched_speed(horizontal, held)
