@@ -44,8 +44,8 @@ def main():
         sys.exit(f"plot_realistic.py: no */runs.csv under {args.out}")
     for part, prefixes in PARTS.items():
         names = [c for c in configs if c.startswith(prefixes)]
-        if part == "table58":  # the sweep by falling n_steps, then n_steps 80 with a limited acceleration
-            names.sort(key=lambda c: (bool(re.search(r"-a\d+$", c)), -int(re.match(r"t58-n(\d+)", c).group(1)), c))
+        if part == "table58":  # the sweep by falling n_steps, then n_steps 80's variants (no leash, limited accel)
+            names.sort(key=lambda c: (not re.fullmatch(r"t58-n\d+", c), -int(re.match(r"t58-n(\d+)", c).group(1)), c))
         if not names:
             continue
         data = {c: runs_of(os.path.join(args.out, c, "runs.csv")) for c in names}
@@ -63,18 +63,19 @@ def main():
                 return ([sum(float(r["speed_mean_m_s"]) for r in data[c]) / len(data[c]) for c in group],
                         [sum(float(r["reference_distance_mean_m"]) for r in data[c]) / len(data[c]) for c in group],
                         [max(float(r["reference_distance_max_m"]) for r in data[c]) for c in group])
-            sweep = [c for c in names if not re.search(r"-a\d+$", c)]
+            sweep = [c for c in names if re.fullmatch(r"t58-n\d+", c)]
             limited = [c for c in names if c not in sweep]
             speeds, mean, peak = series(sweep)
             axes[1].plot(speeds, mean, "o-", label="d_ref mean")
             axes[1].plot(speeds, peak, "s--", label="d_ref max")
             if limited:
                 speeds, mean, peak = series(limited)
-                axes[1].plot(speeds, mean, "o", mfc="none", label="d_ref mean, n_steps 80 accel-limited")
-                axes[1].plot(speeds, peak, "s", mfc="none", label="d_ref max, n_steps 80 accel-limited")
+                axes[1].plot(speeds, mean, "o", mfc="none", label="d_ref mean, n_steps 80 variants")
+                axes[1].plot(speeds, peak, "s", mfc="none", label="d_ref max, n_steps 80 variants")
                 for x, y, c in zip(speeds, peak, limited):
-                    axes[1].annotate(c.split("-")[-1].replace("a", "") + " m/s²", (x, y), fontsize=7,
-                                     textcoords="offset points", xytext=(4, 4))
+                    tag = c.split("-")[-1]
+                    label = "no leash" if tag == "free" else "no leash, " + tag.replace("a", "") + " m/s²"
+                    axes[1].annotate(label, (x, y), fontsize=7, textcoords="offset points", xytext=(4, 4))
             axes[1].axhline(1.0, color="grey", lw=0.8, ls=":")
             axes[1].set_xlabel("mean speed [m/s]")
             axes[1].set_ylabel("distance to the reference [m]")

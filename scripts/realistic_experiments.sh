@@ -2,7 +2,7 @@
 # Issue 13's experiments on the realistic plant, against a running mppi-server (--primitive-db):
 #   table58     thesis Table 5.8: the x500 (its preset, estimation noise 1x) on eval-1 with the
 #               linear reference at rising speed (the thesis's n_steps 200..50 steps per leg at
-#               100 Hz), and n_steps 80 with an acceleration-limited reference (6, 8 m/s^2)
+#               100 Hz), and n_steps 80 without the leash, then within 6 and 8 m/s^2
 #   latency     the x500 on the evaluation tracks with 0/10/20/50 ms command latency, delay
 #               compensation off and on
 #   robustness  the x500 against mass error, drag, wind with gusts, estimation noise
@@ -76,20 +76,25 @@ PY
 for part in "${parts[@]}"; do
   case $part in
     table58)
-      # The thesis's timing (reference_pair_time_s): every leg between waypoints takes n_steps
-      # steps at 100 Hz, so short legs are slow and long ones fast (at n_steps 80 on eval-1: 3.8 to
-      # 7.0 m/s, mean 5.3 m/s). Then n_steps 80 with the reference accelerating and braking within
-      # A m/s^2 (reference_max_accel_m_s2) instead of jumping to full speed from rest.
+      # The thesis's timing: every leg between waypoints takes n_steps steps at 100 Hz
+      # (reference_pair_time_s), so short legs are slow and long ones fast (at n_steps 80 on eval-1:
+      # 3.9 to 7.0 m/s, mean 5.3 m/s), with the preset's 3 m leash. Then n_steps 80 without the
+      # leash (the thesis's reference is purely time-indexed; ours still waits at a waypoint not yet
+      # passed), and with the reference accelerating and braking within A m/s^2
+      # (reference_max_accel_m_s2) instead of jumping to full speed from rest and at each corner.
       configs=()
       for n in 200 170 140 110 80 50; do
         pair=$(python3 -c "print(round($n * 0.01, 2))")
         fly "t58-n$n" $((runs * 2)) "${x500[@]}" --track "${eval_tracks[0]}" --variants linear --reference-pair-time-s "$pair"
         configs+=("t58-n$n=n_steps $n (every leg $pair s)")
       done
+      fly "t58-n80-free" $((runs * 2)) "${x500[@]}" --track "${eval_tracks[0]}" --variants linear \
+        --reference-pair-time-s 0.8 --reference-max-lead-m 100
+      configs+=("t58-n80-free=n_steps 80, no leash")
       for accel in 6 8; do
         fly "t58-n80-a$accel" $((runs * 2)) "${x500[@]}" --track "${eval_tracks[0]}" --variants linear \
-          --reference-pair-time-s 0.8 --reference-max-accel-m-s2 "$accel"
-        configs+=("t58-n80-a$accel=n_steps 80, reference within $accel m/s^2")
+          --reference-pair-time-s 0.8 --reference-max-lead-m 100 --reference-max-accel-m-s2 "$accel"
+        configs+=("t58-n80-a$accel=n_steps 80, no leash, within $accel m/s^2")
       done
       summarise table58 "${configs[@]}" ;;
     latency)
