@@ -10,6 +10,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "db/stop_signals_held.hpp"
+
 namespace mppi::db {
 namespace {
 
@@ -149,6 +151,7 @@ void writeJson(const json& j, const std::string& path) {
   if (std::filesystem::is_directory(path))
     throw std::runtime_error(path + ": is a folder; name the JSON file to write");
   const std::string tmp = path + ".tmp";
+  const StopSignalsHeld held;  // from here to the rename: the old file or the new one, no FILE.tmp
   {
     std::ofstream out(tmp);
     if (!out) throw std::runtime_error(path + ": cannot write " + tmp);

@@ -17,6 +17,7 @@
 #include "db/primitive_merge.hpp"
 #include "db/primitive_store.hpp"
 #include "db/schema.hpp"
+#include "db/stop_signals_held.hpp"
 #include "tests/support/synthetic_primitives.hpp"
 #include "tests/support/test_factories.hpp"
 
@@ -596,6 +597,29 @@ TEST_F(MergeTest, ADifferentModelOrAForeignFileIsRefusedAndTheTargetKept) {
   EXPECT_THROW(db::mergeDatabases(path_, {path_}, progress), std::runtime_error);
   EXPECT_EQ(count(path_, "SELECT count(*) FROM primitive"), 3);
   EXPECT_TRUE(db::PrimitiveStore(path_, db::OpenMode::kReadOnly).check().empty());
+}
+
+// A Ctrl-C during an export's write waits for the file to be in place, then takes effect.
+volatile sig_atomic_t g_interrupts = 0;
+void countInterrupt(int) { g_interrupts = g_interrupts + 1; }
+
+TEST(StopSignalsHeld, AStopDuringTheWriteTakesEffectWhenItEnds) {
+  struct sigaction count {
+  }, before{};
+  count.sa_handler = countInterrupt;
+  sigemptyset(&count.sa_mask);
+  ASSERT_EQ(sigaction(SIGINT, &count, &before), 0);
+  g_interrupts = 0;
+  {
+    const db::StopSignalsHeld held;
+    raise(SIGINT);
+    EXPECT_EQ(g_interrupts, 0);  // held back while the file is written
+    sigset_t pending;
+    sigpending(&pending);
+    EXPECT_EQ(sigismember(&pending, SIGINT), 1);
+  }
+  EXPECT_EQ(g_interrupts, 1);  // delivered as the guard ends
+  sigaction(SIGINT, &before, nullptr);
 }
 
 }  // namespace
