@@ -18,27 +18,26 @@ float PathSpeedProfile::cornerSpeed(float cos_turn, float cut_m, float accel) {
 
 PathSpeedProfile::PathSpeedProfile(const std::vector<Vec3>& points, float cruise_m_s, SpeedLimits limits)
     : cruise_(cruise_m_s), accel_(limits.max_accel_m_s2) {
-  if (limits.leg_time_s > 0.0f) {
-    float s = 0.0f;
-    for (size_t i = 1; i < points.size(); ++i) {
-      const float length = core::norm(points[i] - points[i - 1]);
-      s += length;
-      leg_end_s_.push_back(s);
-      leg_cruise_.push_back(length / limits.leg_time_s);
-    }
-  }
-  if (accel_ <= 0.0f || points.size() < 2) return;
-  caps_.push_back({0.0f, std::max(0.0f, limits.start_speed_m_s)});
+  // One pass over the legs: their own cruise speeds (leg_time_s) and the caps at the start, every
+  // corner and the end (max_accel_m_s2).
+  const bool capped = accel_ > 0.0f && points.size() >= 2;
+  if (capped) caps_.push_back({0.0f, std::max(0.0f, limits.start_speed_m_s)});
   float s = 0.0f;
   for (size_t i = 1; i < points.size(); ++i) {
     const Vec3 in = points[i] - points[i - 1];
-    s += core::norm(in);
+    const float length = core::norm(in);
+    s += length;
+    if (limits.leg_time_s > 0.0f) {
+      leg_end_s_.push_back(s);
+      leg_cruise_.push_back(length / limits.leg_time_s);
+    }
+    if (!capped) continue;
     if (i + 1 == points.size()) {
       caps_.push_back({s, 0.0f});  // the reference stops at the last waypoint
       break;
     }
     const Vec3 out = points[i + 1] - points[i];
-    const float lengths = core::norm(in) * core::norm(out);
+    const float lengths = length * core::norm(out);
     if (lengths <= 0.0f) continue;  // a repeated point turns nowhere
     caps_.push_back({s, cornerSpeed(core::dot(in, out) / lengths, limits.corner_cut_m, accel_)});
   }

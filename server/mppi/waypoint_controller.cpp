@@ -16,8 +16,8 @@ SessionShape sessionShape(const core::MppiSettings& settings, const ControlTask&
 
 namespace {
 
-/// The linear reference's acceleration limit and leg timing; its arcs pass the waypoints at half d_w, inside the
-/// neighbourhood with room for the tracking error.
+/// The linear reference's acceleration limit and leg timing; its arcs pass the waypoints at half
+/// d_w, inside the neighbourhood with room for the tracking error.
 SpeedLimits linearLimits(const core::MppiSettings& s, const core::State& start) {
   return {s.reference_max_accel_m_s2, 0.5f * s.costs.waypoint.radius_m, core::norm(start.velocity),
           s.reference_pair_time_s};
