@@ -26,6 +26,11 @@ grpc::Status prepareMission(grpc::Channel& channel, const core::Track& track, co
     if (t.status() == v1::MISSION_TRIPLET_STATUS_ALREADY_THERE) ++summary->already_there;
     if (t.status() == v1::MISSION_TRIPLET_STATUS_FAILED) ++summary->failed;
   }
+  if (response.has_course_flight()) {
+    summary->course_flight_stored = response.course_flight().status() == v1::MISSION_TRIPLET_STATUS_STORED;
+    summary->course_flight_time_s = response.course_flight().flight_time_s();
+    summary->course_flight_reason = response.course_flight().reason();
+  }
   summary->wall_s = response.wall_s();
   return status;
 }
@@ -46,10 +51,15 @@ bool prepareMissions(grpc::Channel& channel, const std::vector<core::Track>& tra
       log << "prepare " << track.name << ": " << why << " (code " << status.error_code() << ")" << std::endl;
       return false;
     }
-    char line[200];
+    char line[240];
     std::snprintf(line, sizeof line, "prepared %s for %s: %d stored, %d already there, %d failed, %.1f s",
                   track.name.c_str(), model.c_str(), s.stored, s.already_there, s.failed, s.wall_s);
-    log << line << std::endl;
+    log << line;
+    if (s.course_flight_stored)
+      log << "; whole course " << s.course_flight_time_s << " s time-optimal";
+    else
+      log << "; whole course not solved: " << s.course_flight_reason;
+    log << std::endl;
   }
   return true;
 }

@@ -20,6 +20,9 @@ struct MissionSummary {
   int already_there = 0;  ///< from an earlier call for the same course
   int failed = 0;
   double wall_s = 0.0;  ///< the server's solve and load time
+  bool course_flight_stored = false;  ///< the whole course's flight (db/course_flight.hpp)
+  double course_flight_time_s = 0.0;
+  std::string course_flight_reason;  ///< why not, when not
 };
 
 /// Asks the server behind `channel` to prepare `track` for drone model `model` (the track's name

@@ -120,6 +120,10 @@ std::vector<SettingSpec> makeSpecs() {
            "time the linear reference takes for each leg, thesis 5.3's n_steps x 0.01 s (0: reference_speed_m_s "
            "throughout)",
            0, 100, kClosed, [](M& m) { return &m.reference_pair_time_s; }),
+      real("course_flight_time_scale", "", "",
+           "fly a prepared mission's whole-course time-optimal flight this many times slower than solved (0: "
+           "primitives only; reference primitive)",
+           0, 10, kClosed, [](M& m) { return &m.course_flight_time_scale; }),
       seed,
       choice(
           "reference", "what the rollouts track: linear waypoint reference or motion primitives",

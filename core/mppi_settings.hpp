@@ -65,6 +65,11 @@ struct MppiSettings {
   /// pair at 100 Hz): > 0, every leg takes this long, so a short leg is flown slower than a long
   /// one; 0: every leg at reference_speed_m_s.
   float reference_pair_time_s = 0.0f;
+  /// > 0: where the mission was prepared (PrepareMission solves its whole course time-optimally,
+  /// db/course_flight.hpp), the drone flies that flight by its clock, this many times slower than
+  /// solved, and the primitives only after a missed waypoint; 0: the primitives of Alg. 6 only.
+  /// With reference = primitive (server/mppi/course_flight_reference.hpp).
+  float course_flight_time_scale = 0.0f;
   std::uint64_t seed = 1;              ///< noise seed: same seed, same flight
   /// Motion primitives (thesis 4.2-4.3), the linear reference where the database has none: they
   /// fly the evaluation tracks in 1.22x the time-optimal lap against linear's 1.44x (run 5,

@@ -43,6 +43,11 @@ void applyMrsX500Defaults(MppiSettings* s) {
   // evaluation tracks against 37.04 s, 3 runs each, realistic plant; docs/realistic-plant.md).
   s->costs.primitive.lag_share_ahead = 1.0f;
   s->costs.primitive.lag_share_behind = 1.0f;
+  // On a prepared mission, its own whole-course time-optimal flight, flown 1.1 times slower than
+  // solved (server/mppi/course_flight_reference.hpp): the primitive laps 1.67x -> 1.37x the
+  // time-optimal lap, 10 runs per evaluation track; 1.05 misses more waypoints, 1.15 is slower
+  // (docs/realistic-plant.md, "course flight").
+  s->course_flight_time_scale = 1.1f;
 }
 
 bool applyPresetSettings(const std::string& preset, MppiSettings* settings) {
@@ -71,6 +76,12 @@ const NamedSettings* findNamedSettings(std::string_view name) {
   for (const auto& p : namedSettingsPresets())
     if (name == p.name) return &p;
   return nullptr;
+}
+
+float defaultCourseTolerance(const std::string& model) {
+  MppiSettings s;
+  applyPresetSettings(model, &s);
+  return courseTolerance(s.costs.waypoint.radius_m);
 }
 
 }  // namespace mppi::core

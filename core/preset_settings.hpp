@@ -13,6 +13,10 @@ namespace mppi::core {
 /// Overwrites the fields that `preset` tunes for itself; false when it tunes none.
 bool applyPresetSettings(const std::string& preset, MppiSettings* settings);
 
+/// The tolerance a course flight for drone model `model` is solved with by default: the share of
+/// d_w (core/waypoint_cost.hpp) of the model's preset of the same name, or of the defaults'.
+float defaultCourseTolerance(const std::string& model);
+
 /// The mrs-x500 preset's settings: Table 5.7 with a 3 m leash and the last input repeated into
 /// the nominal's tail (docs/realistic-plant.md, x500 sweep).
 void applyMrsX500Defaults(MppiSettings* settings);

@@ -32,4 +32,11 @@ MPPI_HD float controllerPassRadius(float waypoint_radius_m) {
   return waypoint_radius_m * (1.0f - kControllerPassMargin);
 }
 
+/// A course flight (db/course_flight.hpp) is solved to pass each waypoint within this share of
+/// d_w, and a session flies one only if it was: the rest of d_w is the room its tracking error
+/// needs. 0.45 at the x500's d_w 1 m: the solver's 0.3 / 0.45 / 0.6 m flights, flown 1.1 times
+/// slower than solved, passed 12/12, 12/12 and 5/12 runs (docs/realistic-plant.md, "course flight").
+inline constexpr float kCourseToleranceShare = 0.45f;
+inline float courseTolerance(float waypoint_radius_m) { return kCourseToleranceShare * waypoint_radius_m; }
+
 }  // namespace mppi::core

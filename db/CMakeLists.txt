@@ -1,6 +1,6 @@
 # The primitive database: schema, import, bin index (Alg. 4), queries (Alg. 5-6), mppi-db.
 add_subdirectory(trajopt)
-add_library(mppi_db STATIC resampling.cpp schema.cpp primitive_store.cpp primitive_index.cpp primitive_json.cpp
+add_library(mppi_db STATIC course_flight.cpp resampling.cpp schema.cpp primitive_store.cpp primitive_index.cpp primitive_json.cpp
             primitive_merge.cpp)
 add_library(mppi::db ALIAS mppi_db)
 

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "core/preset_settings.hpp"
 #include "core/track.hpp"
 #include "db/primitive_generator.hpp"
 #include "db/primitive_index.hpp"
@@ -175,6 +176,12 @@ int main(int argc, char** argv) {
   seed->add_option("--nodes", seed_params.solver.nodes_per_segment, "shooting intervals per segment")
       ->capture_default_str()
       ->check(CLI::Range(2, 1000));
+  double course_tolerance = -1.0;
+  seed->add_option("--course-tolerance", course_tolerance,
+                   "solve the whole course's time-optimal flight too, every waypoint within this [m] (the course "
+                   "flight of db/course_flight.hpp); -1: the model preset's default (0.45 of its d_w), 0: not")
+      ->capture_default_str()
+      ->check(CLI::Range(-1.0, 10.0));
   seed->add_option("--obstacle-clearance", seed_params.obstacle_clearance_m,
                    "distance kept from the track's obstacles [m] (more than the controller's 0.2 m: room for the "
                    "rollouts)")
@@ -320,12 +327,23 @@ int main(int argc, char** argv) {
       return sol.converged && report.passed ? 0 : 1;
     } else if (seed->parsed()) {
       const core::Track track = core::loadTrack(seed_track);
+      seed_params.course_tolerance_m =
+          course_tolerance < 0.0 ? core::defaultCourseTolerance(seed_params.model) : course_tolerance;
       const auto outcomes = db::seedTrackPrimitives(path, track, seed_params, std::cerr);
       int stored = 0, there = 0, failed = 0;
-      for (const auto& o : outcomes) (o.stored ? stored : o.already_there ? there : failed) += 1;
-      std::printf("seed %s: %d stored, %d already there, %d failed into %s (model %s)\n", track.name.c_str(), stored,
-                  there, failed, path.c_str(), seed_params.model.c_str());
-      return failed == 0 ? 0 : 1;
+      std::string course;  // the whole course's flight, when asked for
+      bool course_failed = false;
+      for (const auto& o : outcomes) {
+        if (o.triplet == db::kCourseOutcome) {
+          course = o.stored ? "; whole course: flight " + std::to_string(o.primitive_id) : "; whole course: failed";
+          course_failed = !o.stored;
+          continue;
+        }
+        (o.stored ? stored : o.already_there ? there : failed) += 1;
+      }
+      std::printf("seed %s: %d stored, %d already there, %d failed into %s (model %s)%s\n", track.name.c_str(), stored,
+                  there, failed, path.c_str(), seed_params.model.c_str(), course.c_str());
+      return failed == 0 && !course_failed ? 0 : 1;
     } else if (merge->parsed()) {
       const db::MergeSummary r = db::mergeDatabases(path, merge_sources, std::cerr);
       db::PrimitiveStore store(path, db::OpenMode::kReadOnly);

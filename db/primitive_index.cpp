@@ -71,6 +71,16 @@ const char* toString(QuerySource s) {
   }
 }
 
+const CourseFlight* PrimitiveIndex::courseFlight(const std::string& model, const std::string& course,
+                                                 double max_tolerance_m) const {
+  const CourseFlight* best = nullptr;
+  for (const CourseFlight& f : course_flights_)
+    if (f.model == model && f.course == course && f.tolerance_m <= max_tolerance_m &&
+        (best == nullptr || f.tolerance_m > best->tolerance_m))
+      best = &f;
+  return best;
+}
+
 std::shared_ptr<const PrimitiveIndex> PrimitiveIndex::load(SQLite::Database& db) {
   auto index = std::make_shared<PrimitiveIndex>();
   SQLite::Transaction tx(db, SQLite::TransactionBehavior::DEFERRED);  // one consistent snapshot
@@ -83,6 +93,7 @@ std::shared_ptr<const PrimitiveIndex> PrimitiveIndex::load(SQLite::Database& db)
     m.bins = {static_cast<float>(models.getColumn(2).getDouble()), static_cast<float>(models.getColumn(3).getDouble()),
               static_cast<float>(models.getColumn(4).getDouble())};
   }
+  index->course_flights_ = loadCourseFlights(db);
   SQLite::Statement rows(
       db,
       "SELECT id, model_id, time_step_s, states, rotor_thrusts, controls, w1_x, w1_y, w1_z, w2_x, w2_y, w2_z, "

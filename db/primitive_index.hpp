@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "db/bin_index.hpp"
+#include "db/course_flight.hpp"
 #include "db/primitive.hpp"
 
 namespace SQLite {
@@ -58,6 +59,9 @@ class PrimitiveIndex {
   /// back by itself. The interpolation of a session's 20 km legs took 50 MB and 0.4 s a query.
   QueryResult queryPrimitiveOnly(const std::string& model, core::Vec3 w1, core::Vec3 w2, core::Vec3 w3) const;
   std::int64_t dataVersion() const { return data_version_; }
+  /// The stored flight of course `course` (courseKey) for `model` with the largest tolerance at
+  /// most `max_tolerance_m`, or null.
+  const CourseFlight* courseFlight(const std::string& model, const std::string& course, double max_tolerance_m) const;
 
  private:
   /// Alg. 6; without a fallback speed no linear interpolation is built.
@@ -89,6 +93,7 @@ class PrimitiveIndex {
   }
 
   std::unordered_map<std::string, ModelIndex> models_;
+  std::vector<CourseFlight> course_flights_;  ///< few: one per prepared mission
   std::int64_t data_version_ = 0;
 };
 

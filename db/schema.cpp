@@ -120,6 +120,35 @@ CREATE TRIGGER drone_model_deleted AFTER DELETE ON drone_model BEGIN
 END;
 )sql";
 
+// Migration 4: whole-course time-optimal flights (db/course_flight.hpp), solved when a mission
+// is prepared. One row per model, course and tolerance; states as the primitives' BLOBs, in the
+// world frame. The model trigger is recreated so that a curator's DELETE of a model with foreign
+// keys off removes its flights too.
+const char* const kMigration4 = R"sql(
+CREATE TABLE IF NOT EXISTS course_flight (
+  id INTEGER PRIMARY KEY,
+  model_id INTEGER NOT NULL REFERENCES drone_model(id) ON DELETE CASCADE,
+  course TEXT NOT NULL,            -- hash of the waypoints and obstacles (db::courseKey)
+  tolerance_m REAL NOT NULL CHECK (tolerance_m > 0),
+  time_step_s REAL NOT NULL CHECK (time_step_s > 0),
+  duration_s REAL NOT NULL,
+  waypoint_count INTEGER NOT NULL CHECK (waypoint_count > 0),
+  state_count INTEGER NOT NULL CHECK (state_count >= 2),
+  states BLOB NOT NULL CHECK (length(states) = state_count * 52),
+  waypoint_times BLOB NOT NULL CHECK (length(waypoint_times) = waypoint_count * 4),
+  solver TEXT NOT NULL,
+  created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now')),
+  UNIQUE (model_id, course, tolerance_m)
+) STRICT;
+DROP TRIGGER IF EXISTS drone_model_deleted;
+CREATE TRIGGER drone_model_deleted AFTER DELETE ON drone_model BEGIN
+  DELETE FROM primitive WHERE model_id = OLD.id;
+  DELETE FROM primitive_bin WHERE model_id = OLD.id;
+  DELETE FROM generation_log WHERE model_id = OLD.id;
+  DELETE FROM course_flight WHERE model_id = OLD.id;
+END;
+)sql";
+
 }  // namespace
 
 void migrate(SQLite::Database& db) {
@@ -132,6 +161,7 @@ void migrate(SQLite::Database& db) {
   if (version < 1) db.exec(kMigration1);
   if (version < 2) db.exec(kMigration2);
   if (version < 3) db.exec(kMigration3);
+  if (version < 4) db.exec(kMigration4);
   db.exec("PRAGMA user_version = " + std::to_string(kSchemaVersion));
   db.exec("PRAGMA application_id = " + std::to_string(kApplicationId));
   tx.commit();

@@ -8,7 +8,7 @@
 
 namespace mppi::db {
 
-constexpr int kSchemaVersion = 3;
+constexpr int kSchemaVersion = 4;
 /// A read-only connection also reads files this old: the migrations since add triggers for
 /// writers only (the shipped data/primitives.db is version 2 until something writes to it).
 constexpr int kOldestReadableSchemaVersion = 2;

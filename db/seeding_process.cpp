@@ -19,7 +19,7 @@ namespace {
 // The wire between the server and its helper is text, one field per line, numbers printed so
 // that they read back bit for bit: a request is
 //   seed / model / name / tolerance_m time_step nodes max_iterations max_cpu_s ipopt_tol print_level
-//   obstacle_clearance_m /
+//   obstacle_clearance_m max_wall_s deadline_unix_s course_tolerance_m /
 //   start / n / n waypoints / m / m obstacles ("shape cx cy cz radius hx hy hz z_min z_max")
 // and the replies are "outcome k stored already id flight_time reason" lines, then one of
 // "done", "invalid <message>" (a request refused) or "error <message>".
@@ -81,7 +81,8 @@ bool readRequest(std::FILE* in, Request* r) {
   double step = 0;
   if (!(s >> r->params.tolerance_m >> step >> r->params.solver.nodes_per_segment >> r->params.solver.max_iterations >>
         r->params.solver.max_cpu_seconds >> r->params.solver.tolerance >> r->params.solver.print_level >>
-        r->params.obstacle_clearance_m >> r->params.max_wall_s >> r->params.deadline_unix_s))
+        r->params.obstacle_clearance_m >> r->params.max_wall_s >> r->params.deadline_unix_s >>
+        r->params.course_tolerance_m))
     return false;
   r->params.time_step_s = static_cast<float>(step);
   if (!readVec(in, &r->track.start) || !readLine(in, &line)) return false;
@@ -239,8 +240,8 @@ std::vector<SeedOutcome> SeedingProcess::seed(const core::Track& track, const Se
                         std::to_string(params.solver.max_iterations) + " " + number(params.solver.max_cpu_seconds) +
                         " " + number(params.solver.tolerance) + " " + std::to_string(params.solver.print_level) + " " +
                         number(params.obstacle_clearance_m) + " " + number(params.max_wall_s) + " " +
-                        number(params.deadline_unix_s) + "\n" + vec(track.start) + "\n" +
-                        std::to_string(track.waypoints.size()) + "\n";
+                        number(params.deadline_unix_s) + " " + number(params.course_tolerance_m) + "\n" +
+                        vec(track.start) + "\n" + std::to_string(track.waypoints.size()) + "\n";
   for (const core::Vec3& w : track.waypoints) request += vec(w) + "\n";
   request += std::to_string(track.obstacles.size()) + "\n";
   for (const core::Obstacle& o : track.obstacles)

@@ -11,36 +11,39 @@
 
 #include "db/primitive_generator.hpp"
 #include "db/primitive_store.hpp"
+#include "db/resampling.hpp"
+#include "db/trajopt/solution_checks.hpp"
 
 namespace mppi::db {
 
-std::uint64_t courseHash(core::Vec3 start, const core::Vec3* waypoints, size_t count, const std::string& salt) {
-  std::uint64_t h = 1469598103934665603ull;
-  auto mix = [&h](const void* data, size_t n) {
-    for (size_t i = 0; i < n; ++i) h = (h ^ static_cast<const unsigned char*>(data)[i]) * 1099511628211ull;
-  };
-  mix(salt.data(), salt.size());
-  auto mixVec = [&mix](core::Vec3 v) {
-    const float xyz[3] = {v.x, v.y, v.z};
-    mix(xyz, sizeof xyz);
-  };
-  mixVec(start);
-  for (size_t w = 0; w < count; ++w) mixVec(waypoints[w]);
-  return h;
+namespace {
+
+/// The flight of a solved course, resampled to `time_step_s` as the primitives are (positions
+/// and velocities linear, attitudes by slerp). Throws std::invalid_argument for a sample a
+/// controller must not track.
+CourseFlight courseFlightFromSolution(const std::string& model, const std::string& course, double tolerance_m,
+                                      const trajopt::TimeOptimalSolution& solution, float time_step_s,
+                                      const std::string& solver) {
+  if (solution.states.size() < 2 || solution.times.size() != solution.states.size())
+    throw std::invalid_argument("course flight: the solution has no flight");
+  Primitive p;  // resampled as a primitive is, then moved out
+  for (const trajopt::Stated& s : solution.states) p.states.push_back(core::castState<float>(s));
+  resample(solution.times, &p, time_step_s);
+  const std::string implausible = implausibleSamples(p);
+  if (!implausible.empty()) throw std::invalid_argument("course flight: " + implausible);
+  CourseFlight f;
+  f.model = model;
+  f.course = course;
+  f.tolerance_m = tolerance_m;
+  f.time_step_s = time_step_s;
+  f.states = std::move(p.states);
+  for (const int node : solution.waypoint_nodes)
+    f.waypoint_times_s.push_back(static_cast<float>(solution.times.at(static_cast<size_t>(node)) - solution.times[0]));
+  f.solver = solver;
+  return f;
 }
 
-std::string obstacleKey(const std::vector<core::Obstacle>& obstacles, double clearance_m) {
-  if (obstacles.empty()) return "";
-  char buf[160];
-  std::snprintf(buf, sizeof buf, " clearance %a", clearance_m);
-  std::string key = buf;
-  for (const core::Obstacle& o : obstacles) {
-    std::snprintf(buf, sizeof buf, " obstacle %d %a %a %a %a %a %a %a %a %a", static_cast<int>(o.shape), o.center.x,
-                  o.center.y, o.center.z, o.radius, o.half_size.x, o.half_size.y, o.half_size.z, o.z_min, o.z_max);
-    key += buf;
-  }
-  return key;
-}
+}  // namespace
 
 std::string seedProvenance(const trajopt::SolverOptions& solver, const std::string& track_name, int triplet,
                            core::Vec3 start, const core::Vec3* waypoints, const std::string& obstacles) {
@@ -132,7 +135,56 @@ std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core
     progress << std::flush;
     outcomes.push_back(o);
   }
+  if (params.course_tolerance_m > 0.0) {
+    SeedParams course = params;
+    course.max_wall_s = params.max_wall_s > 0.0 ? std::max(1.0, left()) : 0.0;
+    outcomes.push_back(seedCourseFlight(path, track, course, progress));
+  }
   return outcomes;
+}
+
+SeedOutcome seedCourseFlight(const std::string& path, const core::Track& track, const SeedParams& params,
+                             std::ostream& progress) {
+  if (track.waypoints.empty()) throw std::invalid_argument("track '" + track.name + "' has no waypoints");
+  if (!(params.course_tolerance_m > 0.0)) throw std::invalid_argument("course flight: tolerance must be > 0");
+  PrimitiveStore store(path, OpenMode::kReadWrite);
+  const ModelRecord model = requireModel(store, params.model);
+  SeedOutcome o;
+  o.triplet = kCourseOutcome;
+  trajopt::TimeOptimalProblem problem =
+      problemThrough(model.drone, track.start, track.waypoints, params.course_tolerance_m);
+  problem.obstacles = track.obstacles;
+  problem.obstacle_clearance_m = params.obstacle_clearance_m;
+  trajopt::SolverOptions solver = params.solver;
+  if (params.max_wall_s > 0.0) solver.max_cpu_seconds = std::min(solver.max_cpu_seconds, params.max_wall_s);
+  const auto started = std::chrono::steady_clock::now();
+  try {
+    const trajopt::TimeOptimalSolution solution = trajopt::solveTimeOptimal(problem, solver);
+    o.flight_time_s = solution.total_time_s;
+    const trajopt::SolutionReport report = trajopt::checkSolution(problem, solution);
+    if (!report.passed) {
+      o.reason = report.summary();
+    } else {
+      char tol[48];
+      std::snprintf(tol, sizeof tol, ", course tolerance %.3g m", params.course_tolerance_m);
+      CourseFlight flight = courseFlightFromSolution(params.model, courseKey(track.waypoints, track.obstacles),
+                                                     params.course_tolerance_m, solution, params.time_step_s,
+                                                     solverName(params.solver) + tol + ", track " + track.name);
+      o.primitive_id = storeCourseFlight(store.database(), model.id, flight);
+      o.stored = true;
+    }
+  } catch (const std::exception& e) {
+    o.reason = e.what();
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  progress << "seed " << track.name << " whole course: ";
+  if (o.stored)
+    progress << "course flight " << o.primitive_id << " (" << o.flight_time_s << " s flight, solved in " << wall
+             << " s)\n";
+  else
+    progress << "failed: " << o.reason << "\n";
+  progress << std::flush;
+  return o;
 }
 
 }  // namespace mppi::db

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/track.hpp"
+#include "db/course_flight.hpp"
 #include "db/trajopt/time_optimal_solver.hpp"
 
 namespace mppi::db {
@@ -32,11 +33,17 @@ struct SeedParams {
   /// triplets held the server's solver for 316 s after its caller had given up at 5 s.
   double max_wall_s = 0.0;
   double deadline_unix_s = 0.0;
+  /// The whole course's time-optimal flight is solved too, through every waypoint within this
+  /// tolerance, after the triplets (0: not). Its outcome comes last, as triplet kCourseOutcome.
+  double course_tolerance_m = 0.0;
 };
 
 /// One triplet's outcome.
+/// SeedOutcome::triplet of the whole course's flight (SeedParams::course_tolerance_m).
+constexpr int kCourseOutcome = -1;
+
 struct SeedOutcome {
-  int triplet = 0;  ///< waypoints triplet .. triplet + 2 of the track
+  int triplet = 0;  ///< waypoints triplet .. triplet + 2 of the track, or kCourseOutcome
   bool stored = false;
   /// Seeded before (same model, track name, triplet and --nodes), or solved into a flight the
   /// file already holds (the same course under another name).
@@ -45,15 +52,6 @@ struct SeedOutcome {
   double flight_time_s = 0.0;
   std::string reason;  ///< why it was not stored
 };
-
-/// FNV-1a over `salt` and then the bits of the course's coordinates (start, then `count`
-/// waypoints): the same course gives the same value on every run and machine.
-std::uint64_t courseHash(core::Vec3 start, const core::Vec3* waypoints, size_t count, const std::string& salt = "");
-
-/// The obstacles and the clearance kept from them as text that marks a course (shape and the
-/// bits of every field); "" for none, so that a course without obstacles keeps the marks it had
-/// before they were solved around.
-std::string obstacleKey(const std::vector<core::Obstacle>& obstacles, double clearance_m);
 
 /// The provenance that marks a seeded primitive (its `solver` column): the solver settings, the
 /// track's name, the triplet and a hash of the triplet's start and waypoints, so that a rerun
@@ -64,9 +62,16 @@ std::string obstacleKey(const std::vector<core::Obstacle>& obstacles, double cle
 std::string seedProvenance(const trajopt::SolverOptions& solver, const std::string& track_name, int triplet,
                            core::Vec3 start, const core::Vec3* waypoints, const std::string& obstacles = "");
 
+/// Solves `track`'s whole course (from its start at rest through every waypoint, free end) within
+/// `params.course_tolerance_m` and stores it in the course_flight table, replacing the one solved
+/// before at that tolerance; `primitive_id` is then the flight's id. A failed solve is reported.
+SeedOutcome seedCourseFlight(const std::string& path, const core::Track& track, const SeedParams& params,
+                             std::ostream& progress);
+
 /// Solves and stores every triplet of `track` into the database at `path`, one line of progress
 /// per triplet on `progress`, around the track's obstacles (trajopt's keep-out constraints,
 /// `params.obstacle_clearance_m` from them). A failed solve is reported, not thrown; the rest go on.
+/// With `params.course_tolerance_m` > 0 the course flight follows (seedCourseFlight), its outcome last.
 std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core::Track& track,
                                              const SeedParams& params, std::ostream& progress);
 

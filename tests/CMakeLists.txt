@@ -17,6 +17,7 @@ mppi_test(wire_tests wire_test.cpp)
 target_link_libraries(wire_tests PRIVATE mppi::wire)
 
 mppi_test(mppi_tests optimizer_test.cpp reference_test.cpp primitive_reference_test.cpp gpu_batcher_test.cpp
+          course_flight_reference_test.cpp
           delay_compensator_test.cpp)
 target_link_libraries(mppi_tests PRIVATE mppi::optimizer)
 target_compile_definitions(mppi_tests PRIVATE MPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

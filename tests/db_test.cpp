@@ -12,6 +12,7 @@
 #include <random>
 #include <sstream>
 
+#include "db/course_flight.hpp"
 #include "db/primitive_index.hpp"
 #include "db/primitive_json.hpp"
 #include "db/primitive_merge.hpp"
@@ -287,6 +288,62 @@ TEST_F(DbTest, AVersion2FileIsReadAsItIsAndMigratingItDropsItsOrphans) {
   EXPECT_EQ(writer.database().execAndGet("PRAGMA user_version").getInt(), db::kSchemaVersion);
   EXPECT_EQ(writer.check(), std::vector<std::string>{});
   EXPECT_EQ(writer.stats("thesis-sim").primitives, 1);
+}
+
+TEST_F(DbTest, ACourseFlightIsStoredByCourseAndToleranceAndTheIndexServesTheLoosestAllowed) {
+  auto store = freshStore();
+  auto& db = store->database();
+  const std::int64_t model = db.execAndGet("SELECT id FROM drone_model WHERE name = 'thesis-sim'").getInt64();
+  const std::vector<core::Vec3> waypoints = {{2, 0, 5}, {4, 1, 5}, {5, 3, 6}};
+  const std::string course = db::courseKey(waypoints, {});
+  auto flight = [&](double tolerance, float x_end) {
+    db::CourseFlight f;
+    f.model = "thesis-sim";
+    f.course = course;
+    f.tolerance_m = tolerance;
+    f.time_step_s = 0.01f;
+    f.states = {test::stateAt({0, 0, 5}), test::stateAt({x_end / 2, 0, 5}), test::stateAt({x_end, 0, 5})};
+    f.waypoint_times_s = {0.005f, 0.01f, 0.02f};
+    f.solver = "test";
+    return f;
+  };
+  const std::int64_t loose = db::storeCourseFlight(db, model, flight(0.45, 1.0f));
+  const std::int64_t tight = db::storeCourseFlight(db, model, flight(0.2, 2.0f));
+  EXPECT_NE(loose, tight);
+  // Solved again at a tolerance already stored: that row is replaced, not added.
+  EXPECT_EQ(db::storeCourseFlight(db, model, flight(0.45, 3.0f)), loose);
+  EXPECT_EQ(db.execAndGet("SELECT count(*) FROM course_flight").getInt(), 2);
+
+  const auto found = db::findCourseFlight(db, "thesis-sim", course, 0.45);
+  ASSERT_TRUE(found.has_value());
+  EXPECT_FLOAT_EQ(found->states.back().position.x, 3.0f);
+  EXPECT_EQ(found->waypoint_times_s, (std::vector<float>{0.005f, 0.01f, 0.02f}));
+  EXPECT_FALSE(db::findCourseFlight(db, "mrs-x500", course, 0.45).has_value());
+
+  // The key is the course bit for bit: another waypoint or an obstacle is another course.
+  std::vector<core::Vec3> moved = waypoints;
+  moved[2].z += 0.001f;
+  EXPECT_NE(db::courseKey(moved, {}), course);
+  core::Obstacle pillar;
+  pillar.center = {3, 0, 0};
+  pillar.radius = 0.3f;
+  EXPECT_NE(db::courseKey(waypoints, {pillar}), course);
+  EXPECT_EQ(db::courseKey(waypoints, {}), course);
+
+  const auto index = db::PrimitiveIndex::load(db);
+  const db::CourseFlight* allowed = index->courseFlight("thesis-sim", course, 0.5);
+  ASSERT_NE(allowed, nullptr);
+  EXPECT_EQ(allowed->id, loose);
+  ASSERT_NE(index->courseFlight("thesis-sim", course, 0.3), nullptr);
+  EXPECT_EQ(index->courseFlight("thesis-sim", course, 0.3)->id, tight);
+  EXPECT_EQ(index->courseFlight("thesis-sim", course, 0.1), nullptr);
+
+  // A row a curator made unflyable with SQL fails the load, as a primitive's does.
+  db.exec("UPDATE course_flight SET states = zeroblob(length(states)) WHERE id = " + std::to_string(tight));
+  EXPECT_THROW(db::PrimitiveIndex::load(db), std::runtime_error);
+  // Deleting the model with foreign keys off (the sqlite3 shell) removes its flights too.
+  db.exec("PRAGMA foreign_keys = OFF; DELETE FROM drone_model WHERE id = " + std::to_string(model));
+  EXPECT_EQ(db.execAndGet("SELECT count(*) FROM course_flight").getInt(), 0);
 }
 
 TEST_F(DbTest, AFailedImportLeavesNothingBehind) {

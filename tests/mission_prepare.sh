@@ -2,7 +2,8 @@
 # PrepareMission end to end (mppi-sim --prepare-mission against mppi-server on a copy of the
 # shipped database): a course's triplets are solved by the server's helper process and stored
 # once, marked with the course's name; the flight then tracks those primitives; a rerun finds
-# them stored. A server started with --no-mission-solver refuses with a clear line, and one
+# them stored, and so is the whole course's flight, which a session with
+# course_flight_time_scale flies. A server started with --no-mission-solver refuses with a clear line, and one
 # whose helper is killed answers UNAVAILABLE while its drones keep flying.
 #   usage: mission_prepare.sh SERVER_EXE SIM_EXE SHIPPED_DB
 set -euo pipefail
@@ -36,10 +37,17 @@ flown=$(tail -n +2 "$work/csv/course-run1.csv" | cut -d, -f"$col" | sort -u | tr
 for id in ${seeded//,/ }; do
   grep -qw "$id" <<<"$flown" || fail "seeded primitive $id never tracked (tracked: $flown)"
 done
+# The whole course's own time-optimal flight is stored beside them, and a session that asks for
+# it (course_flight_time_scale) flies it.
+[[ $(sqlite3 "$work/p.db" "SELECT count(*) FROM course_flight") -eq 1 ]] || fail "the course flight was not stored"
+grep -q "whole course [0-9.]* s time-optimal" "$work/first.log" || fail "the course flight was not reported"
+fly --course-flight-time-scale 1.2 > "$work/course.log" 2>&1 || fail "the course flight failed"
+grep -q TRACKED_REFERENCE_COURSE_FLIGHT "$work/csv/course-run1.csv" || fail "the session did not fly the course flight"
 fly --prepare-mission > "$work/again.log" 2>&1 || fail "the second flight failed"
 grep -q "prepared course for thesis-sim: 0 stored, 3 already there, 0 failed" "$work/again.log" ||
   fail "the rerun solved again"
 [[ $(sqlite3 "$work/p.db" "SELECT count(*) FROM primitive") -eq $((before + 3)) ]] || fail "the rerun stored duplicates"
+[[ $(sqlite3 "$work/p.db" "SELECT count(*) FROM course_flight") -eq 1 ]] || fail "the rerun stored a second course flight"
 
 # The helper killed: PrepareMission says UNAVAILABLE, the server keeps flying drones.
 helper=$(pgrep -P "$pid" -x mppi-seeding) || fail "no mppi-seeding helper under the server"

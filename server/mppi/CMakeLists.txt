@@ -1,4 +1,5 @@
 add_library(mppi_optimizer STATIC
+  course_flight_reference.cpp
   delay_compensator.cpp
   linear_waypoint_reference.cpp
   path_speed_profile.cpp

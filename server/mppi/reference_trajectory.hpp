@@ -12,8 +12,8 @@ namespace mppi {
 
 /// What a reference is following right now (reported in every command).
 struct ReferenceStatus {
-  enum class Kind { kLinear, kPrimitive, kFallbackLinear } kind = Kind::kLinear;
-  std::int64_t primitive_id = 0;  ///< the primitive tracked (kPrimitive)
+  enum class Kind { kLinear, kPrimitive, kFallbackLinear, kCourseFlight } kind = Kind::kLinear;
+  std::int64_t primitive_id = 0;  ///< the primitive tracked (kPrimitive), the course flight's id (kCourseFlight)
 };
 
 class ReferenceTrajectory {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <utility>
 
+#include "server/mppi/course_flight_reference.hpp"
 #include "server/mppi/linear_waypoint_reference.hpp"
 #include "server/mppi/primitive_waypoint_reference.hpp"
 
@@ -43,9 +44,23 @@ ReferenceFactory linearFallbackReference() {
 
 ReferenceFactory primitiveReference(const PrimitiveSource& source, std::string model) {
   return [&source, model = std::move(model)](const core::State& start, const ControlTask& task,
-                                             const core::MppiSettings& s) {
-    return std::make_unique<PrimitiveWaypointReference>(start, task.waypoints, source, model, s.reference_speed_m_s,
-                                                        s.reference_max_lead_m, linearLimits(s, start));
+                                             const core::MppiSettings& s) -> std::unique_ptr<ReferenceTrajectory> {
+    const auto primitives = [&source, model, task, s](const core::State& from, int first_waypoint) {
+      const std::vector<core::Vec3> rest(task.waypoints.begin() + first_waypoint, task.waypoints.end());
+      return std::make_unique<PrimitiveWaypointReference>(from, rest, source, model, s.reference_speed_m_s,
+                                                          s.reference_max_lead_m, linearLimits(s, from));
+    };
+    // A prepared mission's own flight, where there is one solved for this d_w and the drone is at
+    // its start (course_flight_reference.hpp); the primitives otherwise, and after a miss.
+    if (s.course_flight_time_scale > 0.0f) {
+      auto flight = source.findCourseFlight(model, task.waypoints, task.obstacles,
+                                            core::courseTolerance(s.costs.waypoint.radius_m) + 1e-4);
+      if (flight && flight->waypoint_times_s.size() == task.waypoints.size() &&
+          CourseFlightReference::fits(*flight, start))
+        return std::make_unique<CourseFlightReference>(std::move(*flight), task.waypoints, s.course_flight_time_scale,
+                                                       primitives);
+    }
+    return primitives(start, 0);
   };
 }
 
@@ -84,10 +99,12 @@ ControlStep WaypointController::update(const core::State& measured_now, double s
   last_stamp_s_ = stamp_s;
   reference_->sample(s.step_s, s.horizon_steps, reference_samples_.data());
 
-  // Along a primitive the reference term takes the c^pi weights (Eq. 4.4 with rho_pi).
+  // Along a primitive, or the course's own time-optimal flight, the reference term takes the c^pi
+  // weights (Eq. 4.4 with rho_pi).
   ControlStep step;
   step.reference = reference_->status();
-  const bool on_primitive = step.reference.kind == ReferenceStatus::Kind::kPrimitive;
+  const bool on_primitive = step.reference.kind == ReferenceStatus::Kind::kPrimitive ||
+                            step.reference.kind == ReferenceStatus::Kind::kCourseFlight;
   const auto out =
       optimizer_.iterate(measured, reference_samples_.data(), on_primitive ? s.costs.primitive : s.costs.tracking,
                          reference_->startStateTarget(), task_.waypoints, progress_.next(), task_.obstacles);

@@ -291,6 +291,9 @@ void ControlSession::solve(core::State state, std::uint64_t sequence, std::int64
     case ReferenceStatus::Kind::kFallbackLinear:
       cmd->set_tracking(v1::TRACKED_REFERENCE_FALLBACK_LINEAR);
       break;
+    case ReferenceStatus::Kind::kCourseFlight:
+      cmd->set_tracking(v1::TRACKED_REFERENCE_COURSE_FLIGHT);
+      break;
   }
   cmd->set_primitive_id(step.reference.primitive_id);
   wire::toProto(step.reference_position, cmd->mutable_reference_position_m());

@@ -26,6 +26,16 @@ std::optional<PrimitiveMatch> LivePrimitiveSource::find(const std::string& model
   return match;
 }
 
+std::optional<CourseFlightMatch> LivePrimitiveSource::findCourseFlight(const std::string& model,
+                                                                       const std::vector<core::Vec3>& waypoints,
+                                                                       const std::vector<core::Obstacle>& obstacles,
+                                                                       double max_tolerance_m) const {
+  const auto snapshot = index_.snapshot();
+  const db::CourseFlight* f = snapshot->courseFlight(model, db::courseKey(waypoints, obstacles), max_tolerance_m);
+  if (f == nullptr) return std::nullopt;
+  return CourseFlightMatch{f->id, f->tolerance_m, f->time_step_s, f->states, f->waypoint_times_s};
+}
+
 std::size_t LivePrimitiveSource::primitiveCount(const std::string& model) const {
   const auto snapshot = index_.snapshot();
   return snapshot->hasModel(model) ? snapshot->primitives(model) : 0;

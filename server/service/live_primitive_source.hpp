@@ -13,6 +13,9 @@ class LivePrimitiveSource final : public PrimitiveSource {
   LivePrimitiveSource(const db::LivePrimitiveIndex& index, ServiceMetrics* metrics) : index_(index), metrics_(metrics) {}
   std::optional<PrimitiveMatch> find(const std::string& model, core::Vec3 w1, core::Vec3 w2,
                                      core::Vec3 w3) const override;
+  std::optional<CourseFlightMatch> findCourseFlight(const std::string& model, const std::vector<core::Vec3>& waypoints,
+                                                    const std::vector<core::Obstacle>& obstacles,
+                                                    double max_tolerance_m) const override;
   std::size_t primitiveCount(const std::string& model) const override;
 
  private:

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/preset_settings.hpp"
 #include "db/track_seeding.hpp"
 #include "proto/wire/wire.hpp"
 #include "server/service/log.hpp"
@@ -310,17 +311,22 @@ grpc::Status PrimitiveService::answerMission(const MissionResult& r, const std::
       break;
   }
   int stored = 0, there = 0, failed = 0;
+  std::string course_flight = "none";  // the whole course's flight: stored, failed or not asked
   std::string first_failure;  // for the log: the operator saw "failed=2" and no reason
   for (const db::SeedOutcome& o : r.outcomes) {
+    const bool course = o.triplet == db::kCourseOutcome;
     if (!o.stored && !o.already_there && first_failure.empty())
-      first_failure = "triplet " + std::to_string(o.triplet) + ": " + o.reason;
-    v1::MissionTriplet* t = resp->add_triplets();
-    t->set_first_waypoint(static_cast<std::uint32_t>(o.triplet));
+      first_failure = (course ? std::string("whole course") : "triplet " + std::to_string(o.triplet)) + ": " + o.reason;
+    v1::MissionTriplet* t = course ? resp->mutable_course_flight() : resp->add_triplets();
+    t->set_first_waypoint(course ? 0u : static_cast<std::uint32_t>(o.triplet));
     t->set_status(toProto(o));
     t->set_primitive_id(o.primitive_id);
     t->set_flight_time_s(o.flight_time_s);
     t->set_reason(o.reason);
-    (o.already_there ? there : o.stored ? stored : failed)++;
+    if (course)
+      course_flight = o.stored ? "stored" : "failed";
+    else
+      (o.already_there ? there : o.stored ? stored : failed)++;
   }
   resp->set_name(name);
   resp->set_wall_s(r.wall_s);
@@ -328,8 +334,8 @@ grpc::Status PrimitiveService::answerMission(const MissionResult& r, const std::
   if (metrics_) metrics_->observeMissionPreparation(status.ok() && failed == 0, r.wall_s);
   if (status.ok()) {
     char buf[160];
-    std::snprintf(buf, sizeof buf, " stored=%d already_there=%d failed=%d wall_s=%.1f", stored, there, failed,
-                  r.wall_s);
+    std::snprintf(buf, sizeof buf, " stored=%d already_there=%d failed=%d course_flight=%s wall_s=%.1f", stored, there,
+                  failed, course_flight.c_str(), r.wall_s);
     logLine("mission prepared peer=" + logValue(peer) + " name=" + logValue(name) + buf +
             (first_failure.empty() ? "" : " first failure: " + logValue(first_failure, 200)));
   }
@@ -349,6 +355,14 @@ grpc::ServerUnaryReactor* PrimitiveService::PrepareMission(grpc::CallbackServerC
   params.max_wall_s = kMissionBudgetS;
   if (ctx->deadline() != std::chrono::system_clock::time_point::max())
     params.deadline_unix_s = std::chrono::duration<double>(ctx->deadline().time_since_epoch()).count();
+  // The whole course's flight too (db/course_flight.hpp), for sessions with course_flight_time_scale.
+  if (!std::isfinite(req->course_tolerance_m()) || req->course_tolerance_m() < 0.0 ||
+      req->course_tolerance_m() > kMaxCourseToleranceM)
+    return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT,
+                        "course_tolerance_m must be finite, 0 (the model's default) "
+                        "or up to 10 m"});
+  params.course_tolerance_m =
+      req->course_tolerance_m() > 0.0 ? req->course_tolerance_m() : core::defaultCourseTolerance(req->model());
   core::Track track;
   if (const std::string error = parseMission(*req, params, &track); !error.empty())
     return finish(ctx, {grpc::StatusCode::INVALID_ARGUMENT, error});

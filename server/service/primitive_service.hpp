@@ -23,6 +23,8 @@ class PrimitiveService final : public v1::PrimitiveService::CallbackService {
  public:
   /// The most wall time one PrepareMission's solving may take (and never past its deadline).
   static constexpr double kMissionBudgetS = 300.0;
+  /// The loosest course flight a PrepareMission may ask for [m].
+  static constexpr double kMaxCourseToleranceM = 10.0;
   /// Opens `path` read-only; throws std::runtime_error when it is not a primitive database.
   PrimitiveService(const std::string& path, ServiceMetrics* metrics);
   /// Names the peers in rejection logs as ServiceOptions::peer_name does for sessions.
