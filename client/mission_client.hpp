@@ -19,7 +19,7 @@ struct MissionSummary {
   int stored = 0;         ///< solved now
   int already_there = 0;  ///< from an earlier call for the same course
   int failed = 0;
-  double wall_s = 0.0;  ///< the server's solve and load time
+  double wall_s = 0.0;                ///< the server's solve and load time
   bool course_flight_stored = false;  ///< the whole course's flight (db/course_flight.hpp)
   double course_flight_time_s = 0.0;
   std::string course_flight_reason;  ///< why not, when not

@@ -44,9 +44,9 @@ void applyMrsX500Defaults(MppiSettings* s) {
   s->costs.primitive.lag_share_ahead = 1.0f;
   s->costs.primitive.lag_share_behind = 1.0f;
   // On a prepared mission, its own whole-course time-optimal flight, flown 1.1 times slower than
-  // solved (server/mppi/course_flight_reference.hpp): the primitive laps 1.67x -> 1.37x the
-  // time-optimal lap, 10 runs per evaluation track; 1.05 misses more waypoints, 1.15 is slower
-  // (docs/realistic-plant.md, "course flight").
+  // solved (server/mppi/course_flight_reference.hpp): the primitive laps 1.67x -> 1.39x the
+  // time-optimal lap, 100 runs per evaluation track; 1.05 misses more waypoints, 1.15 is slower
+  // (10 runs each; docs/realistic-plant.md, 2026-12-22 fourth session).
   s->course_flight_time_scale = 1.1f;
 }
 

@@ -34,8 +34,9 @@ MPPI_HD float controllerPassRadius(float waypoint_radius_m) {
 
 /// A course flight (db/course_flight.hpp) is solved to pass each waypoint within this share of
 /// d_w, and a session flies one only if it was: the rest of d_w is the room its tracking error
-/// needs. 0.45 at the x500's d_w 1 m: the solver's 0.3 / 0.45 / 0.6 m flights, flown 1.1 times
-/// slower than solved, passed 12/12, 12/12 and 5/12 runs (docs/realistic-plant.md, "course flight").
+/// needs. 0.45 at the x500's d_w 1 m: its 0.3 / 0.45 / 0.6 m flights, flown 1.1 times slower than
+/// solved, passed 12/12, 12/12 and 7/12 runs, and 0.45 flew the fastest laps (31.02 s summed over
+/// the evaluation tracks against 32.73 s; docs/realistic-plant.md, 2026-12-22 fourth session).
 inline constexpr float kCourseToleranceShare = 0.45f;
 inline float courseTolerance(float waypoint_radius_m) { return kCourseToleranceShare * waypoint_radius_m; }
 

@@ -6,7 +6,8 @@
 #   latency     the x500 on the evaluation tracks with 0/10/20/50 ms command latency, delay
 #               compensation off and on
 #   robustness  the x500 against mass error, drag, wind with gusts, estimation noise
-#   guided      the x500 guided by its own primitives, and the thesis drone on the realistic plant
+#   guided      the x500 guided by its own primitives and by its missions' course flights, and the
+#               thesis drone on the realistic plant
 # Each configuration is one mppi-experiment run (OUT/NAME/), summarised into OUT/PART.md tables;
 # scripts/plot_realistic.py OUT draws them.
 #   usage: scripts/realistic_experiments.sh [--server HOST:PORT] [--runs R] [--out DIR] [PART ...]
@@ -19,7 +20,7 @@ while (($#)); do
     --server) server=$2; shift 2 ;;
     --runs) runs=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
-    -h|--help) sed -n 2,12p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,13p "$0"; exit 0 ;;
     *) parts+=("$1"); shift ;;
   esac
 done
@@ -133,11 +134,15 @@ json.dump(a, open('$out/x500-drag-$drag.json','w'))"
       configs+=("baseline=as shipped (noise 1x)")
       summarise robustness "${configs[@]}" ;;
     guided)
-      fly "x500-guided" "$runs" "${x500[@]}" --track "${eval_tracks[@]}" --variants primitive
+      # Its database primitives only (a course flight the server holds for these tracks stays unused),
+      # then each mission prepared and its own whole-course flight flown (the preset's time scale).
+      fly "x500-guided" "$runs" "${x500[@]}" --track "${eval_tracks[@]}" --variants primitive --course-flight-time-scale 0
+      fly "x500-course" "$runs" "${x500[@]}" --track "${eval_tracks[@]}" --variants primitive --prepare-mission
       fly "x500-linear" "$runs" "${x500[@]}" --track "${eval_tracks[@]}" --variants linear
       fly "thesis-realistic-linear" "$runs" --plant realistic --estimation-noise 1 --track "${eval_tracks[@]}" --variants linear
       fly "thesis-realistic-primitive" "$runs" --plant realistic --estimation-noise 1 --track "${eval_tracks[@]}" --variants primitive
       summarise guided "x500-linear=x500, linear" "x500-guided=x500, its primitives" \
+        "x500-course=x500, its prepared missions' course flights" \
         "thesis-realistic-linear=thesis-sim on the realistic plant, linear" \
         "thesis-realistic-primitive=thesis-sim on the realistic plant, primitives" ;;
     *) echo "realistic_experiments: unknown part $part (table58 latency robustness guided)" >&2; exit 2 ;;

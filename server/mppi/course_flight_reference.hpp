@@ -5,8 +5,8 @@
 // Why not the primitives of Alg. 6 here: each stored primitive is a flight that starts at rest at
 // the waypoint before its triplet, so the reference changes pace and path at every waypoint and
 // the x500 trails it by 1.6 m at the median; along one flight of the whole course, started with
-// the drone, it keeps to the flight (docs/realistic-plant.md, "course flight": 1.67x -> 1.37x the
-// time-optimal lap). The choices where the flight and the drone part:
+// the drone, it keeps to the flight (docs/realistic-plant.md, 2026-12-22 fourth session: 1.67x ->
+// 1.39x the time-optimal lap). The choices where the flight and the drone part:
 // - The clock waits at each waypoint's time until the drone has passed it; the samples run on
 //   beyond it, so a drone that is a little late is pulled through, not braked.
 // - A drone that keeps the clock waiting longer than kMissedAfterS, or moves away from the waypoint

@@ -312,7 +312,7 @@ grpc::Status PrimitiveService::answerMission(const MissionResult& r, const std::
   }
   int stored = 0, there = 0, failed = 0;
   std::string course_flight = "none";  // the whole course's flight: stored, failed or not asked
-  std::string first_failure;  // for the log: the operator saw "failed=2" and no reason
+  std::string first_failure;           // for the log: the operator saw "failed=2" and no reason
   for (const db::SeedOutcome& o : r.outcomes) {
     const bool course = o.triplet == db::kCourseOutcome;
     if (!o.stored && !o.already_there && first_failure.empty())
