@@ -26,8 +26,10 @@ grpc::Status prepareMission(grpc::Channel& channel, const core::Track& track, co
     if (t.status() == v1::MISSION_TRIPLET_STATUS_ALREADY_THERE) ++summary->already_there;
     if (t.status() == v1::MISSION_TRIPLET_STATUS_FAILED) ++summary->failed;
   }
+  summary->course_flight_asked = response.has_course_flight();
   if (response.has_course_flight()) {
-    summary->course_flight_stored = response.course_flight().status() == v1::MISSION_TRIPLET_STATUS_STORED;
+    summary->course_flight_stored = response.course_flight().status() == v1::MISSION_TRIPLET_STATUS_STORED ||
+                                    response.course_flight().status() == v1::MISSION_TRIPLET_STATUS_ALREADY_THERE;
     summary->course_flight_time_s = response.course_flight().flight_time_s();
     summary->course_flight_reason = response.course_flight().reason();
   }
@@ -57,7 +59,7 @@ bool prepareMissions(grpc::Channel& channel, const std::vector<core::Track>& tra
     log << line;
     if (s.course_flight_stored)
       log << "; whole course " << s.course_flight_time_s << " s time-optimal";
-    else
+    else if (s.course_flight_asked)  // an older server has none to tell
       log << "; whole course not solved: " << s.course_flight_reason;
     log << std::endl;
   }

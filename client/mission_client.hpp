@@ -20,7 +20,8 @@ struct MissionSummary {
   int already_there = 0;  ///< from an earlier call for the same course
   int failed = 0;
   double wall_s = 0.0;                ///< the server's solve and load time
-  bool course_flight_stored = false;  ///< the whole course's flight (db/course_flight.hpp)
+  bool course_flight_asked = false;   ///< the server answered about the whole course's flight
+  bool course_flight_stored = false;  ///< ... and holds it (db/course_flight.hpp)
   double course_flight_time_s = 0.0;
   std::string course_flight_reason;  ///< why not, when not
 };

@@ -122,7 +122,7 @@ std::vector<SettingSpec> makeSpecs() {
            0, 100, kClosed, [](M& m) { return &m.reference_pair_time_s; }),
       real("course_flight_time_scale", "", "",
            "fly a prepared mission's whole-course time-optimal flight this many times slower than solved (0: "
-           "primitives only; reference primitive)",
+           "primitives only, else at least 1; reference primitive)",
            0, 10, kClosed, [](M& m) { return &m.course_flight_time_scale; }),
       seed,
       choice(
@@ -216,6 +216,9 @@ std::string validateSettings(const MppiSettings& settings) {
       return std::string("settings.") + spec.name + " must be in " + rangeText(spec) +
              (spec.kind == SettingKind::kDiagonal ? " (every entry)" : "");
   }
+  // A course flight flown faster than solved is faster than time-optimal; tiny scales overflow.
+  if (s.course_flight_time_scale > 0.0f && s.course_flight_time_scale < kMinCourseFlightTimeScale)
+    return "settings.course_flight_time_scale must be 0 (off) or in [" + fmt(kMinCourseFlightTimeScale) + ", 10]";
   // The one rule across settings: a shift longer than the horizon would leave no plan.
   if (s.control_period_s > s.step_s * static_cast<float>(s.horizon_steps) * (1.0f + 1e-6f))
     return "settings.control_period_s must be at most horizon_steps * step_s (" +

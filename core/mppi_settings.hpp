@@ -113,6 +113,10 @@ const SettingSpec* findSetting(std::string_view name);
 const SettingSpec& settingSpec(std::string_view name);
 
 /// Empty when valid, else a message naming the field (e.g. "settings.rollouts must be ...").
+/// The smallest course_flight_time_scale other than 0: faster than solved is faster than
+/// time-optimal (and a scale near 0 overflows the reference's velocities).
+constexpr float kMinCourseFlightTimeScale = 1.0f;
+
 std::string validateSettings(const MppiSettings& s);
 /// How long a command planned with `s` may be applied (Command.valid_for_s): five steps of the
 /// plan, or all of it when shorter, yet never less than two control periods. A bound shorter than

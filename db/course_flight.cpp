@@ -3,6 +3,7 @@
 #include <SQLiteCpp/Database.h>
 #include <SQLiteCpp/Statement.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
@@ -95,7 +96,14 @@ CourseFlight readFlight(SQLite::Statement& q) {
   // A row written with SQL skipped every check: it must not become a reference.
   Primitive p;
   p.states = f.states;
-  const std::string implausible = f.states.size() < 2 ? "fewer than two states" : implausibleSamples(p);
+  std::string implausible = f.states.size() < 2 ? "fewer than two states" : implausibleSamples(p);
+  const float end = f.duration() + f.time_step_s;
+  for (size_t i = 0; i < f.waypoint_times_s.size() && implausible.empty(); ++i) {
+    const float t = f.waypoint_times_s[i];
+    if (!std::isfinite(t) || t < (i == 0 ? 0.0f : f.waypoint_times_s[i - 1]) || t > end)
+      implausible = "waypoint time " + std::to_string(i) + " is not within the flight, in order";
+  }
+  if (!(f.time_step_s > 0.0f) || !std::isfinite(f.time_step_s)) implausible = "time step must be > 0";
   if (!implausible.empty())
     throw std::runtime_error("course flight " + std::to_string(f.id) + " is not flyable: " + implausible);
   return f;

@@ -335,8 +335,10 @@ int main(int argc, char** argv) {
       bool course_failed = false;
       for (const auto& o : outcomes) {
         if (o.triplet == db::kCourseOutcome) {
-          course = o.stored ? "; whole course: flight " + std::to_string(o.primitive_id) : "; whole course: failed";
-          course_failed = !o.stored;
+          course = o.already_there ? "; whole course: already there (flight " + std::to_string(o.primitive_id) + ")"
+                   : o.stored      ? "; whole course: flight " + std::to_string(o.primitive_id)
+                                   : "; whole course: failed (" + o.reason + ")";
+          course_failed = !o.stored && !o.already_there;
           continue;
         }
         (o.stored ? stored : o.already_there ? there : failed) += 1;

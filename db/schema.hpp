@@ -10,7 +10,8 @@ namespace mppi::db {
 
 constexpr int kSchemaVersion = 4;
 /// A read-only connection also reads files this old: the migrations since add triggers for
-/// writers only (the shipped data/primitives.db is version 2 until something writes to it).
+/// writers only, and a course_flight table a reader without it treats as empty (the shipped
+/// data/primitives.db is kept at the current version).
 constexpr int kOldestReadableSchemaVersion = 2;
 constexpr int kApplicationId = 0x4D505031;  // "MPP1"
 constexpr int kBusyTimeoutMs = 5000;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <ostream>
@@ -136,9 +137,19 @@ std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core
     outcomes.push_back(o);
   }
   if (params.course_tolerance_m > 0.0) {
-    SeedParams course = params;
-    course.max_wall_s = params.max_wall_s > 0.0 ? std::max(1.0, left()) : 0.0;
-    outcomes.push_back(seedCourseFlight(path, track, course, progress));
+    const double budget_s = left();
+    if (budget_s <= 0.0) {
+      SeedOutcome o;
+      o.triplet = kCourseOutcome;
+      o.reason = "not solved: the mission's time budget was spent";
+      progress << "seed " << track.name << " whole course: " << o.reason << "\n" << std::flush;
+      outcomes.push_back(o);
+    } else {
+      SeedParams course = params;  // what is left of the budget, the deadline included
+      course.max_wall_s = std::isfinite(budget_s) ? budget_s : 0.0;
+      course.deadline_unix_s = 0.0;
+      outcomes.push_back(seedCourseFlight(path, track, course, progress));
+    }
   }
   return outcomes;
 }
@@ -151,12 +162,29 @@ SeedOutcome seedCourseFlight(const std::string& path, const core::Track& track, 
   const ModelRecord model = requireModel(store, params.model);
   SeedOutcome o;
   o.triplet = kCourseOutcome;
+  char tol[48];
+  std::snprintf(tol, sizeof tol, ", course tolerance %.3g m", params.course_tolerance_m);
+  const std::string provenance = solverName(params.solver) + tol + ", track " + track.name;
+  const std::string course = courseKey(track.waypoints, track.obstacles);
+  // Solved before from the same start with the same solver settings: that flight (a rerun of a
+  // mission is answered from the file, as its triplets are).
+  if (const auto stored = findCourseFlight(store.database(), params.model, course, params.course_tolerance_m);
+      stored && stored->solver == provenance && core::norm(stored->states.front().position - track.start) < 1e-4f) {
+    o.already_there = true;
+    o.primitive_id = stored->id;
+    o.flight_time_s = stored->duration();
+    progress << "seed " << track.name << " whole course: already there (course flight " << o.primitive_id << ")\n"
+             << std::flush;
+    return o;
+  }
   trajopt::TimeOptimalProblem problem =
       problemThrough(model.drone, track.start, track.waypoints, params.course_tolerance_m);
   problem.obstacles = track.obstacles;
   problem.obstacle_clearance_m = params.obstacle_clearance_m;
+  // The whole course is one problem as large as all its triplets together: within a budget it
+  // gets what is left of it (two stages), not the per-triplet cap.
   trajopt::SolverOptions solver = params.solver;
-  if (params.max_wall_s > 0.0) solver.max_cpu_seconds = std::min(solver.max_cpu_seconds, params.max_wall_s);
+  if (params.max_wall_s > 0.0) solver.max_cpu_seconds = std::max(1.0, 0.5 * params.max_wall_s);
   const auto started = std::chrono::steady_clock::now();
   try {
     const trajopt::TimeOptimalSolution solution = trajopt::solveTimeOptimal(problem, solver);
@@ -165,11 +193,8 @@ SeedOutcome seedCourseFlight(const std::string& path, const core::Track& track, 
     if (!report.passed) {
       o.reason = report.summary();
     } else {
-      char tol[48];
-      std::snprintf(tol, sizeof tol, ", course tolerance %.3g m", params.course_tolerance_m);
-      CourseFlight flight = courseFlightFromSolution(params.model, courseKey(track.waypoints, track.obstacles),
-                                                     params.course_tolerance_m, solution, params.time_step_s,
-                                                     solverName(params.solver) + tol + ", track " + track.name);
+      CourseFlight flight = courseFlightFromSolution(params.model, course, params.course_tolerance_m, solution,
+                                                     params.time_step_s, provenance);
       o.primitive_id = storeCourseFlight(store.database(), model.id, flight);
       o.stored = true;
     }

@@ -38,10 +38,10 @@ struct SeedParams {
   double course_tolerance_m = 0.0;
 };
 
-/// One triplet's outcome.
 /// SeedOutcome::triplet of the whole course's flight (SeedParams::course_tolerance_m).
 constexpr int kCourseOutcome = -1;
 
+/// One triplet's outcome (or the whole course's).
 struct SeedOutcome {
   int triplet = 0;  ///< waypoints triplet .. triplet + 2 of the track, or kCourseOutcome
   bool stored = false;

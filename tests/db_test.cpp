@@ -338,8 +338,19 @@ TEST_F(DbTest, ACourseFlightIsStoredByCourseAndToleranceAndTheIndexServesTheLoos
   EXPECT_EQ(index->courseFlight("thesis-sim", course, 0.3)->id, tight);
   EXPECT_EQ(index->courseFlight("thesis-sim", course, 0.1), nullptr);
 
-  // A row a curator made unflyable with SQL fails the load, as a primitive's does.
+  // A row a curator made unflyable with SQL fails the load, as a primitive's does: states that are
+  // no attitude, or waypoint times out of order or beyond the flight.
   db.exec("UPDATE course_flight SET states = zeroblob(length(states)) WHERE id = " + std::to_string(tight));
+  EXPECT_THROW(db::PrimitiveIndex::load(db), std::runtime_error);
+  db.exec("DELETE FROM course_flight WHERE id = " + std::to_string(tight));
+  EXPECT_NO_THROW(db::PrimitiveIndex::load(db));
+  {
+    SQLite::Statement late(db, "UPDATE course_flight SET waypoint_times = ?1 WHERE id = ?2");
+    const float times[3] = {0.005f, 0.004f, 0.02f};
+    late.bind(1, times, sizeof times);
+    late.bind(2, loose);
+    late.exec();
+  }
   EXPECT_THROW(db::PrimitiveIndex::load(db), std::runtime_error);
   // Deleting the model with foreign keys off (the sqlite3 shell) removes its flights too.
   db.exec("PRAGMA foreign_keys = OFF; DELETE FROM drone_model WHERE id = " + std::to_string(model));

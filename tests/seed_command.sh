@@ -22,6 +22,9 @@ echo '{"name": "short", "start": [0, 0, 5], "waypoints": [[4, 0, 5], [7, 3, 5]]}
 cat seed.log
 grep -q "seed course: 3 stored, 0 already there, 0 failed" seed.log || fail "not 3 triplets stored"
 [[ $(grep -c "triplet [123]/3: primitive" seed.log) -eq 3 ]] || fail "no progress line per triplet"
+# The whole course's flight too (the model's default tolerance), stored once.
+grep -q "; whole course: flight [0-9]" seed.log || fail "the whole course's flight was not stored"
+[[ $(sqlite3 p.db "SELECT count(*) FROM course_flight") -eq 1 ]] || fail "not one course flight"
 # Each triplet's query finds its own primitive in the bin of w2.
 wp=("4 0 5" "7 3 5" "5 7 6" "1 7 6" "0 3 5")
 for k in 0 1 2; do
@@ -35,6 +38,7 @@ for k in 0 1 2; do
 done
 "$tool" --db p.db seed --track course.json --nodes 10 >again.log 2>&1 || fail "rerun failed"
 grep -q "seed course: 0 stored, 3 already there, 0 failed" again.log || fail "the rerun did not skip the seeded triplets"
+grep -q "; whole course: already there" again.log || fail "the rerun solved the whole course again"
 [[ $(sqlite3 p.db "SELECT count(*) FROM primitive") -eq 3 ]] || fail "a rerun stored duplicates"
 [[ $(sqlite3 p.db "SELECT count(*) FROM primitive WHERE solver LIKE '%seeded: track course triplet%'") -eq 3 ]] ||
   fail "the provenance does not name the track"

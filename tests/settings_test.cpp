@@ -29,6 +29,13 @@ TEST(MppiSettingsTable, InvalidValuesNameTheField) {
   s = {};
   s.control_period_s = 1.0f;  // longer than the horizon
   EXPECT_NE(validateSettings(s).find("settings.control_period_s"), std::string::npos);
+  s = {};
+  s.course_flight_time_scale = 0.5f;  // faster than time-optimal
+  EXPECT_NE(validateSettings(s).find("settings.course_flight_time_scale"), std::string::npos);
+  s.course_flight_time_scale = 1e-30f;  // its velocities would overflow
+  EXPECT_NE(validateSettings(s).find("settings.course_flight_time_scale"), std::string::npos);
+  s.course_flight_time_scale = 1.0f;
+  EXPECT_EQ(validateSettings(s), "");
 }
 
 TEST(MppiSettingsTable, ACommandStaysValidForTwoControlPeriodsAndNoLongerThanThePlan) {

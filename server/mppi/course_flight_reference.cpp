@@ -38,10 +38,10 @@ void CourseFlightReference::advance(const core::State& measured, float dt) {
       fallback_->advance(measured, dt);
       return;
     }
-    // The missed waypoint is passed: back onto the flight, its clock where it passes that waypoint
-    // (the next waypoint's hold takes up what the detour lost).
+    // The missed waypoint is passed: back onto the flight, its clock where it passes the last
+    // waypoint passed (the next waypoint's wait takes up what the detour lost).
     fallback_.reset();
-    clock_s_ = time_scale_ * flight_.waypoint_times_s[static_cast<size_t>(fallback_first_)];
+    clock_s_ = time_scale_ * flight_.waypoint_times_s[static_cast<size_t>(next_ - 1)];
   }
   clock_s_ += dt;
   if (next_ >= static_cast<int>(flight_.waypoint_times_s.size())) return;
@@ -67,9 +67,9 @@ core::State CourseFlightReference::stateAt(float scaled_s) const {
   if (i + 1 >= flight_.states.size()) {
     core::State s = flight_.states.back();
     if (next_ < static_cast<int>(flight_.waypoint_times_s.size())) {
-      // The last waypoint not passed yet: on at the flight's last velocity (Alg. 3's flights end
-      // free, at speed), so that the drone passes it at speed; a reference that stopped there
-      // braked the drone on the last leg, 0.3 s a lap.
+      // A waypoint not passed yet (the last, or one before it): on at the flight's last velocity
+      // (Alg. 3's flights end free, at speed), so that the drone passes it at speed; a reference
+      // that stopped there braked the drone on the last leg, 0.3 s a lap.
       const float beyond = std::max(scaled_s, 0.0f) - time_scale_ * flight_.duration();
       s.velocity = (1.0f / time_scale_) * s.velocity;
       s.position = s.position + beyond * s.velocity;

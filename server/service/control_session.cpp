@@ -38,7 +38,7 @@ ReferenceChoice chooseReference(const core::MppiSettings& settings, const std::s
   c.primitives = source->primitiveCount(model);
   if (c.primitives == 0)
     c.note = "reference primitive: no primitives for drone model '" + logValue(model) +
-             "' in the server's database; flying the linear fallback";
+             "' in the server's database; flying the linear fallback (or a prepared mission's course flight)";
   return c;
 }
 

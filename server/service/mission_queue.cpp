@@ -126,9 +126,9 @@ void MissionQueue::serve() {
       r.failure = MissionResult::Failure::kCancelled;
       r.message = "the caller left during the solve: stopped (the primitives stored before stay)";
     }
-    // The answer promises that queries see the new primitives. A refused request stored none,
-    // nor did a course whose triplets were all there; a helper that failed or went away may
-    // have stored some before.
+    // The answer promises that queries see the new primitives (and course flight). A refused
+    // request stored none, nor did a course whose triplets and flight were all there; a helper
+    // that failed or went away may have stored some before.
     const bool may_have_stored =
         r.failure == MissionResult::Failure::kNone
             ? std::any_of(r.outcomes.begin(), r.outcomes.end(), [](const db::SeedOutcome& o) { return o.stored; })

@@ -311,7 +311,7 @@ grpc::Status PrimitiveService::answerMission(const MissionResult& r, const std::
       break;
   }
   int stored = 0, there = 0, failed = 0;
-  std::string course_flight = "none";  // the whole course's flight: stored, failed or not asked
+  std::string course_flight = "none";  // the whole course's flight: stored, already_there, failed or none
   std::string first_failure;           // for the log: the operator saw "failed=2" and no reason
   for (const db::SeedOutcome& o : r.outcomes) {
     const bool course = o.triplet == db::kCourseOutcome;
@@ -324,7 +324,7 @@ grpc::Status PrimitiveService::answerMission(const MissionResult& r, const std::
     t->set_flight_time_s(o.flight_time_s);
     t->set_reason(o.reason);
     if (course)
-      course_flight = o.stored ? "stored" : "failed";
+      course_flight = o.already_there ? "already_there" : o.stored ? "stored" : "failed";
     else
       (o.already_there ? there : o.stored ? stored : failed)++;
   }
