@@ -169,6 +169,23 @@ void mergeOne(SQLite::Database& db, const std::string& source, MergeSummary& sum
       put.bind(9, log.getColumn(8).getString());
       summary.log_rows += put.exec();
     }
+    // Course flights (schema 4; an older source has none): one per model, course and tolerance,
+    // the target's kept where both have one.
+    if (db.execAndGet("SELECT count(*) FROM src.sqlite_schema WHERE type = 'table' AND name = 'course_flight'")
+            .getInt() > 0) {
+      for (const auto& [src_model, dst_model] : models) {
+        SQLite::Statement flights(
+            db,
+            "INSERT INTO main.course_flight (model_id, course, tolerance_m, time_step_s, duration_s, waypoint_count, "
+            "state_count, states, waypoint_times, solver, created_at) SELECT ?1, course, tolerance_m, time_step_s, "
+            "duration_s, waypoint_count, state_count, states, waypoint_times, solver, created_at "
+            "FROM src.course_flight WHERE model_id = ?2 ORDER BY id "
+            "ON CONFLICT (model_id, course, tolerance_m) DO NOTHING");
+        flights.bind(1, dst_model);
+        flights.bind(2, src_model);
+        summary.course_flights += flights.exec();
+      }
+    }
     tx.commit();
   } catch (...) {
     summary = before;
@@ -178,7 +195,7 @@ void mergeOne(SQLite::Database& db, const std::string& source, MergeSummary& sum
   db.exec("DETACH DATABASE src");
   progress << "merge: " << source << ": " << summary.added - before.added << " added, "
            << summary.duplicates - before.duplicates << " already present, " << summary.log_rows - before.log_rows
-           << " log rows\n"
+           << " log rows, " << summary.course_flights - before.course_flights << " course flights\n"
            << std::flush;
 }
 

@@ -15,6 +15,7 @@ struct MergeSummary {
   long duplicates = 0;  ///< primitives already in the target
   long log_rows = 0;    ///< generation_log rows copied or upgraded (failed -> stored)
   int models_added = 0;
+  long course_flights = 0;  ///< course flights copied (those of a course the target has are kept)
 };
 
 /// Merges `sources` into `target` (created when missing), one progress line per source.

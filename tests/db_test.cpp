@@ -644,6 +644,34 @@ TEST_F(MergeTest, AStoredSeedReplacesAFailedOneInTheLog) {
             db.execAndGet("SELECT id FROM primitive WHERE seed = 7").getInt64());
 }
 
+TEST_F(MergeTest, CourseFlightsTravelWithTheirModelAndTheTargetsOwnAreKept) {
+  const std::string a = shard("a.db", 1, 1, 1), b = shard("b.db", 1, 2, 5);
+  auto flight = [](const std::string& course, float x_end) {
+    db::CourseFlight f;
+    f.model = "thesis-sim";
+    f.course = course;
+    f.tolerance_m = 0.2;
+    f.states = {test::stateAt({0, 0, 5}), test::stateAt({x_end, 0, 5})};
+    f.waypoint_times_s = {0.01f};
+    f.solver = "test";
+    return f;
+  };
+  for (const auto& [file, x] : {std::pair{a, 1.0f}, std::pair{b, 2.0f}}) {
+    SQLite::Database db(file, SQLite::OPEN_READWRITE);
+    db::storeCourseFlight(db, 1, flight("shared", x));
+    if (file == b) db::storeCourseFlight(db, 1, flight("only-b", x));
+  }
+  std::ostringstream progress;
+  EXPECT_EQ(db::mergeDatabases(path_, {a, b}, progress).course_flights, 2);  // a's shared, b's only-b
+  EXPECT_NE(progress.str().find("b.db: 1 added, 0 already present, 0 log rows, 1 course flights"), std::string::npos)
+      << progress.str();
+  SQLite::Database merged(path_);
+  const auto shared = db::findCourseFlight(merged, "thesis-sim", "shared", 0.2);
+  ASSERT_TRUE(shared.has_value());
+  EXPECT_FLOAT_EQ(shared->states.back().position.x, 1.0f);  // the one merged first stays
+  EXPECT_TRUE(db::findCourseFlight(merged, "thesis-sim", "only-b", 0.2).has_value());
+}
+
 TEST_F(MergeTest, ADifferentModelOrAForeignFileIsRefusedAndTheTargetKept) {
   const std::string a = shard("a.db", 3, 1, 1), b = shard("b.db", 2, 2, 10);
   std::ostringstream progress;
