@@ -94,9 +94,10 @@ CourseFlight readFlight(SQLite::Statement& q) {
   if (time_bytes > 0) std::memcpy(f.waypoint_times_s.data(), q.getColumn(6).getBlob(), static_cast<size_t>(time_bytes));
   f.solver = q.getColumn(7).getString();
   // A row written with SQL skipped every check: it must not become a reference.
-  Primitive p;
-  p.states = f.states;
-  std::string implausible = f.states.size() < 2 ? "fewer than two states" : implausibleSamples(p);
+  Primitive p;  // implausibleSamples' argument; the states are moved there and back
+  p.states = std::move(f.states);
+  std::string implausible = p.states.size() < 2 ? "fewer than two states" : implausibleSamples(p);
+  f.states = std::move(p.states);
   const float end = f.duration() + f.time_step_s;
   for (size_t i = 0; i < f.waypoint_times_s.size() && implausible.empty(); ++i) {
     const float t = f.waypoint_times_s[i];
@@ -109,16 +110,17 @@ CourseFlight readFlight(SQLite::Statement& q) {
   return f;
 }
 
-bool hasTable(SQLite::Database& db) {
-  return db.execAndGet("SELECT count(*) FROM sqlite_schema WHERE type = 'table' AND name = 'course_flight'").getInt() >
-         0;
-}
-
 }  // namespace
+
+bool hasCourseFlightTable(SQLite::Database& db, const std::string& schema) {
+  return db.execAndGet("SELECT count(*) FROM " + schema +
+                       ".sqlite_schema WHERE type = 'table' AND name = 'course_flight'")
+             .getInt() > 0;
+}
 
 std::optional<CourseFlight> findCourseFlight(SQLite::Database& db, const std::string& model, const std::string& course,
                                              double tolerance_m) {
-  if (!hasTable(db)) return std::nullopt;
+  if (!hasCourseFlightTable(db)) return std::nullopt;
   SQLite::Statement q(db, std::string(kColumns) + " WHERE m.name = ?1 AND f.course = ?2 AND f.tolerance_m = ?3");
   q.bind(1, model);
   q.bind(2, course);
@@ -129,7 +131,7 @@ std::optional<CourseFlight> findCourseFlight(SQLite::Database& db, const std::st
 
 std::vector<CourseFlight> loadCourseFlights(SQLite::Database& db) {
   std::vector<CourseFlight> out;
-  if (!hasTable(db)) return out;
+  if (!hasCourseFlightTable(db)) return out;
   SQLite::Statement q(db, std::string(kColumns) + " ORDER BY f.id");
   while (q.executeStep()) out.push_back(readFlight(q));
   return out;

@@ -54,6 +54,9 @@ std::int64_t storeCourseFlight(SQLite::Database& db, std::int64_t model_id, cons
 std::optional<CourseFlight> findCourseFlight(SQLite::Database& db, const std::string& model, const std::string& course,
                                              double tolerance_m);
 
+/// Whether the file attached as `schema` has the course_flight table (older than schema 4: not).
+bool hasCourseFlightTable(SQLite::Database& db, const std::string& schema = "main");
+
 /// Every stored flight (the in-memory index loads them with the primitives).
 std::vector<CourseFlight> loadCourseFlights(SQLite::Database& db);
 

@@ -8,6 +8,7 @@
 #include <ostream>
 #include <stdexcept>
 
+#include "db/course_flight.hpp"
 #include "db/schema.hpp"
 
 namespace mppi::db {
@@ -171,8 +172,7 @@ void mergeOne(SQLite::Database& db, const std::string& source, MergeSummary& sum
     }
     // Course flights (schema 4; an older source has none): one per model, course and tolerance,
     // the target's kept where both have one.
-    if (db.execAndGet("SELECT count(*) FROM src.sqlite_schema WHERE type = 'table' AND name = 'course_flight'")
-            .getInt() > 0) {
+    if (hasCourseFlightTable(db, "src")) {
       for (const auto& [src_model, dst_model] : models) {
         SQLite::Statement flights(
             db,

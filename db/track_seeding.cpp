@@ -44,6 +44,63 @@ CourseFlight courseFlightFromSolution(const std::string& model, const std::strin
   return f;
 }
 
+/// seedCourseFlight into a store already open, for its model.
+SeedOutcome seedCourseFlightInto(PrimitiveStore& store, const ModelRecord& model, const core::Track& track,
+                                 const SeedParams& params, std::ostream& progress) {
+  if (track.waypoints.empty()) throw std::invalid_argument("track '" + track.name + "' has no waypoints");
+  if (!(params.course_tolerance_m > 0.0)) throw std::invalid_argument("course flight: tolerance must be > 0");
+  SeedOutcome o;
+  o.triplet = kCourseOutcome;
+  char tol[48];
+  std::snprintf(tol, sizeof tol, ", course tolerance %.3g m", params.course_tolerance_m);
+  const std::string provenance = solverName(params.solver) + tol + ", track " + track.name;
+  const std::string course = courseKey(track.waypoints, track.obstacles);
+  // Solved before from the same start with the same solver settings: that flight (a rerun of a
+  // mission is answered from the file, as its triplets are).
+  if (const auto stored = findCourseFlight(store.database(), params.model, course, params.course_tolerance_m);
+      stored && stored->solver == provenance && core::norm(stored->states.front().position - track.start) < 1e-4f) {
+    o.already_there = true;
+    o.primitive_id = stored->id;
+    o.flight_time_s = stored->duration();
+    progress << "seed " << track.name << " whole course: already there (course flight " << o.primitive_id << ")\n"
+             << std::flush;
+    return o;
+  }
+  trajopt::TimeOptimalProblem problem =
+      problemThrough(model.drone, track.start, track.waypoints, params.course_tolerance_m);
+  problem.obstacles = track.obstacles;
+  problem.obstacle_clearance_m = params.obstacle_clearance_m;
+  // The whole course is one problem as large as all its triplets together: within a budget it
+  // gets what is left of it (two stages), not the per-triplet cap.
+  trajopt::SolverOptions solver = params.solver;
+  if (params.max_wall_s > 0.0) solver.max_cpu_seconds = std::max(1.0, 0.5 * params.max_wall_s);
+  const auto started = std::chrono::steady_clock::now();
+  try {
+    const trajopt::TimeOptimalSolution solution = trajopt::solveTimeOptimal(problem, solver);
+    o.flight_time_s = solution.total_time_s;
+    const trajopt::SolutionReport report = trajopt::checkSolution(problem, solution);
+    if (!report.passed) {
+      o.reason = report.summary();
+    } else {
+      CourseFlight flight = courseFlightFromSolution(params.model, course, params.course_tolerance_m, solution,
+                                                     params.time_step_s, provenance);
+      o.primitive_id = storeCourseFlight(store.database(), model.id, flight);
+      o.stored = true;
+    }
+  } catch (const std::exception& e) {
+    o.reason = e.what();
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  progress << "seed " << track.name << " whole course: ";
+  if (o.stored)
+    progress << "course flight " << o.primitive_id << " (" << o.flight_time_s << " s flight, solved in " << wall
+             << " s)\n";
+  else
+    progress << "failed: " << o.reason << "\n";
+  progress << std::flush;
+  return o;
+}
+
 }  // namespace
 
 std::string seedProvenance(const trajopt::SolverOptions& solver, const std::string& track_name, int triplet,
@@ -148,7 +205,7 @@ std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core
       SeedParams course = params;  // what is left of the budget, the deadline included
       course.max_wall_s = std::isfinite(budget_s) ? budget_s : 0.0;
       course.deadline_unix_s = 0.0;
-      outcomes.push_back(seedCourseFlight(path, track, course, progress));
+      outcomes.push_back(seedCourseFlightInto(store, model, track, course, progress));
     }
   }
   return outcomes;
@@ -156,60 +213,8 @@ std::vector<SeedOutcome> seedTrackPrimitives(const std::string& path, const core
 
 SeedOutcome seedCourseFlight(const std::string& path, const core::Track& track, const SeedParams& params,
                              std::ostream& progress) {
-  if (track.waypoints.empty()) throw std::invalid_argument("track '" + track.name + "' has no waypoints");
-  if (!(params.course_tolerance_m > 0.0)) throw std::invalid_argument("course flight: tolerance must be > 0");
   PrimitiveStore store(path, OpenMode::kReadWrite);
-  const ModelRecord model = requireModel(store, params.model);
-  SeedOutcome o;
-  o.triplet = kCourseOutcome;
-  char tol[48];
-  std::snprintf(tol, sizeof tol, ", course tolerance %.3g m", params.course_tolerance_m);
-  const std::string provenance = solverName(params.solver) + tol + ", track " + track.name;
-  const std::string course = courseKey(track.waypoints, track.obstacles);
-  // Solved before from the same start with the same solver settings: that flight (a rerun of a
-  // mission is answered from the file, as its triplets are).
-  if (const auto stored = findCourseFlight(store.database(), params.model, course, params.course_tolerance_m);
-      stored && stored->solver == provenance && core::norm(stored->states.front().position - track.start) < 1e-4f) {
-    o.already_there = true;
-    o.primitive_id = stored->id;
-    o.flight_time_s = stored->duration();
-    progress << "seed " << track.name << " whole course: already there (course flight " << o.primitive_id << ")\n"
-             << std::flush;
-    return o;
-  }
-  trajopt::TimeOptimalProblem problem =
-      problemThrough(model.drone, track.start, track.waypoints, params.course_tolerance_m);
-  problem.obstacles = track.obstacles;
-  problem.obstacle_clearance_m = params.obstacle_clearance_m;
-  // The whole course is one problem as large as all its triplets together: within a budget it
-  // gets what is left of it (two stages), not the per-triplet cap.
-  trajopt::SolverOptions solver = params.solver;
-  if (params.max_wall_s > 0.0) solver.max_cpu_seconds = std::max(1.0, 0.5 * params.max_wall_s);
-  const auto started = std::chrono::steady_clock::now();
-  try {
-    const trajopt::TimeOptimalSolution solution = trajopt::solveTimeOptimal(problem, solver);
-    o.flight_time_s = solution.total_time_s;
-    const trajopt::SolutionReport report = trajopt::checkSolution(problem, solution);
-    if (!report.passed) {
-      o.reason = report.summary();
-    } else {
-      CourseFlight flight = courseFlightFromSolution(params.model, course, params.course_tolerance_m, solution,
-                                                     params.time_step_s, provenance);
-      o.primitive_id = storeCourseFlight(store.database(), model.id, flight);
-      o.stored = true;
-    }
-  } catch (const std::exception& e) {
-    o.reason = e.what();
-  }
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  progress << "seed " << track.name << " whole course: ";
-  if (o.stored)
-    progress << "course flight " << o.primitive_id << " (" << o.flight_time_s << " s flight, solved in " << wall
-             << " s)\n";
-  else
-    progress << "failed: " << o.reason << "\n";
-  progress << std::flush;
-  return o;
+  return seedCourseFlightInto(store, requireModel(store, params.model), track, params, progress);
 }
 
 }  // namespace mppi::db
