@@ -239,6 +239,14 @@ TEST_F(PrimitiveServiceTest, PrepareMissionNamesTheBadFieldAndSaysWhenTheServerS
                     }),
             grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_NE(m.find("min_m must be below max_m"), std::string::npos) << m;
+  // The whole course's tolerance: 0 (the model's default) up to 10 m.
+  for (const double tolerance : {-0.1, 10.5, std::numeric_limits<double>::quiet_NaN()}) {
+    EXPECT_EQ(prepare("thesis-sim", 4, 4.0, "", true, &m,
+                      [tolerance](v1::PrepareMissionRequest* r) { r->set_course_tolerance_m(tolerance); }),
+              grpc::StatusCode::INVALID_ARGUMENT)
+        << tolerance;
+    EXPECT_NE(m.find("course_tolerance_m must be finite"), std::string::npos) << m;
+  }
   // A good request to a server without the solver: refused, with the reason it was given.
   service_->setMissionQueue(nullptr, "started with --no-mission-solver");
   EXPECT_EQ(prepare("thesis-sim", 4, 4.0, "course", true, &m), grpc::StatusCode::FAILED_PRECONDITION);
