@@ -50,6 +50,24 @@ void applyMrsX500Defaults(MppiSettings* s) {
   s->course_flight_time_scale = 1.1f;
 }
 
+void applyX500CloseTracking(MppiSettings* s) {
+  applyMrsX500Defaults(s);
+  // Table 5.8's reference held close (docs/realistic-plant.md, 2026-12-24): at n_steps 80 the
+  // reference runs off at 4 m/s from a standing start, and the preset's lambda 10 averages the
+  // rollouts into a command too timid to catch it (d_ref max 1.13-1.19 m on eval-2, where the
+  // best flight scripts/reference_tracking_bound.py finds keeps 0.79 m). lambda 1 weights the
+  // better rollouts, a 0.8 s horizon and twice the noise reach the hard tilt and thrust sooner,
+  // and 2048 rollouts keep the noisier search from missing a corner now and then: 0.90-0.97 m
+  // over 10 runs (lambda 2, N 9, Sigma x2.5 or K 512 each let a run out past 1 m).
+  s->lambda = 1.0f;
+  s->horizon_steps = 8;
+  s->noise_variance = {3.4f, {0.8f, 0.8f, 0.4f}};
+  s->rollouts = 2048;
+  // The thesis's reference is purely time-indexed: no leash (it still waits at a waypoint not
+  // yet passed, so none is lost).
+  s->reference_max_lead_m = 100.0f;
+}
+
 bool applyPresetSettings(const std::string& preset, MppiSettings* settings) {
   if (preset == "mrs-x500") {
     applyMrsX500Defaults(settings);
@@ -66,6 +84,14 @@ const std::vector<NamedSettings>& namedSettingsPresets() {
        [] {
          MppiSettings s;
          applyThesisTable57(&s);
+         return s;
+       }},
+      {"x500-close-tracking",
+       "the mrs-x500 preset holding a timed linear reference close (Table 5.8): lambda 1, N 8, Sigma x2, K 2048, no "
+       "leash",
+       [] {
+         MppiSettings s;
+         applyX500CloseTracking(&s);
          return s;
        }},
   };

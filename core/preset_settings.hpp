@@ -26,8 +26,13 @@ void applyMrsX500Defaults(MppiSettings* settings);
 /// 0.4, 0.2), R, R_Delta, c_p^ref 100 (position only), c_w 10000, d_w 1 m, c_p^w 100.
 void applyThesisTable57(MppiSettings* settings);
 
-/// A complete set of settings by name, for comparing with the thesis: "thesis-table52" (5.2, the
-/// simulated drone) and "thesis-table57" (5.3, the x500). Clients send every setting of one.
+/// The mrs-x500 preset tuned to hold a timed linear reference close (thesis Table 5.8's flights):
+/// lambda 1, N 8, Sigma doubled, K 2048, no leash (docs/realistic-plant.md, 2026-12-24).
+void applyX500CloseTracking(MppiSettings* settings);
+
+/// A complete set of settings by name: "thesis-table52" (5.2, the simulated drone) and
+/// "thesis-table57" (5.3, the x500) for comparing with the thesis, and "x500-close-tracking" (the
+/// x500 preset tuned for Table 5.8's reference). Clients send every setting of one.
 struct NamedSettings {
   const char* name;
   const char* doc;

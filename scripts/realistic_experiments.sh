@@ -3,6 +3,8 @@
 #   table58     thesis Table 5.8: the x500 (its preset, estimation noise 1x) on eval-1 with the
 #               linear reference at rising speed (the thesis's n_steps 200..50 steps per leg at
 #               100 Hz), and n_steps 80 without the leash, then within 6 and 8 m/s^2
+#   table58-close  the same sweep on eval-2 with the x500-close-tracking settings (no leash), and
+#               n_steps 80 on every evaluation track with them
 #   latency     the x500 on the evaluation tracks with 0/10/20/50 ms command latency, delay
 #               compensation off and on
 #   robustness  the x500 against mass error, drag, wind with gusts, estimation noise
@@ -98,6 +100,24 @@ for part in "${parts[@]}"; do
         configs+=("t58-n80-a$accel=n_steps 80, no leash, within $accel m/s^2")
       done
       summarise table58 "${configs[@]}" ;;
+    table58-close)
+      # The thesis's reference (timed legs, no leash) held by the x500-close-tracking settings
+      # (core/preset_settings.cpp). eval-2 carries the sweep: at n_steps 80 the best flight
+      # scripts/reference_tracking_bound.py finds from rest keeps 0.79 m there, against 1.30 m on
+      # eval-1 and 1.06 m on eval-4, whose first legs start the reference too fast for any flight
+      # to stay within 1 m (docs/realistic-plant.md, 2026-12-24).
+      close=("${x500[@]}" --settings-preset x500-close-tracking --variants linear)
+      configs=()
+      for n in 200 170 140 110 80 50; do
+        pair=$(python3 -c "print(round($n * 0.01, 2))")
+        fly "t58c-n$n" $((runs * 2)) "${close[@]}" --track "${eval_tracks[1]}" --reference-pair-time-s "$pair"
+        configs+=("t58c-n$n=eval-2, n_steps $n (every leg $pair s)")
+      done
+      for i in 0 2 3; do
+        fly "t58c-n80-eval-$((i + 1))" $((runs * 2)) "${close[@]}" --track "${eval_tracks[i]}" --reference-pair-time-s 0.8
+        configs+=("t58c-n80-eval-$((i + 1))=eval-$((i + 1)), n_steps 80")
+      done
+      summarise table58-close "${configs[@]}" ;;
     latency)
       configs=()
       for ms in 0 10 20 50; do

@@ -10,8 +10,10 @@ integrates the most favourable case and prints the gap at that moment, per Table
   the peak body rate (the rate limit plus the rate loop's overshoot), no motor lag, no drag, and
   any loss of height allowed. No real flight can lag less, so this bounds d_ref max from below.
 - "altitude held": the same, but the vertical thrust keeps the height (the tilt stops where the
-  rotors' maximum just holds the weight), which is what a tracking flight has to do; still no
-  motor lag or drag, so still optimistic.
+  rotors' maximum just holds the weight); still no motor lag or drag. This bounds only flights
+  that hold their height: where the first leg climbs or falls, a flight that follows it in 3D
+  does better (scripts/reference_tracking_bound.py finds 0.79 m on eval-2 at n_steps 80, where
+  this column says 0.97 m), so it is not a bound on d_ref max there.
 
 With the thesis's timing (--timing leg, the default) the reference's speed at the start is the
 first leg's length over n_steps steps; with --timing mean it is the mean leg's.

@@ -88,6 +88,23 @@ TEST(SettingsPresets, TheX500PresetStartsFromTable57) {
   EXPECT_EQ(x500.input_init, InputInit::kRepeatLast);
 }
 
+TEST(SettingsPresets, X500CloseTrackingIsTheX500PresetWithItsSearchWidened) {
+  const Parsed p = parse({"--settings-preset", "x500-close-tracking"});
+  MppiSettings x500;
+  ASSERT_TRUE(applyPresetSettings("mrs-x500", &x500));
+  EXPECT_FLOAT_EQ(p.settings.step_s, x500.step_s);
+  EXPECT_EQ(p.settings.input_init, x500.input_init);
+  EXPECT_EQ(p.settings.reference, ReferenceKind::kLinear);
+  EXPECT_FLOAT_EQ(p.settings.costs.waypoint.distance_weight, x500.costs.waypoint.distance_weight);
+  EXPECT_FLOAT_EQ(p.settings.lambda, 1.0f);
+  EXPECT_EQ(p.settings.horizon_steps, 8);
+  EXPECT_EQ(p.settings.rollouts, 2048);
+  EXPECT_FLOAT_EQ(p.settings.noise_variance.thrust, 2.0f * x500.noise_variance.thrust);
+  EXPECT_FLOAT_EQ(p.settings.noise_variance.body_rate.x, 2.0f * x500.noise_variance.body_rate.x);
+  EXPECT_FLOAT_EQ(p.settings.reference_max_lead_m, 100.0f);  // the thesis's reference: no leash
+  EXPECT_EQ(validateSettings(p.settings), "");
+}
+
 }  // namespace
 }  // namespace mppi::core
 
