@@ -26,13 +26,14 @@ import json
 import math
 
 
-def lag_at_matched_speed(speed, horizontal_accel):
-    """Gap between a reference at `speed` from t = 0 and a drone from rest with a(t), when the
-    drone has reached `speed` (the gap grows until then)."""
-    dt = 1e-5
+def lag_at_matched_speed(speed, horizontal_accel, dt=1e-5):
+    """Gap between a reference at `speed` from t = 0 and a drone from rest with a(t, v), when the
+    drone has reached `speed` (the gap grows until then); inf if it never gets there in 10 s."""
     t = v = x = 0.0
     while v < speed:
-        v += horizontal_accel(t) * dt
+        if t > 10.0:
+            return math.inf
+        v += horizontal_accel(t, v) * dt
         x += v * dt
         t += dt
     return speed * t - x
@@ -68,10 +69,10 @@ def main():
     first = [b - a for a, b in zip(points[0], points[1])]
     horizontal_share = math.hypot(first[0], first[1]) / math.dist(points[0], points[1])
 
-    def free(t):
+    def free(t, v):
         return accel_max * math.sin(min(tilt_rate * t, math.pi / 2))
 
-    def held(t):
+    def held(t, v):
         return g * math.tan(min(tilt_rate * t, hold_tilt))
 
     print(f"{frame['name']}: {accel_max:.1f} m/s^2 of thrust, tilt rate {tilt_rate:.2f} rad/s, "

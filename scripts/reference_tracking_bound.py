@@ -43,6 +43,8 @@ try:
 except ImportError:
     sys.exit("reference_tracking_bound.py needs numpy and scipy: apt-get install -y python3-scipy")
 
+from reference_lag_bound import lag_at_matched_speed  # noqa: E402 (this script's folder)
+
 GRAVITY = 9.81
 STEP_S = 0.01  # integration step: a third of the motor lag (its exponential blend is exact)
 
@@ -185,23 +187,22 @@ def held_height_lag(plant, points, leg_time_s, rate_t63_s):
     speed = math.hypot(d[0], d[1]) / leg_time_s
     heading = math.atan2(d[1], d[0])
     tilt_rate = plant.rate_max / max(abs(math.cos(heading)), abs(math.sin(heading)))
-    dt, t, v, x, tilt = 1e-4, 0.0, 0.0, 0.0, 0.0
     weight = plant.mass * GRAVITY
-    while v < speed:
+
+    def tilt_limit(t):  # the tilt at which the thrust the rotors can give at t just holds the height
+        rpm = plant.rpm_max if plant.ideal else plant.rpm_max - (plant.rpm_max - plant.hover_rpm) * math.exp(
+            -t / plant.motor_lag_s)
+        return math.acos(min(1.0, weight / (4.0 * plant.kf * rpm * rpm)))
+
+    def tilt_reached(t):  # at the rate limit, behind the rate loop's first-order response
         if plant.ideal:
-            rate, rpm = tilt_rate, plant.rpm_max
-        else:
-            rate = tilt_rate * (1.0 - math.exp(-t / rate_t63_s))
-            rpm = plant.rpm_max - (plant.rpm_max - plant.hover_rpm) * math.exp(-t / plant.motor_lag_s)
-        thrust = 4.0 * plant.kf * rpm * rpm
-        tilt = min(tilt + rate * dt, math.acos(min(1.0, weight / thrust)))
-        a = GRAVITY * math.tan(tilt) - plant.drag * v * v / plant.mass
-        if a <= 0.0 and t > 1.0:
-            return math.inf  # drag stops the drone below the reference's speed
-        v += a * dt
-        x += v * dt
-        t += dt
-    return speed * t - x
+            return tilt_rate * t
+        return tilt_rate * (t - rate_t63_s * (1.0 - math.exp(-t / rate_t63_s)))
+
+    def accel(t, v):
+        return GRAVITY * math.tan(min(tilt_reached(t), tilt_limit(t))) - plant.drag * v * v / plant.mass
+
+    return lag_at_matched_speed(speed, accel, dt=1e-4)
 
 
 def main():
