@@ -41,6 +41,10 @@ add_test(NAME flight_integration
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/flight_integration.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-sim>)
 set_tests_properties(flight_integration PROPERTIES TIMEOUT 300 LABELS integration)
 
+add_test(NAME close_tracking
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/close_tracking.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-sim>)
+set_tests_properties(close_tracking PROPERTIES TIMEOUT 300 LABELS integration)
+
 add_test(NAME tls_integration
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tls_integration.sh $<TARGET_FILE:mppi-server> $<TARGET_FILE:mppi-sim>)
 set_tests_properties(tls_integration PROPERTIES TIMEOUT 300 LABELS integration)
