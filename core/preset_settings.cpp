@@ -56,12 +56,12 @@ void applyX500CloseTracking(MppiSettings* s) {
   // reference runs off at 4 m/s from a standing start, and the preset's lambda 10 averages the
   // rollouts into a command too timid to catch it (d_ref max 1.13-1.19 m on eval-2, where the
   // best flight scripts/reference_tracking_bound.py finds keeps 0.79 m). lambda 1 weights the
-  // better rollouts, a 0.8 s horizon and twice the noise reach the hard tilt and thrust sooner,
-  // and 2048 rollouts keep the noisier search from missing a corner now and then: 0.90-0.97 m
-  // over 10 runs (lambda 2, N 9, Sigma x2.5 or K 512 each let a run out past 1 m).
+  // better rollouts, a 0.8 s horizon and twice the preset's noise reach the hard tilt and thrust
+  // sooner (lambda 2, N 9 or Sigma x2.5 each let a run out past 1 m), and 2048 rollouts add margin
+  // to the noisier search: 0.90-0.97 m over 10 runs, against 0.95-0.99 m with K 512.
   s->lambda = 1.0f;
   s->horizon_steps = 8;
-  s->noise_variance = {3.4f, {0.8f, 0.8f, 0.4f}};
+  s->noise_variance = 2.0f * s->noise_variance;
   s->rollouts = 2048;
   // The thesis's reference is purely time-indexed: no leash (it still waits at a waypoint not
   // yet passed, so none is lost).

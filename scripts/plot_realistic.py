@@ -45,8 +45,8 @@ def main():
         sys.exit(f"plot_realistic.py: no */runs.csv under {args.out}")
     for part, prefixes in PARTS.items():
         names = [c for c in configs if c.startswith(prefixes)]
-        sweep_name = PARTS[part][0] + r"(\d+)"  # table58 parts: the sweep's configurations, by n_steps
         is_table58 = part.startswith("table58")
+        sweep_name = prefixes[0] + r"(\d+)"  # a table58 part's sweep configurations, by n_steps
         if is_table58:  # the sweep by falling n_steps, then n_steps 80's variants (no leash, limited accel, tracks)
             names.sort(key=lambda c: (not re.fullmatch(sweep_name, c), -int(re.match(sweep_name, c).group(1)), c))
         if not names:

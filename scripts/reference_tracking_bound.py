@@ -239,14 +239,15 @@ def main():
         points = np.array([track["start"]] + track["waypoints"], float)
         ref = Reference(points, leg_time)
         name = track.get("name", path)
+        for k in args.corner:  # before the minutes of searching, not after
+            if not 1 <= k <= len(points) - 2:
+                parser.error(f"--corner {k}: {name} has corners at waypoints 1..{len(points) - 2}")
         window = args.start_window_s or leg_time
         value, guess = best_window(plant, ref, 0.0, window, False, args.knot_s, args.max_iterations, f"{name} start")
         closed = held_height_lag(plant, points, leg_time, args.rate_t63_s)
         speed = np.linalg.norm(points[1] - points[0]) / leg_time
         print(f"| {name} | start, [0, {window:.2f}] s | {speed:.2f} | {closed:.2f} | {value:.2f} | {guess} |", flush=True)
         for k in args.corner:
-            if not 1 <= k <= len(points) - 2:
-                parser.error(f"--corner {k}: {name} has corners at waypoints 1..{len(points) - 2}")
             turn = k * leg_time
             before, after = args.corner_window_s
             value, guess = best_window(plant, ref, turn - before, turn + after, True, args.knot_s,
