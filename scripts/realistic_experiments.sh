@@ -105,7 +105,7 @@ for part in "${parts[@]}"; do
       # (core/preset_settings.cpp). eval-2 carries the sweep: at n_steps 80 the best flight
       # scripts/reference_tracking_bound.py finds from rest keeps 0.79 m there, against 1.30 m on
       # eval-1 and 1.06 m on eval-4, whose first legs start the reference too fast for any flight
-      # to stay within 1 m (docs/realistic-plant.md, 2026-12-24).
+      # the search finds to stay within 1 m (docs/realistic-plant.md, 2026-12-24).
       close=("${x500[@]}" --settings-preset x500-close-tracking --variants linear)
       configs=()
       for n in 200 170 140 110 80 50; do
